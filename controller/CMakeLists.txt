@@ -1,0 +1,3 @@
+pneuforce_library(controller
+  SOURCES src/pi.cpp src/factory.cpp
+  DEPS pneuforce::core)

@@ -1,0 +1,35 @@
+#pragma once
+// The PI baseline of smfc.md: u1 = kp*dF + ki*IdF, u2 = -u1, clamped, on the shared filter.
+#include <string>
+
+#include "pneuforce/controller/controller.hpp"
+#include "pneuforce/controller/force_filter.hpp"
+
+namespace pneuforce::controller {
+
+struct PiConfig {
+  double kp = 0.004;        // 1/N
+  double ki = 0.08;         // 1/(N s)
+  double filter_hz = 50.0;
+  double period_s = 1.0e-3;
+  bool IsValid(std::string* error) const;
+};
+
+class PiController final : public Controller {
+ public:
+  explicit PiController(const PiConfig& config);
+  void reset(const Measurement& initial, const Reference& reference) override;
+  Command step(const Measurement& measurement, const Reference& reference) override;
+  const Internals& internals() const override { return internals_; }
+  std::string kind() const override { return "pi"; }
+  double period_s() const override { return config_.period_s; }
+  std::unique_ptr<Controller> clone() const override;
+  const PiConfig& config() const { return config_; }
+
+ private:
+  PiConfig config_;
+  ForceSignals signals_;
+  Internals internals_;
+};
+
+}  // namespace pneuforce::controller

@@ -1,0 +1,42 @@
+#include "pneuforce/controller/pi.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pneuforce::controller {
+
+bool PiConfig::IsValid(std::string* error) const {
+  auto refuse = [&](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!(std::isfinite(kp) && kp >= 0.0)) return refuse("pi.kp: must be a finite number >= 0");
+  if (!(std::isfinite(ki) && ki >= 0.0)) return refuse("pi.ki: must be a finite number >= 0");
+  if (!(std::isfinite(filter_hz) && filter_hz > 0.0)) return refuse("filter_hz: must be > 0");
+  if (!(std::isfinite(period_s) && period_s > 0.0)) return refuse("period_s: must be > 0");
+  return true;
+}
+
+PiController::PiController(const PiConfig& config)
+    : config_(config), signals_(config.filter_hz, config.period_s) {}
+
+void PiController::reset(const Measurement& initial, const Reference& reference) {
+  signals_.reset(initial.f, reference.f);
+  internals_ = Internals{};
+  internals_.f_filt = initial.f;
+}
+
+Command PiController::step(const Measurement& measurement, const Reference& reference) {
+  signals_.update(measurement.f, reference.f);
+  internals_.f_filt = signals_.filtered();
+  internals_.df = signals_.error();
+  internals_.idf = signals_.integral_error();
+  const double u = std::clamp(config_.kp * internals_.df + config_.ki * internals_.idf, -1.0, 1.0);
+  return Command{u, -u};
+}
+
+std::unique_ptr<Controller> PiController::clone() const {
+  return std::make_unique<PiController>(*this);
+}
+
+}  // namespace pneuforce::controller

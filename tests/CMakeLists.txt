@@ -1,0 +1,26 @@
+# Tests mirror the modules: tests/<module>/*.cpp builds test_<module>, linked to that module only,
+# so that a change in one stage rebuilds one test binary.
+add_library(pneuforce_test_support STATIC support/alloc_counter.cpp)
+target_include_directories(pneuforce_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(pneuforce_test_support PUBLIC GTest::gtest)
+
+set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app)
+foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(NOT test_sources)
+    continue()
+  endif()
+  add_executable(test_${module} ${test_sources})
+  if(module STREQUAL "app")
+    target_link_libraries(test_${module} PRIVATE pneuforce::db pneuforce::sim)
+    add_dependencies(test_${module} pneuforce)
+    target_compile_definitions(test_${module} PRIVATE PNEUFORCE_BIN="$<TARGET_FILE:pneuforce>")
+  else()
+    target_link_libraries(test_${module} PRIVATE pneuforce::${module})
+  endif()
+  target_link_libraries(test_${module} PRIVATE pneuforce_test_support GTest::gtest_main GTest::gmock)
+  target_compile_definitions(test_${module} PRIVATE
+    PNEUFORCE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PNEUFORCE_SPEC_DIR="${CMAKE_SOURCE_DIR}/../shared/spec")
+  pneuforce_warnings(test_${module})
+  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${module})
+endforeach()
