@@ -8,8 +8,8 @@
 namespace pneuforce::controller {
 
 struct PiConfig {
-  double kp = 0.004;        // 1/N
-  double ki = 0.08;         // 1/(N s)
+  double kp = 0.002;        // 1/N  (hand-set: stable on all six reference cases)
+  double ki = 0.05;         // 1/(N s)
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   bool IsValid(std::string* error) const;

@@ -1,0 +1,131 @@
+#pragma once
+// The run database: one SQLite file holding every run of the workbench (experiments,
+// identifications, tunings, deployments, simulations) with its parameters, metrics, samples,
+// artifacts and lineage. docs/schema.md documents the tables.
+//
+// This header is the contract the other stages code against; db/src implements it.
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pneuforce/db/rig_log.hpp"
+
+namespace pneuforce::db {
+
+enum class RunKind { experiment, identification, tuning, deployment, simulation };
+enum class RunStatus { running, finished, aborted, failed };
+const char* to_string(RunKind kind);
+const char* to_string(RunStatus status);
+std::optional<RunKind> run_kind_from_string(const std::string& text);
+std::optional<RunStatus> run_status_from_string(const std::string& text);
+
+struct NewRun {
+  RunKind kind = RunKind::simulation;
+  std::string name;
+  std::string config_json = "{}";   // the run's whole configuration
+  std::optional<std::int64_t> seed;
+  std::string notes;
+};
+
+struct RunInfo {
+  std::string id;            // short and stable, e.g. "r7k2m9"
+  RunKind kind{};
+  std::string name;
+  RunStatus status{};
+  std::string status_reason;
+  std::string started_at, ended_at;  // ISO 8601 UTC
+  std::string software_version, git_commit, host;
+  std::optional<std::int64_t> seed;
+  std::string config_json;
+  std::string notes;
+};
+
+struct ParameterRecord {
+  std::string name;
+  double value = 0.0;
+  std::optional<double> lower, upper, std_error;
+  bool fixed = false;
+  std::string unit;
+};
+
+struct MetricRecord {
+  std::string scenario;      // "" for a run-wide metric
+  std::string key;
+  double value = 0.0;
+};
+
+struct ArtifactRecord {
+  std::string name;          // e.g. "controller.toml", "ceres-summary.txt", "report.html"
+  std::string media_type;    // e.g. "application/toml", "text/plain", "text/html"
+  std::string content;
+};
+
+struct LineageRecord {
+  std::string parent_id;
+  std::string role;          // e.g. "estimation", "validation", "plant", "controller"
+};
+
+struct RunFilter {
+  std::optional<RunKind> kind;
+  std::optional<RunStatus> status;
+  std::string name_contains;
+  int limit = 100;
+};
+
+// Samples of one run, written off the caller's thread: push() copies a row into a
+// preallocated ring and never blocks on the disk (it returns false when the ring is full,
+// which the caller counts as a lost sample); a writer thread commits at least every 100 ms.
+class SampleWriter {
+ public:
+  virtual ~SampleWriter() = default;
+  // Columns are fixed when the writer is opened; `values` has one value per column.
+  virtual bool push(const double* values) noexcept = 0;
+  // Blocks until every pushed row is committed.
+  virtual void flush() = 0;
+  virtual std::uint64_t rows_committed() const = 0;
+  virtual std::uint64_t rows_dropped() const = 0;
+};
+
+class Store {
+ public:
+  // Opens (creating and migrating when needed) the database at path. A file that is not a
+  // database, or a newer schema than this build knows, is refused with a clear InputError and
+  // left untouched. Runs left "running" by a dead process are marked aborted on open.
+  static std::unique_ptr<Store> open(const std::string& path);
+  virtual ~Store() = default;
+
+  virtual std::string create_run(const NewRun& run) = 0;  // status running; returns the id
+  virtual void finish_run(const std::string& id, RunStatus status, const std::string& reason = "") = 0;
+  virtual void heartbeat(const std::string& id) = 0;
+
+  virtual void add_parameters(const std::string& id, const std::vector<ParameterRecord>& params) = 0;
+  virtual void add_metrics(const std::string& id, const std::vector<MetricRecord>& metrics) = 0;
+  virtual void add_artifact(const std::string& id, const ArtifactRecord& artifact) = 0;
+  virtual void add_lineage(const std::string& id, const std::vector<LineageRecord>& parents) = 0;
+  virtual void set_tag(const std::string& id, const std::string& key, const std::string& value) = 0;
+
+  // Samples: either a whole log at once (one transaction) or streamed through a writer.
+  virtual void add_samples(const std::string& id, const RigLog& log) = 0;
+  virtual std::unique_ptr<SampleWriter> open_sample_writer(const std::string& id,
+                                                           const std::vector<std::string>& columns,
+                                                           std::size_t ring_rows = 1 << 16) = 0;
+
+  virtual std::optional<RunInfo> find_run(const std::string& id_or_prefix) = 0;
+  virtual std::vector<RunInfo> list_runs(const RunFilter& filter) = 0;
+  virtual std::vector<ParameterRecord> parameters(const std::string& id) = 0;
+  virtual std::vector<MetricRecord> metrics(const std::string& id) = 0;
+  virtual std::vector<ArtifactRecord> artifacts(const std::string& id) = 0;
+  virtual std::optional<ArtifactRecord> artifact(const std::string& id, const std::string& name) = 0;
+  virtual std::vector<LineageRecord> parents(const std::string& id) = 0;
+  virtual std::vector<std::string> children(const std::string& id) = 0;
+  // The samples of a run as a rig log (metadata restored from the run's stored metadata).
+  virtual RigLog samples(const std::string& id) = 0;
+
+  // Deletes a run and what it owns; refuses (InputError) while other runs derive from it
+  // unless `force`.
+  virtual void delete_run(const std::string& id, bool force) = 0;
+};
+
+}  // namespace pneuforce::db
