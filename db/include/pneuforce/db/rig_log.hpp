@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -26,6 +27,14 @@ struct RigLog {
   std::optional<std::string> meta(const std::string& key) const;
   void set_meta(const std::string& key, const std::string& value);
 };
+
+// Reads a log strictly per rig-log.md: the first fault (missing required column, a field that
+// is not a finite number, time going back or jumping, a pressure at or below 0, a command
+// outside [-1.05, 1.05], a wrong field count, a truncated last line, a bad format line) is
+// refused with an InputError "FILE:LINE:COLUMN: what was expected"; nothing half-read escapes.
+RigLog read_rig_log(const std::string& path);
+// The same on text in memory; `source_name` names it in messages.
+RigLog rig_log_from_string(std::string_view text, const std::string& source_name);
 
 // Writes the log in the spec's format with every value printed so that it reads back to the
 // same double (shortest round-trip representation).
