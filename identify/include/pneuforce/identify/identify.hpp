@@ -1,0 +1,157 @@
+#pragma once
+// Grey-box output-error identification of the plant of plant-model.md from rig logs (the
+// nlgreyest idea: named parameters with units, start values, bounds and a fixed flag; several
+// experiments at once; fit % per channel; covariance), fitted with Ceres by automatic
+// differentiation through plant::Model<ceres::Jet>.
+//
+// The fit runs in stages over segments of every log (multiple shooting: each segment's initial
+// state is a parameter block, tied to the end of the previous segment by continuity residuals):
+//   mechanics  x and f from the motion equation driven by the measured p1, p2;
+//   valves     p1 and p2 from the pressure equations driven by the logged commands and the
+//              motion found by the mechanics stage;
+//   joint      the whole model driven by the commands only, every free parameter at once.
+// Channels are weighted by the noise estimated from each log, not by their units.
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pneuforce/db/rig_log.hpp"
+#include "pneuforce/plant/params.hpp"
+
+namespace pneuforce::identify {
+
+// How the solver sees a parameter: log scale for positive quantities spanning decades
+// (conductances, stiffness, mass), linear (divided by a typical magnitude) otherwise.
+enum class Scale { linear, log };
+enum class Stage { mechanics, valves, joint };
+enum class Loss { none, huber, cauchy };
+const char* to_string(Stage stage);
+const char* to_string(Scale scale);
+const char* to_string(Loss loss);
+
+struct ParameterConfig {
+  bool free = false;
+  double start = 0.0;            // also the value used when fixed
+  double lower = 0.0, upper = 0.0;
+  Scale scale = Scale::linear;
+};
+
+// Progress of the solver, one event per Ceres iteration (for stderr).
+struct ProgressEvent {
+  Stage stage = Stage::joint;
+  int iteration = 0;
+  double cost = 0.0;
+  double step_norm = 0.0;        // |dz| in the solver's scaled coordinates
+  double elapsed_s = 0.0;        // since identify() started
+};
+
+struct IdentifyOptions {
+  // Every parameter of plant::ParamId: free or fixed, start, bounds, scale. The defaults free
+  // the spec's "identified by default" set with the spec's bounds, starting at the reference rig.
+  std::array<ParameterConfig, plant::kParamCount> parameters = default_parameters();
+  std::vector<Stage> stages{Stage::mechanics, Stage::valves, Stage::joint};
+  int max_iterations = 50;                  // per stage
+  double function_tolerance = 1e-8;
+  double segment_s = 0.25;                  // multiple-shooting segment length
+  double continuity_weight = 10.0;          // continuity residual weight, in 1/sigma of the state
+  Loss loss = Loss::none;                   // robust loss for logs with outliers
+  double loss_scale = 3.0;                  // in noise standard deviations
+  int num_threads = 2;
+  // Covariance: singular values below this (relative to the largest) count as not determined.
+  double min_reciprocal_condition_number = 1e-12;
+  // A log whose metadata bore_m / rod_m / stroke_m differ from the parameters by more than this
+  // (relative) is from another rig and is refused.
+  double geometry_tolerance = 0.01;
+  // Free parameters the data cannot determine make identify() report failure (else a warning).
+  bool fail_on_undetermined = true;
+  std::function<void(const ProgressEvent&)> progress;  // optional
+
+  static std::array<ParameterConfig, plant::kParamCount> default_parameters();
+  plant::Params start_params() const;
+  int free_count() const;
+  bool IsValid(std::string* error) const;
+};
+
+// The most parameters that can be free at once (the solver's parameter block is fixed-size so
+// that the autodiff Jets have a compile-time dimension).
+inline constexpr int kMaxFreeParameters = 16;
+
+struct ParameterEstimate {
+  plant::ParamId id{};
+  std::string name, unit;
+  double start = 0.0, estimate = 0.0;
+  double lower = 0.0, upper = 0.0;          // bounds
+  double std_error = 0.0;                   // 0 when fixed or undetermined
+  double ci_low = 0.0, ci_high = 0.0;       // 95 % interval (estimate when fixed)
+  bool fixed = true, at_bound = false, undetermined = false;
+};
+
+// Fit of one channel of one log: 100*(1 - |y - yhat|/|y - mean y|).
+struct ChannelFit {
+  std::string channel;                      // f, p1, p2, x
+  double fit_percent = 0.0;
+  double rms = 0.0;                         // of y - yhat, in the channel's unit
+  double noise_sigma = 0.0;                 // estimated from the log
+};
+
+struct LogFit {
+  std::string name;                         // from the log's metadata (design/run) or index
+  std::string role;                         // "estimation" or "validation"
+  std::vector<ChannelFit> channels;         // f, p1, p2, x
+  bool simulated_ok = true;                 // the free run stayed finite and inside the stroke
+};
+
+struct StageSummary {
+  Stage stage{};
+  int iterations = 0;
+  double initial_cost = 0.0, final_cost = 0.0;
+  double time_s = 0.0;
+  bool converged = false;
+  std::string termination;                  // Ceres' message
+  std::string full_report;                  // ceres::Solver::Summary::FullReport()
+};
+
+struct ResidualStats {
+  std::string channel;
+  double mean = 0.0, std_dev = 0.0, max_abs = 0.0;  // of the normalised residual (in sigmas)
+  double outlier_fraction = 0.0;            // |r| > 5 sigma
+};
+
+struct IdentifySummary {
+  bool ok = false;
+  std::string message;                      // why not, one line (or warnings when ok)
+  std::vector<StageSummary> stages;
+  std::vector<LogFit> fits;                 // estimation logs then validation logs (free run)
+  std::vector<ResidualStats> residuals;     // estimation residuals of the last stage
+  std::vector<std::string> undetermined;    // parameter names the data cannot determine
+  double residual_variance = 0.0;           // cost*2/(m - n): the covariance's scale
+  int residual_count = 0, free_parameter_count = 0;
+  double total_time_s = 0.0;
+  // Filled by identify() for the report: the parameter table.
+  std::vector<ParameterEstimate> table;
+
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+struct IdentifyResult {
+  plant::Params params;                     // every parameter, identified or fixed
+  std::vector<ParameterEstimate> estimates; // every free parameter first, then the fixed ones
+  std::vector<plant::ParamId> free_ids;     // order of the rows and columns below
+  Eigen::MatrixXd covariance;               // of the free parameters, in their SI units
+  Eigen::MatrixXd correlation;
+  IdentifySummary summary;
+};
+
+// Fits the plant to the estimation logs and scores the result on every log (the validation
+// logs by a free-run simulation driven by their commands). Bad input (a log missing metadata
+// or channels, another geometry, options that are not valid, too little excitation) throws
+// InputError; a diverging simulation or a solver failure returns summary.ok = false with the
+// reason in summary.message.
+IdentifyResult identify(const std::vector<db::RigLog>& estimation,
+                        const std::vector<db::RigLog>& validation, const IdentifyOptions& options);
+
+}  // namespace pneuforce::identify
