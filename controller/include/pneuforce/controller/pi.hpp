@@ -13,6 +13,7 @@ struct PiConfig {
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   bool IsValid(std::string* error) const;
+  friend bool operator==(const PiConfig&, const PiConfig&) = default;
 };
 
 class PiController final : public Controller {

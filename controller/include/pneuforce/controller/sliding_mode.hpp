@@ -1,0 +1,95 @@
+#pragma once
+// The sliding-mode controllers of smfc.md: the conventional SMC (eq. 9, fixed gains) and the
+// SMFC (eq. 9 with c1, alpha_i1, alpha_i2 and Lambda_i from fuzzy tuners, eqs. 10-12). Both use
+// the shared force filter and integral (ForceSignals) and the same law, below.
+#include <algorithm>
+
+#include "pneuforce/controller/controller.hpp"
+#include "pneuforce/controller/force_filter.hpp"
+#include "pneuforce/controller/friction_compensation.hpp"
+#include "pneuforce/controller/fuzzy_tuner.hpp"
+#include "pneuforce/controller/smfc.hpp"
+
+namespace pneuforce::controller {
+
+// The gains of one valve in one period (magnitudes; beta signed, see smfc.hpp).
+struct ValveGains {
+  double alpha1 = 0.0, alpha2 = 0.0, beta1 = 0.0, beta2 = 0.0, lambda = 0.0;
+};
+
+// sw(s) = sgn(s) for eps = 0, else sat(s/eps).
+inline double relay(double s, double eps) {
+  if (eps > 0.0) return std::clamp(s / eps, -1.0, 1.0);
+  return static_cast<double>((s > 0.0) - (s < 0.0));
+}
+
+// phi_i1*IdF + phi_i2*dF + Lambda_i*sw(s), before sigma_i and the clamp.
+inline double sliding_law(const ValveGains& g, double idf, double df, double s, double eps) {
+  const double phi1 = s * idf > 0.0 ? g.alpha1 : g.beta1;
+  const double phi2 = s * df > 0.0 ? g.alpha2 : g.beta2;
+  return phi1 * idf + phi2 * df + g.lambda * relay(s, eps);
+}
+
+inline void apply_beta(const BetaConfig& beta, ValveGains& g) {
+  if (beta.mode == BetaMode::ratio) {
+    g.beta1 = beta.ratio1 * g.alpha1;
+    g.beta2 = beta.ratio2 * g.alpha2;
+  } else {
+    g.beta1 = beta.value1;
+    g.beta2 = beta.value2;
+  }
+}
+
+class SmcController final : public Controller {
+ public:
+  explicit SmcController(const SmcConfig& config);  // InputError when invalid
+  void reset(const Measurement& initial, const Reference& reference) override;
+  Command step(const Measurement& measurement, const Reference& reference) override;
+  const Internals& internals() const override { return internals_; }
+  std::string kind() const override { return "smc"; }
+  double period_s() const override { return config_.period_s; }
+  std::unique_ptr<Controller> clone() const override;
+  const SmcConfig& config() const { return config_; }
+
+ private:
+  SmcConfig config_;
+  ValveGains gains_;
+  ForceSignals signals_;
+  FrictionCompensator friction_;
+  Internals internals_;
+};
+
+class SmfcController final : public Controller {
+ public:
+  explicit SmfcController(const SmfcConfig& config);  // InputError when invalid
+  void reset(const Measurement& initial, const Reference& reference) override;
+  Command step(const Measurement& measurement, const Reference& reference) override;
+  const Internals& internals() const override { return internals_; }
+  std::string kind() const override { return "smfc"; }
+  double period_s() const override { return config_.period_s; }
+  std::unique_ptr<Controller> clone() const override;
+  const SmfcConfig& config() const { return config_; }
+
+  // The tuners: c1, then per valve alpha1, alpha2, lambda (valve 2 = valve 1 when shared).
+  const FuzzyGainTuner& c1_tuner() const { return c1_; }
+  const FuzzyGainTuner& alpha1_tuner(int valve) const { return valves_[tuner_index(valve)].alpha1; }
+  const FuzzyGainTuner& alpha2_tuner(int valve) const { return valves_[tuner_index(valve)].alpha2; }
+  const FuzzyGainTuner& lambda_tuner(int valve) const { return valves_[tuner_index(valve)].lambda; }
+
+ private:
+  struct ValveTuners {
+    FuzzyGainTuner alpha1, alpha2, lambda;
+    BetaConfig beta;
+  };
+  int tuner_index(int valve) const { return config_.share_valve_tuners ? 0 : valve; }
+  ValveGains tuned_gains(int valve, double idf, double df, double s) const;
+
+  SmfcConfig config_;
+  FuzzyGainTuner c1_;
+  ValveTuners valves_[2];
+  ForceSignals signals_;
+  FrictionCompensator friction_;
+  Internals internals_;
+};
+
+}  // namespace pneuforce::controller

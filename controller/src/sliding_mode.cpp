@@ -1,0 +1,121 @@
+#include "pneuforce/controller/sliding_mode.hpp"
+
+#include "pneuforce/core/error.hpp"
+
+namespace pneuforce::controller {
+
+namespace {
+
+constexpr double kSigma[2] = {+1.0, -1.0};  // filling chamber 2 lowers the force
+
+template <class Config>
+const Config& checked(const Config& config, const char* kind) {
+  std::string why;
+  if (!config.IsValid(&why)) throw InputError(std::string(kind) + "." + why);
+  return config;
+}
+
+void fill_signals(const ForceSignals& signals, Internals& in) {
+  in.f_filt = signals.filtered();
+  in.df = signals.error();
+  in.idf = signals.integral_error();
+}
+
+}  // namespace
+
+SmcController::SmcController(const SmcConfig& config)
+    : config_(checked(config, "smc")),
+      signals_(config.filter_hz, config.period_s),
+      friction_(config.friction, config.period_s) {
+  gains_.alpha1 = config.alpha1;
+  gains_.alpha2 = config.alpha2;
+  gains_.lambda = config.lambda;
+  apply_beta(config.beta, gains_);
+}
+
+void SmcController::reset(const Measurement& initial, const Reference& reference) {
+  signals_.reset(initial.f, reference.f);
+  friction_.reset(initial, reference);
+  internals_ = Internals{};
+  internals_.f_filt = initial.f;
+  internals_.c1 = config_.c1;
+}
+
+Command SmcController::step(const Measurement& measurement, const Reference& reference) {
+  signals_.update(measurement.f, reference.f);
+  fill_signals(signals_, internals_);
+  const double idf = internals_.idf, df = internals_.df;
+  const double s = config_.c1 * idf + df;
+  internals_.s = s;
+  const double u = sliding_law(gains_, idf, df, s, config_.eps) + friction_.step(measurement, reference);
+  for (int i = 0; i < 2; ++i) {
+    internals_.alpha1[i] = gains_.alpha1;
+    internals_.alpha2[i] = gains_.alpha2;
+    internals_.lambda[i] = gains_.lambda;
+  }
+  const double u1 = std::clamp(kSigma[0] * u, -1.0, 1.0);
+  return Command{u1, -u1};
+}
+
+std::unique_ptr<Controller> SmcController::clone() const { return std::make_unique<SmcController>(*this); }
+
+SmfcController::SmfcController(const SmfcConfig& config)
+    : config_(checked(config, "smfc")),
+      c1_(config.c1),
+      signals_(config.filter_hz, config.period_s),
+      friction_(config.friction, config.period_s) {
+  const int valves = config.share_valve_tuners ? 1 : 2;
+  for (int i = 0; i < valves; ++i) {
+    const ValveTunerConfig& v = config.valve[i];
+    valves_[i] = ValveTuners{FuzzyGainTuner(v.alpha1), FuzzyGainTuner(v.alpha2), FuzzyGainTuner(v.lambda), v.beta};
+  }
+  if (config.share_valve_tuners) {
+    valves_[1] = valves_[0];
+    config_.valve[1] = config_.valve[0];
+  }
+}
+
+void SmfcController::reset(const Measurement& initial, const Reference& reference) {
+  signals_.reset(initial.f, reference.f);
+  friction_.reset(initial, reference);
+  internals_ = Internals{};
+  internals_.f_filt = initial.f;
+}
+
+ValveGains SmfcController::tuned_gains(int valve, double idf, double df, double s) const {
+  const ValveTuners& t = valves_[valve];
+  ValveGains g;
+  g.alpha1 = t.alpha1.gain(idf);
+  g.alpha2 = t.alpha2.gain(df);
+  g.lambda = t.lambda.gain(s);
+  apply_beta(t.beta, g);
+  return g;
+}
+
+Command SmfcController::step(const Measurement& measurement, const Reference& reference) {
+  signals_.update(measurement.f, reference.f);
+  fill_signals(signals_, internals_);
+  const double idf = internals_.idf, df = internals_.df;
+  const double c1 = c1_.gain(idf);
+  const double s = c1 * idf + df;
+  internals_.c1 = c1;
+  internals_.s = s;
+  const double u_fc = friction_.step(measurement, reference);
+  double u[2];
+  ValveGains g = tuned_gains(0, idf, df, s);
+  for (int i = 0; i < 2; ++i) {
+    if (i == 1 && !config_.share_valve_tuners) g = tuned_gains(1, idf, df, s);
+    internals_.alpha1[i] = g.alpha1;
+    internals_.alpha2[i] = g.alpha2;
+    internals_.lambda[i] = g.lambda;
+    u[i] = std::clamp(kSigma[i] * (sliding_law(g, idf, df, s, config_.eps) + u_fc), -1.0, 1.0);
+  }
+  return Command{u[0], u[1]};
+}
+
+std::unique_ptr<Controller> SmfcController::clone() const { return std::make_unique<SmfcController>(*this); }
+
+std::unique_ptr<Controller> make_smc(const SmcConfig& config) { return std::make_unique<SmcController>(config); }
+std::unique_ptr<Controller> make_smfc(const SmfcConfig& config) { return std::make_unique<SmfcController>(config); }
+
+}  // namespace pneuforce::controller
