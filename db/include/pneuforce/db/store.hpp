@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pneuforce/db/rig_log.hpp"
@@ -30,7 +31,7 @@ struct NewRun {
 };
 
 struct RunInfo {
-  std::string id;            // short and stable, e.g. "r7k2m9"
+  std::string id;            // short and stable: 8 lower-case base32 characters, e.g. "k7m2q9xz"
   RunKind kind{};
   std::string name;
   RunStatus status{};
@@ -40,7 +41,14 @@ struct RunInfo {
   std::optional<std::int64_t> seed;
   std::string config_json;
   std::string notes;
+  std::string heartbeat_at;  // ISO 8601 UTC, refreshed every second while the owner lives
+  std::int64_t pid = 0;      // the owner process on `host`
 };
+
+// A running run whose owner stopped beating for this long (or whose owner pid is gone on this
+// host) is marked aborted by the next Store::open.
+inline constexpr double kHeartbeatPeriod_s = 1.0;
+inline constexpr double kStaleHeartbeat_s = 10.0;
 
 struct ParameterRecord {
   std::string name;
@@ -112,6 +120,7 @@ class Store {
                                                            const std::vector<std::string>& columns,
                                                            std::size_t ring_rows = 1 << 16) = 0;
 
+  // An id or a unique prefix of one; nullopt when none matches, InputError when ambiguous.
   virtual std::optional<RunInfo> find_run(const std::string& id_or_prefix) = 0;
   virtual std::vector<RunInfo> list_runs(const RunFilter& filter) = 0;
   virtual std::vector<ParameterRecord> parameters(const std::string& id) = 0;
@@ -122,6 +131,15 @@ class Store {
   virtual std::vector<std::string> children(const std::string& id) = 0;
   // The samples of a run as a rig log (metadata restored from the run's stored metadata).
   virtual RigLog samples(const std::string& id) = 0;
+
+  // A rig log as one finished experiment run (metadata, channels, samples) in one
+  // transaction: either all of it is stored or none. Returns the new run's id.
+  virtual std::string import_rig_log(const RigLog& log, const NewRun& run) = 0;
+  virtual std::vector<std::pair<std::string, std::string>> tags(const std::string& id) = 0;
+  virtual std::int64_t sample_count(const std::string& id) = 0;
+  // Marks aborted the running runs whose owner died; Store::open calls it. Returns how many.
+  virtual int recover_dead_runs() = 0;
+  virtual const std::string& path() const = 0;
 
   // Deletes a run and what it owns; refuses (InputError) while other runs derive from it
   // unless `force`.
