@@ -1,3 +1,8 @@
-add_library(pneuforce_rig INTERFACE)
-add_library(pneuforce::rig ALIAS pneuforce_rig)
-target_include_directories(pneuforce_rig INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The rig driver: backends (simulated rig, Comedi card, scripted), the real-time loop, the
+# safety supervisor and the deployment of a controller to a rig with its recording.
+pneuforce_library(rig
+  SOURCES src/backend.cpp src/rig_config.cpp src/sim_backend.cpp src/scripted_backend.cpp
+          src/fault_injector.cpp src/comedi_backend.cpp src/supervisor.cpp src/timing.cpp
+          src/loop.cpp src/realtime.cpp
+  DEPS pneuforce::plant pneuforce::controller pneuforce::sim pneuforce::db PkgConfig::COMEDI
+       Threads::Threads nlohmann_json::nlohmann_json)
