@@ -1,32 +1,80 @@
 #pragma once
 // Advances the plant over one control period with the commands held (zero-order hold).
-// Data<T> is the preallocated workspace (Pinocchio's Model/Data split): the state, the air used
-// and the integrator's counters. step() allocates nothing.
+// Data<T> is the preallocated workspace (Pinocchio's Model/Data split): the state, the air used,
+// the step size carried from one period to the next and the integrator's counters. step()
+// allocates nothing. Templated on the scalar: with ceres::Jet the step-size decisions are taken
+// on the values (value_of), so that the derivative parts follow the same steps.
 #include <cmath>
-#include <string_view>
+#include <string>
+#include <type_traits>
 
 #include "pneuforce/plant/model.hpp"
 
 namespace pneuforce::plant {
 
 enum class Method {
-  rk4,  // classical RK4 with fixed sub-steps of at most max_step_s
+  ros4,  // the production method: adaptive 4th-order Rosenbrock (see docs/plant.md)
+  rk4,   // classical RK4 with fixed sub-steps of max_step_s: the spec's reference at 10 us
 };
 
 struct IntegratorOptions {
-  Method method = Method::rk4;
-  double max_step_s = 1.0e-4;  // RK4: meets the spec's accuracy bar at 100 us
+  Method method = Method::ros4;
+  // rk4: the fixed sub-step. ros4: the largest sub-step (a period is never crossed).
+  double max_step_s = 1.0e-3;
+  // ros4: local error tolerances per step (absolute), chosen so that the spec's bar (0.1 N and
+  // 200 Pa RMS against the reference) holds with margin on the reference scenarios.
+  double position_tol_m = 2.0e-7;
+  double velocity_tol_mps = 1.0e-4;
+  double pressure_tol_pa = 20.0;
+  double spool_tol = 1.0e-3;
+  // ros4: a step smaller than this is accepted whatever its error (keeps a period finite in
+  // time even for a pathological parameter set).
+  double min_step_s = 1.0e-8;
+
+  bool IsValid(std::string* error) const;
 };
 
 // The reference of the spec's accuracy bar: RK4 at 10 microseconds.
-inline IntegratorOptions reference_integrator() { return {Method::rk4, 1.0e-5}; }
+inline IntegratorOptions reference_integrator() {
+  IntegratorOptions o;
+  o.method = Method::rk4;
+  o.max_step_s = 1.0e-5;
+  return o;
+}
+
+inline bool IntegratorOptions::IsValid(std::string* error) const {
+  auto refuse = [&](const char* why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!(max_step_s > 0.0 && std::isfinite(max_step_s))) return refuse("max_step_s must be > 0");
+  if (method == Method::ros4) {
+    if (!(position_tol_m > 0.0 && velocity_tol_mps > 0.0 && pressure_tol_pa > 0.0 && spool_tol > 0.0))
+      return refuse("the ros4 tolerances must be > 0");
+    if (!(min_step_s > 0.0 && min_step_s < max_step_s)) return refuse("min_step_s must be in (0, max_step_s)");
+  }
+  return true;
+}
 
 template <class T>
 struct Data {
   State<T> state;
-  T air_used_kg{};       // supply mass drawn so far
+  T air_used_kg{};            // supply mass drawn so far
+  double next_step_s = 0.0;   // ros4: the step size to try first (0: start from max_step_s)
   long long rhs_evaluations = 0;
+  long long steps = 0;        // accepted sub-steps
+  long long rejected_steps = 0;
 };
+
+// The value part of a scalar (the scalar itself for double, .a for ceres::Jet).
+template <class T>
+inline double value_of(const T& x) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return static_cast<double>(x);
+  } else {
+    return x.a;
+  }
+}
 
 namespace detail {
 template <class T>
@@ -42,12 +90,12 @@ State<T> axpy(const State<T>& s, const State<T>& d, const T& h) {
 }
 
 template <class T>
-void rk4_step(const Model<T>& m, Data<T>& data, const T& u1, const T& u2, const T& h) {
+void rk4_step(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, const T& h) {
   const State<T>& s = data.state;
-  const Derivative<T> k1 = m.derivative(s, u1, u2);
-  const Derivative<T> k2 = m.derivative(axpy(s, k1.d, T(0.5 * h)), u1, u2);
-  const Derivative<T> k3 = m.derivative(axpy(s, k2.d, T(0.5 * h)), u1, u2);
-  const Derivative<T> k4 = m.derivative(axpy(s, k3.d, h), u1, u2);
+  const Derivative<T> k1 = m.rates(s, xi1, xi2, nullptr);
+  const Derivative<T> k2 = m.rates(axpy(s, k1.d, T(0.5 * h)), xi1, xi2, nullptr);
+  const Derivative<T> k3 = m.rates(axpy(s, k2.d, T(0.5 * h)), xi1, xi2, nullptr);
+  const Derivative<T> k4 = m.rates(axpy(s, k3.d, h), xi1, xi2, nullptr);
   const T w = h / 6.0;
   State<T> next;
   next.x = s.x + w * (k1.d.x + 2.0 * k2.d.x + 2.0 * k3.d.x + k4.d.x);
@@ -60,29 +108,192 @@ void rk4_step(const Model<T>& m, Data<T>& data, const T& u1, const T& u2, const 
                            2.0 * k3.supply_mass_flow + k4.supply_mass_flow);
   data.state = next;
   data.rhs_evaluations += 4;
+  data.steps += 1;
+}
+
+// The production method: a 4-stage Rosenbrock method of order 4 with an embedded order-3
+// estimate, Shampine's coefficients (ACM TOMS 8, 1982; Hairer & Wanner IV.7, "ROS4" method 1)
+// in the form of Kaps & Rentrop that avoids matrix-vector products:
+//   (I/(gamma*h) - J) g_i = F(y + sum_j a_ij g_j) + sum_j c_ij g_j / h,   y+ = y + sum_i b_i g_i
+// Stages 3 and 4 share one evaluation of F, so a step costs 3 right-hand sides, one Jacobian
+// and 4 solves. It is A-stable (|R(-inf)| = 1/3): the stiff friction mode near v = 0
+// (about -2e4 1/s at 0.6 kg) and the laminar valve mode are damped at any step size, and
+// order 4 keeps the trajectory close enough to the reference that the PI closed loop, which
+// amplifies differences through stick-slip, stays within the spec's bar.
+struct Ros4Coefficients {
+  double gamma, a21, a31, a32, c21, c31, c32, c41, c42, c43;
+  double b[4], e[4];
+};
+inline constexpr Ros4Coefficients kShampine{
+    0.5, 2.0, 48.0 / 25.0, 6.0 / 25.0, -8.0, 372.0 / 25.0, 12.0 / 5.0,
+    -112.0 / 125.0, -54.0 / 125.0, -2.0 / 5.0,
+    {19.0 / 9.0, 1.0 / 2.0, 25.0 / 108.0, 125.0 / 108.0},
+    {17.0 / 54.0, 7.0 / 36.0, 0.0, 125.0 / 108.0}};
+
+// The stage vector: the state and the supply mass (a quadrature: a zero row of J).
+template <class T>
+struct Stage {
+  State<T> s;
+  T air{};
+};
+
+template <class T>
+Stage<T> combine(const Stage<T>& a, double ca, const Stage<T>& b, double cb) {
+  Stage<T> r;
+  r.s.x = ca * a.s.x + cb * b.s.x;
+  r.s.v = ca * a.s.v + cb * b.s.v;
+  r.s.p1 = ca * a.s.p1 + cb * b.s.p1;
+  r.s.p2 = ca * a.s.p2 + cb * b.s.p2;
+  r.s.xi1 = ca * a.s.xi1 + cb * b.s.xi1;
+  r.s.xi2 = ca * a.s.xi2 + cb * b.s.xi2;
+  r.air = ca * a.air + cb * b.air;
+  return r;
+}
+template <class T>
+Stage<T> plus(const Stage<T>& a, const Stage<T>& b) { return combine(a, 1.0, b, 1.0); }
+template <class T>
+Stage<T> scaled(const Stage<T>& a, double c) {
+  Stage<T> r;
+  r.s.x = c * a.s.x; r.s.v = c * a.s.v; r.s.p1 = c * a.s.p1; r.s.p2 = c * a.s.p2;
+  r.s.xi1 = c * a.s.xi1; r.s.xi2 = c * a.s.xi2; r.air = c * a.air;
+  return r;
+}
+template <class T>
+Stage<T> as_stage(const Derivative<T>& d) { return {d.d, d.supply_mass_flow}; }
+
+// g = (I/(gamma*h) - J)^-1 r for the structure of StiffJacobian, as gamma*h*(I - g J)^-1 r:
+// the spools first (diagonal), then x and the pressures expressed through k_v, and one scalar
+// equation for k_v. About 40 flops instead of a 6x6 LU.
+template <class T>
+struct RosenbrockSystem {
+  double g;
+  T d_xi, d1, d2, q1, q2, inv_denominator;
+  const StiffJacobian<T>* j;
+
+  RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s), j(&jac) {
+    d_xi = 1.0 / (1.0 - g * jac.xixi);
+    d1 = 1.0 / (1.0 - g * jac.p1p1);
+    d2 = 1.0 / (1.0 - g * jac.p2p2);
+    q1 = d1 * g * (jac.p1v + g * jac.p1x);
+    q2 = d2 * g * (jac.p2v + g * jac.p2x);
+    inv_denominator = 1.0 / (1.0 - g * (g * jac.vx + jac.vv + jac.vp1 * q1 + jac.vp2 * q2));
+  }
+
+  Stage<T> solve(const Stage<T>& r) const {
+    Stage<T> k;
+    k.s.xi1 = r.s.xi1 * d_xi;
+    k.s.xi2 = r.s.xi2 * d_xi;
+    const T p1 = d1 * (r.s.p1 + g * (j->p1xi * k.s.xi1 + j->p1x * r.s.x));
+    const T p2 = d2 * (r.s.p2 + g * (j->p2xi * k.s.xi2 + j->p2x * r.s.x));
+    k.s.v = (r.s.v + g * (j->vx * r.s.x + j->vp1 * p1 + j->vp2 * p2)) * inv_denominator;
+    k.s.x = r.s.x + g * k.s.v;
+    k.s.p1 = p1 + q1 * k.s.v;
+    k.s.p2 = p2 + q2 * k.s.v;
+    k.air = r.air;
+    return scaled(k, g);
+  }
+};
+
+struct ErrorScale {
+  double inv_x, inv_v, inv_p, inv_xi;
+  explicit ErrorScale(const IntegratorOptions& o)
+      : inv_x(1.0 / o.position_tol_m), inv_v(1.0 / o.velocity_tol_mps),
+        inv_p(1.0 / o.pressure_tol_pa), inv_xi(1.0 / o.spool_tol) {}
+  // Largest error over its tolerance; NaN counts as infinitely large.
+  template <class T>
+  double norm(const State<T>& e) const {
+    const double n = std::fmax(
+        std::fmax(std::fabs(value_of(e.x)) * inv_x, std::fabs(value_of(e.v)) * inv_v),
+        std::fmax(std::fmax(std::fabs(value_of(e.p1)), std::fabs(value_of(e.p2))) * inv_p,
+                  std::fmax(std::fabs(value_of(e.xi1)), std::fabs(value_of(e.xi2))) * inv_xi));
+    return std::isfinite(n) ? n : HUGE_VAL;
+  }
+};
+
+// One step of size h from y; returns the error norm and the proposed stage in *next.
+template <class T>
+double ros4_try(const Model<T>& m, const Stage<T>& y, const T& xi1, const T& xi2, double h,
+                const ErrorScale& scale, Stage<T>* next) {
+  const Ros4Coefficients& c = kShampine;
+  StiffJacobian<T> jac;
+  const Stage<T> f1 = as_stage(m.rates(y.s, xi1, xi2, &jac));
+  const RosenbrockSystem<T> system(jac, c.gamma * h);
+  const double inv_h = 1.0 / h;
+  const Stage<T> g1 = system.solve(f1);
+  const Stage<T> f2 = as_stage(m.rates(plus(y, scaled(g1, c.a21)).s, xi1, xi2, nullptr));
+  const Stage<T> g2 = system.solve(plus(f2, scaled(g1, c.c21 * inv_h)));
+  const Stage<T> f3 = as_stage(m.rates(plus(y, combine(g1, c.a31, g2, c.a32)).s, xi1, xi2, nullptr));
+  const Stage<T> g3 = system.solve(plus(f3, combine(g1, c.c31 * inv_h, g2, c.c32 * inv_h)));
+  const Stage<T> g4 = system.solve(
+      plus(f3, plus(combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h), scaled(g3, c.c43 * inv_h))));
+  *next = plus(y, plus(combine(g1, c.b[0], g2, c.b[1]), combine(g3, c.b[2], g4, c.b[3])));
+  const Stage<T> err = plus(combine(g1, c.e[0], g2, c.e[1]), combine(g3, c.e[2], g4, c.e[3]));
+  return scale.norm(err.s);
+}
+
+// Adaptive steps over one period: the step size follows the embedded estimate (order 3, so h
+// scales with err^(-1/4)) and is carried to the next period.
+template <class T>
+void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, double period_s,
+                 const IntegratorOptions& o) {
+  const ErrorScale scale(o);
+  const double h_max = std::fmin(o.max_step_s, period_s);
+  double h = data.next_step_s > 0.0 ? std::fmin(data.next_step_s, h_max) : h_max;
+  double t = 0.0;
+  Stage<T> y{data.state, T(0.0)}, next;
+  while (t < period_s) {
+    const double remaining = period_s - t;
+    // Stretch the step to the end of the period rather than leave a sliver behind.
+    const double h_try = h >= 0.9 * remaining ? remaining : h;
+    const double e = ros4_try(m, y, xi1, xi2, h_try, scale, &next);
+    data.rhs_evaluations += 3;
+    const double factor = e > 0.0 ? std::fmin(4.0, std::fmax(0.2, 0.9 / std::sqrt(std::sqrt(e)))) : 4.0;
+    if (e <= 1.0 || h_try <= o.min_step_s) {
+      y = next;
+      data.steps += 1;
+      t = h_try >= remaining ? period_s : t + h_try;
+      const double proposal = std::fmin(h_max, h_try * factor);
+      // A step the period end shortened says little about h unless its error was large.
+      h = h_try < h && e <= 0.1 ? h : proposal;
+    } else {
+      data.rejected_steps += 1;
+      h = std::fmax(o.min_step_s, h_try * factor);
+    }
+  }
+  data.state = y.s;
+  data.air_used_kg += y.air;
+  data.next_step_s = h;
 }
 }  // namespace detail
 
-// Resets the workspace to a state (spools are set to rest).
+// Resets the workspace to a state.
 template <class T>
 void reset(Data<T>& data, const State<T>& state) {
   data.state = state;
   data.air_used_kg = T(0.0);
+  data.next_step_s = 0.0;
   data.rhs_evaluations = 0;
+  data.steps = 0;
+  data.rejected_steps = 0;
 }
 
 // One control period of length period_s with commands u1, u2 held.
 template <class T>
 void step(const Model<T>& m, Data<T>& data, const T& u1, const T& u2, double period_s,
           const IntegratorOptions& options = {}) {
-  const int substeps = static_cast<int>(std::ceil(period_s / options.max_step_s - 1e-9));
-  const T h = T(period_s / substeps);
-  for (int i = 0; i < substeps; ++i) detail::rk4_step(m, data, u1, u2, h);
+  const T xi1 = m.deadband(u1), xi2 = m.deadband(u2);
+  if (options.method == Method::rk4) {
+    const int substeps = static_cast<int>(std::ceil(period_s / options.max_step_s - 1e-9));
+    const T h = T(period_s / substeps);
+    for (int i = 0; i < substeps; ++i) detail::rk4_step(m, data, xi1, xi2, h);
+  } else {
+    detail::ros4_period(m, data, xi1, xi2, period_s, options);
+  }
   if (!m.has_lag) {
     // Without a valve lag the spool follows the command at once; keep the state consistent so
     // that logs and a later switch to a lagged model start from the right place.
-    data.state.xi1 = m.deadband(u1);
-    data.state.xi2 = m.deadband(u2);
+    data.state.xi1 = xi1;
+    data.state.xi2 = xi2;
   }
 }
 

@@ -27,6 +27,18 @@ struct Derivative {
   T supply_mass_flow{};  // kg/s drawn from supply by both valves
 };
 
+// Partial derivatives of the right-hand side that a linearly implicit (Rosenbrock-W) method
+// needs: the mechanical row, the two pressure rows and the spool lag (dx/dt = v is exact and
+// the spool rows depend on the spool alone), so these entries are the whole Jacobian, exact
+// (a Rosenbrock method of order 4 needs the exact one).
+template <class T>
+struct StiffJacobian {
+  T vx{}, vv{}, vp1{}, vp2{};      // d(dv/dt) / d(x, v, p1, p2)
+  T p1x{}, p1v{}, p1p1{}, p1xi{};  // d(dp1/dt) / d(x, v, p1, xi1)
+  T p2x{}, p2v{}, p2p2{}, p2xi{};  // d(dp2/dt) / d(x, v, p2, xi2)
+  T xixi{};                        // d(dxi/dt) / dxi = -1/valve_lag_s (0 without a lag)
+};
+
 namespace detail {
 template <class T> inline T max_of(const T& a, const T& b) { return a > b ? a : b; }
 template <class T> inline T min_of(const T& a, const T& b) { return a < b ? a : b; }
@@ -51,7 +63,9 @@ struct Model {
     gas_gain = p[ParamId::polytropic_n] * kGasConstant * p[ParamId::supply_temp_k];
     const T b = p[ParamId::critical_ratio];
     const T z = (kLaminarRatio - b) / (1.0 - b);
-    psi_at_laminar = sqrt(1.0 - z * z);
+    // b at or above 0.999 (allowed by is_valid, outside the identification bounds) has no
+    // subsonic branch: psi stays 1 up to b.
+    psi_at_laminar = b < kLaminarRatio ? T(sqrt(1.0 - z * z)) : T(1.0);
     has_lag = p[ParamId::valve_lag_s] > 0.0;
   }
 
@@ -139,35 +153,159 @@ struct Model {
 
   // The right-hand side for commands u1, u2 (already held for the period).
   Derivative<T> derivative(const State<T>& s, const T& u1, const T& u2) const {
-    Derivative<T> out;
-    T xi1 = s.xi1, xi2 = s.xi2;
-    if (has_lag) {
-      const T inv_lag = 1.0 / p[ParamId::valve_lag_s];
-      out.d.xi1 = (deadband(u1) - s.xi1) * inv_lag;
-      out.d.xi2 = (deadband(u2) - s.xi2) * inv_lag;
-    } else {
-      xi1 = deadband(u1);
-      xi2 = deadband(u2);
-      out.d.xi1 = T(0.0);
-      out.d.xi2 = T(0.0);
-    }
-    const T& pa = p[ParamId::ambient_pa];
-    const T force = area1 * (s.p1 - pa) - area2 * (s.p2 - pa) - p[ParamId::viscous_nspm] * s.v -
-                    friction_force(s.v) - contact_force(s.x, s.v) + end_stop_force(s.x, s.v);
-    out.d.x = s.v;
-    out.d.v = force * inv_total_mass;
+    return rates(s, deadband(u1), deadband(u2), nullptr);
+  }
 
-    T fill1, fill2;
-    const T mdot1 = chamber_mass_flow(s.p1, xi1, p[ParamId::c_fill1], p[ParamId::c_exh1], &fill1);
-    const T mdot2 = chamber_mass_flow(s.p2, xi2, p[ParamId::c_fill2], p[ParamId::c_exh2], &fill2);
-    const T& n = p[ParamId::polytropic_n];
-    const T v1 = volume1(s.x), v2 = volume2(s.x);
-    out.d.p1 = (gas_gain * mdot1 - n * s.p1 * area1 * s.v) / v1;
-    out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) / v2;
-    out.supply_mass_flow = fill1 + fill2;
-    return out;
+  // The right-hand side for spool targets xi_cmd = deadband(u), which are constant over a period
+  // (so that an integrator computes them once per period, not once per stage). With `jacobian`
+  // it also returns the partial derivatives a linearly implicit method needs.
+  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
+                      StiffJacobian<T>* jacobian) const;
+
+  // psi(r) and dpsi/dr.
+  T psi_with_slope(const T& r, T* slope) const {
+    using std::sqrt;
+    const T& b = p[ParamId::critical_ratio];
+    if (r <= b) {
+      *slope = T(0.0);
+      return T(1.0);
+    }
+    if (r <= kLaminarRatio) {
+      const T inv_span = 1.0 / (1.0 - b);
+      const T z = (r - b) * inv_span;
+      const T root = sqrt(1.0 - z * z);
+      *slope = -z * inv_span / root;
+      return root;
+    }
+    *slope = psi_at_laminar * (-1.0 / (1.0 - kLaminarRatio));
+    return psi_at_laminar * (1.0 - r) / (1.0 - kLaminarRatio);
+  }
+
+  // Flow per unit sonic conductance from pu to pd (the spec's q with C = 1) and its partial
+  // derivatives by the upstream and the downstream pressure.
+  T unit_flow(const T& pu, const T& pd, T* d_pu, T* d_pd) const {
+    T slope;
+    if (pu >= pd) {
+      const T r = pd / pu;
+      const T f = psi_with_slope(r, &slope);
+      *d_pu = flow_gain * (f - r * slope);
+      *d_pd = flow_gain * slope;
+      return flow_gain * pu * f;
+    }
+    const T r = pu / pd;
+    const T f = psi_with_slope(r, &slope);
+    *d_pu = -flow_gain * slope;
+    *d_pd = -flow_gain * (f - r * slope);
+    return -flow_gain * pd * f;
+  }
+
+  // Net mass flow into a chamber at `pressure` through its valve at spool xi, with its slopes
+  // by the pressure and by the spool; `fill` gets the part drawn from supply.
+  T valve_flow(const T& pressure, const T& xi, const T& c_fill, const T& c_exh, T* fill, T* d_p,
+               T* d_xi) const {
+    T d_up, d_down;
+    if (xi > 0.0) {
+      const T unit = unit_flow(p[ParamId::supply_pa], pressure, &d_up, &d_down);
+      *d_xi = c_fill * unit;
+      *d_p = c_fill * xi * d_down;
+      *fill = *d_xi * xi;
+      return *fill;
+    }
+    *fill = T(0.0);
+    if (xi < 0.0) {
+      const T unit = unit_flow(pressure, p[ParamId::ambient_pa], &d_up, &d_down);
+      *d_xi = c_exh * unit;
+      *d_p = c_exh * xi * d_up;
+      return *d_xi * xi;
+    }
+    // Closed: the slope by the spool is that of opening either way; take the fill side when
+    // the chamber is below supply (the direction a positive command would move it).
+    *d_xi = c_fill * unit_flow(p[ParamId::supply_pa], pressure, &d_up, &d_down);
+    *d_p = T(0.0);
+    return T(0.0);
   }
 };
+
+template <class T>
+Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
+                              StiffJacobian<T>* jac) const {
+  using std::exp;
+  using std::tanh;
+  Derivative<T> out;
+  T xi1 = xi_cmd1, xi2 = xi_cmd2;
+  T inv_lag(0.0);
+  if (has_lag) {
+    inv_lag = 1.0 / p[ParamId::valve_lag_s];
+    xi1 = s.xi1;
+    xi2 = s.xi2;
+    out.d.xi1 = (xi_cmd1 - s.xi1) * inv_lag;
+    out.d.xi2 = (xi_cmd2 - s.xi2) * inv_lag;
+  }
+  // Mechanics: the same terms as contact_force(), friction_force() and end_stop_force(), with
+  // their slopes computed from the same exp and tanh.
+  const T& pa = p[ParamId::ambient_pa];
+  const T& fc = p[ParamId::coulomb_n];
+  const T ratio = s.v / p[ParamId::stribeck_mps];
+  const T stribeck = (p[ParamId::static_n] - fc) * exp(-(ratio * ratio));
+  const T th = tanh(s.v / p[ParamId::friction_smoothing_mps]);
+  const T friction = (fc + stribeck) * th;
+  T k_x(0.0), c_v = p[ParamId::viscous_nspm];  // restoring stiffness and damping
+  T external(0.0);                              // -Fe + Fstop
+  const T& xe = p[ParamId::contact_m];
+  if (s.x > xe) {
+    const T fe = p[ParamId::stiffness_npm] * (s.x - xe) + p[ParamId::env_damping_nspm] * s.v;
+    if (fe > 0.0) {
+      external -= fe;
+      k_x += p[ParamId::stiffness_npm];
+      c_v += p[ParamId::env_damping_nspm];
+    }
+  }
+  const T& stroke = p[ParamId::stroke_m];
+  if (s.x < 0.0 || s.x > stroke) {
+    const T& ks = p[ParamId::stop_stiffness_npm];
+    const T& cs = p[ParamId::stop_damping_nspm];
+    external += (s.x < 0.0 ? -ks * s.x : -ks * (s.x - stroke)) - cs * s.v;
+    k_x += ks;
+    c_v += cs;
+  }
+  const T force = area1 * (s.p1 - pa) - area2 * (s.p2 - pa) - p[ParamId::viscous_nspm] * s.v -
+                  friction + external;
+  out.d.x = s.v;
+  out.d.v = force * inv_total_mass;
+
+  T fill1, fill2, dm1_dp, dm2_dp, dm1_dxi, dm2_dxi;
+  const T mdot1 = valve_flow(s.p1, xi1, p[ParamId::c_fill1], p[ParamId::c_exh1], &fill1, &dm1_dp, &dm1_dxi);
+  const T mdot2 = valve_flow(s.p2, xi2, p[ParamId::c_fill2], p[ParamId::c_exh2], &fill2, &dm2_dp, &dm2_dxi);
+  const T& n = p[ParamId::polytropic_n];
+  const T inv_v1 = 1.0 / volume1(s.x), inv_v2 = 1.0 / volume2(s.x);
+  out.d.p1 = (gas_gain * mdot1 - n * s.p1 * area1 * s.v) * inv_v1;
+  out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) * inv_v2;
+  out.supply_mass_flow = fill1 + fill2;
+  if (jac) {
+    const T inv_veps = 1.0 / p[ParamId::friction_smoothing_mps];
+    const T friction_slope = (fc + stribeck) * (1.0 - th * th) * inv_veps -
+                             2.0 * stribeck * ratio / p[ParamId::stribeck_mps] * th;
+    jac->vx = -k_x * inv_total_mass;
+    jac->vv = -(c_v + friction_slope) * inv_total_mass;
+    jac->vp1 = area1 * inv_total_mass;
+    jac->vp2 = -area2 * inv_total_mass;
+    // The volumes stop shrinking at their floor (volume1/volume2): no slope by x there.
+    const T& v01 = p[ParamId::dead_volume1_m3];
+    const T& v02 = p[ParamId::dead_volume2_m3];
+    const bool v1_floor = !(v01 + area1 * s.x > 0.1 * v01);
+    const bool v2_floor = !(v02 + area2 * (p[ParamId::stroke_m] - s.x) > 0.1 * v02);
+    jac->p1x = v1_floor ? T(0.0) : T(-out.d.p1 * area1 * inv_v1);
+    jac->p1v = -n * s.p1 * area1 * inv_v1;
+    jac->p1p1 = (gas_gain * dm1_dp - n * area1 * s.v) * inv_v1;
+    jac->p1xi = has_lag ? T(gas_gain * dm1_dxi * inv_v1) : T(0.0);
+    jac->p2x = v2_floor ? T(0.0) : T(out.d.p2 * area2 * inv_v2);
+    jac->p2v = n * s.p2 * area2 * inv_v2;
+    jac->p2p2 = (gas_gain * dm2_dp + n * area2 * s.v) * inv_v2;
+    jac->p2xi = has_lag ? T(gas_gain * dm2_dxi * inv_v2) : T(0.0);
+    jac->xixi = -inv_lag;
+  }
+  return out;
+}
 
 // The spec's initial state: at rest in contact with force f0 (x0 = xe + f0/K), p2 = 3e5 Pa and
 // p1 from the static balance; spools at 0.

@@ -70,6 +70,8 @@ class SimulatedRig {
 
   const Model<double>& model() const { return model_; }
   const State<double>& true_state() const { return data_.state; }
+  // The integrator's workspace (its step counters show how hard a run was).
+  const Data<double>& integrator_data() const { return data_; }
   double true_contact_force() const;
   double air_used_kg() const { return data_.air_used_kg; }
   double time_s() const { return time_s_; }
