@@ -1,0 +1,171 @@
+// Identification runs: measured against simulated channels per log, residuals, parameter
+// correlations. The data come from the run's "identification.json" artifact (docs/reports.md
+// gives the fields read); what is absent is said on the page.
+#include <cmath>
+#include <cstdio>
+
+#include "html.hpp"
+#include "sections.hpp"
+
+namespace pneuforce::reports {
+namespace {
+
+std::vector<double> numbers(const nlohmann::json& j) {
+  std::vector<double> out;
+  if (!j.is_array()) return out;
+  out.reserve(j.size());
+  for (const auto& v : j) out.push_back(v.is_number() ? v.get<double>() : NAN);
+  return out;
+}
+
+std::string text(const nlohmann::json& j, const char* key, const std::string& fallback = "") {
+  auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : fallback;
+}
+
+struct Channel {
+  std::string name, unit;
+  std::vector<double> measured, simulated, residual;
+};
+
+// Channels as an array of objects with "name" or as an object keyed by channel name.
+std::vector<Channel> read_channels(const nlohmann::json& log) {
+  std::vector<Channel> out;
+  auto it = log.find("channels");
+  if (it == log.end()) return out;
+  auto read_one = [&](const std::string& name, const nlohmann::json& c) {
+    Channel ch{name, text(c, "unit"), numbers(c.value("measured", nlohmann::json())),
+               numbers(c.value("simulated", nlohmann::json())), numbers(c.value("residual", nlohmann::json()))};
+    if (ch.residual.empty() && ch.measured.size() == ch.simulated.size()) {
+      ch.residual.resize(ch.measured.size());
+      for (std::size_t k = 0; k < ch.measured.size(); ++k) ch.residual[k] = ch.measured[k] - ch.simulated[k];
+    }
+    out.push_back(std::move(ch));
+  };
+  if (it->is_array()) {
+    for (const auto& c : *it)
+      if (c.is_object()) read_one(text(c, "name", "channel " + std::to_string(out.size() + 1)), c);
+  } else if (it->is_object()) {
+    for (const auto& [name, c] : it->items())
+      if (c.is_object()) read_one(name, c);
+  }
+  return out;
+}
+
+// The time axis of a log: "t", else k*"sample_period_s", else the sample index.
+std::vector<double> log_time(const nlohmann::json& log, std::size_t rows) {
+  auto t = numbers(log.value("t", nlohmann::json()));
+  if (t.size() == rows) return t;
+  const double period = log.value("sample_period_s", 0.0) > 0.0 ? log.value("sample_period_s", 0.0) : 1.0;
+  t.resize(rows);
+  for (std::size_t k = 0; k < rows; ++k) t[k] = static_cast<double>(k) * period;
+  return t;
+}
+
+void add_log_charts(Page& page, const RunData& run, const nlohmann::json& log, std::size_t index) {
+  const std::string name = text(log, "name", "log " + std::to_string(index + 1));
+  const std::string role = text(log, "role");
+  auto& b = page.body();
+  b += "<h4>" + escape_html(name) + (role.empty() ? "" : " <span class=\"pf-diff\">" + escape_html(role) + "</span>");
+  const std::string source = text(log, "run_id");
+  if (!source.empty()) b += " <span class=\"pf-diff\">from run " + escape_html(source) + "</span>";
+  b += "</h4>\n";
+  const auto channels = read_channels(log);
+  if (channels.empty()) {
+    page.missing(run_label(run), "Log \"" + name + "\" has no channels with measured and simulated values.");
+    return;
+  }
+  const std::size_t rows = channels.front().measured.size();
+  const auto t = log_time(log, rows);
+  const std::size_t stride = page.stride_for(rows);
+  const int t_index = page.add_data(t, stride, 10);
+  const std::string sync = "ident-" + run.info.id + "-" + std::to_string(index);
+  b += "<div class=\"pf-grid\">\n";
+  for (const auto& ch : channels) {
+    if (ch.measured.size() != rows || ch.simulated.size() != rows) {
+      page.missing(run_label(run), "Log \"" + name + "\", channel \"" + ch.name + "\": measured and simulated differ in length.");
+      continue;
+    }
+    const std::string unit = ch.unit.empty() ? "" : " (" + ch.unit + ")";
+    ChartSpec fit{"Measured and simulated " + ch.name, "t (s)", ch.name + unit};
+    fit.x = t_index;
+    fit.sync = sync;
+    fit.series = {{"measured", page.add_data(ch.measured, stride), palette_color(0)},
+                  {"simulated", page.add_data(ch.simulated, stride), palette_color(1), true}};
+    page.add_chart(fit);
+    ChartSpec residual{"Residual " + ch.name + " (measured - simulated)", "t (s)", ch.name + unit};
+    residual.x = t_index;
+    residual.sync = sync;
+    residual.series = {{"residual", page.add_data(ch.residual, stride), palette_color(4)}};
+    page.add_chart(residual);
+  }
+  b += "</div>\n";
+}
+
+// White at 0, red towards +1, blue towards -1.
+std::string heat_color(double r) {
+  const double a = std::min(1.0, std::abs(r));
+  const int fade = static_cast<int>(std::lround(255.0 * (1.0 - a)));
+  char buf[32];
+  if (r >= 0) std::snprintf(buf, sizeof buf, "rgb(255,%d,%d)", fade, fade);
+  else std::snprintf(buf, sizeof buf, "rgb(%d,%d,255)", fade, fade);
+  return buf;
+}
+
+void add_correlation(Page& page, const RunData& run, const nlohmann::json& doc) {
+  page.body() += "<h3>Parameter correlations</h3>\n";
+  auto it = doc.find("correlation");
+  if (it == doc.end() || !it->is_object()) {
+    page.missing(run_label(run), "No correlation matrix in identification.json.");
+    return;
+  }
+  std::vector<std::string> names;
+  for (const auto& n : it->value("names", nlohmann::json::array()))
+    names.push_back(n.is_string() ? n.get<std::string>() : "?");
+  const auto matrix = it->value("matrix", nlohmann::json::array());
+  if (names.empty() || !matrix.is_array() || matrix.size() != names.size()) {
+    page.missing(run_label(run), "The correlation matrix in identification.json is not square over its names.");
+    return;
+  }
+  auto& b = page.body();
+  b += "<p class=\"pf-meta\">Correlation of the estimates (from the covariance at the optimum): |r| near 1 "
+       "means the data cannot tell the two parameters apart.</p>\n<table class=\"pf-heat\"><tr><th></th>";
+  for (const auto& n : names) b += "<th>" + escape_html(n) + "</th>";
+  b += "</tr>\n";
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    b += "<tr><th class=\"pf-text\">" + escape_html(names[i]) + "</th>";
+    const auto row = numbers(matrix[i]);
+    for (std::size_t j = 0; j < names.size(); ++j) {
+      const double r = j < row.size() ? row[j] : NAN;
+      if (!std::isfinite(r)) {
+        b += "<td>-</td>";
+        continue;
+      }
+      const bool dark = std::abs(r) > 0.6;
+      b += "<td style=\"background:" + heat_color(r) + (dark ? ";color:#fff" : "") + "\" title=\"" +
+           escape_html(names[i] + " / " + names[j]) + "\">" + format_number(r, 2) + "</td>";
+    }
+    b += "</tr>\n";
+  }
+  b += "</table>\n";
+  page.add_heat_map_count();
+}
+
+}  // namespace
+
+void add_identification(Page& page, const RunData& run) {
+  add_parameter_table(page, run);
+  if (run.parameters.empty()) page.missing(run_label(run), "No parameters stored for this identification.");
+  auto doc = json_artifact(page, run, "identification.json");
+  if (!doc) return;
+  add_correlation(page, run, *doc);
+  page.body() += "<h3>Measured and simulated channels</h3>\n";
+  auto logs = doc->find("logs");
+  if (logs == doc->end() || !logs->is_array() || logs->empty()) {
+    page.missing(run_label(run), "No logs with measured and simulated channels in identification.json.");
+    return;
+  }
+  for (std::size_t i = 0; i < logs->size(); ++i) add_log_charts(page, run, (*logs)[i], i);
+}
+
+}  // namespace pneuforce::reports

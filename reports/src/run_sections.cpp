@@ -1,0 +1,159 @@
+// The parts every kind of run shares: header, metrics table, parameter table, artifacts.
+#include <algorithm>
+#include <cmath>
+
+#include "html.hpp"
+#include "sections.hpp"
+
+namespace pneuforce::reports {
+namespace {
+
+const std::vector<std::string>& spec_metric_order() {
+  static const std::vector<std::string> keys = {"rmse_n", "rmse_pct", "iae_ns", "ise_n2s",
+                                                "itae_ns2", "max_abs_n", "tv_per_s", "air_g"};
+  return keys;
+}
+
+std::string lineage_text(const RunData& run) {
+  std::string text;
+  for (const auto& p : run.parents) {
+    if (!text.empty()) text += ", ";
+    text += p.parent_id + (p.role.empty() ? "" : " (" + p.role + ")");
+  }
+  return text.empty() ? "none" : text;
+}
+
+void add_artifact_list(Page& page, const RunData& run) {
+  if (run.artifacts.empty()) return;
+  auto& b = page.body();
+  b += "<details><summary>Artifacts (" + std::to_string(run.artifacts.size()) + ")</summary>\n";
+  for (const auto& a : run.artifacts) {
+    b += "<h4>" + escape_html(a.name) + " <span class=\"pf-diff\">" + escape_html(a.media_type) + ", " +
+         std::to_string(a.content.size()) + " bytes</span></h4>\n";
+    // Text artifacts are shown (cut to keep the page small); a report is never an artifact's
+    // only copy, the database is.
+    const bool text = a.media_type.rfind("text/", 0) == 0 || a.media_type == "application/toml" ||
+                      a.media_type == "application/json";
+    if (text) {
+      constexpr std::size_t kShown = 20000;
+      std::string shown = a.content.substr(0, kShown);
+      if (a.content.size() > kShown) shown += "\n... (" + std::to_string(a.content.size() - kShown) + " more bytes)";
+      b += "<pre class=\"pf-artifact\">" + escape_html(shown) + "</pre>\n";
+    }
+  }
+  b += "</details>\n";
+}
+
+}  // namespace
+
+std::string run_label(const RunData& run) {
+  return run.info.name.empty() ? run.info.id : run.info.id + " (" + run.info.name + ")";
+}
+
+void add_run_header(Page& page, const RunData& run) {
+  const auto& i = run.info;
+  auto& b = page.body();
+  b += "<h2>" + escape_html(std::string(db::to_string(i.kind))) + " run " + escape_html(run_label(run)) + "</h2>\n";
+  b += "<table class=\"pf-kv\">\n";
+  b += key_value_row("status", std::string(db::to_string(i.status)) +
+                                   (i.status_reason.empty() ? "" : ": " + i.status_reason));
+  b += key_value_row("started / ended", i.started_at + " / " + (i.ended_at.empty() ? "-" : i.ended_at));
+  b += key_value_row("software", i.software_version + " (" + i.git_commit + ") on " + i.host);
+  if (i.seed) b += key_value_row("seed", std::to_string(*i.seed));
+  b += key_value_row("derived from", lineage_text(run));
+  if (!i.notes.empty()) b += key_value_row("notes", i.notes);
+  b += "</table>\n";
+  if (!i.config_json.empty() && i.config_json != "{}")
+    b += "<details><summary>Configuration</summary><pre class=\"pf-artifact\">" + escape_html(i.config_json) +
+         "</pre></details>\n";
+  add_artifact_list(page, run);
+}
+
+std::vector<std::string> ordered_metric_keys(const std::vector<db::MetricRecord>& metrics) {
+  std::vector<std::string> keys;
+  for (const auto& k : spec_metric_order())
+    if (std::any_of(metrics.begin(), metrics.end(), [&](const auto& m) { return m.key == k; })) keys.push_back(k);
+  for (const auto& m : metrics)
+    if (std::find(keys.begin(), keys.end(), m.key) == keys.end()) keys.push_back(m.key);
+  return keys;
+}
+
+std::vector<std::string> ordered_scenarios(const std::vector<db::MetricRecord>& metrics) {
+  std::vector<std::string> scenarios;
+  for (const auto& m : metrics)
+    if (std::find(scenarios.begin(), scenarios.end(), m.scenario) == scenarios.end()) scenarios.push_back(m.scenario);
+  return scenarios;
+}
+
+void add_metrics_table(Page& page, const RunData& run) {
+  page.body() += "<h3>Metrics</h3>\n";
+  if (run.metrics.empty()) {
+    page.missing(run_label(run), "No metrics stored for this run.");
+    return;
+  }
+  const auto keys = ordered_metric_keys(run.metrics);
+  auto& b = page.body();
+  b += "<table class=\"pf-metrics\"><tr><th class=\"pf-text\">scenario</th>";
+  for (const auto& k : keys) b += "<th>" + escape_html(k) + "</th>";
+  b += "</tr>\n";
+  for (const auto& scenario : ordered_scenarios(run.metrics)) {
+    b += "<tr><td class=\"pf-text\">" + escape_html(scenario.empty() ? "(whole run)" : scenario) + "</td>";
+    for (const auto& k : keys) {
+      auto it = std::find_if(run.metrics.begin(), run.metrics.end(),
+                             [&](const auto& m) { return m.scenario == scenario && m.key == k; });
+      b += "<td>" + (it == run.metrics.end() ? std::string("-") : format_number(it->value)) + "</td>";
+    }
+    b += "</tr>\n";
+  }
+  b += "</table>\n";
+}
+
+void add_parameter_table(Page& page, const RunData& run) {
+  if (run.parameters.empty()) return;
+  auto& b = page.body();
+  b += "<h3>Parameters</h3>\n<table class=\"pf-params\"><tr><th class=\"pf-text\">name</th><th>value</th>"
+       "<th class=\"pf-text\">unit</th><th>std error</th><th>95 % interval</th><th>lower bound</th>"
+       "<th>upper bound</th><th class=\"pf-text\">status</th></tr>\n";
+  for (const auto& p : run.parameters) {
+    std::string interval = "-", status = p.fixed ? "fixed" : "estimated";
+    if (p.std_error && std::isfinite(*p.std_error)) {
+      const double half = 1.96 * *p.std_error;  // normal approximation of the estimate
+      interval = "[" + format_number(p.value - half) + ", " + format_number(p.value + half) + "]";
+    }
+    // A free estimate that ends on a bound is worth a look: the bound, not the data, set it.
+    const double tolerance = 1e-9 * std::max(1.0, std::abs(p.value));
+    const bool at_lower = p.lower && std::abs(p.value - *p.lower) <= tolerance;
+    const bool at_upper = p.upper && std::abs(p.value - *p.upper) <= tolerance;
+    if (!p.fixed && (at_lower || at_upper)) status = at_lower ? "at lower bound" : "at upper bound";
+    const std::string cls = (!p.fixed && (at_lower || at_upper)) ? " class=\"pf-bound\"" : "";
+    b += "<tr><td class=\"pf-text\">" + escape_html(p.name) + "</td><td" + cls + ">" + format_number(p.value, 6) +
+         "</td><td class=\"pf-text\">" + escape_html(p.unit) + "</td><td>" +
+         (p.std_error ? format_number(*p.std_error, 3) : std::string("-")) + "</td><td>" + interval + "</td><td>" +
+         (p.lower ? format_number(*p.lower) : std::string("-")) + "</td><td>" +
+         (p.upper ? format_number(*p.upper) : std::string("-")) + "</td><td class=\"pf-text\">" + status +
+         "</td></tr>\n";
+  }
+  b += "</table>\n";
+}
+
+const db::ArtifactRecord* find_artifact(const RunData& run, const std::string& name) {
+  for (const auto& a : run.artifacts)
+    if (a.name == name) return &a;
+  return nullptr;
+}
+
+std::optional<nlohmann::json> json_artifact(Page& page, const RunData& run, const std::string& name) {
+  const auto* a = find_artifact(run, name);
+  if (!a) {
+    page.missing(run_label(run), "No artifact \"" + name + "\" in this run.");
+    return std::nullopt;
+  }
+  auto doc = nlohmann::json::parse(a->content, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) {
+    page.missing(run_label(run), "Artifact \"" + name + "\" is not valid JSON.");
+    return std::nullopt;
+  }
+  return doc;
+}
+
+}  // namespace pneuforce::reports

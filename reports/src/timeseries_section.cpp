@@ -1,0 +1,150 @@
+// Simulation, deployment and experiment runs: the samples over time (the paper's Figs. 5-9).
+#include <algorithm>
+#include <map>
+
+#include "html.hpp"
+#include "sections.hpp"
+
+namespace pneuforce::reports {
+namespace {
+
+// The columns of one run placed in the page once each, at the run's stride.
+class RunColumns {
+ public:
+  RunColumns(Page& page, const db::RigLog& log) : page_(page), log_(log), stride_(page.stride_for(log.rows())) {}
+
+  bool has(const std::string& name) const { return log_.column_index(name).has_value(); }
+  int get(const std::string& name, double scale = 1.0) {
+    const std::string key = name + "*" + std::to_string(scale);
+    auto it = placed_.find(key);
+    if (it != placed_.end()) return it->second;
+    int index;
+    if (scale == 1.0) {
+      index = page_.add_data(log_.column(name), stride_, name == "t" ? 10 : 0);
+    } else {
+      std::vector<double> scaled = log_.column(name);
+      for (auto& v : scaled) v *= scale;
+      index = page_.add_data(scaled, stride_);
+    }
+    used_.push_back(name);
+    return placed_[key] = index;
+  }
+  int computed(const std::vector<double>& values) { return page_.add_data(values, stride_); }
+  std::size_t stride() const { return stride_; }
+  const std::vector<std::string>& used() const { return used_; }
+
+ private:
+  Page& page_;
+  const db::RigLog& log_;
+  std::size_t stride_;
+  std::map<std::string, int> placed_;
+  std::vector<std::string> used_;
+};
+
+ChartSpec time_chart(const std::string& title, const std::string& y_label, int t, const std::string& sync) {
+  ChartSpec c;
+  c.title = title;
+  c.x_label = "t (s)";
+  c.y_label = y_label;
+  c.x = t;
+  c.sync = sync;
+  return c;
+}
+
+// One chart per adapted gain kind, valve 1 and valve 2 as series (same unit on one axis).
+void add_gain_charts(Page& page, RunColumns& cols, int t, const std::string& sync) {
+  struct Gain { const char* title; const char* unit; const char* v1; const char* v2; };
+  const Gain gains[] = {{"Adapted gain c1", "1/s", "c1", nullptr},
+                        {"Adapted gain alpha_i1 (on IdF)", "1/(N s)", "alpha1_1", "alpha1_2"},
+                        {"Adapted gain alpha_i2 (on dF)", "1/N", "alpha2_1", "alpha2_2"},
+                        {"Adapted gain Lambda_i (switching)", "1", "lambda_1", "lambda_2"}};
+  bool any = false;
+  for (const auto& g : gains) {
+    ChartSpec c = time_chart(g.title, g.unit, t, sync);
+    if (cols.has(g.v1)) c.series.push_back({g.v2 ? "valve 1" : g.v1, cols.get(g.v1), palette_color(0)});
+    if (g.v2 && cols.has(g.v2)) c.series.push_back({"valve 2", cols.get(g.v2), palette_color(1), true});
+    if (c.series.empty()) continue;
+    page.add_chart(c);
+    any = true;
+  }
+  if (!any) page.body() += "<p class=\"pf-meta\">No adapted gains in the samples (a fixed-gain controller, or none).</p>\n";
+}
+
+void add_force_charts(Page& page, RunColumns& cols, const db::RigLog& log, int t, const std::string& sync) {
+  ChartSpec force = time_chart("Contact force: reference and measured", "N", t, sync);
+  if (cols.has("f_ref")) force.series.push_back({"reference f_ref", cols.get("f_ref"), "#222222", true});
+  force.series.push_back({"measured f", cols.get("f"), palette_color(0)});
+  if (cols.has("f_filt")) force.series.push_back({"filtered f_filt", cols.get("f_filt"), palette_color(3)});
+  page.add_chart(force);
+  if (!cols.has("f_ref")) {
+    page.body() += "<p class=\"pf-meta\">No reference column f_ref: no tracking error to show.</p>\n";
+    return;
+  }
+  const auto& f = log.column("f");
+  const auto& f_ref = log.column("f_ref");
+  std::vector<double> e(f.size());
+  for (std::size_t k = 0; k < f.size(); ++k) e[k] = f_ref[k] - f[k];
+  ChartSpec error = time_chart("Force error e = f_ref - f", "N", t, sync);
+  error.series.push_back({"e", cols.computed(e), palette_color(1)});
+  if (cols.has("df")) error.series.push_back({"dF (filtered, controller)", cols.get("df"), palette_color(4)});
+  page.add_chart(error);
+}
+
+}  // namespace
+
+void add_time_series(Page& page, const RunData& run) {
+  const auto& log = run.samples;
+  page.body() += "<h3>Samples over time</h3>\n";
+  if (log.rows() == 0) {
+    page.missing(run_label(run), "No samples stored for this run.");
+    return;
+  }
+  for (const char* required : {"t", "f"}) {
+    if (!log.column_index(required)) {
+      page.missing(run_label(run), std::string("Samples have no column \"") + required + "\": nothing to plot.");
+      return;
+    }
+  }
+  RunColumns cols(page, log);
+  const std::string sync = "run-" + run.info.id;
+  auto& b = page.body();
+  b += "<p class=\"pf-meta\">" + std::to_string(log.rows()) + " samples";
+  if (cols.stride() > 1) b += ", every " + std::to_string(cols.stride()) + "th plotted";
+  b += "; the cursor is shared by the charts of this run.</p>\n";
+  const int t = cols.get("t");
+  add_force_charts(page, cols, log, t, sync);
+
+  ChartSpec valves = time_chart("Valve commands", "normalized command", t, sync);
+  for (const char* u : {"u1", "u2"})
+    if (cols.has(u)) valves.series.push_back({u, cols.get(u), u[1] == '1' ? palette_color(0) : palette_color(1)});
+  if (!valves.series.empty()) page.add_chart(valves);
+
+  if (cols.has("s")) {
+    ChartSpec sliding = time_chart("Sliding variable s = c1*IdF + dF", "N", t, sync);
+    sliding.series.push_back({"s", cols.get("s"), palette_color(4)});
+    page.add_chart(sliding);
+  } else {
+    b += "<p class=\"pf-meta\">No sliding variable s in the samples (not a sliding-mode controller, or an experiment).</p>\n";
+  }
+  add_gain_charts(page, cols, t, sync);
+
+  ChartSpec pressures = time_chart("Chamber pressures", "kPa (absolute)", t, sync);
+  for (const char* p : {"p1", "p2", "ps"})
+    if (cols.has(p)) pressures.series.push_back({p, cols.get(p, 1e-3), palette_color(pressures.series.size())});
+  if (!pressures.series.empty()) page.add_chart(pressures);
+  if (cols.has("x")) {
+    ChartSpec position = time_chart("Piston position", "mm", t, sync);
+    position.series.push_back({"x", cols.get("x", 1e3), palette_color(2)});
+    page.add_chart(position);
+  }
+  std::vector<std::string> others;
+  for (const auto& c : log.columns)
+    if (std::find(cols.used().begin(), cols.used().end(), c) == cols.used().end()) others.push_back(c);
+  if (!others.empty()) {
+    std::string list;
+    for (const auto& o : others) list += (list.empty() ? "" : ", ") + o;
+    b += "<p class=\"pf-meta\">Also stored, not plotted: " + escape_html(list) + ".</p>\n";
+  }
+}
+
+}  // namespace pneuforce::reports

@@ -1,0 +1,177 @@
+// Opens generated reports in headless Chromium from disk and checks, from the dumped DOM and
+// the browser's console log, that every chart was drawn and no script failed. Keeps the page
+// and a screenshot under the build directory (paths printed) as test artefacts.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+
+#include "fixtures.hpp"
+#include "pneuforce/reports/report.hpp"
+
+namespace pneuforce::reports {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string chromium_path() {
+  const char* env = std::getenv("PNEUFORCE_CHROMIUM");
+  return env && *env ? env : "/usr/bin/chromium";
+}
+
+// Next to the test binary, i.e. inside the build directory.
+fs::path artefact_dir() {
+  const fs::path dir = fs::read_symlink("/proc/self/exe").parent_path() / "reports-artefacts";
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct BrowserRun {
+  int exit_code = -1;
+  std::string dom, log;
+};
+
+// One headless Chromium on a fresh profile with the network features off; `extra` adds the
+// screenshot flags.
+BrowserRun open_in_chromium(const fs::path& page, const std::string& extra) {
+  const fs::path dir = artefact_dir();
+  const fs::path profile = fs::temp_directory_path() /
+                           ("pneuforce-chromium-" + std::to_string(::getpid()) + "-" +
+                            std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  fs::create_directories(profile);
+  const fs::path dom = dir / (page.stem().string() + ".dom.html"), log = dir / (page.stem().string() + ".chromium.log");
+  const std::string command = "timeout 120 '" + chromium_path() +
+      "' --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
+      " --disable-component-update --disable-sync --disable-extensions --user-data-dir='" + profile.string() +
+      "' --enable-logging=stderr --v=0 --virtual-time-budget=5000 " + extra + " 'file://" + fs::absolute(page).string() +
+      "' > '" + dom.string() + "' 2> '" + log.string() + "'";
+  BrowserRun run;
+  run.exit_code = std::system(command.c_str());
+  run.dom = read_file(dom);
+  run.log = read_file(log);
+  std::error_code ignored;
+  fs::remove_all(profile, ignored);
+  return run;
+}
+
+struct PageStatus {
+  std::string status, text;
+  long expected = -1, drawn = -1;
+};
+
+PageStatus status_of(const std::string& dom) {
+  PageStatus s;
+  std::smatch m;
+  if (!std::regex_search(dom, m, std::regex("<div id=\"pf-status\"([^>]*)>([^<]*)</div>"))) return s;
+  const std::string attributes = m[1], text = m[2];
+  s.text = text;
+  auto attribute = [&](const char* name) {
+    std::smatch a;
+    return std::regex_search(attributes, a, std::regex(std::string(name) + "=\"([^\"]*)\"")) ? a[1].str() : std::string();
+  };
+  s.status = attribute("data-status");
+  if (!attribute("data-charts-expected").empty()) s.expected = std::stol(attribute("data-charts-expected"));
+  if (!attribute("data-charts-drawn").empty()) s.drawn = std::stol(attribute("data-charts-drawn"));
+  return s;
+}
+
+std::size_t count(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (auto pos = text.find(needle); pos != std::string::npos; pos = text.find(needle, pos + needle.size())) ++n;
+  return n;
+}
+
+std::string console_lines(const std::string& log) {
+  std::string out;
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);)
+    if (line.find("CONSOLE") != std::string::npos || line.find("Uncaught") != std::string::npos) out += line + "\n";
+  return out;
+}
+
+// Every kind of run in one page, a hostile run name included: what the demo's report holds.
+std::vector<RunData> every_kind_of_run() {
+  auto smfc = testing::make_closed_loop_run("si0001", db::RunKind::simulation, 10001, true, 0.6);
+  smfc.info.name = "smfc </script><script>window.pfFail('injected')</script>";
+  auto pi = testing::make_closed_loop_run("de0001", db::RunKind::deployment, 10001, false, 1.0);
+  return {smfc, pi, testing::make_identification_run("id0001", 5000), testing::make_tuning_run("tu0001", 150)};
+}
+
+class Browser : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(chromium_path()))
+      FAIL() << "chromium not found at " << chromium_path()
+             << ": install it (apt-get install -y chromium; scripts/test.sh does) or set PNEUFORCE_CHROMIUM";
+  }
+};
+
+TEST_F(Browser, EveryChartRendersWithoutScriptErrors) {
+  const fs::path page = artefact_dir() / "report-every-kind.html";
+  ReportOptions options;
+  options.generated_at = "2026-12-13T09:00:00Z (browser test)";
+  const ReportSummary summary = write_html_report(every_kind_of_run(), options, page.string());
+  ASSERT_GT(summary.charts, 30u);
+  const BrowserRun run = open_in_chromium(page, "--dump-dom");
+  ASSERT_EQ(run.exit_code, 0) << run.log;
+  const PageStatus status = status_of(run.dom);
+  EXPECT_EQ(status.status, "ok") << status.text;
+  EXPECT_EQ(status.expected, static_cast<long>(summary.charts));
+  EXPECT_EQ(status.drawn, static_cast<long>(summary.charts));
+  // uPlot draws each chart on one canvas.
+  EXPECT_EQ(count(run.dom, "<canvas"), summary.charts);
+  EXPECT_EQ(console_lines(run.log), "");
+  EXPECT_NE(run.dom.find("[ok]</title>"), std::string::npos);
+  std::cout << "report: " << page.string() << "\n";
+}
+
+TEST_F(Browser, ScreenshotIsKept) {
+  const fs::path page = artefact_dir() / "report-screenshot.html";
+  // The first screen: the comparison of the two closed-loop runs, then the SMFC run's charts.
+  auto runs = every_kind_of_run();
+  runs[0].info.name = "smfc sine-low";
+  write_html_report({runs[0], runs[1]}, ReportOptions{}, page.string());
+  const fs::path png = artefact_dir() / "report-screenshot.png";
+  fs::remove(png);
+  const BrowserRun run = open_in_chromium(page, "--hide-scrollbars --window-size=1400,2000 --screenshot='" + png.string() + "'");
+  ASSERT_EQ(run.exit_code, 0) << run.log;
+  ASSERT_TRUE(fs::exists(png)) << run.log;
+  const std::string bytes = read_file(png);
+  EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  // A blank or error page compresses to a few kB; charts with 10,000-point traces do not.
+  EXPECT_GT(bytes.size(), 60000u);
+  std::cout << "screenshot: " << png.string() << "\n";
+}
+
+// The check itself can fail: a page whose data does not parse is reported as an error.
+TEST_F(Browser, BrokenPageIsReportedAsAnError) {
+  std::string html = build_html_report({testing::make_closed_loop_run("si0002", db::RunKind::simulation, 100, false, 1.0)},
+                                       ReportOptions{});
+  const auto at = html.find("id=\"pf-data\">[");
+  ASSERT_NE(at, std::string::npos);
+  html.insert(at + 14, "oops,");
+  const fs::path page = artefact_dir() / "report-broken.html";
+  std::ofstream(page) << html;
+  const BrowserRun run = open_in_chromium(page, "--dump-dom");
+  ASSERT_EQ(run.exit_code, 0) << run.log;
+  const PageStatus status = status_of(run.dom);
+  EXPECT_EQ(status.status, "error");
+  EXPECT_NE(status.text.find("Script error"), std::string::npos) << status.text;
+  EXPECT_EQ(count(run.dom, "<canvas"), 0u);
+  EXPECT_NE(console_lines(run.log), "");
+}
+
+}  // namespace
+}  // namespace pneuforce::reports

@@ -1,0 +1,155 @@
+#include "fixtures.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+namespace pneuforce::reports::testing {
+namespace {
+
+db::RunInfo info(const std::string& id, db::RunKind kind, const std::string& name) {
+  db::RunInfo i;
+  i.id = id;
+  i.kind = kind;
+  i.name = name;
+  i.status = db::RunStatus::finished;
+  i.started_at = "2026-12-13T08:00:00Z";
+  i.ended_at = "2026-12-13T08:00:10Z";
+  i.software_version = "0.1.0";
+  i.git_commit = "abcdef123456";
+  i.host = "test-host";
+  i.seed = 7;
+  i.config_json = R"({"scenario":"sine-low"})";
+  return i;
+}
+
+}  // namespace
+
+std::vector<db::MetricRecord> scenario_metrics(double scale) {
+  std::vector<db::MetricRecord> out;
+  const char* scenarios[] = {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"};
+  for (int s = 0; s < 6; ++s) {
+    const double base = scale * (1.0 + 0.5 * s);
+    out.push_back({scenarios[s], "rmse_n", 2.0 * base});
+    out.push_back({scenarios[s], "rmse_pct", 2.0 * base});
+    out.push_back({scenarios[s], "iae_ns", 10.0 * base});
+    out.push_back({scenarios[s], "ise_n2s", 40.0 * base * base});
+    out.push_back({scenarios[s], "itae_ns2", 50.0 * base});
+    out.push_back({scenarios[s], "max_abs_n", 9.0 * base});
+    out.push_back({scenarios[s], "tv_per_s", 3.0 + s});
+    out.push_back({scenarios[s], "air_g", 1.5 + 0.1 * s});
+  }
+  return out;
+}
+
+RunData make_closed_loop_run(const std::string& id, db::RunKind kind, std::size_t rows, bool with_gains,
+                             double error_scale) {
+  RunData run;
+  run.info = info(id, kind, with_gains ? "smfc sine-low" : "pi sine-low");
+  run.metrics = scenario_metrics(error_scale);
+  run.parents = {{"id0001", "plant"}, {"tu0001", "controller"}};
+  auto& log = run.samples;
+  log.set_meta("rig", "reference-sim");
+  log.set_meta("sample_period_s", "0.001");
+  std::vector<std::string> names = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref", "f_filt", "df", "idf", "s"};
+  if (with_gains)
+    for (const char* g : {"c1", "alpha1_1", "alpha2_1", "lambda_1", "alpha1_2", "alpha2_2", "lambda_2"}) names.push_back(g);
+  for (const auto& n : names) log.add_column(n).resize(rows);
+  for (std::size_t k = 0; k < rows; ++k) {
+    const double t = 0.001 * static_cast<double>(k);
+    const double ref = 150.0 - 100.0 * std::cos(2.0 * M_PI * 0.5 * t);
+    const double f = ref - error_scale * (3.0 * std::sin(2.0 * M_PI * 0.5 * t) + 0.4 * std::sin(2.0 * M_PI * 37.0 * t));
+    const double e = ref - f;
+    auto set = [&](const char* n, double v) { log.add_column(n)[k] = v; };
+    set("t", t);
+    set("f_ref", ref);
+    set("f", f);
+    set("f_filt", f + 0.1 * std::sin(2.0 * M_PI * 5.0 * t));
+    set("df", e);
+    set("idf", 0.01 * e);
+    set("s", 20.0 * 0.01 * e + e);
+    set("u1", std::tanh(0.05 * e));
+    set("u2", -std::tanh(0.05 * e));
+    set("p1", 300000.0 + 1000.0 * f);
+    set("p2", 300000.0 - 200.0 * f);
+    set("x", 0.045 + 1e-4 * f);
+    if (with_gains) {
+      set("c1", 10.0 + std::abs(e));
+      set("alpha1_1", 0.02 + 0.001 * std::abs(e));
+      set("alpha2_1", 0.001 + 0.0001 * std::abs(e));
+      set("lambda_1", 0.01 + 0.001 * std::abs(e));
+      set("alpha1_2", 0.02 + 0.0012 * std::abs(e));
+      set("alpha2_2", 0.001 + 0.00012 * std::abs(e));
+      set("lambda_2", 0.01 + 0.0012 * std::abs(e));
+    }
+  }
+  return run;
+}
+
+RunData make_identification_run(const std::string& id, std::size_t rows) {
+  RunData run;
+  run.info = info(id, db::RunKind::identification, "identify chirp+steps");
+  run.parents = {{"ex0001", "estimation"}, {"ex0002", "validation"}};
+  run.parameters = {{"stiffness_npm", 10250.0, 1000.0, 1e6, 35.0, false, "N/m"},
+                    {"contact_m", 0.0402, 0.0, 0.1, 2e-5, false, "m"},
+                    {"mass_kg", 1.2, 0.1, 1.2, 0.05, false, "kg"},  // ends on its upper bound
+                    {"coulomb_n", 14.0, 0.0, 100.0, 1.1, false, "N"},
+                    {"supply_pa", 600000.0, std::nullopt, std::nullopt, std::nullopt, true, "Pa"}};
+  run.metrics = {{"", "fit_pct_f", 96.5}, {"", "fit_pct_p1", 98.1}, {"chirp", "fit_pct_f", 97.0}, {"steps", "fit_pct_f", 95.2}};
+  nlohmann::json doc;
+  doc["correlation"] = {{"names", {"stiffness_npm", "contact_m", "mass_kg", "coulomb_n"}},
+                        {"matrix", {{1.0, 0.85, -0.2, 0.1}, {0.85, 1.0, -0.1, 0.05}, {-0.2, -0.1, 1.0, -0.7}, {0.1, 0.05, -0.7, 1.0}}}};
+  doc["logs"] = nlohmann::json::array();
+  for (const char* name : {"chirp", "steps"}) {
+    std::vector<double> t(rows), fm(rows), fs(rows), pm(rows), ps(rows);
+    for (std::size_t k = 0; k < rows; ++k) {
+      t[k] = 0.001 * static_cast<double>(k);
+      fm[k] = 100.0 + 50.0 * std::sin(2.0 * M_PI * (0.5 + t[k]) * t[k]) + 0.8 * std::sin(977.0 * t[k]);
+      fs[k] = 100.0 + 50.0 * std::sin(2.0 * M_PI * (0.5 + t[k]) * t[k]);
+      pm[k] = 350000.0 + 40000.0 * std::sin(2.0 * M_PI * t[k]);
+      ps[k] = pm[k] + 500.0 * std::cos(13.0 * t[k]);
+    }
+    doc["logs"].push_back({{"name", name}, {"run_id", std::string("ex-") + name}, {"role", "estimation"}, {"t", t},
+                           {"channels", {{{"name", "f"}, {"unit", "N"}, {"measured", fm}, {"simulated", fs}},
+                                         {{"name", "p1"}, {"unit", "Pa"}, {"measured", pm}, {"simulated", ps}}}}});
+  }
+  run.artifacts = {{"identification.json", "application/json", doc.dump()},
+                   {"ceres-summary.txt", "text/plain", "Ceres Solver Report: Iterations: 23, Termination: CONVERGENCE"}};
+  return run;
+}
+
+std::string smfc_toml(double b1, double b2, double gain_max) {
+  std::string out = "kind = \"smfc\"\neps = 20.0\nfilter_hz = 50.0\n";
+  char buf[256];
+  auto system = [&](const char* table, double scale) {
+    std::snprintf(buf, sizeof buf,
+                  "\n[%s]\ninput_scale = %g\nin_b1 = %.17g\nin_b2 = %.17g\nout_b1 = %.17g\nout_b2 = %.17g\n"
+                  "gain_min = 0.0\ngain_max = %.17g\n",
+                  table, scale, b1, b2, b1 * 0.9, b2 * 1.05 > 0.95 ? 0.95 : b2 * 1.05, gain_max);
+    out += buf;
+  };
+  system("c1", 5.0);
+  system("valve1.alpha1", 5.0);
+  system("valve1.alpha2", 50.0);
+  system("valve1.lambda", 100.0);
+  return out;
+}
+
+RunData make_tuning_run(const std::string& id, std::size_t evaluations) {
+  RunData run;
+  run.info = info(id, db::RunKind::tuning, "tune smfc on identified plant");
+  run.parents = {{"id0001", "plant"}};
+  run.metrics = scenario_metrics(0.6);
+  nlohmann::json history = nlohmann::json::array();
+  for (std::size_t k = 0; k < evaluations; ++k) {
+    const double cost = 100.0 * std::exp(-0.05 * static_cast<double>(k)) * (1.0 + 0.3 * std::sin(1.7 * k)) + 1.0;
+    history.push_back({{"evaluation", k + 1}, {"cost", cost}});
+  }
+  run.artifacts = {{"history.json", "application/json", history.dump()},
+                   {"controller-start.toml", "application/toml", smfc_toml(1.0 / 3.0, 2.0 / 3.0, 1.0)},
+                   {"controller.toml", "application/toml", smfc_toml(0.22, 0.71, 1.4)}};
+  return run;
+}
+
+}  // namespace pneuforce::reports::testing

@@ -1,0 +1,21 @@
+#pragma once
+// Runs of every kind built in memory, shaped like what the stages store (docs/reports.md).
+#include <string>
+#include <vector>
+
+#include "pneuforce/reports/report.hpp"
+
+namespace pneuforce::reports::testing {
+
+// A closed-loop run on a sine reference at 1 kHz with SMFC internals (with_gains) or without
+// (a PI run): columns t,u1,u2,p1,p2,x,f,f_ref and the controller's f_filt,df,idf,s,c1,...
+RunData make_closed_loop_run(const std::string& id, db::RunKind kind, std::size_t rows, bool with_gains,
+                             double error_scale);
+RunData make_identification_run(const std::string& id, std::size_t rows_per_log);
+RunData make_tuning_run(const std::string& id, std::size_t evaluations);
+// Metrics per scenario as the simulate/deploy stages store them, scaled by `scale`.
+std::vector<db::MetricRecord> scenario_metrics(double scale);
+// An SMFC controller TOML with the given breakpoints for every system.
+std::string smfc_toml(double b1, double b2, double gain_max);
+
+}  // namespace pneuforce::reports::testing

@@ -1,0 +1,215 @@
+// The HTML builder on in-memory runs: every section is there, text is escaped, long traces
+// go in at full rate, and what a run lacks is said rather than failed on.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "fixtures.hpp"
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/reports/report.hpp"
+
+namespace pneuforce::reports {
+namespace {
+
+using testing::make_closed_loop_run;
+
+std::size_t count(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (auto pos = text.find(needle); pos != std::string::npos; pos = text.find(needle, pos + needle.size())) ++n;
+  return n;
+}
+
+std::string chart_titles(const std::string& html) {
+  // The chart specifications are one JSON array; their titles tell which charts exist.
+  const auto start = html.find("id=\"pf-charts\">");
+  return html.substr(start, html.find("</script>", start) - start);
+}
+
+TEST(Report, SimulationRunHasTheFigureChartsAndMetrics) {
+  ReportSummary summary;
+  const auto html = build_html_report({make_closed_loop_run("si0001", db::RunKind::simulation, 10001, true, 1.0)},
+                                      ReportOptions{}, &summary);
+  const auto charts = chart_titles(html);
+  for (const char* title : {"Contact force: reference and measured", "Force error e = f_ref - f", "Valve commands",
+                            "Sliding variable s", "Adapted gain c1", "Adapted gain alpha_i1", "Adapted gain alpha_i2",
+                            "Adapted gain Lambda_i", "Chamber pressures", "Piston position"})
+    EXPECT_NE(charts.find(title), std::string::npos) << title;
+  EXPECT_EQ(summary.charts, 10u);
+  EXPECT_EQ(count(html, "class=\"pf-chart\""), summary.charts);
+  EXPECT_EQ(summary.runs, 1u);
+  EXPECT_TRUE(summary.notes.empty()) << summary.full();
+  // Metrics table: a row per scenario of the six.
+  for (const char* s : {"cycloid", "sine-low", "sine-high-p3"}) EXPECT_NE(html.find(">" + std::string(s) + "<"), std::string::npos);
+  EXPECT_NE(html.find("<th>rmse_n</th>"), std::string::npos);
+  EXPECT_NE(html.find("<th>air_g</th>"), std::string::npos);
+}
+
+TEST(Report, FullRateTracesGoInWhole) {
+  const std::size_t rows = 12000;
+  auto run = make_closed_loop_run("si0002", db::RunKind::deployment, rows, false, 1.0);
+  const auto html = build_html_report({run}, ReportOptions{});
+  const auto data_start = html.find("id=\"pf-data\">[");
+  ASSERT_NE(data_start, std::string::npos);
+  // The time column is the first array: all 12000 values, the last one 11.999 s.
+  const auto first_end = html.find(']', data_start);
+  const std::string t = html.substr(data_start, first_end - data_start);
+  EXPECT_EQ(count(t, ","), rows - 1);
+  EXPECT_NE(t.find(",11.999"), std::string::npos);
+}
+
+TEST(Report, LongTracesAreThinnedToTheLimit) {
+  ReportOptions options;
+  options.max_points_per_trace = 1000;
+  const auto html = build_html_report({make_closed_loop_run("si0003", db::RunKind::simulation, 10001, false, 1.0)}, options);
+  const auto data_start = html.find("id=\"pf-data\">[");
+  const std::string t = html.substr(data_start, html.find(']', data_start) - data_start);
+  EXPECT_LE(count(t, ",") + 1, 1000u);
+  EXPECT_GE(count(t, ",") + 1, 900u);
+  EXPECT_NE(html.find("every 11th plotted"), std::string::npos);
+}
+
+TEST(Report, PiRunSaysItHasNoAdaptedGains) {
+  ReportSummary summary;
+  const auto html = build_html_report({make_closed_loop_run("pi0001", db::RunKind::deployment, 500, false, 1.0)},
+                                      ReportOptions{}, &summary);
+  EXPECT_EQ(chart_titles(html).find("Adapted gain"), std::string::npos);
+  EXPECT_NE(html.find("No adapted gains in the samples"), std::string::npos);
+  EXPECT_EQ(summary.charts, 6u);
+}
+
+TEST(Report, RunWithoutSamplesOrMetricsSaysSo) {
+  RunData run;
+  run.info.id = "em0001";
+  run.info.kind = db::RunKind::deployment;
+  ReportSummary summary;
+  const auto html = build_html_report({run}, ReportOptions{}, &summary);
+  EXPECT_EQ(summary.charts, 0u);
+  EXPECT_NE(html.find("No samples stored for this run."), std::string::npos);
+  EXPECT_NE(html.find("No metrics stored for this run."), std::string::npos);
+  ASSERT_EQ(summary.notes.size(), 2u);
+  EXPECT_EQ(summary.notes[0].rfind("em0001: ", 0), 0u);
+}
+
+TEST(Report, ExperimentWithoutReferencePlotsForceAndCommands) {
+  auto run = make_closed_loop_run("ex0001", db::RunKind::experiment, 300, false, 1.0);
+  db::RigLog bare;
+  for (const char* c : {"t", "u1", "u2", "p1", "p2", "x", "f"}) bare.add_column(c) = run.samples.column(c);
+  run.samples = bare;
+  run.metrics.clear();
+  ReportSummary summary;
+  const auto html = build_html_report({run}, ReportOptions{}, &summary);
+  EXPECT_NE(html.find("No reference column f_ref"), std::string::npos);
+  EXPECT_EQ(chart_titles(html).find("Force error"), std::string::npos);
+  EXPECT_EQ(summary.charts, 4u);  // force, valves, pressures, position
+}
+
+TEST(Report, IdentificationShowsParametersCorrelationAndChannels) {
+  ReportSummary summary;
+  const auto html = build_html_report({testing::make_identification_run("id0001", 2000)}, ReportOptions{}, &summary);
+  EXPECT_EQ(summary.heat_maps, 1u);
+  EXPECT_EQ(summary.charts, 8u);  // 2 logs x 2 channels x (fit, residual)
+  EXPECT_NE(html.find("stiffness_npm"), std::string::npos);
+  // 1.96 sigma interval of 10250 +- 35.
+  EXPECT_NE(html.find("[1.018e+04, 1.032e+04]"), std::string::npos);
+  EXPECT_NE(html.find("at upper bound"), std::string::npos);
+  EXPECT_NE(html.find(">0.85</td>"), std::string::npos);
+  EXPECT_NE(chart_titles(html).find("Residual f (measured - simulated)"), std::string::npos);
+  EXPECT_TRUE(summary.notes.empty()) << summary.full();
+}
+
+TEST(Report, IdentificationWithoutArtifactKeepsParameterTable) {
+  auto run = testing::make_identification_run("id0002", 10);
+  run.artifacts.clear();
+  ReportSummary summary;
+  const auto html = build_html_report({run}, ReportOptions{}, &summary);
+  EXPECT_NE(html.find("No artifact &quot;identification.json&quot; in this run."), std::string::npos);
+  EXPECT_NE(html.find("stiffness_npm"), std::string::npos);
+  EXPECT_EQ(summary.charts, 0u);
+  run.artifacts = {{"identification.json", "application/json", "{not json"}};
+  const auto broken = build_html_report({run}, ReportOptions{});
+  EXPECT_NE(broken.find("is not valid JSON"), std::string::npos);
+}
+
+TEST(Report, TuningShowsHistoryMembershipAndGainRanges) {
+  ReportSummary summary;
+  const auto html = build_html_report({testing::make_tuning_run("tu0001", 120)}, ReportOptions{}, &summary);
+  const auto charts = chart_titles(html);
+  EXPECT_NE(charts.find("Cost per evaluation and best so far"), std::string::npos);
+  EXPECT_NE(charts.find("valve1.alpha2: input sets"), std::string::npos);
+  EXPECT_NE(charts.find("Large (before)"), std::string::npos);
+  EXPECT_NE(charts.find("Large (after)"), std::string::npos);
+  EXPECT_EQ(summary.charts, 1u + 4u * 2u);
+  // gain_max went from 1 to 1.4 in every system, and is marked as changed.
+  EXPECT_NE(html.find("<td class=\"pf-best\">1 &rarr; 1.4</td>"), std::string::npos);
+  EXPECT_TRUE(summary.notes.empty()) << summary.full();
+}
+
+TEST(Report, TuningWithoutArtifactsSaysWhatIsMissing) {
+  auto run = testing::make_tuning_run("tu0002", 5);
+  run.artifacts.erase(run.artifacts.begin());  // history
+  run.artifacts.erase(run.artifacts.begin());  // start controller
+  ReportSummary summary;
+  build_html_report({run}, ReportOptions{}, &summary);
+  const auto notes = summary.full();
+  EXPECT_NE(notes.find("No artifact \"history.json\""), std::string::npos) << notes;
+  EXPECT_NE(notes.find("No start controller TOML"), std::string::npos) << notes;
+  EXPECT_EQ(summary.charts, 8u);  // the tuned controller's partitions alone
+}
+
+TEST(Report, ComparisonMarksTheBestOfEachRow) {
+  auto good = make_closed_loop_run("de0001", db::RunKind::deployment, 100, true, 0.5);
+  auto bad = make_closed_loop_run("de0002", db::RunKind::deployment, 100, false, 1.0);
+  ReportSummary summary;
+  const auto html = build_html_report({bad, good}, ReportOptions{}, &summary);
+  EXPECT_NE(html.find("Comparison of 2 runs"), std::string::npos);
+  // rmse_n of cycloid: 2.0 (bad) against 1.0 (good): good is best, -50 % from the first run.
+  EXPECT_NE(html.find("<td class=\"pf-worst\">2</td><td class=\"pf-best\">1<span class=\"pf-diff\">-50.0%</span></td>"),
+            std::string::npos);
+  // tv_per_s is equal in both: no row marking.
+  EXPECT_NE(html.find("<td>3</td><td>3<span class=\"pf-diff\">+0.0%</span></td>"), std::string::npos);
+  const auto charts = chart_titles(html);
+  EXPECT_NE(charts.find("rmse_n per scenario"), std::string::npos);
+  EXPECT_NE(charts.find("\"bars\":true"), std::string::npos);
+  EXPECT_EQ(summary.charts, 8u + 10u + 6u);  // 8 metric bar charts, the SMFC run's 10, the PI run's 6
+}
+
+TEST(Report, HostileTextIsEscapedEverywhere) {
+  auto run = make_closed_loop_run("x\"><b>", db::RunKind::simulation, 50, false, 1.0);
+  run.info.name = "</script><script>window.pfFail('injected')</script>";
+  run.info.notes = "<img src=x onerror=alert(1)>";
+  run.metrics.push_back({"</script><!--", "rmse_n", 1.0});
+  const auto html = build_html_report({run}, ReportOptions{});
+  EXPECT_EQ(html.find("<script>window.pfFail"), std::string::npos);
+  EXPECT_EQ(html.find("<img src=x"), std::string::npos);
+  EXPECT_EQ(html.find("<b>"), std::string::npos);
+  EXPECT_NE(html.find("&lt;/script&gt;&lt;script&gt;window.pfFail(&#39;injected&#39;)"), std::string::npos);
+  // Exactly the page's own five script elements; nothing from the run ends or opens one.
+  EXPECT_EQ(count(html, "<script"), 5u);
+  EXPECT_EQ(count(html, "</script>"), 5u);
+  EXPECT_EQ(html.find("<!--"), std::string::npos);
+}
+
+TEST(Report, PageIsSelfContained) {
+  const auto html = build_html_report({make_closed_loop_run("si0009", db::RunKind::simulation, 20, true, 1.0)}, ReportOptions{});
+  EXPECT_EQ(html.find("<script src"), std::string::npos);
+  EXPECT_EQ(html.find("<link"), std::string::npos);
+  EXPECT_EQ(std::regex_search(html, std::regex("(src|href)=\"(https?:)?//")), false);
+  EXPECT_NE(html.find("uPlot (v1.6.32)"), std::string::npos);
+  EXPECT_NE(html.find("var uPlot="), std::string::npos);
+}
+
+TEST(Report, RefusesNoRunsAndBadOptions) {
+  EXPECT_THROW(build_html_report({}, ReportOptions{}), InputError);
+  ReportOptions options;
+  options.significant_digits = 1;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("significant_digits"), std::string::npos);
+  EXPECT_THROW(build_html_report({make_closed_loop_run("a", db::RunKind::simulation, 5, false, 1.0)}, options), InputError);
+  EXPECT_THROW(write_html_report({make_closed_loop_run("a", db::RunKind::simulation, 5, false, 1.0)}, ReportOptions{},
+                                 "/nonexistent-dir/report.html"),
+               InputError);
+}
+
+}  // namespace
+}  // namespace pneuforce::reports
