@@ -85,13 +85,14 @@ struct FrictionCompensationConfig {
 
 // The conventional sliding mode controller: eq. 9 with fixed gains, the same for both valves
 // (sigma_i gives the signs).
+// The defaults are the documented ones (docs/controller.md, "Defaults").
 struct SmcConfig {
   double c1 = 20.0;        // 1/s
-  double alpha1 = 0.05;    // 1/(N s)
-  double alpha2 = 0.002;   // 1/N
+  double alpha1 = 0.04;    // 1/(N s)
+  double alpha2 = 0.0005;  // 1/N
   BetaConfig beta;         // ratio: beta = ratio*alpha; fixed: beta = value
-  double lambda = 0.02;    // relay gain (dimensionless)
-  double eps = 20.0;       // boundary layer on s (unit of s, N); 0 = sgn
+  double lambda = 0.1;     // relay gain (dimensionless)
+  double eps = 50.0;       // boundary layer on s (unit of s, N); 0 = sgn
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
@@ -99,14 +100,22 @@ struct SmcConfig {
   friend bool operator==(const SmcConfig&, const SmcConfig&) = default;
 };
 
-// The sliding mode fuzzy controller. When share_valve_tuners is true valve 2 uses valve[0]'s
+// The paper-default tuners of one valve (docs/controller.md, "Defaults"): uniform partitions,
+// gain ranges centred on the SMC's fixed gains.
+inline constexpr ValveTunerConfig kPaperDefaultValve{
+    .alpha1 = {.input_scale = 5.0, .gain_min = 0.02, .gain_max = 0.06},
+    .alpha2 = {.input_scale = 10.0, .gain_min = 0.0, .gain_max = 0.001},
+    .lambda = {.input_scale = 150.0, .gain_min = 0.05, .gain_max = 0.15},
+    .beta = {}};
+
+// The sliding mode fuzzy controller; its defaults are the paper-default SMFC. When share_valve_tuners is true valve 2 uses valve[0]'s
 // tuners (and the loaders copy valve[0] into valve[1] so that the struct reads consistently);
 // otherwise valve[1] carries its own.
 struct SmfcConfig {
-  FuzzySystemConfig c1;          // 1/s, from |IdF|
-  ValveTunerConfig valve[2];
+  FuzzySystemConfig c1{.input_scale = 5.0, .gain_min = 15.0, .gain_max = 25.0};  // 1/s, from |IdF|
+  ValveTunerConfig valve[2] = {kPaperDefaultValve, kPaperDefaultValve};
   bool share_valve_tuners = true;
-  double eps = 20.0;             // boundary layer on s; 0 = sgn (the paper)
+  double eps = 50.0;             // boundary layer on s; 0 = sgn (the paper)
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
@@ -114,8 +123,8 @@ struct SmfcConfig {
   friend bool operator==(const SmfcConfig&, const SmfcConfig&) = default;
 };
 
-// The documented defaults (docs/controller.md): the paper-default SMFC has every partition
-// uniform (b1 = 1/3, b2 = 2/3) and these gain ranges; tuning starts from it.
+// The documented defaults, equal to SmcConfig{} and SmfcConfig{} (docs/controller.md): the
+// paper-default SMFC has every partition uniform (b1 = 1/3, b2 = 2/3); tuning starts from it.
 SmcConfig default_smc_config();
 SmfcConfig default_smfc_config();
 
