@@ -28,11 +28,11 @@ std::string import_rig_log_file(Store& store, const std::string& path) {
   run.kind = RunKind::experiment;
   run.name = log.meta("name").value_or(std::filesystem::path(path).stem().string());
   run.seed = integer_meta(log, "seed");
-  nlohmann::json metadata = nlohmann::json::object();
+  nlohmann::ordered_json metadata = nlohmann::ordered_json::object();
   for (const auto& [key, value] : log.metadata) metadata[key] = value;
   std::error_code ec;
   const auto absolute = std::filesystem::absolute(path, ec);
-  run.config_json = nlohmann::json{{"source_file", ec ? path : absolute.string()},
+  run.config_json = nlohmann::ordered_json{{"source_file", ec ? path : absolute.string()},
                                    {"metadata", metadata},
                                    {"columns", log.columns},
                                    {"rows", log.rows()}}

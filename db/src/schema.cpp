@@ -136,10 +136,17 @@ struct Header {
 // Only reads: a file that turns out not to be ours must stay byte-for-byte as it was.
 Header read_header(sql::Connection& db) {
   try {
+    // One statement, so one snapshot: another process may be migrating this very file.
     Header h;
-    h.application_id = db.scalar_integer("PRAGMA application_id");
-    h.user_version = db.scalar_integer("PRAGMA user_version");
-    h.objects = db.scalar_integer("SELECT count(*) FROM sqlite_schema");
+    auto& s = db.prepare(
+        "SELECT (SELECT application_id FROM pragma_application_id), (SELECT user_version FROM pragma_user_version), "
+        "(SELECT count(*) FROM sqlite_schema)");
+    if (s.step()) {
+      h.application_id = s.integer(0);
+      h.user_version = s.integer(1);
+      h.objects = s.integer(2);
+    }
+    s.reset();
     return h;
   } catch (const std::runtime_error& e) {
     if (is_not_a_database(e))
