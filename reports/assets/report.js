@@ -33,6 +33,27 @@
     };
   }
 
+  // Tick labels with as many decimals as the tick step needs (uPlot's default rounds small
+  // gains such as 0.0012 1/N to "0.001"), and exponents for very small or large values.
+  function tickValues(u, splits, axisIndex, space, step) {
+    var largest = 0;
+    splits.forEach(function (v) { largest = Math.max(largest, Math.abs(v)); });
+    if (!(step > 0) || largest === 0) return splits.map(function (v) { return String(v); });
+    if (largest >= 1e6 || largest < 1e-3) {
+      var digits = Math.max(1, Math.min(6, Math.ceil(Math.log10(largest / step) + 1e-9) + 1));
+      return splits.map(function (v) { return v === 0 ? "0" : v.toPrecision(digits); });
+    }
+    var decimals = Math.max(0, Math.min(8, Math.ceil(-Math.log10(step) - 1e-9)));
+    return splits.map(function (v) { return v.toFixed(decimals); });
+  }
+
+  function axisSize(u, values) {
+    if (!values) return 50;
+    var longest = 0;
+    values.forEach(function (v) { longest = Math.max(longest, String(v).length); });
+    return Math.max(50, 28 + 7 * longest);
+  }
+
   function seriesOptions(spec, s) {
     var out = { label: s.label, stroke: s.color, width: spec.bars ? 1 : 1.25, scale: s.scale, spanGaps: !spec.bars };
     if (s.dashed) out.dash = [6, 4];
@@ -53,10 +74,13 @@
     var series = [{ label: spec.x_label }];
     spec.series.forEach(function (s) { series.push(seriesOptions(spec, s)); });
     var xAxis = Object.assign({ label: spec.x_label }, ticks(spec));
-    var axes = [xAxis, { label: spec.y_label, scale: "y", size: 60 }];
+    var yAxis = { label: spec.y_label, scale: "y", size: axisSize };
+    if (!spec.log_y) yAxis.values = tickValues;
+    if (!spec.x_ticks.length) xAxis.values = tickValues;
+    var axes = [xAxis, yAxis];
     var scales = { x: { time: false }, y: { distr: spec.log_y ? 3 : 1 } };
     if (spec.y2_label) {
-      axes.push({ label: spec.y2_label, scale: "y2", side: 1, grid: { show: false }, size: 60 });
+      axes.push({ label: spec.y2_label, scale: "y2", side: 1, grid: { show: false }, size: axisSize, values: tickValues });
       scales.y2 = {};
     }
     if (spec.bars) {
@@ -66,7 +90,7 @@
     }
     var opts = {
       title: spec.title, width: width, height: spec.height, series: series, axes: axes, scales: scales,
-      legend: { live: !spec.bars },
+      legend: { live: spec.live_legend },
       hooks: { draw: [function () { markDrawn(index); }] },
     };
     if (spec.sync) opts.cursor = { sync: { key: spec.sync } };

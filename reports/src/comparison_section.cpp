@@ -1,8 +1,9 @@
-// Several runs side by side: every (scenario, metric) a row, every run a column, the best value
-// of each row marked; then a bar chart per metric with the scenarios as groups.
+// Several runs side by side: a column per run (or per controller over its per-scenario runs), a
+// row per scenario and metric, the best of each row marked, bars per metric grouped by scenario.
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <sstream>
 
 #include "html.hpp"
 #include "sections.hpp"
@@ -10,7 +11,56 @@
 namespace pneuforce::reports {
 namespace {
 
+// (scenario, key) -> column -> value.
 using MetricTable = std::map<std::pair<std::string, std::string>, std::map<std::size_t, double>>;
+
+// One column of the comparison: a run, or the runs of one controller on different scenarios
+// (a deployment stores one run per scenario, so "PI on the six cases" is six runs).
+struct Column {
+  std::string label, ids;
+  std::string group;  // runs with the same group and no common scenario share a column
+  std::vector<std::string> scenarios;
+};
+
+// The run's name without the scenario names it holds metrics for, plus its kind and parents:
+// "deploy pi cycloid on sim" and "deploy pi sine-low on sim" are the same controller.
+std::string group_of(const RunData& run, std::string* stripped_name) {
+  const auto scenarios = ordered_scenarios(run.metrics);
+  std::string name, token;
+  std::istringstream words(run.info.name);
+  while (words >> token)
+    if (std::find(scenarios.begin(), scenarios.end(), token) == scenarios.end()) name += (name.empty() ? "" : " ") + token;
+  *stripped_name = name;
+  std::string group = std::string(db::to_string(run.info.kind)) + "|" + name;
+  for (const auto& p : run.parents) group += "|" + p.parent_id;
+  return group;
+}
+
+std::vector<Column> columns_of(const std::vector<RunData>& runs, std::vector<std::size_t>* column_of_run) {
+  std::vector<Column> columns;
+  for (const auto& run : runs) {
+    std::string stripped;
+    const std::string group = group_of(run, &stripped);
+    const auto scenarios = ordered_scenarios(run.metrics);
+    auto fits = [&](const Column& c) {
+      if (c.group != group || stripped.empty()) return false;
+      for (const auto& s : scenarios)
+        if (std::find(c.scenarios.begin(), c.scenarios.end(), s) != c.scenarios.end()) return false;
+      return true;
+    };
+    auto it = std::find_if(columns.begin(), columns.end(), fits);
+    if (it == columns.end()) {
+      columns.push_back({run_label(run), run.info.id, group, scenarios});
+      column_of_run->push_back(columns.size() - 1);
+      continue;
+    }
+    it->label = stripped;
+    it->ids += " " + run.info.id;
+    it->scenarios.insert(it->scenarios.end(), scenarios.begin(), scenarios.end());
+    column_of_run->push_back(static_cast<std::size_t>(it - columns.begin()));
+  }
+  return columns;
+}
 
 // Fit percentages are better high; every metric of scenarios.md is an error or a cost.
 bool higher_is_better(const std::string& key) { return key.rfind("fit", 0) == 0 || key.find("_fit") != std::string::npos; }
@@ -35,11 +85,17 @@ std::string difference(double value, double first) {
   return "<span class=\"pf-diff\">" + std::string(buf) + "</span>";
 }
 
-void add_table(Page& page, const std::vector<RunData>& runs, const MetricTable& table,
+void add_table(Page& page, const std::vector<Column>& columns, const MetricTable& table,
                const std::vector<std::string>& scenarios, const std::vector<std::string>& keys) {
   auto& b = page.body();
-  b += "<table class=\"pf-compare\"><tr><th class=\"pf-text\">scenario</th><th class=\"pf-text\">metric</th>";
-  for (const auto& r : runs) b += "<th>" + escape_html(run_label(r)) + "</th>";
+  const bool key_column = keys.size() > 1;
+  b += "<table class=\"pf-compare\"><tr><th class=\"pf-text\">scenario</th>";
+  if (key_column) b += "<th class=\"pf-text\">metric</th>";
+  for (const auto& c : columns) {
+    b += "<th>" + escape_html(c.label);
+    if (c.ids.find(' ') != std::string::npos) b += "<br><span class=\"pf-diff\">" + escape_html(c.ids) + "</span>";
+    b += "</th>";
+  }
   b += "</tr>\n";
   for (const auto& s : scenarios) {
     for (const auto& k : keys) {
@@ -54,9 +110,9 @@ void add_table(Page& page, const std::vector<RunData>& runs, const MetricTable& 
       }
       const bool differ = std::isfinite(best) && best != worst && values.size() > 1;
       auto first = values.find(0);
-      b += "<tr><td class=\"pf-text\">" + escape_html(s.empty() ? "(whole run)" : s) + "</td><td class=\"pf-text\">" +
-           escape_html(k) + "</td>";
-      for (std::size_t i = 0; i < runs.size(); ++i) {
+      b += "<tr><td class=\"pf-text\">" + escape_html(s.empty() ? "(whole run)" : s) + "</td>";
+      if (key_column) b += "<td class=\"pf-text\">" + escape_html(k) + "</td>";
+      for (std::size_t i = 0; i < columns.size(); ++i) {
         auto v = values.find(i);
         if (v == values.end()) {
           b += "<td>-</td>";
@@ -69,11 +125,10 @@ void add_table(Page& page, const std::vector<RunData>& runs, const MetricTable& 
       b += "</tr>\n";
     }
   }
-  b += "</table>\n<p class=\"pf-meta\">Best of each row in green, worst in orange; the percentage is the "
-       "difference to the first run (" + escape_html(run_label(runs.front())) + ").</p>\n";
+  b += "</table>\n";
 }
 
-void add_bar_chart(Page& page, const std::vector<RunData>& runs, const MetricTable& table,
+void add_bar_chart(Page& page, const std::vector<Column>& columns, const MetricTable& table,
                    const std::vector<std::string>& scenarios, const std::string& key) {
   std::vector<std::string> groups;
   for (const auto& s : scenarios)
@@ -81,7 +136,7 @@ void add_bar_chart(Page& page, const std::vector<RunData>& runs, const MetricTab
   if (groups.empty()) return;
   // One slot per (scenario, run) and a gap slot between scenarios: bars of one scenario stand
   // together, each run keeps its colour across the scenarios.
-  const std::size_t per_group = runs.size() + 1;
+  const std::size_t per_group = columns.size() + 1;
   const std::size_t slots = groups.size() * per_group - 1;
   std::vector<double> x(slots);
   for (std::size_t k = 0; k < slots; ++k) x[k] = static_cast<double>(k);
@@ -90,16 +145,16 @@ void add_bar_chart(Page& page, const std::vector<RunData>& runs, const MetricTab
   c.x = page.add_data(x, 1, 10);
   c.height_px = 220;
   for (std::size_t g = 0; g < groups.size(); ++g)
-    c.x_ticks.push_back({static_cast<double>(g * per_group) + (static_cast<double>(runs.size()) - 1.0) / 2.0,
+    c.x_ticks.push_back({static_cast<double>(g * per_group) + (static_cast<double>(columns.size()) - 1.0) / 2.0,
                          groups[g].empty() ? "(whole run)" : groups[g]});
-  for (std::size_t r = 0; r < runs.size(); ++r) {
+  for (std::size_t r = 0; r < columns.size(); ++r) {
     std::vector<double> y(slots, NAN);
     for (std::size_t g = 0; g < groups.size(); ++g) {
       const auto& values = table.at({groups[g], key});
       auto v = values.find(r);
       if (v != values.end()) y[g * per_group + r] = v->second;
     }
-    c.series.push_back({run_label(runs[r]), page.add_data(y), palette_color(r)});
+    c.series.push_back({columns[r].label, page.add_data(y), palette_color(r)});
   }
   page.add_chart(c);
 }
@@ -108,20 +163,38 @@ void add_bar_chart(Page& page, const std::vector<RunData>& runs, const MetricTab
 
 void add_comparison(Page& page, const std::vector<RunData>& runs) {
   page.body() += "<section class=\"pf-run pf-comparison\">\n<h2>Comparison of " + std::to_string(runs.size()) + " runs</h2>\n";
+  std::vector<std::size_t> column_of_run;
+  const auto columns = columns_of(runs, &column_of_run);
   MetricTable table;
   for (std::size_t i = 0; i < runs.size(); ++i)
-    for (const auto& m : runs[i].metrics) table[{m.scenario, m.key}][i] = m.value;
+    for (const auto& m : runs[i].metrics) table[{m.scenario, m.key}][column_of_run[i]] = m.value;
   if (table.empty()) {
     page.missing("comparison", "None of these runs has metrics to compare.");
     page.body() += "</section>\n";
     return;
   }
+  if (columns.size() < runs.size())
+    page.body() += "<p class=\"pf-meta\">Runs of the same controller on different scenarios share a column.</p>\n";
   const auto scenarios = all_scenarios(runs);
-  const auto keys = all_keys(runs);
-  add_table(page, runs, table, scenarios, keys);
-  page.body() += "<h3>Per scenario</h3>\n<div class=\"pf-grid\">\n";
-  for (const auto& k : keys) add_bar_chart(page, runs, table, scenarios, k);
-  page.body() += "</div>\n</section>\n";
+  // A block per tracking metric (and fit percentage): its table and its bars per scenario;
+  // timing and the like go into one table after them.
+  std::vector<std::string> charted, other;
+  for (const auto& k : all_keys(runs)) (is_tracking_metric(k) || higher_is_better(k) ? charted : other).push_back(k);
+  auto& b = page.body();
+  b += "<p class=\"pf-meta\">Best of each row in green, worst in orange; the percentage is the difference to the "
+       "first column (" + escape_html(columns.front().label) + ").</p>\n<div class=\"pf-grid\">\n";
+  for (const auto& k : charted) {
+    b += "<div class=\"pf-block\"><h3>" + escape_html(k) + "</h3>\n";
+    add_table(page, columns, table, scenarios, {k});
+    add_bar_chart(page, columns, table, scenarios, k);
+    b += "</div>\n";
+  }
+  b += "</div>\n";
+  if (!other.empty()) {
+    b += "<h3>Other metrics</h3>\n";
+    add_table(page, columns, table, scenarios, other);
+  }
+  b += "</section>\n";
 }
 
 }  // namespace pneuforce::reports

@@ -1,6 +1,7 @@
 // Identification runs: measured against simulated channels per log, residuals, parameter
 // correlations. The data come from the run's "identification.json" artifact (docs/reports.md
 // gives the fields read); what is absent is said on the page.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -151,6 +152,52 @@ void add_correlation(Page& page, const RunData& run, const nlohmann::json& doc) 
   page.add_heat_map_count();
 }
 
+// Fit per log and channel, as identify's summary gives it: "fits": [{name, role, simulated_ok,
+// channels: [{channel, fit_percent, rms, noise_sigma}]}].
+void add_fit_table(Page& page, const nlohmann::json& doc) {
+  auto fits = doc.find("fits");
+  if (fits == doc.end() || !fits->is_array() || fits->empty()) return;
+  std::vector<std::string> channels;
+  for (const auto& f : *fits)
+    for (const auto& c : f.value("channels", nlohmann::json::array()))
+      if (auto n = text(c, "channel"); !n.empty() && std::find(channels.begin(), channels.end(), n) == channels.end())
+        channels.push_back(n);
+  auto& b = page.body();
+  b += "<h3>Fit per log</h3>\n<p class=\"pf-meta\">fit % = 100*(1 - |y - yhat|/|y - mean y|); validation logs by a "
+       "free run driven by their commands.</p>\n<table><tr><th class=\"pf-text\">log</th><th class=\"pf-text\">role</th>";
+  for (const auto& c : channels) b += "<th>fit " + escape_html(c) + " (%)</th>";
+  b += "<th class=\"pf-text\">free run</th></tr>\n";
+  for (const auto& f : *fits) {
+    b += "<tr><td class=\"pf-text\">" + escape_html(text(f, "name")) + "</td><td class=\"pf-text\">" +
+         escape_html(text(f, "role")) + "</td>";
+    for (const auto& c : channels) {
+      double value = NAN;
+      for (const auto& fc : f.value("channels", nlohmann::json::array()))
+        if (text(fc, "channel") == c && fc.contains("fit_percent") && fc["fit_percent"].is_number()) value = fc["fit_percent"];
+      b += "<td>" + (std::isfinite(value) ? format_number(value, 4) : std::string("-")) + "</td>";
+    }
+    b += std::string("<td class=\"pf-text\">") + (f.value("simulated_ok", true) ? "ok" : "diverged") + "</td></tr>\n";
+  }
+  b += "</table>\n";
+}
+
+// "residuals": [{channel, mean, std_dev, max_abs, outlier_fraction}], in noise sigmas.
+void add_residual_stats(Page& page, const nlohmann::json& doc) {
+  auto stats = doc.find("residuals");
+  if (stats == doc.end() || !stats->is_array() || stats->empty()) return;
+  auto& b = page.body();
+  b += "<h3>Residuals of the estimation logs</h3>\n<p class=\"pf-meta\">In noise sigmas: a mean far from 0 or a "
+       "standard deviation far from 1 is what the model leaves unexplained.</p>\n<table><tr><th class=\"pf-text\">"
+       "channel</th><th>mean</th><th>std</th><th>max |r|</th><th>|r| &gt; 5 (%)</th></tr>\n";
+  for (const auto& r : *stats) {
+    auto num = [&](const char* key) { return r.contains(key) && r[key].is_number() ? format_number(r[key].get<double>(), 3) : std::string("-"); };
+    const double outliers = r.contains("outlier_fraction") && r["outlier_fraction"].is_number() ? 100.0 * r["outlier_fraction"].get<double>() : NAN;
+    b += "<tr><td class=\"pf-text\">" + escape_html(text(r, "channel")) + "</td><td>" + num("mean") + "</td><td>" +
+         num("std_dev") + "</td><td>" + num("max_abs") + "</td><td>" + format_number(outliers, 3) + "</td></tr>\n";
+  }
+  b += "</table>\n";
+}
+
 }  // namespace
 
 void add_identification(Page& page, const RunData& run) {
@@ -158,6 +205,8 @@ void add_identification(Page& page, const RunData& run) {
   if (run.parameters.empty()) page.missing(run_label(run), "No parameters stored for this identification.");
   auto doc = json_artifact(page, run, "identification.json");
   if (!doc) return;
+  add_fit_table(page, *doc);
+  add_residual_stats(page, *doc);
   add_correlation(page, run, *doc);
   page.body() += "<h3>Measured and simulated channels</h3>\n";
   auto logs = doc->find("logs");

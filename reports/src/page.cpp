@@ -37,7 +37,7 @@ void Page::add_chart(const ChartSpec& spec) {
   const std::size_t index = charts_.size();
   charts_.push_back({{"title", spec.title}, {"x_label", spec.x_label}, {"y_label", spec.y_label},
                      {"y2_label", spec.y2_label}, {"x", spec.x}, {"series", series},
-                     {"bars", spec.bars}, {"log_y", spec.log_y}, {"x_ticks", ticks},
+                     {"bars", spec.bars}, {"log_y", spec.log_y}, {"live_legend", spec.live_legend && !spec.bars}, {"x_ticks", ticks},
                      {"sync", spec.sync}, {"height", spec.height_px}});
   body_ += "<div class=\"pf-chart\" data-chart=\"" + std::to_string(index) + "\"></div>\n";
 }

@@ -37,6 +37,7 @@ struct ChartSpec {
   std::vector<SeriesSpec> series;
   bool bars = false;            // bar chart (x = slots, nulls = no bar)
   bool log_y = false;
+  bool live_legend = true;      // values under the cursor in the legend (time series)
   std::vector<XTick> x_ticks;   // labelled ticks instead of numbers (bars)
   std::string sync;             // charts with the same key share the cursor
   int height_px = 240;

@@ -1,6 +1,7 @@
 // The parts every kind of run shares: header, metrics table, parameter table, artifacts.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "html.hpp"
 #include "sections.hpp"
@@ -85,27 +86,80 @@ std::vector<std::string> ordered_scenarios(const std::vector<db::MetricRecord>& 
   return scenarios;
 }
 
+namespace {
+
+// One table, a row per scenario and a column per key.
+void metric_grid(Page& page, const RunData& run, const std::vector<std::string>& keys) {
+  auto& b = page.body();
+  b += "<table class=\"pf-metrics\"><tr><th class=\"pf-text\">scenario</th>";
+  for (const auto& k : keys) b += "<th>" + escape_html(k) + "</th>";
+  b += "</tr>\n";
+  for (const auto& scenario : ordered_scenarios(run.metrics)) {
+    std::string row;
+    bool any = false;
+    for (const auto& k : keys) {
+      auto it = std::find_if(run.metrics.begin(), run.metrics.end(),
+                             [&](const auto& m) { return m.scenario == scenario && m.key == k; });
+      any = any || it != run.metrics.end();
+      row += "<td>" + (it == run.metrics.end() ? std::string("-") : format_number(it->value)) + "</td>";
+    }
+    if (any)
+      b += "<tr><td class=\"pf-text\">" + escape_html(scenario.empty() ? "(whole run)" : scenario) + "</td>" + row + "</tr>\n";
+  }
+  b += "</table>\n";
+}
+
+// What the model the tuning used predicted next to what the rig did (deployment runs store
+// predicted_KEY and gap_KEY = achieved - predicted).
+void gap_table(Page& page, const RunData& run, const std::vector<std::string>& tracking) {
+  auto value = [&](const std::string& scenario, const std::string& key) -> std::optional<double> {
+    for (const auto& m : run.metrics)
+      if (m.scenario == scenario && m.key == key) return m.value;
+    return std::nullopt;
+  };
+  std::string rows;
+  for (const auto& scenario : ordered_scenarios(run.metrics))
+    for (const auto& k : tracking) {
+      const auto predicted = value(scenario, "predicted_" + k);
+      const auto achieved = value(scenario, k);
+      if (!predicted || !achieved) continue;
+      rows += "<tr><td class=\"pf-text\">" + escape_html(scenario.empty() ? "(whole run)" : scenario) +
+              "</td><td class=\"pf-text\">" + escape_html(k) + "</td><td>" + format_number(*predicted) + "</td><td>" +
+              format_number(*achieved) + "</td><td>" + format_number(*achieved - *predicted) + "</td></tr>\n";
+    }
+  if (rows.empty()) return;
+  page.body() += "<h3>Sim-to-real gap</h3>\n<p class=\"pf-meta\">The model the controller was tuned on, run on "
+                 "the same scenario, against what the rig did.</p>\n<table><tr><th class=\"pf-text\">scenario</th>"
+                 "<th class=\"pf-text\">metric</th><th>predicted</th><th>achieved</th><th>gap</th></tr>\n" +
+                 rows + "</table>\n";
+}
+
+bool is_gap_key(const std::string& key) { return key.rfind("predicted_", 0) == 0 || key.rfind("gap_", 0) == 0; }
+
+}  // namespace
+
+bool is_tracking_metric(const std::string& key) {
+  const auto& spec = spec_metric_order();
+  return std::find(spec.begin(), spec.end(), key) != spec.end();
+}
+
 void add_metrics_table(Page& page, const RunData& run) {
   page.body() += "<h3>Metrics</h3>\n";
   if (run.metrics.empty()) {
     page.missing(run_label(run), "No metrics stored for this run.");
     return;
   }
-  const auto keys = ordered_metric_keys(run.metrics);
-  auto& b = page.body();
-  b += "<table class=\"pf-metrics\"><tr><th class=\"pf-text\">scenario</th>";
-  for (const auto& k : keys) b += "<th>" + escape_html(k) + "</th>";
-  b += "</tr>\n";
-  for (const auto& scenario : ordered_scenarios(run.metrics)) {
-    b += "<tr><td class=\"pf-text\">" + escape_html(scenario.empty() ? "(whole run)" : scenario) + "</td>";
-    for (const auto& k : keys) {
-      auto it = std::find_if(run.metrics.begin(), run.metrics.end(),
-                             [&](const auto& m) { return m.scenario == scenario && m.key == k; });
-      b += "<td>" + (it == run.metrics.end() ? std::string("-") : format_number(it->value)) + "</td>";
-    }
-    b += "</tr>\n";
+  std::vector<std::string> tracking, other;
+  for (const auto& k : ordered_metric_keys(run.metrics)) {
+    if (is_tracking_metric(k)) tracking.push_back(k);
+    else if (!is_gap_key(k)) other.push_back(k);
   }
-  b += "</table>\n";
+  if (!tracking.empty()) metric_grid(page, run, tracking);
+  gap_table(page, run, tracking);
+  if (!other.empty()) {
+    if (!tracking.empty()) page.body() += "<h3>Other metrics</h3>\n";
+    metric_grid(page, run, other);
+  }
 }
 
 void add_parameter_table(Page& page, const RunData& run) {

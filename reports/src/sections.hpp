@@ -37,6 +37,8 @@ std::optional<nlohmann::json> json_artifact(Page& page, const RunData& run, cons
 
 // Metric keys in the order of scenarios.md, then any others in order of appearance.
 std::vector<std::string> ordered_metric_keys(const std::vector<db::MetricRecord>& metrics);
+// The metrics of scenarios.md (rmse_n ... air_g): the ones compared with bar charts.
+bool is_tracking_metric(const std::string& key);
 // Scenario names in order of appearance ("" = run-wide).
 std::vector<std::string> ordered_scenarios(const std::vector<db::MetricRecord>& metrics);
 

@@ -1,5 +1,6 @@
 // Simulation, deployment and experiment runs: the samples over time (the paper's Figs. 5-9).
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "html.hpp"
@@ -13,7 +14,16 @@ class RunColumns {
  public:
   RunColumns(Page& page, const db::RigLog& log) : page_(page), log_(log), stride_(page.stride_for(log.rows())) {}
 
-  bool has(const std::string& name) const { return log_.column_index(name).has_value(); }
+  // A column the controller filled: the rig writes 0 for what a controller does not compute
+  // (PI has no sliding variable or gains), so a column that is 0 or non-finite throughout is
+  // treated as absent.
+  bool present(const std::string& name) const { return log_.column_index(name).has_value(); }
+  bool has(const std::string& name) const {
+    if (!log_.column_index(name)) return false;
+    for (double v : log_.column(name))
+      if (std::isfinite(v) && v != 0.0) return true;
+    return false;
+  }
   int get(const std::string& name, double scale = 1.0) {
     const std::string key = name + "*" + std::to_string(scale);
     auto it = placed_.find(key);
@@ -72,11 +82,11 @@ void add_gain_charts(Page& page, RunColumns& cols, int t, const std::string& syn
 
 void add_force_charts(Page& page, RunColumns& cols, const db::RigLog& log, int t, const std::string& sync) {
   ChartSpec force = time_chart("Contact force: reference and measured", "N", t, sync);
-  if (cols.has("f_ref")) force.series.push_back({"reference f_ref", cols.get("f_ref"), "#222222", true});
-  force.series.push_back({"measured f", cols.get("f"), palette_color(0)});
+  if (cols.present("f_ref")) force.series.push_back({"reference f_ref", cols.get("f_ref"), "#222222", true});
+  force.series.push_back({"measured f", cols.get("f"), palette_color(0)});  // required: plotted even if 0
   if (cols.has("f_filt")) force.series.push_back({"filtered f_filt", cols.get("f_filt"), palette_color(3)});
   page.add_chart(force);
-  if (!cols.has("f_ref")) {
+  if (!cols.present("f_ref")) {
     page.body() += "<p class=\"pf-meta\">No reference column f_ref: no tracking error to show.</p>\n";
     return;
   }
@@ -116,7 +126,7 @@ void add_time_series(Page& page, const RunData& run) {
 
   ChartSpec valves = time_chart("Valve commands", "normalized command", t, sync);
   for (const char* u : {"u1", "u2"})
-    if (cols.has(u)) valves.series.push_back({u, cols.get(u), u[1] == '1' ? palette_color(0) : palette_color(1)});
+    if (cols.present(u)) valves.series.push_back({u, cols.get(u), u[1] == '1' ? palette_color(0) : palette_color(1)});
   if (!valves.series.empty()) page.add_chart(valves);
 
   if (cols.has("s")) {
@@ -130,9 +140,9 @@ void add_time_series(Page& page, const RunData& run) {
 
   ChartSpec pressures = time_chart("Chamber pressures", "kPa (absolute)", t, sync);
   for (const char* p : {"p1", "p2", "ps"})
-    if (cols.has(p)) pressures.series.push_back({p, cols.get(p, 1e-3), palette_color(pressures.series.size())});
+    if (cols.present(p)) pressures.series.push_back({p, cols.get(p, 1e-3), palette_color(pressures.series.size())});
   if (!pressures.series.empty()) page.add_chart(pressures);
-  if (cols.has("x")) {
+  if (cols.present("x")) {
     ChartSpec position = time_chart("Piston position", "mm", t, sync);
     position.series.push_back({"x", cols.get("x", 1e3), palette_color(2)});
     page.add_chart(position);
@@ -143,7 +153,7 @@ void add_time_series(Page& page, const RunData& run) {
   if (!others.empty()) {
     std::string list;
     for (const auto& o : others) list += (list.empty() ? "" : ", ") + o;
-    b += "<p class=\"pf-meta\">Also stored, not plotted: " + escape_html(list) + ".</p>\n";
+    b += "<p class=\"pf-meta\">Also stored, not plotted (or zero throughout): " + escape_html(list) + ".</p>\n";
   }
 }
 

@@ -112,6 +112,7 @@ void add_partition_chart(Page& page, const std::string& title, const std::string
   ChartSpec c{title, axis, "membership"};
   c.x = page.add_data(z, 1, 8);
   c.height_px = 200;
+  c.live_legend = false;
   static const char* set_names[] = {"Zero", "Small", "Medium", "Large"};
   for (const auto* s : {before, after}) {
     if (!s) continue;

@@ -118,14 +118,8 @@ class Browser : public ::testing::Test {
   }
 };
 
-TEST_F(Browser, EveryChartRendersWithoutScriptErrors) {
-  const fs::path page = artefact_dir() / "report-every-kind.html";
-  ReportOptions options;
-  options.generated_at = "2026-12-13T09:00:00Z (browser test)";
-  const ReportSummary summary = write_html_report(every_kind_of_run(), options, page.string());
-  ASSERT_GT(summary.charts, 30u);
-  const BrowserRun run = open_in_chromium(page, "--dump-dom");
-  ASSERT_EQ(run.exit_code, 0) << run.log;
+// What a good page shows in the dumped DOM and the console log.
+void expect_rendered(const BrowserRun& run, const ReportSummary& summary) {
   const PageStatus status = status_of(run.dom);
   EXPECT_EQ(status.status, "ok") << status.text;
   EXPECT_EQ(status.expected, static_cast<long>(summary.charts));
@@ -134,19 +128,32 @@ TEST_F(Browser, EveryChartRendersWithoutScriptErrors) {
   EXPECT_EQ(count(run.dom, "<canvas"), summary.charts);
   EXPECT_EQ(console_lines(run.log), "");
   EXPECT_NE(run.dom.find("[ok]</title>"), std::string::npos);
+}
+
+TEST_F(Browser, EveryChartRendersWithoutScriptErrors) {
+  const fs::path page = artefact_dir() / "report-every-kind.html";
+  ReportOptions options;
+  options.generated_at = "2026-12-13T09:00:00Z (browser test)";
+  const ReportSummary summary = write_html_report(every_kind_of_run(), options, page.string());
+  ASSERT_GT(summary.charts, 30u);
+  const BrowserRun run = open_in_chromium(page, "--dump-dom");
+  ASSERT_EQ(run.exit_code, 0) << run.log;
+  expect_rendered(run, summary);
   std::cout << "report: " << page.string() << "\n";
 }
 
 TEST_F(Browser, ScreenshotIsKept) {
   const fs::path page = artefact_dir() / "report-screenshot.html";
-  // The first screen: the comparison of the two closed-loop runs, then the SMFC run's charts.
+  // The first screen: the comparison of two closed-loop runs (docs/img/report.png).
   auto runs = every_kind_of_run();
   runs[0].info.name = "smfc sine-low";
-  write_html_report({runs[0], runs[1]}, ReportOptions{}, page.string());
+  const ReportSummary summary = write_html_report({runs[0], runs[1]}, ReportOptions{}, page.string());
   const fs::path png = artefact_dir() / "report-screenshot.png";
   fs::remove(png);
-  const BrowserRun run = open_in_chromium(page, "--hide-scrollbars --window-size=1400,2000 --screenshot='" + png.string() + "'");
+  const BrowserRun run =
+      open_in_chromium(page, "--dump-dom --hide-scrollbars --window-size=1400,2000 --screenshot='" + png.string() + "'");
   ASSERT_EQ(run.exit_code, 0) << run.log;
+  expect_rendered(run, summary);
   ASSERT_TRUE(fs::exists(png)) << run.log;
   const std::string bytes = read_file(png);
   EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));

@@ -100,6 +100,11 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
   nlohmann::json doc;
   doc["correlation"] = {{"names", {"stiffness_npm", "contact_m", "mass_kg", "coulomb_n"}},
                         {"matrix", {{1.0, 0.85, -0.2, 0.1}, {0.85, 1.0, -0.1, 0.05}, {-0.2, -0.1, 1.0, -0.7}, {0.1, 0.05, -0.7, 1.0}}}};
+  doc["fits"] = {{{"name", "chirp"}, {"role", "estimation"}, {"simulated_ok", true},
+                  {"channels", {{{"channel", "f"}, {"fit_percent", 97.0}}, {{"channel", "p1"}, {"fit_percent", 98.4}}}}},
+                 {{"name", "steps"}, {"role", "validation"}, {"simulated_ok", false},
+                  {"channels", {{{"channel", "f"}, {"fit_percent", 95.2}}}}}};
+  doc["residuals"] = {{{"channel", "f"}, {"mean", 0.02}, {"std_dev", 1.1}, {"max_abs", 4.2}, {"outlier_fraction", 0.001}}};
   doc["logs"] = nlohmann::json::array();
   for (const char* name : {"chirp", "steps"}) {
     std::vector<double> t(rows), fm(rows), fs(rows), pm(rows), ps(rows);

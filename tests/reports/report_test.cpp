@@ -2,6 +2,7 @@
 // go in at full rate, and what a run lacks is said rather than failed on.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <regex>
 
 #include "fixtures.hpp"
@@ -114,6 +115,9 @@ TEST(Report, IdentificationShowsParametersCorrelationAndChannels) {
   EXPECT_NE(html.find("at upper bound"), std::string::npos);
   EXPECT_NE(html.find(">0.85</td>"), std::string::npos);
   EXPECT_NE(chart_titles(html).find("Residual f (measured - simulated)"), std::string::npos);
+  EXPECT_NE(html.find("<th>fit p1 (%)</th>"), std::string::npos);
+  EXPECT_NE(html.find("<td>95.2</td><td>-</td><td class=\"pf-text\">diverged</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">f</td><td>0.02</td><td>1.1</td><td>4.2</td><td>0.1</td>"), std::string::npos);
   EXPECT_TRUE(summary.notes.empty()) << summary.full();
 }
 
@@ -171,6 +175,60 @@ TEST(Report, ComparisonMarksTheBestOfEachRow) {
   EXPECT_NE(charts.find("rmse_n per scenario"), std::string::npos);
   EXPECT_NE(charts.find("\"bars\":true"), std::string::npos);
   EXPECT_EQ(summary.charts, 8u + 10u + 6u);  // 8 metric bar charts, the SMFC run's 10, the PI run's 6
+}
+
+// Deployments store one run per scenario: the runs of one controller share a column.
+TEST(Report, PerScenarioRunsOfOneControllerShareAColumn) {
+  std::vector<RunData> runs;
+  const char* scenarios[] = {"cycloid", "sine-low", "sine-high"};
+  for (const char* controller : {"pi", "smfc"}) {
+    for (int i = 0; i < 3; ++i) {
+      auto run = make_closed_loop_run(std::string(controller) + std::to_string(i), db::RunKind::deployment, 20, false, 1.0);
+      run.info.name = std::string("deploy ") + controller + " " + scenarios[i] + " on reference-sim";
+      run.parents = {{std::string("tune-") + controller, "controller"}};
+      run.metrics = {{scenarios[i], "rmse_n", (controller[0] == 'p' ? 2.0 : 1.0) * (i + 1)},
+                     {scenarios[i], "latency_p99_us", 40.0 + i}};
+      runs.push_back(run);
+    }
+  }
+  ReportSummary summary;
+  const auto html = build_html_report(runs, ReportOptions{}, &summary);
+  EXPECT_NE(html.find("<th>deploy pi on reference-sim<br><span class=\"pf-diff\">pi0 pi1 pi2</span></th>"), std::string::npos);
+  EXPECT_NE(html.find("<th>deploy smfc on reference-sim<br>"), std::string::npos);
+  EXPECT_NE(html.find("Runs of the same controller on different scenarios share a column."), std::string::npos);
+  // sine-high: PI 6, SMFC 3.
+  EXPECT_NE(html.find(">sine-high</td><td class=\"pf-worst\">6</td><td class=\"pf-best\">3"), std::string::npos);
+  // Timing goes to the other-metrics table, without bars.
+  EXPECT_NE(html.find("<h3>Other metrics</h3>"), std::string::npos);
+  EXPECT_EQ(chart_titles(html).find("latency_p99_us per scenario"), std::string::npos);
+  EXPECT_NE(chart_titles(html).find("rmse_n per scenario"), std::string::npos);
+  // The same controller twice on one scenario stays two columns.
+  runs.push_back(runs.front());
+  runs.back().info.id = "pi0again";
+  const auto twice = build_html_report(runs, ReportOptions{}, &summary);
+  EXPECT_NE(twice.find("<th>pi0again (deploy pi cycloid on reference-sim)</th>"), std::string::npos);
+}
+
+TEST(Report, DeploymentMetricsSplitIntoTrackingGapAndTiming) {
+  auto run = make_closed_loop_run("de0009", db::RunKind::deployment, 100, false, 1.0);
+  run.metrics = {{"sine-low", "rmse_n", 2.5}, {"sine-low", "max_abs_n", 7.0}, {"sine-low", "periods", 10000},
+                 {"sine-low", "latency_p99_us", 41.5}, {"sine-low", "predicted_rmse_n", 2.0}, {"sine-low", "gap_rmse_n", 0.5}};
+  const auto html = build_html_report({run}, ReportOptions{});
+  EXPECT_NE(html.find("<h3>Sim-to-real gap</h3>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">rmse_n</td><td>2</td><td>2.5</td><td>0.5</td>"), std::string::npos);
+  EXPECT_NE(html.find("<th>latency_p99_us</th>"), std::string::npos);
+  EXPECT_EQ(html.find("<th>predicted_rmse_n</th>"), std::string::npos);
+}
+
+// The rig logs every internal and writes 0 where a controller computes nothing (PI).
+TEST(Report, ZeroInternalsCountAsAbsent) {
+  auto run = make_closed_loop_run("de0010", db::RunKind::deployment, 200, true, 1.0);
+  for (const char* c : {"s", "c1", "alpha1_1", "alpha2_1", "lambda_1", "alpha1_2", "alpha2_2", "lambda_2"})
+    std::fill(run.samples.add_column(c).begin(), run.samples.add_column(c).end(), 0.0);
+  const auto html = build_html_report({run}, ReportOptions{});
+  EXPECT_EQ(chart_titles(html).find("Adapted gain"), std::string::npos);
+  EXPECT_EQ(chart_titles(html).find("Sliding variable"), std::string::npos);
+  EXPECT_NE(html.find("No adapted gains in the samples"), std::string::npos);
 }
 
 TEST(Report, HostileTextIsEscapedEverywhere) {
