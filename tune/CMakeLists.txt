@@ -1,3 +1,7 @@
-add_library(pneuforce_tune INTERFACE)
-add_library(pneuforce::tune ALIAS pneuforce_tune)
-target_include_directories(pneuforce_tune INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Tuning: the controller's unit-box parameterisation, the closed-loop objective on the
+# identified model (parallel, deterministic), robust plant variants and the NLopt search.
+pneuforce_library(tune
+  SOURCES src/parameterisation.cpp src/worker_pool.cpp src/objective.cpp src/robust.cpp src/tune.cpp
+          src/report.cpp
+  DEPS pneuforce::controller pneuforce::sim pneuforce::identify pneuforce::db NLopt::nlopt_cxx Threads::Threads
+       Eigen3::Eigen)

@@ -1,0 +1,124 @@
+#pragma once
+// The tuning objective (docs/tuning.md, "Objective"): a controller is simulated in closed loop
+// on every scenario of a set and every plant variant, and scored per episode as
+//   cost = w_error*E/E0 + w_chattering*TV/TV0 + w_air*A/A0
+// where E is IAE, ISE or ITAE, TV is tv_per_s, A is air_g, and E0, TV0, A0 normalise each term
+// (by the reference controller's own metrics on that scenario, or by reference range and
+// duration). An episode that goes non-finite, hits an end stop or breaks a rig limit costs a
+// large finite penalty instead. The episodes of one evaluation run in parallel on a pool
+// created once; each job writes only its own slot, so the cost is the same whatever the thread
+// timing, and the noise seed of each episode depends only on the seed and the job.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pneuforce/controller/config.hpp"
+#include "pneuforce/plant/params.hpp"
+#include "pneuforce/sim/metrics.hpp"
+#include "pneuforce/sim/scenario.hpp"
+
+namespace pneuforce::tune {
+
+enum class ErrorMetric { iae, ise, itae };
+enum class Normalisation { reference_controller, range_duration };
+enum class Aggregate { mean, mean_plus_k_std, worst };
+const char* to_string(ErrorMetric metric);
+const char* to_string(Normalisation normalisation);
+const char* to_string(Aggregate aggregate);
+
+struct ObjectiveOptions {
+  std::vector<sim::Scenario> scenarios = sim::reference_scenarios();
+  ErrorMetric error_metric = ErrorMetric::iae;
+  Normalisation normalisation = Normalisation::reference_controller;
+  // The controller every term is divided by (normalisation reference_controller): the
+  // built-in PI, stable on all six reference cases, so that PI, SMC and SMFC tunings share one
+  // yardstick (a cost of error_weight + chattering_weight + air_weight = as good as it). Where
+  // the reference itself fails a scenario, that scenario falls back to range_duration.
+  controller::ControllerConfig reference = controller::builtin_controller_config("pi");
+  double error_weight = 1.0;
+  double chattering_weight = 0.1;
+  double air_weight = 0.1;
+  // range_duration: TV0 and A0 (A0 = air_scale_g_per_s * duration).
+  double chattering_scale_per_s = 20.0;
+  double air_scale_g_per_s = 1.0;
+  // false: the rig's ideal mode (no noise, quantization, valve lag or deadband); true: the
+  // simulated rig's sensors and valve, with noise seeded by seed and the episode's index.
+  bool noise = false;
+  std::uint64_t seed = 1;
+  // A failed episode costs failure_cost*(2 - fraction of the duration simulated): large,
+  // finite, and smaller for a controller that lasts longer (a slope for the optimiser).
+  double failure_cost = 100.0;
+  // Rig limit: a force error beyond this (the force left the sensor's useful range or
+  // the contact was lost for good) fails the episode.
+  double max_error_n = 300.0;
+  int threads = 0;  // 0: every core
+  Aggregate aggregate = Aggregate::mean;
+  double k_std = 1.0;  // mean_plus_k_std
+
+  bool IsValid(std::string* error) const;
+};
+
+// One plant the objective simulates: the nominal model or a draw from its uncertainty.
+struct PlantVariant {
+  std::string name;               // "nominal", "draw-3"
+  plant::Params params;
+  double payload_offset_kg = 0.0;  // added to every scenario's payload
+};
+
+struct EpisodeScore {
+  std::string scenario;
+  int variant = 0;
+  sim::Metrics metrics;
+  bool ok = true;
+  std::string failure;
+  double simulated_fraction = 1.0;  // of the scenario's duration (< 1 when it failed early)
+  double cost = 0.0;
+};
+
+struct Evaluation {
+  double cost = 0.0;                    // the aggregate over variants
+  std::vector<double> variant_costs;    // mean over scenarios, per variant
+  std::vector<EpisodeScore> episodes;   // variant-major, scenario order
+  int failures = 0;
+};
+
+class Objective {
+ public:
+  // Builds the pool and, for reference_controller normalisation, scores the reference on the
+  // first (nominal) variant. Throws InputError for options that are not valid.
+  Objective(std::vector<PlantVariant> variants, const ObjectiveOptions& options);
+  ~Objective();
+  Objective(const Objective&) = delete;
+  Objective& operator=(const Objective&) = delete;
+
+  Evaluation evaluate(const controller::ControllerConfig& config);
+  double cost(const controller::ControllerConfig& config) { return evaluate(config).cost; }
+
+  const ObjectiveOptions& options() const { return options_; }
+  const std::vector<PlantVariant>& variants() const { return variants_; }
+  // The reference controller's episodes on the nominal plant (empty for range_duration).
+  const std::vector<EpisodeScore>& reference_scores() const { return reference_scores_; }
+  int threads() const;
+  long long evaluations() const { return evaluations_; }
+
+ private:
+  struct Scale {
+    double error, chattering, air;
+  };
+  void run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out);
+  double score(const EpisodeScore& e, std::size_t scenario) const;
+
+  ObjectiveOptions options_;
+  std::vector<PlantVariant> variants_;
+  std::vector<Scale> scales_;  // per scenario
+  std::vector<EpisodeScore> reference_scores_;
+  struct Pool;
+  std::unique_ptr<Pool> pool_;
+  long long evaluations_ = 0;
+};
+
+// The error metric of a run by name.
+double error_of(const sim::Metrics& m, ErrorMetric metric);
+
+}  // namespace pneuforce::tune

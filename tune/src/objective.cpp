@@ -1,0 +1,228 @@
+#include "pneuforce/tune/objective.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <thread>
+
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/sim/episode.hpp"
+#include "worker_pool.hpp"
+
+namespace pneuforce::tune {
+
+const char* to_string(ErrorMetric metric) {
+  switch (metric) {
+    case ErrorMetric::iae: return "iae";
+    case ErrorMetric::ise: return "ise";
+    case ErrorMetric::itae: return "itae";
+  }
+  return "?";
+}
+
+const char* to_string(Normalisation normalisation) {
+  return normalisation == Normalisation::reference_controller ? "reference" : "range";
+}
+
+const char* to_string(Aggregate aggregate) {
+  switch (aggregate) {
+    case Aggregate::mean: return "mean";
+    case Aggregate::mean_plus_k_std: return "mean+k*std";
+    case Aggregate::worst: return "worst";
+  }
+  return "?";
+}
+
+double error_of(const sim::Metrics& m, ErrorMetric metric) {
+  switch (metric) {
+    case ErrorMetric::iae: return m.iae_ns;
+    case ErrorMetric::ise: return m.ise_n2s;
+    case ErrorMetric::itae: return m.itae_ns2;
+  }
+  return m.iae_ns;
+}
+
+bool ObjectiveOptions::IsValid(std::string* error) const {
+  auto refuse = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (scenarios.empty()) return refuse("scenarios: at least one scenario is needed");
+  for (const auto& s : scenarios)
+    if (!(s.duration_s > 0.0 && std::isfinite(s.duration_s)))
+      return refuse("scenarios: '" + s.name + "' has no positive duration");
+  for (auto [v, key] : {std::pair{error_weight, "error_weight"}, std::pair{chattering_weight, "chattering_weight"},
+                        std::pair{air_weight, "air_weight"}})
+    if (!(std::isfinite(v) && v >= 0.0)) return refuse(std::string(key) + ": must be a finite number >= 0");
+  if (!(error_weight + chattering_weight + air_weight > 0.0)) return refuse("error_weight: at least one weight must be > 0");
+  for (auto [v, key] : {std::pair{chattering_scale_per_s, "chattering_scale_per_s"},
+                        std::pair{air_scale_g_per_s, "air_scale_g_per_s"}, std::pair{failure_cost, "failure_cost"},
+                        std::pair{max_error_n, "max_error_n"}})
+    if (!(std::isfinite(v) && v > 0.0)) return refuse(std::string(key) + ": must be a finite number > 0");
+  if (threads < 0) return refuse("threads: must be >= 0 (0: every core)");
+  if (!(std::isfinite(k_std) && k_std >= 0.0)) return refuse("k_std: must be a finite number >= 0");
+  std::string why;
+  if (normalisation == Normalisation::reference_controller && !reference.IsValid(&why))
+    return refuse("reference: " + why);
+  return true;
+}
+
+struct Objective::Pool {
+  explicit Pool(int threads) : workers(threads), controllers(static_cast<std::size_t>(workers.size())) {}
+  WorkerPool workers;
+  std::vector<std::unique_ptr<controller::Controller>> controllers;  // one per worker
+};
+
+namespace {
+int resolve_threads(int requested) {
+  if (requested > 0) return requested;
+  return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+double reference_range(const sim::Scenario& s, double period_s) {
+  const long long n = static_cast<long long>(std::llround(s.duration_s / period_s));
+  double lo = s.at(0.0).f, hi = lo;
+  for (long long k = 1; k < n; ++k) {
+    const double f = s.at(static_cast<double>(k) * period_s).f;
+    lo = std::min(lo, f);
+    hi = std::max(hi, f);
+  }
+  return std::max(hi - lo, 1.0);
+}
+
+double range_error_scale(const sim::Scenario& s, ErrorMetric metric) {
+  const double r = reference_range(s, 1.0e-3), t = s.duration_s;
+  switch (metric) {
+    case ErrorMetric::iae: return r * t;
+    case ErrorMetric::ise: return r * r * t;
+    case ErrorMetric::itae: return r * t * t / 2.0;
+  }
+  return r * t;
+}
+}  // namespace
+
+Objective::Objective(std::vector<PlantVariant> variants, const ObjectiveOptions& options)
+    : options_(options), variants_(std::move(variants)) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("tune objective: " + why);
+  if (variants_.empty()) throw InputError("tune objective: at least one plant is needed");
+  for (const auto& v : variants_)
+    if (!plant::is_valid(v.params, &why)) throw InputError("tune objective: plant " + v.name + ": " + why);
+  pool_ = std::make_unique<Pool>(resolve_threads(options_.threads));
+
+  // Range scales first: they are also the fallback where the reference itself fails.
+  for (const auto& s : options_.scenarios) {
+    const double duration = s.duration_s;
+    scales_.push_back(Scale{range_error_scale(s, options_.error_metric), options_.chattering_scale_per_s,
+                            options_.air_scale_g_per_s * duration});
+  }
+  if (options_.normalisation == Normalisation::reference_controller) {
+    std::vector<PlantVariant> all = std::move(variants_);
+    variants_.assign(all.begin(), all.begin() + 1);
+    run_episodes(options_.reference, reference_scores_);
+    variants_ = std::move(all);
+    for (std::size_t i = 0; i < scales_.size(); ++i) {
+      const EpisodeScore& r = reference_scores_[i];
+      if (!r.ok) continue;
+      // Floors keep a term finite when the reference is (nearly) perfect on it.
+      Scale& sc = scales_[i];
+      sc.error = std::max(error_of(r.metrics, options_.error_metric), 1e-3 * sc.error);
+      sc.chattering = std::max(r.metrics.tv_per_s, 1e-3 * sc.chattering);
+      sc.air = std::max(r.metrics.air_g, 1e-3 * sc.air);
+    }
+    for (std::size_t i = 0; i < reference_scores_.size(); ++i)
+      reference_scores_[i].cost = score(reference_scores_[i], i);
+  }
+}
+
+Objective::~Objective() = default;
+
+int Objective::threads() const { return pool_->workers.size(); }
+
+void Objective::run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out) {
+  const std::size_t n_scen = options_.scenarios.size();
+  const int jobs = static_cast<int>(variants_.size() * n_scen);
+  out.assign(static_cast<std::size_t>(jobs), EpisodeScore{});
+  std::string why;
+  const bool valid = config.IsValid(&why);
+  std::unique_ptr<controller::Controller> prototype;
+  if (valid) {
+    prototype = controller::make_controller(config);
+    // Each worker owns its controller: clones are made here, on one thread, not per episode.
+    for (auto& c : pool_->controllers) c = prototype->clone();
+  }
+  const WorkerPool::Job job = [&](int worker, int j) {
+    const auto v = static_cast<std::size_t>(j) / n_scen, s = static_cast<std::size_t>(j) % n_scen;
+    EpisodeScore& e = out[static_cast<std::size_t>(j)];
+    e.scenario = options_.scenarios[s].name;
+    e.variant = static_cast<int>(v);
+    if (!valid) {
+      e.ok = false;
+      e.failure = "invalid controller: " + why;
+      e.simulated_fraction = 0.0;
+      e.cost = score(e, s);
+      return;
+    }
+    sim::Scenario scenario = options_.scenarios[s];
+    scenario.payload_kg += variants_[v].payload_offset_kg;
+    sim::EpisodeOptions eo;
+    eo.record = false;
+    eo.rig.ideal = !options_.noise;
+    // The seed depends on the job only: the same noise whatever thread runs it.
+    eo.rig.seed = options_.seed * 1000003ULL + static_cast<std::uint64_t>(j);
+    try {
+      const sim::EpisodeResult r = sim::run_closed_loop(variants_[v].params, *pool_->controllers[static_cast<std::size_t>(worker)], scenario, eo);
+      e.metrics = r.metrics;
+      e.ok = r.ok;
+      e.failure = r.failure;
+      e.simulated_fraction = std::clamp(r.simulated_s / scenario.duration_s, 0.0, 1.0);
+      if (e.ok && !(r.metrics.max_abs_n <= options_.max_error_n)) {
+        e.ok = false;
+        e.failure = "force error beyond max_error_n (" + std::to_string(options_.max_error_n) + " N)";
+      }
+      e.cost = score(e, s);
+    } catch (const std::exception& ex) {
+      e.ok = false;
+      e.failure = std::string("simulation threw: ") + ex.what();
+      e.simulated_fraction = 0.0;
+      e.cost = score(e, s);
+    }
+  };
+  pool_->workers.run(jobs, job);
+}
+
+double Objective::score(const EpisodeScore& e, std::size_t scenario) const {
+  if (!e.ok) return options_.failure_cost * (2.0 - e.simulated_fraction);
+  const Scale& sc = scales_[scenario];
+  const double cost = options_.error_weight * error_of(e.metrics, options_.error_metric) / sc.error +
+                      options_.chattering_weight * e.metrics.tv_per_s / sc.chattering +
+                      options_.air_weight * e.metrics.air_g / sc.air;
+  // Never above the penalty, never NaN: a finite ordering even for absurd controllers.
+  return std::isfinite(cost) ? std::min(cost, options_.failure_cost) : 2.0 * options_.failure_cost;
+}
+
+Evaluation Objective::evaluate(const controller::ControllerConfig& config) {
+  Evaluation ev;
+  run_episodes(config, ev.episodes);
+  ++evaluations_;
+  const std::size_t n_scen = options_.scenarios.size();
+  ev.variant_costs.assign(variants_.size(), 0.0);
+  for (std::size_t j = 0; j < ev.episodes.size(); ++j) {
+    ev.variant_costs[j / n_scen] += ev.episodes[j].cost / static_cast<double>(n_scen);
+    if (!ev.episodes[j].ok) ++ev.failures;
+  }
+  // Reductions in a fixed order: the result does not depend on which thread ran what.
+  const double n = static_cast<double>(ev.variant_costs.size());
+  const double mean = std::accumulate(ev.variant_costs.begin(), ev.variant_costs.end(), 0.0) / n;
+  double var = 0.0;
+  for (double c : ev.variant_costs) var += (c - mean) * (c - mean);
+  const double std_dev = std::sqrt(var / n);
+  switch (options_.aggregate) {
+    case Aggregate::mean: ev.cost = mean; break;
+    case Aggregate::mean_plus_k_std: ev.cost = mean + options_.k_std * std_dev; break;
+    case Aggregate::worst: ev.cost = *std::max_element(ev.variant_costs.begin(), ev.variant_costs.end()); break;
+  }
+  return ev;
+}
+
+}  // namespace pneuforce::tune
