@@ -37,8 +37,10 @@ double FrictionCompensator::step(const Measurement& m, const Reference& r) {
   if (config_.velocity_source == VelocitySource::reference) {
     velocity_ = reference_velocity(r);
   } else {
-    velocity_ += smoothing_ * ((m.x - last_x_) / period_s_ - velocity_);
-    last_x_ = m.x;
+    // A non-finite position sample is held (no motion seen), as the force filter holds one.
+    const double x = std::isfinite(m.x) ? m.x : last_x_;
+    velocity_ += smoothing_ * ((x - last_x_) / period_s_ - velocity_);
+    last_x_ = x;
   }
   const double friction = predicted_friction_n(config_, velocity_);
   const double u = config_.gain * (friction - last_friction_) / (config_.force_rate_per_command_nps * period_s_);

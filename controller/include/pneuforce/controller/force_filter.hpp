@@ -29,6 +29,9 @@ class ForceSignals {
 
   // Updates with this period's measurement and reference.
   void update(double measured_force, double reference_force) {
+    // A non-finite sample (dropped, or a saturated converter) is held like a missed one: let
+    // through, it would make every later command NaN (docs/reliability.md).
+    if (!std::isfinite(measured_force)) measured_force = filtered_;
     if (first_) {
       first_ = false;
     } else {

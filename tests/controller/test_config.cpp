@@ -1,0 +1,164 @@
+// Controller configuration as TOML: lossless round trips, defaults, and refusals that name the
+// file, line, column and key.
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "pneuforce/controller/config.hpp"
+#include "pneuforce/controller/factory.hpp"
+#include "pneuforce/core/error.hpp"
+
+namespace pneuforce::controller {
+namespace {
+
+ControllerConfig round_trip(const ControllerConfig& c) {
+  return parse_controller_config(controller_config_to_toml(c), "round-trip.toml");
+}
+
+std::string refusal(const std::string& text) {
+  try {
+    parse_controller_config(text, "bad.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(ControllerConfig, BuiltinsRoundTripExactly) {
+  for (const auto& name : builtin_controller_names()) {
+    const ControllerConfig c = builtin_controller_config(name);
+    EXPECT_EQ(round_trip(c), c) << name;
+    EXPECT_EQ(std::string(kind_name(round_trip(c).kind)), name);
+  }
+}
+
+TEST(ControllerConfig, PaperDefaultSmfcIsUniform) {
+  const SmfcConfig c = builtin_controller_config("smfc").smfc;
+  EXPECT_EQ(c, default_smfc_config());
+  for (const FuzzySystemConfig* f : {&c.c1, &c.valve[0].alpha1, &c.valve[0].alpha2, &c.valve[0].lambda}) {
+    EXPECT_EQ(f->in_b1, 1.0 / 3.0);
+    EXPECT_EQ(f->out_b2, 2.0 / 3.0);
+    EXPECT_LT(f->gain_min, f->gain_max);
+  }
+  EXPECT_TRUE(c.share_valve_tuners);
+  EXPECT_EQ(c.valve[0].beta.mode, BetaMode::ratio);
+  EXPECT_EQ(c.valve[0].beta.ratio1, -1.0);  // beta = -alpha
+  EXPECT_FALSE(c.friction.enabled);
+  std::string why;
+  EXPECT_TRUE(c.IsValid(&why)) << why;
+  EXPECT_TRUE(default_smc_config().IsValid(&why)) << why;
+}
+
+TEST(ControllerConfig, RandomConfigurationsRoundTripExactly) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto fuzzy = [&] {
+    FuzzySystemConfig f;
+    f.input_scale = std::exp(10.0 * u(rng) - 5.0);
+    f.in_b1 = 0.5 * u(rng) + 1e-3;
+    f.in_b2 = f.in_b1 + (1.0 - f.in_b1) * (0.999 * u(rng) + 1e-4);
+    f.out_b1 = 0.3 * u(rng) + 1e-6;
+    f.out_b2 = 0.4 + 0.5 * u(rng);
+    f.gain_min = u(rng) / 7.0;
+    f.gain_max = f.gain_min + u(rng) * 1e-3;
+    return f;
+  };
+  for (int trial = 0; trial < 50; ++trial) {
+    ControllerConfig c = builtin_controller_config("smfc");
+    c.smfc.share_valve_tuners = trial % 2 == 0;
+    c.smfc.c1 = fuzzy();
+    for (auto& v : c.smfc.valve) {
+      v.alpha1 = fuzzy();
+      v.alpha2 = fuzzy();
+      v.lambda = fuzzy();
+      v.beta.mode = u(rng) < 0.5 ? BetaMode::ratio : BetaMode::fixed;
+      v.beta.ratio1 = 2.0 * u(rng) - 1.0;
+      v.beta.value2 = -u(rng);
+    }
+    if (c.smfc.share_valve_tuners) c.smfc.valve[1] = c.smfc.valve[0];
+    c.smfc.eps = u(rng) * 100.0;
+    c.smfc.filter_hz = c.smc.filter_hz = c.pi.filter_hz = 10.0 + 100.0 * u(rng);
+    c.smfc.period_s = c.smc.period_s = c.pi.period_s = 1e-3 * (0.5 + u(rng));
+    c.smfc.friction.enabled = u(rng) < 0.5;
+    c.smfc.friction.gain = u(rng);
+    c.smfc.friction.velocity_source = u(rng) < 0.5 ? VelocitySource::reference : VelocitySource::position;
+    std::string why;
+    ASSERT_TRUE(c.IsValid(&why)) << why;
+    EXPECT_EQ(round_trip(c), c) << controller_config_to_toml(c);
+  }
+}
+
+TEST(ControllerConfig, OmittedKeysTakeTheDefaults) {
+  const auto c = parse_controller_config("kind = \"smfc\"\n[smfc.valve1.lambda]\ngain_max = 0.3\n", "x.toml");
+  SmfcConfig expected;
+  expected.valve[0].lambda.gain_max = expected.valve[1].lambda.gain_max = 0.3;
+  EXPECT_EQ(c.smfc, expected);
+  // Valve 2 with its own tuners starts from valve 1's.
+  const auto d = parse_controller_config(
+      "kind = \"smfc\"\n[smfc]\nshare_valve_tuners = false\n[smfc.valve1.alpha2]\ngain_max = 0.002\n"
+      "[smfc.valve2.alpha2]\ninput_scale = 20\n",
+      "y.toml");
+  EXPECT_EQ(d.smfc.valve[1].alpha2.gain_max, 0.002);
+  EXPECT_EQ(d.smfc.valve[1].alpha2.input_scale, 20.0);
+  EXPECT_EQ(d.smfc.valve[0].alpha2.input_scale, 10.0);
+}
+
+TEST(ControllerConfig, InvalidDocumentsAreRefusedWithKeyAndPosition) {
+  struct Case {
+    const char* text;
+    const char* expected;
+  } cases[] = {
+      {"kind = \"smfc\"\n[smfc.c1]\nin_b1 = 0.7\nin_b2 = 0.6\n", "bad.toml:4:9: key 'smfc.c1.in_b2': must be greater than in_b1"},
+      {"kind = \"smfc\"\n[smfc.valve1.alpha1]\nout_b1 = 1.5\n", "bad.toml:3:10: key 'smfc.valve1.alpha1.out_b1': must lie in (0, 1)"},
+      {"kind = \"smfc\"\n[smfc.valve1.alpha2]\nin_b1 = 0\n", "key 'smfc.valve1.alpha2.in_b1': must lie in (0, 1)"},
+      {"kind = \"smfc\"\n[smfc.valve1.lambda]\ngain_min = 2\ngain_max = 1\n", "bad.toml:4:12: key 'smfc.valve1.lambda.gain_max': must be >= gain_min"},
+      {"kind = \"smfc\"\n[smfc.c1]\ninput_scale = -1.0\n", "bad.toml:3:15: key 'smfc.c1.input_scale': must be a finite number > 0"},
+      {"kind = \"smfc\"\n[smfc.c1]\ninput_scale = 0\n", "key 'smfc.c1.input_scale': must be a finite number > 0"},
+      {"kind = \"smfc\"\n[smfc]\nespilon = 3\n", "bad.toml:3:11: key 'smfc.espilon': unknown key"},
+      {"kind = \"smfc\"\n[smfc.c1]\ngain_max = \"big\"\n", "bad.toml:3:12: key 'smfc.c1.gain_max': expected a number"},
+      {"kind = \"smfc\"\n[smfc]\nshare_valve_tuners = 1\n", "key 'smfc.share_valve_tuners': expected true or false"},
+      {"kind = \"smfc\"\n[smfc.valve2.alpha1]\ngain_max = 1\n", "key 'smfc.valve2': given while share_valve_tuners = true"},
+      {"kind = \"smfc\"\n[smfc.valve1.beta]\nmode = \"mirror\"\n", "key 'smfc.valve1.beta.mode': expected \"ratio\" or \"fixed\""},
+      {"kind = \"smfc\"\n[smfc.valve1.beta]\nratio1 = -2\n", "key 'smfc.valve1.beta.ratio1': must lie in [-1, 1]"},
+      {"kind = \"smc\"\n[smc.beta]\nmode = \"fixed\"\nvalue1 = 0.1\n", "key 'smc.beta.value1': must be a finite number <= 0"},
+      {"kind = \"smc\"\n[smc]\nlambda = -0.1\n", "bad.toml:3:10: key 'smc.lambda': must be a finite number >= 0"},
+      {"kind = \"smc\"\n[friction]\nvelocity_source = \"radar\"\n", "key 'friction.velocity_source'"},
+      {"kind = \"smc\"\n[friction]\nstiffness_npm = 0\n", "key 'friction.stiffness_npm': must be a finite number > 0"},
+      {"kind = \"pi\"\n[pi]\nkp = -1\n", "bad.toml:3:6: key 'pi.kp'"},
+      {"kind = \"pi\"\n[friction]\nenabled = true\n", "key 'friction': unknown key"},
+      {"kind = \"fuzzy\"\n", "bad.toml:1:8: key 'kind': expected \"pi\", \"smc\" or \"smfc\""},
+      {"[smc]\nc1 = 3\n", "key 'kind': is required"},
+      {"kind = \"smc\"\nperiod_s = -0.001\n", "key 'period_s': must be a finite number > 0"},
+      {"kind = \"smc\"\n[smc\n", "bad.toml:2:"},
+  };
+  for (const auto& c : cases) {
+    const std::string what = refusal(c.text);
+    EXPECT_NE(what.find(c.expected), std::string::npos) << "got: " << what << "\nexpected: " << c.expected;
+  }
+}
+
+TEST(ControllerConfig, FactoryTakesNamesAndFiles) {
+  for (const auto& name : {"pi", "smc", "smfc"}) EXPECT_EQ(make_controller(std::string(name))->kind(), name);
+  const std::string path = ::testing::TempDir() + "/controller_config_test.toml";
+  ControllerConfig c = builtin_controller_config("smc");
+  c.smc.c1 = 12.5;
+  std::ofstream(path) << controller_config_to_toml(c);
+  EXPECT_EQ(load_controller_config(path), c);
+  EXPECT_EQ(make_controller(path)->kind(), "smc");
+  EXPECT_THROW(make_controller(std::string("nonsense")), InputError);
+  EXPECT_THROW(make_controller(::testing::TempDir() + "/does-not-exist.toml"), InputError);
+  std::remove(path.c_str());
+}
+
+TEST(ControllerConfig, ExactDoubleIsShortestAndExact) {
+  EXPECT_EQ(exact_double(1.0), "1.0");
+  EXPECT_EQ(exact_double(0.1), "0.1");
+  EXPECT_EQ(exact_double(1.0 / 3.0), "0.3333333333333333");
+  EXPECT_EQ(std::stod(exact_double(1e-300 / 3.0)), 1e-300 / 3.0);
+  EXPECT_EQ(exact_double(-2e20), "-2e+20");
+}
+
+}  // namespace
+}  // namespace pneuforce::controller

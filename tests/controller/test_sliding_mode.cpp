@@ -1,0 +1,238 @@
+// The SMC and SMFC: the law of eq. 9 against an independent restatement, the tuners, the valve
+// signs, allocation-free and deterministic steps, and the sign convention in closed loop.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "alloc_counter.hpp"
+#include "pneuforce/controller/config.hpp"
+#include "pneuforce/controller/sliding_mode.hpp"
+#include "pneuforce/core/error.hpp"
+
+namespace pneuforce::controller {
+namespace {
+
+Measurement at(double t, double f) {
+  Measurement m;
+  m.t = t;
+  m.f = f;
+  m.x = 0.04 + f / 1.0e4;
+  return m;
+}
+
+Reference ref(double t) {
+  Reference r;
+  r.f = 150.0 - 100.0 * std::cos(2.0 * M_PI * 0.5 * t);
+  r.df = 100.0 * M_PI * std::sin(M_PI * t);
+  r.has_derivatives = true;
+  return r;
+}
+
+// A noisy force sequence so that every branch of the law is visited.
+template <class Fn>
+void drive(Controller& c, int steps, Fn&& on_step) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 15.0);
+  c.reset(at(0.0, 50.0), ref(0.0));
+  for (int k = 1; k <= steps; ++k) {
+    const double t = k * 1e-3;
+    const Measurement m = at(t, ref(t).f + noise(rng) + 30.0 * std::sin(7.0 * t));
+    const Command u = c.step(m, ref(t));
+    on_step(u);
+  }
+}
+
+// Eq. 9 written out once more, independently of sliding_law().
+double expected_law(double idf, double df, double s, double a1, double a2, double b1, double b2,
+                    double lambda, double eps) {
+  const double phi1 = (s * idf > 0.0) ? a1 : b1;
+  const double phi2 = (s * df > 0.0) ? a2 : b2;
+  const double sw = eps > 0.0 ? std::max(-1.0, std::min(1.0, s / eps)) : (s > 0 ? 1.0 : s < 0 ? -1.0 : 0.0);
+  return phi1 * idf + phi2 * df + lambda * sw;
+}
+
+TEST(Smfc, StepFollowsEquationNineWithTheTunedGains) {
+  SmfcConfig config;
+  config.share_valve_tuners = false;
+  config.valve[1].alpha2.gain_max = 0.003;
+  config.valve[1].lambda.in_b1 = 0.1;
+  config.valve[1].beta.ratio2 = 0.5;
+  SmfcController c(config);
+  int checked = 0, clamped = 0;
+  drive(c, 3000, [&](const Command& u) {
+    const Internals& in = c.internals();
+    EXPECT_DOUBLE_EQ(in.s, in.c1 * in.idf + in.df);
+    EXPECT_EQ(in.c1, c.c1_tuner().gain(in.idf));
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_EQ(in.alpha1[i], c.alpha1_tuner(i).gain(in.idf));
+      EXPECT_EQ(in.alpha2[i], c.alpha2_tuner(i).gain(in.df));
+      EXPECT_EQ(in.lambda[i], c.lambda_tuner(i).gain(in.s));
+      const BetaConfig& b = config.valve[i].beta;
+      const double law = expected_law(in.idf, in.df, in.s, in.alpha1[i], in.alpha2[i], b.ratio1 * in.alpha1[i],
+                                      b.ratio2 * in.alpha2[i], in.lambda[i], config.eps);
+      const double sigma = i == 0 ? 1.0 : -1.0;
+      const double expected = std::max(-1.0, std::min(1.0, sigma * law));
+      EXPECT_NEAR(i == 0 ? u.u1 : u.u2, expected, 1e-15);
+      clamped += std::fabs(expected) == 1.0;
+      ++checked;
+    }
+  });
+  EXPECT_EQ(checked, 6000);
+  EXPECT_LT(clamped, checked);  // the law, not only the clamp, was exercised
+}
+
+TEST(Smfc, SharedTunersGiveMirroredCommands) {
+  SmfcController c(SmfcConfig{});
+  drive(c, 2000, [&](const Command& u) {
+    EXPECT_EQ(u.u2, -u.u1);
+    EXPECT_EQ(c.internals().alpha1[1], c.internals().alpha1[0]);
+    EXPECT_EQ(c.internals().lambda[1], c.internals().lambda[0]);
+  });
+}
+
+TEST(Smfc, ConstantTunersReduceToTheSmc) {
+  // gain_min == gain_max makes every tuner a constant: the SMFC must then be the SMC.
+  SmcConfig smc;
+  SmfcConfig smfc;
+  smfc.eps = smc.eps;
+  auto constant = [](double v) {
+    FuzzySystemConfig f;
+    f.gain_min = f.gain_max = v;
+    return f;
+  };
+  smfc.c1 = constant(smc.c1);
+  smfc.valve[0].alpha1 = constant(smc.alpha1);
+  smfc.valve[0].alpha2 = constant(smc.alpha2);
+  smfc.valve[0].lambda = constant(smc.lambda);
+  SmcController a(smc);
+  SmfcController b(smfc);
+  std::vector<Command> ua, ub;
+  drive(a, 2000, [&](const Command& u) { ua.push_back(u); });
+  drive(b, 2000, [&](const Command& u) { ub.push_back(u); });
+  ASSERT_EQ(ua.size(), ub.size());
+  for (std::size_t k = 0; k < ua.size(); ++k) {
+    EXPECT_DOUBLE_EQ(ua[k].u1, ub[k].u1) << k;
+    EXPECT_DOUBLE_EQ(ua[k].u2, ub[k].u2) << k;
+  }
+}
+
+TEST(Smc, RelayIsSignWithoutBoundaryLayerAndBetaFixedIsUsed) {
+  EXPECT_EQ(relay(3.0, 0.0), 1.0);
+  EXPECT_EQ(relay(-1e-9, 0.0), -1.0);
+  EXPECT_EQ(relay(0.0, 0.0), 0.0);
+  EXPECT_EQ(relay(5.0, 10.0), 0.5);
+  EXPECT_EQ(relay(-50.0, 10.0), -1.0);
+  ValveGains g{0.1, 0.01, 0.0, 0.0, 0.2};
+  BetaConfig fixed;
+  fixed.mode = BetaMode::fixed;
+  fixed.value1 = -0.03;
+  fixed.value2 = -0.002;
+  apply_beta(fixed, g);
+  // s > 0, IdF < 0, dF > 0: phi1 = beta1, phi2 = alpha2.
+  EXPECT_DOUBLE_EQ(sliding_law(g, -2.0, 4.0, 1.0, 0.0), -0.03 * -2.0 + 0.01 * 4.0 + 0.2);
+  BetaConfig mirror;  // ratio -1: phi*x = alpha*|x|*sgn(s)
+  apply_beta(mirror, g);
+  EXPECT_DOUBLE_EQ(sliding_law(g, -2.0, 4.0, 1.0, 0.0), 0.1 * 2.0 + 0.01 * 4.0 + 0.2);
+  EXPECT_DOUBLE_EQ(sliding_law(g, -2.0, 4.0, -1.0, 0.0), -(0.1 * 2.0 + 0.01 * 4.0 + 0.2));
+}
+
+TEST(Controllers, StepsAllocateNothingAndAreDeterministic) {
+  SmfcConfig separate;
+  separate.share_valve_tuners = false;
+  separate.friction.enabled = true;
+  SmcConfig smc;
+  smc.friction.enabled = true;
+  smc.friction.velocity_source = VelocitySource::position;
+  for (const auto& c : {make_controller(builtin_controller_config("pi")), make_controller(builtin_controller_config("smc")),
+                        make_controller(builtin_controller_config("smfc")), make_smfc(separate), make_smc(smc)}) {
+    auto twin = c->clone();
+    std::vector<Command> first;
+    first.reserve(3000);
+    {
+      testing::AllocationScope scope;
+      drive(*c, 3000, [&](const Command& u) { first.push_back(u); });
+      EXPECT_EQ(scope.allocations(), 0u) << c->kind();
+    }
+    std::size_t k = 0;
+    drive(*twin, 3000, [&](const Command& u) {
+      EXPECT_EQ(u.u1, first[k].u1);
+      EXPECT_EQ(u.u2, first[k].u2);
+      ++k;
+    });
+    std::size_t again = 0;  // reset() starts the same run over
+    drive(*c, 3000, [&](const Command& u) { EXPECT_EQ(u.u1, first[again++].u1); });
+  }
+}
+
+// A force plant with the rig's structure, F' = b*(u1 - u2)/2 through a first-order valve lag:
+// with the documented signs the SMFC holds the force on a step reference; with the valves
+// swapped (the opposite sign convention) the loop runs away.
+double closed_loop_error(Controller& c, bool swap_valves) {
+  const double b = 8.0e3, dt = 1e-3, lag = 3e-3;
+  double f = 50.0, v1 = 0.0, v2 = 0.0;
+  Reference r;
+  r.f = 120.0;
+  c.reset(at(0.0, f), r);
+  double worst_late = 0.0;
+  for (int k = 1; k <= 3000; ++k) {
+    Command u = c.step(at(k * dt, f), r);
+    if (swap_valves) std::swap(u.u1, u.u2);
+    v1 += dt / lag * (u.u1 - v1);
+    v2 += dt / lag * (u.u2 - v2);
+    f += dt * b * 0.5 * (v1 - v2);
+    f = std::max(-500.0, std::min(500.0, f));
+    if (k > 2000) worst_late = std::max(worst_late, std::fabs(r.f - f));
+  }
+  return worst_late;
+}
+
+TEST(Smfc, DocumentedSignsStabiliseAndTheOppositeDoesNot) {
+  SmfcController good(SmfcConfig{});
+  EXPECT_LT(closed_loop_error(good, false), 2.0);
+  SmfcController bad(SmfcConfig{});
+  EXPECT_GT(closed_loop_error(bad, true), 100.0);
+  SmcController smc(SmcConfig{});
+  EXPECT_LT(closed_loop_error(smc, false), 2.0);
+}
+
+TEST(FrictionCompensation, PulsesAddUpToThePredictedFrictionChange) {
+  FrictionCompensationConfig f;
+  f.enabled = true;
+  FrictionCompensator comp(f, 1e-3);
+  Reference r0;
+  r0.has_derivatives = true;
+  comp.reset(Measurement{}, r0);
+  double total = 0.0;
+  for (int k = 1; k <= 500; ++k) {
+    const Reference r = ref(k * 1e-3);
+    total += comp.step(Measurement{}, r);
+  }
+  // The pulses telescope: their sum times b*T is Ff(v_end) - Ff(0) = Ff(v_end).
+  const double v_end = ref(0.5).df / f.stiffness_npm;
+  EXPECT_NEAR(total * f.force_rate_per_command_nps * 1e-3, predicted_friction_n(f, v_end), 1e-9);
+  EXPECT_NEAR(predicted_friction_n(f, 0.0), 0.0, 1e-15);
+  EXPECT_NEAR(predicted_friction_n(f, 1.0), f.coulomb_n + f.viscous_nspm, 1e-9);  // Stribeck decayed
+  EXPECT_NEAR(predicted_friction_n(f, -0.002), -predicted_friction_n(f, 0.002), 1e-15);
+  f.enabled = false;
+  FrictionCompensator off(f, 1e-3);
+  off.reset(Measurement{}, r0);
+  EXPECT_EQ(off.step(Measurement{}, ref(0.1)), 0.0);
+}
+
+TEST(Controllers, ConstructorsRefuseInvalidConfigurations) {
+  SmfcConfig c;
+  c.valve[0].alpha2.in_b1 = 0.8;
+  EXPECT_THROW(SmfcController{c}, InputError);
+  SmcConfig s;
+  s.lambda = -1.0;
+  try {
+    SmcController{s};
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("smc.lambda"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace pneuforce::controller
