@@ -21,12 +21,12 @@ std::int64_t now_ns() noexcept {
 }
 
 // Sleeps to an absolute deadline; a signal ends the sleep early only when it asks to stop.
-void sleep_until(std::int64_t deadline_ns, const std::atomic<int>* stop) noexcept {
+void sleep_until(std::int64_t deadline_ns, int (*stop_signal)() noexcept) noexcept {
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(deadline_ns / 1000000000LL);
   ts.tv_nsec = static_cast<long>(deadline_ns % 1000000000LL);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    if (stop && stop->load(std::memory_order_relaxed) != 0) return;
+    if (stop_signal && stop_signal() != 0) return;
   }
 }
 
@@ -173,8 +173,8 @@ bool LoopRun::period(long long k, std::int64_t wake_ns, std::int64_t deadline_ns
   const IoStatus read = io_.backend.read(t, &s);
   if (read == IoStatus::error) trip = TripEvent{Trip::read_error, 0, 0.0, 0.0, t};
   if (read == IoStatus::deactivate) normal_end = true;
-  if (!trip && io_.stop) {
-    if (const int sig = io_.stop->load(std::memory_order_relaxed)) trip = TripEvent{signal_trip(sig), 0, static_cast<double>(sig), 0.0, t};
+  if (!trip && io_.stop_signal) {
+    if (const int sig = io_.stop_signal()) trip = TripEvent{signal_trip(sig), 0, static_cast<double>(sig), 0.0, t};
   }
   if (!trip && !normal_end) trip = io_.supervisor.check_sample(s);
   if (k == 0) {
@@ -269,7 +269,7 @@ LoopResult LoopRun::run() {
   long long k = 0;
   while (k < total) {
     const std::int64_t deadline = start_ns_ + k * period_ns_;
-    if (o_.pace == Pace::realtime) sleep_until(deadline, io_.stop);
+    if (o_.pace == Pace::realtime) sleep_until(deadline, io_.stop_signal);
     const std::int64_t wake = now_ns();
     if (o_.pace == Pace::realtime) result_.timing.wake_latency.add(1e-9 * static_cast<double>(wake - deadline));
     long long next = k + 1;

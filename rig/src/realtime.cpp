@@ -3,45 +3,36 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <cerrno>
-#include <csignal>
 #include <cstring>
 
 namespace pneuforce::rig {
 
 namespace {
-std::atomic<int> g_stop{0};
-static_assert(std::atomic<int>::is_always_lock_free, "the stop flag is written from a signal handler");
+// With MCL_FUTURE every later allocation counts against RLIMIT_MEMLOCK and fails once it is
+// reached, so a small limit (the usual 8 MB) is worse than no lock at all: the database
+// writer would run out of memory mid-run.
+constexpr rlim_t kMinLockable = rlim_t{1} << 30;
 
-extern "C" void on_stop_signal(int signal_number) { g_stop.store(signal_number, std::memory_order_relaxed); }
-
-struct sigaction g_old_int {}, g_old_term {};
-bool g_installed = false;
+bool may_lock_everything(std::string* why) {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_MEMLOCK, &limit) != 0) return false;
+  if (geteuid() == 0 || limit.rlim_cur == RLIM_INFINITY || limit.rlim_cur >= kMinLockable) return true;
+  *why = "memlock limit " + std::to_string(limit.rlim_cur >> 10) + " KiB is too small to lock the process";
+  return false;
+}
 }  // namespace
-
-std::atomic<int>& stop_flag() { return g_stop; }
-
-void install_stop_handlers() {
-  struct sigaction action {};
-  action.sa_handler = on_stop_signal;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = 0;
-  sigaction(SIGINT, &action, &g_old_int);
-  sigaction(SIGTERM, &action, &g_old_term);
-  g_installed = true;
-}
-
-void restore_stop_handlers() {
-  if (!g_installed) return;
-  sigaction(SIGINT, &g_old_int, nullptr);
-  sigaction(SIGTERM, &g_old_term, nullptr);
-  g_installed = false;
-}
 
 RealtimeScope::RealtimeScope(int priority, bool enable) {
   if (!enable) return;
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+  std::string why;
+  if (!may_lock_everything(&why)) {
+    warnings_.push_back("memory not locked (" + why +
+                        "): page faults may delay the loop; set 'memlock unlimited' in /etc/security/limits.conf (docs/rig.md)");
+  } else if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     locked_ = true;
   } else {
     warnings_.push_back(std::string("mlockall failed (") + std::strerror(errno) +

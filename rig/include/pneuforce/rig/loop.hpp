@@ -6,7 +6,6 @@
 // signal writes the safe commands in that same period and ends the run aborted. A missed
 // period is counted and skipped, never caught up in a burst. Inside the loop nothing
 // allocates, does I/O or takes a lock a non-real-time thread could hold.
-#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,7 +59,9 @@ struct LoopIo {
   controller::Controller* controller = nullptr;  // may be null with dry_run
   Supervisor& supervisor;
   db::SampleWriter* sink = nullptr;    // null: nothing recorded
-  const std::atomic<int>* stop = nullptr;  // a signal number (SIGINT, SIGTERM) stops the run
+  // Polled every period: a non-zero signal number (SIGINT, SIGTERM) stops the run. Normally
+  // db::stop_signal, whose handler only records the signal.
+  int (*stop_signal)() noexcept = nullptr;
 };
 
 LoopResult run_loop(LoopIo io, const sim::Scenario& scenario, const LoopOptions& options);

@@ -1,0 +1,66 @@
+// pneuforce deploy: a controller on a rig (simulated or a Comedi card) at its control rate,
+// safely, one deployment run per scenario with its samples, metrics, timing and the
+// sim-to-real gap (rig/deploy.hpp).
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "command.hpp"
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/db/store.hpp"
+#include "pneuforce/rig/deploy.hpp"
+
+namespace pneuforce::app {
+namespace {
+
+struct DeployCli {
+  rig::DeployOptions options;
+  std::string pace = "realtime";
+  std::string db_path;
+  bool json = false, quiet = false, no_rt = false;
+};
+
+void run(DeployCli& cli) {
+  const auto pace = rig::pace_from_string(cli.pace);
+  if (!pace) throw InputError("--pace: expected realtime or fast, got '" + cli.pace + "'");
+  cli.options.pace = *pace;
+  cli.options.realtime_scheduling = !cli.no_rt;
+  std::string why;
+  if (!cli.options.IsValid(&why)) throw InputError(why);
+  auto store = db::Store::open(cli.db_path);
+  const auto summaries = rig::deploy(cli.options, *store, cli.quiet ? nullptr : stderr);
+  if (cli.json) {
+    std::cout << "[";
+    for (std::size_t i = 0; i < summaries.size(); ++i) std::cout << (i ? ",\n" : "\n") << summaries[i].to_json();
+    std::cout << "\n]\n";
+  } else {
+    for (const auto& s : summaries) std::cout << s.FullReport() << "\n";
+  }
+  for (const auto& s : summaries)
+    if (s.status != db::RunStatus::finished)
+      throw CommandFailed(s.reason.rfind("SIG", 0) == 0 ? 130 : 2, "deploy: run " + s.run_id + " " + db::to_string(s.status) + ": " + s.reason);
+}
+
+void setup(CLI::App& root) {
+  auto cli = std::make_shared<DeployCli>();
+  rig::DeployOptions& o = cli->options;
+  CLI::App* cmd = root.add_subcommand("deploy", "Run a controller on a rig (simulated or Comedi) in real time, safely, and record it");
+  cmd->add_option("--controller", o.controller, "A tuning run id, a controller TOML file, or pi, smc, smfc")->required();
+  cmd->add_option("--rig", o.rig, "Rig backend: sim or comedi")->capture_default_str();
+  cmd->add_option("--rig-config", o.rig_config, "Rig TOML: period, valves' safe values, limits, Comedi channel map (docs/rig.md)");
+  cmd->add_option("--scenario", o.scenarios, "Scenario(s): all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, -p<kg> for a payload");
+  cmd->add_option("--reference", o.reference_csv, "Reference from a CSV file with columns t,f_ref");
+  cmd->add_option("--payload", o.payload_kg, "Payload, kg (default: the scenario's)");
+  cmd->add_option("--pace", cli->pace, "realtime (1 period per period) or fast (no sleeping)")->capture_default_str();
+  cmd->add_flag("--dry-run", o.dry_run, "Read and record the sensors with both valves held at their safe values");
+  cmd->add_flag("--no-rt", cli->no_rt, "Do not ask for SCHED_FIFO and locked memory");
+  add_db_option(cmd, &cli->db_path);
+  add_json_option(cmd, &cli->json);
+  add_quiet_option(cmd, &cli->quiet);
+  cmd->callback([cli] { run(*cli); });
+}
+
+const bool registered = register_command("deploy", setup);
+
+}  // namespace
+}  // namespace pneuforce::app
