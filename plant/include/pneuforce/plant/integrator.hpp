@@ -23,7 +23,7 @@ struct IntegratorOptions {
   double max_step_s = 1.0e-3;
   // ros4: local error tolerances per step (absolute), chosen so that the spec's bar (0.1 N and
   // 200 Pa RMS against the reference) holds with margin on the reference scenarios.
-  double position_tol_m = 2.0e-7;
+  double position_tol_m = 4.0e-10;
   double velocity_tol_mps = 1.0e-4;
   double pressure_tol_pa = 20.0;
   double spool_tol = 1.0e-3;
@@ -112,23 +112,25 @@ void rk4_step(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, cons
 }
 
 // The production method: a 4-stage Rosenbrock method of order 4 with an embedded order-3
-// estimate, Shampine's coefficients (ACM TOMS 8, 1982; Hairer & Wanner IV.7, "ROS4" method 1)
-// in the form of Kaps & Rentrop that avoids matrix-vector products:
+// estimate, Kaps & Rentrop's GRK4T coefficients (Numer. Math. 33, 1979; Hairer & Wanner IV.7,
+// "ROS4" method 2), in their form that avoids matrix-vector products:
 //   (I/(gamma*h) - J) g_i = F(y + sum_j a_ij g_j) + sum_j c_ij g_j / h,   y+ = y + sum_i b_i g_i
 // Stages 3 and 4 share one evaluation of F, so a step costs 3 right-hand sides, one Jacobian
-// and 4 solves. It is A-stable (|R(-inf)| = 1/3): the stiff friction mode near v = 0
-// (about -2e4 1/s at 0.6 kg) and the laminar valve mode are damped at any step size, and
-// order 4 keeps the trajectory close enough to the reference that the PI closed loop, which
-// amplifies differences through stick-slip, stays within the spec's bar.
+// and 4 solves. It is A(89.3 deg)-stable (|R(-inf)| = 0.45): the stiff friction mode near v = 0
+// (about -2e4 1/s at 0.6 kg) and the laminar valve mode are damped at any step size, and order
+// 4 keeps the trajectory close enough to the reference that the PI closed loop, which amplifies
+// differences through stick-slip, stays within the spec's bar. GRK4T was chosen over
+// Shampine's A-stable set (same cost) because its smaller error constants gave the same
+// accuracy with about 25% fewer steps on the reference scenarios (docs/plant.md).
 struct Ros4Coefficients {
   double gamma, a21, a31, a32, c21, c31, c32, c41, c42, c43;
   double b[4], e[4];
 };
-inline constexpr Ros4Coefficients kShampine{
-    0.5, 2.0, 48.0 / 25.0, 6.0 / 25.0, -8.0, 372.0 / 25.0, 12.0 / 5.0,
-    -112.0 / 125.0, -54.0 / 125.0, -2.0 / 5.0,
-    {19.0 / 9.0, 1.0 / 2.0, 25.0 / 108.0, 125.0 / 108.0},
-    {17.0 / 54.0, 7.0 / 36.0, 0.0, 125.0 / 108.0}};
+inline constexpr Ros4Coefficients kGrk4t{
+    0.231, 2.0, 4.52470820736, 4.16352878860, -5.07167533877, 6.02015272865, 0.159750684673,
+    -1.856343618677, -8.50538085819, -2.08407513602,
+    {3.95750374663, 4.62489238836, 0.617477263873, 1.282612945268},
+    {-2.30215540292, -3.07363448539, 0.873280801802, 1.282612945268}};
 
 // The stage vector: the state and the supply mass (a quadrature: a zero row of J).
 template <class T>
@@ -202,21 +204,21 @@ struct ErrorScale {
   // Largest error over its tolerance; NaN counts as infinitely large.
   template <class T>
   double norm(const State<T>& e) const {
-    const double n = std::fmax(
-        std::fmax(std::fabs(value_of(e.x)) * inv_x, std::fabs(value_of(e.v)) * inv_v),
-        std::fmax(std::fmax(std::fabs(value_of(e.p1)), std::fabs(value_of(e.p2))) * inv_p,
-                  std::fmax(std::fabs(value_of(e.xi1)), std::fabs(value_of(e.xi2))) * inv_xi));
-    return std::isfinite(n) ? n : HUGE_VAL;
+    double n = std::fabs(value_of(e.x)) * inv_x;
+    const double terms[5] = {std::fabs(value_of(e.v)) * inv_v, std::fabs(value_of(e.p1)) * inv_p,
+                             std::fabs(value_of(e.p2)) * inv_p, std::fabs(value_of(e.xi1)) * inv_xi,
+                             std::fabs(value_of(e.xi2)) * inv_xi};
+    for (double t : terms) n = t > n ? t : n;
+    return n <= HUGE_VAL ? n : HUGE_VAL;  // NaN fails every comparison
   }
 };
 
-// One step of size h from y; returns the error norm and the proposed stage in *next.
+// One step of size h from y, given F(y) and J(y) (kept across a rejected try); returns the
+// error norm and the proposed stage in *next.
 template <class T>
-double ros4_try(const Model<T>& m, const Stage<T>& y, const T& xi1, const T& xi2, double h,
-                const ErrorScale& scale, Stage<T>* next) {
-  const Ros4Coefficients& c = kShampine;
-  StiffJacobian<T> jac;
-  const Stage<T> f1 = as_stage(m.rates(y.s, xi1, xi2, &jac));
+double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const StiffJacobian<T>& jac,
+                const T& xi1, const T& xi2, double h, const ErrorScale& scale, Stage<T>* next) {
+  constexpr const Ros4Coefficients& c = kGrk4t;
   const RosenbrockSystem<T> system(jac, c.gamma * h);
   const double inv_h = 1.0 / h;
   const Stage<T> g1 = system.solve(f1);
@@ -231,8 +233,9 @@ double ros4_try(const Model<T>& m, const Stage<T>& y, const T& xi1, const T& xi2
   return scale.norm(err.s);
 }
 
-// Adaptive steps over one period: the step size follows the embedded estimate (order 3, so h
-// scales with err^(-1/4)) and is carried to the next period.
+// Adaptive steps over one period: the step size follows the embedded estimate (order 3, so
+// err ~ h^4, h scales with err^(-1/4)) and is carried to the next period. (Gustafsson's PI
+// control rejected fewer steps but took more in all: the plain rule is cheaper here.)
 template <class T>
 void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, double period_s,
                  const IntegratorOptions& o) {
@@ -240,16 +243,24 @@ void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, d
   const double h_max = std::fmin(o.max_step_s, period_s);
   double h = data.next_step_s > 0.0 ? std::fmin(data.next_step_s, h_max) : h_max;
   double t = 0.0;
-  Stage<T> y{data.state, T(0.0)}, next;
+  Stage<T> y{data.state, T(0.0)}, next, f1;
+  StiffJacobian<T> jac;
+  bool have_f1 = false;
   while (t < period_s) {
     const double remaining = period_s - t;
     // Stretch the step to the end of the period rather than leave a sliver behind.
     const double h_try = h >= 0.9 * remaining ? remaining : h;
-    const double e = ros4_try(m, y, xi1, xi2, h_try, scale, &next);
-    data.rhs_evaluations += 3;
+    if (!have_f1) {
+      f1 = as_stage(m.rates(y.s, xi1, xi2, &jac));
+      data.rhs_evaluations += 1;
+      have_f1 = true;
+    }
+    const double e = ros4_try(m, y, f1, jac, xi1, xi2, h_try, scale, &next);
+    data.rhs_evaluations += 2;
     const double factor = e > 0.0 ? std::fmin(4.0, std::fmax(0.2, 0.9 / std::sqrt(std::sqrt(e)))) : 4.0;
     if (e <= 1.0 || h_try <= o.min_step_s) {
       y = next;
+      have_f1 = false;
       data.steps += 1;
       t = h_try >= remaining ? period_s : t + h_try;
       const double proposal = std::fmin(h_max, h_try * factor);

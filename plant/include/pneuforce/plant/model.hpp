@@ -49,6 +49,8 @@ struct Model {
   ParameterSet<T> p;
   // Constants derived once from p.
   T area1, area2, inv_total_mass, flow_gain, gas_gain, psi_at_laminar;
+  // Reciprocals the right-hand side would otherwise divide by at every evaluation.
+  T inv_stribeck, inv_smoothing, inv_lag, inv_subsonic_span, laminar_slope, inv_supply;
   bool has_lag = false;
 
   explicit Model(const ParameterSet<T>& params) : p(params) {
@@ -67,6 +69,12 @@ struct Model {
     // subsonic branch: psi stays 1 up to b.
     psi_at_laminar = b < kLaminarRatio ? T(sqrt(1.0 - z * z)) : T(1.0);
     has_lag = p[ParamId::valve_lag_s] > 0.0;
+    inv_stribeck = 1.0 / p[ParamId::stribeck_mps];
+    inv_smoothing = 1.0 / p[ParamId::friction_smoothing_mps];
+    inv_lag = has_lag ? T(1.0 / p[ParamId::valve_lag_s]) : T(0.0);
+    inv_subsonic_span = 1.0 / (1.0 - b);
+    laminar_slope = psi_at_laminar * (-1.0 / (1.0 - kLaminarRatio));
+    inv_supply = 1.0 / p[ParamId::supply_pa];
   }
 
   // ISO 6358 flow function psi(r) of the spec, continuous at b and at 0.999.
@@ -171,18 +179,18 @@ struct Model {
       return T(1.0);
     }
     if (r <= kLaminarRatio) {
-      const T inv_span = 1.0 / (1.0 - b);
-      const T z = (r - b) * inv_span;
+      const T z = (r - b) * inv_subsonic_span;
       const T root = sqrt(1.0 - z * z);
-      *slope = -z * inv_span / root;
+      *slope = -z * inv_subsonic_span / root;
       return root;
     }
-    *slope = psi_at_laminar * (-1.0 / (1.0 - kLaminarRatio));
-    return psi_at_laminar * (1.0 - r) / (1.0 - kLaminarRatio);
+    *slope = laminar_slope;
+    return laminar_slope * (r - 1.0);
   }
 
   // Flow per unit sonic conductance from pu to pd (the spec's q with C = 1) and its partial
-  // derivatives by the upstream and the downstream pressure.
+  // derivatives by the upstream and the downstream pressure. inv_pu / inv_pd: 1/pu, 1/pd when
+  // the caller knows them (supply), else computed here.
   T unit_flow(const T& pu, const T& pd, T* d_pu, T* d_pd) const {
     T slope;
     if (pu >= pd) {
@@ -199,13 +207,26 @@ struct Model {
     return -flow_gain * pd * f;
   }
 
+  // The same from supply into a chamber at pd (the common case: no division when pd < ps).
+  T fill_flow(const T& pd, T* d_pd) const {
+    const T& ps = p[ParamId::supply_pa];
+    if (pd <= ps) {
+      T slope;
+      const T f = psi_with_slope(pd * inv_supply, &slope);
+      *d_pd = flow_gain * slope;
+      return flow_gain * ps * f;
+    }
+    T d_pu;
+    return unit_flow(ps, pd, &d_pu, d_pd);
+  }
+
   // Net mass flow into a chamber at `pressure` through its valve at spool xi, with its slopes
   // by the pressure and by the spool; `fill` gets the part drawn from supply.
   T valve_flow(const T& pressure, const T& xi, const T& c_fill, const T& c_exh, T* fill, T* d_p,
                T* d_xi) const {
     T d_up, d_down;
     if (xi > 0.0) {
-      const T unit = unit_flow(p[ParamId::supply_pa], pressure, &d_up, &d_down);
+      const T unit = fill_flow(pressure, &d_down);
       *d_xi = c_fill * unit;
       *d_p = c_fill * xi * d_down;
       *fill = *d_xi * xi;
@@ -220,7 +241,7 @@ struct Model {
     }
     // Closed: the slope by the spool is that of opening either way; take the fill side when
     // the chamber is below supply (the direction a positive command would move it).
-    *d_xi = c_fill * unit_flow(p[ParamId::supply_pa], pressure, &d_up, &d_down);
+    *d_xi = c_fill * fill_flow(pressure, &d_down);
     *d_p = T(0.0);
     return T(0.0);
   }
@@ -230,12 +251,9 @@ template <class T>
 Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
                               StiffJacobian<T>* jac) const {
   using std::exp;
-  using std::tanh;
   Derivative<T> out;
   T xi1 = xi_cmd1, xi2 = xi_cmd2;
-  T inv_lag(0.0);
   if (has_lag) {
-    inv_lag = 1.0 / p[ParamId::valve_lag_s];
     xi1 = s.xi1;
     xi2 = s.xi2;
     out.d.xi1 = (xi_cmd1 - s.xi1) * inv_lag;
@@ -245,9 +263,14 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   // their slopes computed from the same exp and tanh.
   const T& pa = p[ParamId::ambient_pa];
   const T& fc = p[ParamId::coulomb_n];
-  const T ratio = s.v / p[ParamId::stribeck_mps];
-  const T stribeck = (p[ParamId::static_n] - fc) * exp(-(ratio * ratio));
-  const T th = tanh(s.v / p[ParamId::friction_smoothing_mps]);
+  const T ratio = s.v * inv_stribeck;
+  // exp(-ratio^2) is below 1e-16 beyond |ratio| = 6.1: skip it in fast motion (the value and a
+  // Jet's derivative part are both zero to rounding there).
+  const T stribeck = ratio * ratio < 37.0 ? T((p[ParamId::static_n] - fc) * exp(-(ratio * ratio))) : T(0.0);
+  // tanh through one exp (libm's tanh costs about two); |argument| > 40 is +-1 to the last bit,
+  // which also keeps exp from overflowing (a Jet's derivative part would turn NaN).
+  const T twice = 2.0 * s.v * inv_smoothing;
+  const T th = twice > 40.0 ? T(1.0) : twice < -40.0 ? T(-1.0) : T(1.0 - 2.0 / (exp(twice) + 1.0));
   const T friction = (fc + stribeck) * th;
   T k_x(0.0), c_v = p[ParamId::viscous_nspm];  // restoring stiffness and damping
   T external(0.0);                              // -Fe + Fstop
@@ -282,9 +305,8 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) * inv_v2;
   out.supply_mass_flow = fill1 + fill2;
   if (jac) {
-    const T inv_veps = 1.0 / p[ParamId::friction_smoothing_mps];
-    const T friction_slope = (fc + stribeck) * (1.0 - th * th) * inv_veps -
-                             2.0 * stribeck * ratio / p[ParamId::stribeck_mps] * th;
+    const T friction_slope = (fc + stribeck) * (1.0 - th * th) * inv_smoothing -
+                             2.0 * stribeck * ratio * inv_stribeck * th;
     jac->vx = -k_x * inv_total_mass;
     jac->vv = -(c_v + friction_slope) * inv_total_mass;
     jac->vp1 = area1 * inv_total_mass;
