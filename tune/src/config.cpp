@@ -1,0 +1,246 @@
+// Reading TuneOptions from TOML and writing them as JSON.
+#include "pneuforce/tune/config.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/core/toml_reader.hpp"
+#include "pneuforce/controller/factory.hpp"
+
+namespace pneuforce::tune {
+
+namespace {
+
+// Tables that hold arrays are walked key by key (TableReader reads scalars only), so the
+// unknown-key check is done here against the list of known keys.
+void refuse_unknown(TableReader& r, std::initializer_list<const char*> known) {
+  const std::set<std::string_view> names(known.begin(), known.end());
+  for (const auto& [key, value] : r.raw())
+    if (!names.contains(key.str())) r.fail(key.str(), "unknown key");
+}
+
+std::vector<double> number_array(TableReader& r, std::string_view key) {
+  const toml::array* a = r.raw().get(key)->as_array();
+  if (!a) r.fail(key, "expected an array of numbers");
+  std::vector<double> out;
+  for (const auto& n : *a) {
+    if (auto i = n.value_exact<int64_t>()) out.push_back(static_cast<double>(*i));
+    else if (auto d = n.value_exact<double>()) out.push_back(*d);
+    else r.fail(key, "expected an array of numbers");
+  }
+  return out;
+}
+
+std::vector<std::string> string_array(TableReader& r, std::string_view key) {
+  const toml::array* a = r.raw().get(key)->as_array();
+  if (!a) r.fail(key, "expected an array of strings");
+  std::vector<std::string> out;
+  for (const auto& n : *a) {
+    auto s = n.value_exact<std::string>();
+    if (!s) r.fail(key, "expected an array of strings");
+    out.push_back(*s);
+  }
+  return out;
+}
+
+template <class Options>
+void validate(TableReader& r, const Options& o, const char* fallback_key) {
+  std::string why;
+  if (o.IsValid(&why)) return;
+  const auto colon = why.find(':');
+  const std::string key = why.substr(0, colon);
+  r.fail(r.has(key) ? key : fallback_key, colon == std::string::npos ? why : why.substr(colon + 2));
+}
+
+void read_search(TableReader r, TuneOptions& o) {
+  o.global_algorithm = r.string("global", o.global_algorithm);
+  o.local_algorithm = r.string("local", o.local_algorithm);
+  const double budget = r.number("budget", static_cast<double>(o.budget));
+  if (!(budget >= 1.0 && budget == std::floor(budget))) r.fail("budget", "expected a whole number >= 1");
+  o.budget = static_cast<long long>(budget);
+  o.global_fraction = r.number("global_fraction", o.global_fraction);
+  o.time_limit_s = r.number("time_limit_s", o.time_limit_s);
+  const double seed = r.number("seed", static_cast<double>(o.seed));
+  if (!(seed >= 0.0 && seed == std::floor(seed))) r.fail("seed", "expected a whole number >= 0");
+  o.seed = static_cast<std::uint64_t>(seed);
+  r.finish();
+  std::string why;
+  if (!o.IsValid(&why)) {
+    const std::string key = why.substr(0, why.find(':'));
+    if (key == "global_algorithm") r.fail("global", why.substr(why.find(':') + 2));
+    if (key == "local_algorithm") r.fail("local", why.substr(why.find(':') + 2));
+    if (r.has(key)) r.fail(key, why.substr(why.find(':') + 2));
+  }
+}
+
+controller::ControllerConfig reference_controller(TableReader& r, const std::string& value, const std::string& config_dir) {
+  if (controller::is_builtin_controller(value)) return controller::builtin_controller_config(value);
+  std::filesystem::path p(value);
+  if (p.is_relative() && !config_dir.empty()) p = std::filesystem::path(config_dir) / p;
+  if (!std::filesystem::is_regular_file(p)) r.fail("reference", "expected pi, smc, smfc or a controller TOML file, got '" + value + "'");
+  return controller::load_controller_config(p.string());
+}
+
+void read_objective(TableReader r, ObjectiveOptions& o, const std::string& config_dir) {
+  refuse_unknown(r, {"scenarios", "error_metric", "normalisation", "reference", "error_weight", "chattering_weight",
+                     "air_weight", "chattering_scale_per_s", "air_scale_g_per_s", "noise", "seed", "failure_cost",
+                     "max_error_n", "threads"});
+  if (r.has("scenarios")) {
+    try {
+      o.scenarios = scenarios_by_name(string_array(r, "scenarios"));
+    } catch (const InputError& e) {
+      r.fail("scenarios", e.what());
+    }
+  }
+  if (auto m = r.optional_string("error_metric")) {
+    if (*m == "iae") o.error_metric = ErrorMetric::iae;
+    else if (*m == "ise") o.error_metric = ErrorMetric::ise;
+    else if (*m == "itae") o.error_metric = ErrorMetric::itae;
+    else r.fail("error_metric", "expected \"iae\", \"ise\" or \"itae\", got \"" + *m + "\"");
+  }
+  if (auto n = r.optional_string("normalisation")) {
+    if (*n == "reference") o.normalisation = Normalisation::reference_controller;
+    else if (*n == "range") o.normalisation = Normalisation::range_duration;
+    else r.fail("normalisation", "expected \"reference\" or \"range\", got \"" + *n + "\"");
+  }
+  if (auto ref = r.optional_string("reference")) o.reference = reference_controller(r, *ref, config_dir);
+  o.error_weight = r.number("error_weight", o.error_weight);
+  o.chattering_weight = r.number("chattering_weight", o.chattering_weight);
+  o.air_weight = r.number("air_weight", o.air_weight);
+  o.chattering_scale_per_s = r.number("chattering_scale_per_s", o.chattering_scale_per_s);
+  o.air_scale_g_per_s = r.number("air_scale_g_per_s", o.air_scale_g_per_s);
+  o.noise = r.boolean("noise", o.noise);
+  const double seed = r.number("seed", static_cast<double>(o.seed));
+  if (!(seed >= 0.0 && seed == std::floor(seed))) r.fail("seed", "expected a whole number >= 0");
+  o.seed = static_cast<std::uint64_t>(seed);
+  o.failure_cost = r.number("failure_cost", o.failure_cost);
+  o.max_error_n = r.number("max_error_n", o.max_error_n);
+  o.threads = static_cast<int>(r.number("threads", o.threads));
+  validate(r, o, "scenarios");
+}
+
+void read_system(TableReader r, SystemSelection& s) {
+  s.input_scale = r.boolean("input_scale", s.input_scale);
+  s.in_breakpoints = r.boolean("in_breakpoints", s.in_breakpoints);
+  s.out_breakpoints = r.boolean("out_breakpoints", s.out_breakpoints);
+  s.gain_min = r.boolean("gain_min", s.gain_min);
+  s.gain_max = r.boolean("gain_max", s.gain_max);
+  r.finish();
+}
+
+void read_parameters(TableReader r, ParameterSelection& p) {
+  p.share_valves = r.boolean("share_valves", p.share_valves);
+  p.eps = r.boolean("eps", p.eps);
+  p.filter_hz = r.boolean("filter_hz", p.filter_hz);
+  p.beta = r.boolean("beta", p.beta);
+  p.min_gap = r.number("min_gap", p.min_gap);
+  for (auto [key, sel] : {std::pair{"c1", &p.c1}, std::pair{"alpha1", &p.alpha1}, std::pair{"alpha2", &p.alpha2},
+                          std::pair{"lambda", &p.lambda}})
+    if (auto t = r.table(key)) read_system(*t, *sel);
+  if (auto b = r.table("bounds")) {
+    b->for_each([&](const std::string& key, const toml::node&) {
+      const auto v = number_array(*b, key);
+      if (v.size() != 2 || !(v[0] < v[1])) b->fail(key, "expected [lower, upper] with lower < upper");
+      p.bounds[key] = {v[0], v[1]};
+    });
+  }
+  r.finish();
+  validate(r, p, "min_gap");
+}
+
+void read_robust(TableReader r, RobustOptions& o) {
+  refuse_unknown(r, {"variants", "aggregate", "k_std", "payloads_kg", "sigma_scale", "relative_std", "seed"});
+  const double variants = r.number("variants", o.variants);
+  if (!(variants >= 0.0 && variants == std::floor(variants))) r.fail("variants", "expected a whole number >= 0");
+  o.variants = static_cast<int>(variants);
+  if (auto a = r.optional_string("aggregate")) {
+    if (*a == "mean") o.aggregate = Aggregate::mean;
+    else if (*a == "mean+k*std" || *a == "mean_std") o.aggregate = Aggregate::mean_plus_k_std;
+    else if (*a == "worst") o.aggregate = Aggregate::worst;
+    else r.fail("aggregate", "expected \"mean\", \"mean+k*std\" or \"worst\", got \"" + *a + "\"");
+  }
+  o.k_std = r.number("k_std", o.k_std);
+  if (r.has("payloads_kg")) o.payloads_kg = number_array(r, "payloads_kg");
+  o.sigma_scale = r.number("sigma_scale", o.sigma_scale);
+  o.relative_std = r.number("relative_std", o.relative_std);
+  const double seed = r.number("seed", static_cast<double>(o.seed));
+  if (!(seed >= 0.0 && seed == std::floor(seed))) r.fail("seed", "expected a whole number >= 0");
+  o.seed = static_cast<std::uint64_t>(seed);
+  validate(r, o, "variants");
+}
+
+TuneOptions read(const toml::table& root, const std::string& source, const std::string& config_dir, const TuneOptions& base) {
+  TuneOptions o = base;
+  TableReader r(root, source);
+  if (auto t = r.table("search")) read_search(*t, o);
+  if (auto t = r.table("objective")) read_objective(*t, o.objective, config_dir);
+  if (auto t = r.table("parameters")) read_parameters(*t, o.parameters);
+  if (auto t = r.table("robust")) read_robust(*t, o.robust);
+  r.finish();
+  return o;
+}
+
+}  // namespace
+
+std::vector<sim::Scenario> scenarios_by_name(const std::vector<std::string>& names) {
+  std::vector<sim::Scenario> out;
+  for (const auto& name : names) {
+    if (name == "all") {
+      for (auto& s : sim::reference_scenarios()) out.push_back(s);
+      continue;
+    }
+    auto s = sim::find_scenario(name);
+    if (!s)
+      throw InputError("unknown scenario '" + name + "' (expected all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, optionally with -p<kg>)");
+    out.push_back(*s);
+  }
+  if (out.empty()) throw InputError("expected at least one scenario");
+  return out;
+}
+
+TuneOptions load_tune_options(const std::string& path, const TuneOptions& base) {
+  const toml::table root = parse_toml_file(path);
+  return read(root, path, std::filesystem::path(path).parent_path().string(), base);
+}
+
+TuneOptions parse_tune_options(std::string_view text, const std::string& source_name, const TuneOptions& base) {
+  const toml::table root = parse_toml_string(text, source_name);
+  return read(root, source_name, "", base);
+}
+
+std::string tune_options_to_json(const TuneOptions& o) {
+  nlohmann::ordered_json j;
+  j["controller"] = controller::kind_name(o.start.kind);
+  j["search"] = {{"global", o.global_algorithm}, {"local", o.local_algorithm}, {"budget", o.budget},
+                 {"global_fraction", o.global_fraction}, {"time_limit_s", o.time_limit_s}, {"seed", o.seed}};
+  const ObjectiveOptions& b = o.objective;
+  nlohmann::ordered_json scen = nlohmann::ordered_json::array();
+  for (const auto& s : b.scenarios) scen.push_back(s.name);
+  j["objective"] = {{"scenarios", scen}, {"error_metric", to_string(b.error_metric)},
+                    {"normalisation", to_string(b.normalisation)}, {"reference", controller::kind_name(b.reference.kind)},
+                    {"error_weight", b.error_weight}, {"chattering_weight", b.chattering_weight},
+                    {"air_weight", b.air_weight}, {"chattering_scale_per_s", b.chattering_scale_per_s},
+                    {"air_scale_g_per_s", b.air_scale_g_per_s}, {"noise", b.noise}, {"seed", b.seed},
+                    {"failure_cost", b.failure_cost}, {"max_error_n", b.max_error_n}, {"threads", b.threads}};
+  const ParameterSelection& p = o.parameters;
+  auto system = [](const SystemSelection& s) {
+    return nlohmann::ordered_json{{"input_scale", s.input_scale}, {"in_breakpoints", s.in_breakpoints},
+                                  {"out_breakpoints", s.out_breakpoints}, {"gain_min", s.gain_min}, {"gain_max", s.gain_max}};
+  };
+  nlohmann::ordered_json bounds = nlohmann::ordered_json::object();
+  for (const auto& [name, lu] : p.bounds) bounds[name] = {lu.first, lu.second};
+  j["parameters"] = {{"share_valves", p.share_valves}, {"eps", p.eps}, {"filter_hz", p.filter_hz}, {"beta", p.beta},
+                     {"min_gap", p.min_gap}, {"c1", system(p.c1)}, {"alpha1", system(p.alpha1)},
+                     {"alpha2", system(p.alpha2)}, {"lambda", system(p.lambda)}, {"bounds", bounds}};
+  const RobustOptions& r = o.robust;
+  j["robust"] = {{"variants", r.variants}, {"aggregate", to_string(r.aggregate)}, {"k_std", r.k_std},
+                 {"payloads_kg", r.payloads_kg}, {"sigma_scale", r.sigma_scale}, {"relative_std", r.relative_std},
+                 {"seed", r.seed}};
+  return j.dump();
+}
+
+}  // namespace pneuforce::tune
