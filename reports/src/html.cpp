@@ -40,6 +40,11 @@ std::string script_json(const nlohmann::json& value) {
 std::string format_number(double value, int digits) {
   if (!std::isfinite(value)) return "n/a";
   char buf[64];
+  // Counts (periods, overruns, samples) read better whole than as 1.1e+04.
+  if (value == std::round(value) && std::abs(value) < 1e12) {
+    std::snprintf(buf, sizeof buf, "%.0f", value);
+    return buf;
+  }
   std::snprintf(buf, sizeof buf, "%.*g", digits, value);
   return buf;
 }

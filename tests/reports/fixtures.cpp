@@ -141,6 +141,21 @@ std::string smfc_toml(double b1, double b2, double gain_max) {
   return out;
 }
 
+std::string store_run(db::Store& store, const RunData& run, const std::vector<db::LineageRecord>& parents) {
+  db::NewRun n;
+  n.kind = run.info.kind;
+  n.name = run.info.name;
+  n.config_json = run.info.config_json;
+  const std::string id = store.create_run(n);
+  if (!run.parameters.empty()) store.add_parameters(id, run.parameters);
+  if (!run.metrics.empty()) store.add_metrics(id, run.metrics);
+  for (const auto& a : run.artifacts) store.add_artifact(id, a);
+  if (run.samples.rows() > 0) store.add_samples(id, run.samples);
+  if (!parents.empty()) store.add_lineage(id, parents);
+  store.finish_run(id, db::RunStatus::finished);
+  return id;
+}
+
 RunData make_tuning_run(const std::string& id, std::size_t evaluations) {
   RunData run;
   run.info = info(id, db::RunKind::tuning, "tune smfc on identified plant");

@@ -13,6 +13,9 @@ RunData make_closed_loop_run(const std::string& id, db::RunKind kind, std::size_
                              double error_scale);
 RunData make_identification_run(const std::string& id, std::size_t rows_per_log);
 RunData make_tuning_run(const std::string& id, std::size_t evaluations);
+// Stores a fixture run the way the stages do (kind, name, records, samples, lineage, finished);
+// returns the id the store gave it.
+std::string store_run(db::Store& store, const RunData& run, const std::vector<db::LineageRecord>& parents = {});
 // Metrics per scenario as the simulate/deploy stages store them, scaled by `scale`.
 std::vector<db::MetricRecord> scenario_metrics(double scale);
 // An SMFC controller TOML with the given breakpoints for every system.

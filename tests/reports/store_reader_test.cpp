@@ -24,20 +24,8 @@ class StoreReader : public ::testing::Test {
     store_.reset();
     for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path_.string() + suffix);
   }
-  // Stores a fixture run the way the stages do; returns the id the store gave it.
   std::string put(const RunData& run, const std::vector<db::LineageRecord>& parents = {}) {
-    db::NewRun n;
-    n.kind = run.info.kind;
-    n.name = run.info.name;
-    n.config_json = run.info.config_json;
-    const std::string id = store_->create_run(n);
-    if (!run.parameters.empty()) store_->add_parameters(id, run.parameters);
-    if (!run.metrics.empty()) store_->add_metrics(id, run.metrics);
-    for (const auto& a : run.artifacts) store_->add_artifact(id, a);
-    if (run.samples.rows() > 0) store_->add_samples(id, run.samples);
-    if (!parents.empty()) store_->add_lineage(id, parents);
-    store_->finish_run(id, db::RunStatus::finished);
-    return id;
+    return testing::store_run(*store_, run, parents);
   }
 
   fs::path path_;
