@@ -46,17 +46,58 @@ SampleRowInserter::SampleRowInserter(sql::Connection& db, std::int64_t run_no, c
   }
   for (std::size_t c = 0; c < columns.size(); ++c)
     if (!is_standard_channel(columns[c])) extras_.push_back(c);
-  sample_ = &db.prepare("INSERT INTO samples (" + names + ") VALUES (" + marks + ")");
-  if (!extras_.empty()) extra_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES (?, ?, ?, ?)");
+  const std::string row = "(" + marks + ")";
+  std::string block = row;
+  for (int r = 1; r < kBlockRows; ++r) block += ", " + row;
+  sample_ = &db.prepare("INSERT INTO samples (" + names + ") VALUES " + row);
+  sample_block_ = &db.prepare("INSERT INTO samples (" + names + ") VALUES " + block);
+  // SQLite allows 32766 parameters per statement; a log with hundreds of extras inserts them
+  // one value at a time instead.
+  if (extras_.empty() || 4 * kBlockRows * extras_.size() > 32000) {
+    if (!extras_.empty()) extra_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES (?, ?, ?, ?)");
+    return;
+  }
+  std::string extra_block = "(?, ?, ?, ?)";
+  for (std::size_t r = 1; r < kBlockRows * extras_.size(); ++r) extra_block += ", (?, ?, ?, ?)";
+  extra_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES (?, ?, ?, ?)");
+  extra_block_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES " + extra_block);
+}
+
+void SampleRowInserter::bind_sample(sql::Statement& s, int& i, std::int64_t k, const double* values) {
+  s.bind(i++, run_no_);
+  s.bind(i++, k);
+  for (std::size_t c : standard_) s.bind(i++, values[c]);
 }
 
 void SampleRowInserter::insert(std::int64_t k, const double* values) {
-  sample_->bind(1, run_no_).bind(2, k);
-  int i = 3;
-  for (std::size_t c : standard_) sample_->bind(i++, values[c]);
+  int i = 1;
+  bind_sample(*sample_, i, k, values);
   sample_->run();
   for (std::size_t c : extras_)
     extra_->bind(1, run_no_).bind(2, static_cast<std::int64_t>(c)).bind(3, k).bind(4, values[c]).run();
+}
+
+void SampleRowInserter::insert_block(std::int64_t k0, const double* const* rows) {
+  int i = 1;
+  for (int r = 0; r < kBlockRows; ++r) bind_sample(*sample_block_, i, k0 + r, rows[r]);
+  sample_block_->run();
+  if (extras_.empty()) return;
+  if (!extra_block_) {
+    for (int r = 0; r < kBlockRows; ++r)
+      for (std::size_t c : extras_)
+        extra_->bind(1, run_no_).bind(2, static_cast<std::int64_t>(c)).bind(3, k0 + r).bind(4, rows[r][c]).run();
+    return;
+  }
+  // Extras by channel, then k: the order of the table's key, so each block appends.
+  i = 1;
+  for (std::size_t c : extras_)
+    for (int r = 0; r < kBlockRows; ++r) {
+      extra_block_->bind(i++, run_no_);
+      extra_block_->bind(i++, static_cast<std::int64_t>(c));
+      extra_block_->bind(i++, k0 + r);
+      extra_block_->bind(i++, rows[r][c]);
+    }
+  extra_block_->run();
 }
 
 }  // namespace pneuforce::db

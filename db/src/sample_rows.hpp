@@ -18,13 +18,20 @@ class SampleRowInserter {
   SampleRowInserter(sql::Connection& db, std::int64_t run_no, const std::vector<std::string>& columns);
   // One row: values[c] for columns[c]. Must run inside a transaction to be fast.
   void insert(std::int64_t k, const double* values);
+  // kBlockRows rows k0, k0+1, ... in one statement per table: a multi-row INSERT runs the
+  // statement machinery once per block instead of once per row.
+  static constexpr int kBlockRows = 32;
+  void insert_block(std::int64_t k0, const double* const* rows);
 
  private:
+  void bind_sample(sql::Statement& s, int& i, std::int64_t k, const double* values);
   std::int64_t run_no_;
   std::vector<std::size_t> standard_;  // column index of each present standard channel
   std::vector<std::size_t> extras_;    // column index of each extra
   sql::Statement* sample_ = nullptr;
   sql::Statement* extra_ = nullptr;
+  sql::Statement* sample_block_ = nullptr;
+  sql::Statement* extra_block_ = nullptr;
 };
 
 }  // namespace pneuforce::db

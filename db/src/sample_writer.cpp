@@ -25,6 +25,10 @@ class RingSampleWriter final : public SampleWriter {
   RingSampleWriter(const std::string& path, std::int64_t run_no, const std::vector<std::string>& columns, std::size_t ring_rows)
       : ring_(columns.size(), ring_rows), db_(path), run_no_(run_no) {
     db_.apply_policy();
+    // A bulk writer: a larger page cache, and checkpoints (the only fsyncs in WAL with
+    // synchronous=NORMAL) every 32 MB of log rather than every 4 MB.
+    db_.exec("PRAGMA cache_size=-16384");
+    db_.exec("PRAGMA wal_autocheckpoint=8192");
     inserter_ = std::make_unique<SampleRowInserter>(db_, run_no, columns);
     begin_ = std::make_unique<sql::Statement>(db_.raw(), "BEGIN IMMEDIATE");
     commit_ = std::make_unique<sql::Statement>(db_.raw(), "COMMIT");
@@ -98,6 +102,12 @@ class RingSampleWriter final : public SampleWriter {
         const auto start = Clock::now();
         do {
           const std::uint64_t head = ring_.head();
+          const double* block[SampleRowInserter::kBlockRows];
+          for (; head - tail >= SampleRowInserter::kBlockRows; tail += SampleRowInserter::kBlockRows) {
+            for (int r = 0; r < SampleRowInserter::kBlockRows; ++r) block[r] = ring_.row(tail + static_cast<std::uint64_t>(r));
+            inserter_->insert_block(next_k_, block);
+            next_k_ += SampleRowInserter::kBlockRows;
+          }
           for (; tail != head; ++tail) inserter_->insert(next_k_++, ring_.row(tail));
           ring_.consume(tail);
         } while (ring_.head() != tail && Clock::now() - start < kMaxTransaction);

@@ -16,10 +16,21 @@ void SqliteStore::insert_samples(std::int64_t run, const std::string& id, const 
   for (std::size_t i = 0; i < log.metadata.size(); ++i)
     meta.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, log.metadata[i].first).bind(4, log.metadata[i].second).run();
   SampleRowInserter rows(db_, run, log.columns);
-  std::vector<double> row(log.columns.size());
-  for (std::size_t k = 0; k < log.rows(); ++k) {
-    for (std::size_t c = 0; c < row.size(); ++c) row[c] = log.data[c][k];
-    rows.insert(static_cast<std::int64_t>(k), row.data());
+  // Rows are gathered from the log's columns in blocks of the inserter's size.
+  constexpr std::size_t kBlock = SampleRowInserter::kBlockRows;
+  const std::size_t width = log.columns.size();
+  std::vector<double> buffer(kBlock * width);
+  const double* block[kBlock];
+  for (std::size_t r = 0; r < kBlock; ++r) block[r] = &buffer[r * width];
+  std::size_t k = 0;
+  for (; k + kBlock <= log.rows(); k += kBlock) {
+    for (std::size_t r = 0; r < kBlock; ++r)
+      for (std::size_t c = 0; c < width; ++c) buffer[r * width + c] = log.data[c][k + r];
+    rows.insert_block(static_cast<std::int64_t>(k), block);
+  }
+  for (; k < log.rows(); ++k) {
+    for (std::size_t c = 0; c < width; ++c) buffer[c] = log.data[c][k];
+    rows.insert(static_cast<std::int64_t>(k), buffer.data());
   }
 }
 

@@ -1,0 +1,151 @@
+// The run database: how fast 1 kHz rig samples stream in through the writer, what one push
+// costs the rig loop, how long comparing 100 runs takes, and importing a one-minute log.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <thread>
+
+#include <benchmark/benchmark.h>
+
+#include "pneuforce/db/run_io.hpp"
+#include "pneuforce/db/store.hpp"
+
+namespace {
+
+using namespace pneuforce::db;
+
+const std::vector<std::string> kChannels = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref"};
+
+std::string fresh_db(const char* name) {
+  const auto path = std::filesystem::temp_directory_path() / (std::string("pneuforce-bench-") + name + "-" + std::to_string(getpid()) + ".db");
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
+  return path.string();
+}
+
+void remove_db(const std::string& path) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+}
+
+void rig_row(double* row, std::int64_t k) {
+  const double t = static_cast<double>(k) * 1e-3;
+  row[0] = t;
+  row[1] = 0.3 * std::sin(6.0 * t);
+  row[2] = -row[1];
+  row[3] = 3.2e5 + 4e4 * std::sin(6.0 * t);
+  row[4] = 3.0e5 - 4e4 * std::sin(6.0 * t);
+  row[5] = 0.045 + 1e-5 * std::sin(t);
+  row[6] = 50.0 + 20.0 * std::sin(6.0 * t + 0.1);
+  row[7] = 50.0 + 20.0 * std::sin(6.0 * t);
+}
+
+// End to end: push every row (yielding when the ring is full, as a producer faster than the
+// disk must), then flush; the rate counts rows committed to the file.
+void BM_WriterIngest(benchmark::State& state) {
+  const std::string path = fresh_db("ingest");
+  auto store = Store::open(path);
+  const auto rows = state.range(0);
+  double row[8];
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::string id = store->create_run({RunKind::deployment, "ingest", "{}", {}, ""});
+    auto writer = store->open_sample_writer(id, kChannels, 1 << 16);
+    state.ResumeTiming();
+    for (std::int64_t k = 0; k < rows; ++k) {
+      rig_row(row, k);
+      while (!writer->push(row)) std::this_thread::yield();
+    }
+    writer->flush();
+    state.PauseTiming();
+    if (writer->rows_committed() != static_cast<std::uint64_t>(rows)) state.SkipWithError("rows lost");
+    writer.reset();
+    store->finish_run(id, RunStatus::finished);
+    state.ResumeTiming();
+  }
+  state.SetItemsProcessed(state.iterations() * rows);
+  store.reset();
+  remove_db(path);
+}
+BENCHMARK(BM_WriterIngest)->Arg(200000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// What the rig loop pays per sample while the writer thread drains in the background.
+void BM_WriterPush(benchmark::State& state) {
+  const std::string path = fresh_db("push");
+  auto store = Store::open(path);
+  const std::string id = store->create_run({RunKind::deployment, "push", "{}", {}, ""});
+  auto writer = store->open_sample_writer(id, kChannels, 1 << 16);
+  double row[8];
+  std::int64_t k = 0;
+  for (auto _ : state) {
+    rig_row(row, k++);
+    benchmark::DoNotOptimize(writer->push(row));
+  }
+  writer.reset();
+  store.reset();
+  remove_db(path);
+}
+BENCHMARK(BM_WriterPush);
+
+// 100 runs of mixed kinds, each with a configuration, 16 parameters and 6 scenarios x 8
+// metrics, compared side by side.
+void BM_Compare100Runs(benchmark::State& state) {
+  const std::string path = fresh_db("compare");
+  auto store = Store::open(path);
+  std::vector<std::string> ids;
+  for (int r = 0; r < 100; ++r) {
+    NewRun run;
+    run.kind = r % 2 ? RunKind::tuning : RunKind::simulation;
+    run.name = "run" + std::to_string(r);
+    run.config_json = R"({"controller":{"kind":"smfc","lambda":)" + std::to_string(10 + r) +
+                      R"(,"phi_n":2.5},"scenarios":["all"],"seed":)" + std::to_string(r) + "}";
+    const std::string id = store->create_run(run);
+    std::vector<ParameterRecord> params;
+    for (int p = 0; p < 16; ++p) params.push_back({"p" + std::to_string(p), r * 0.1 + p, 0.0, 100.0, 0.01, p == 3, "SI"});
+    store->add_parameters(id, params);
+    std::vector<MetricRecord> metrics;
+    for (const char* s : {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"})
+      for (const char* m : {"rmse_n", "rmse_pct", "iae_ns", "ise_n2s", "itae_ns2", "max_abs_n", "tv_per_s", "air_g"})
+        metrics.push_back({s, m, r * 0.37 + static_cast<double>(std::strlen(m))});
+    store->add_metrics(id, metrics);
+    store->finish_run(id, RunStatus::finished);
+    ids.push_back(id);
+  }
+  std::size_t rows = 0;
+  for (auto _ : state) {
+    const auto table = compare_runs(*store, ids);
+    rows = table.rows.size();
+    benchmark::DoNotOptimize(table.rows.data());
+  }
+  state.counters["rows"] = static_cast<double>(rows);
+  store.reset();
+  remove_db(path);
+}
+BENCHMARK(BM_Compare100Runs)->Unit(benchmark::kMillisecond);
+
+// `pneuforce import` of a one-minute 1 kHz log with the 8 standard channels.
+void BM_ImportOneMinuteLog(benchmark::State& state) {
+  const std::string path = fresh_db("import");
+  const std::string log_path = path + ".csv";
+  RigLog log;
+  log.set_meta("rig", "bench");
+  log.set_meta("sample_period_s", "0.001");
+  for (const auto& c : kChannels) log.add_column(c);
+  double row[8];
+  for (std::int64_t k = 0; k < 60000; ++k) {
+    rig_row(row, k);
+    for (std::size_t c = 0; c < 8; ++c) log.data[c].push_back(row[c]);
+  }
+  write_rig_log(log, log_path);
+  auto store = Store::open(path);
+  for (auto _ : state) benchmark::DoNotOptimize(import_rig_log_file(*store, log_path));
+  state.SetItemsProcessed(state.iterations() * 60000);
+  store.reset();
+  remove_db(path);
+  std::filesystem::remove(log_path);
+}
+BENCHMARK(BM_ImportOneMinuteLog)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
