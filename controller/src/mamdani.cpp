@@ -12,27 +12,19 @@ bool refuse(std::string* error, const std::string& why) {
   return false;
 }
 
-// One clipped output set: the trapezoid a, b', c', d of height w, where b' and c' are the clip
-// points on the rising and falling edges.
-struct Clipped {
-  double a, b, c, d;     // the set's own corners
-  double b_clip, c_clip;  // a + w*(b - a), d - w*(d - c)
-  double w;
-  // The value at y of the linear piece that holds the point m (an interval's midpoint): the
-  // pieces meet at corners only, so one piece covers a whole interval between breakpoints.
-  double piece_value(double m, double y) const {
-    if (m <= a || m >= d) return 0.0;
-    if (m < b_clip) return (y - a) / (b - a);
-    if (m <= c_clip) return w;
-    return (d - y) / (d - c);
-  }
-};
+using Clipped = detail::ClippedSet;
 
-// Integral of a linear function from (y0, v0) to (y1, v1): area and first moment.
+// 2*area and 6*moment of the polyline (a, 0) - (b, h) - (c, h) - (d, 0).
+inline void add_trapezoid(double a, double b, double c, double d, double h, double& area, double& moment);
+
+double inverse_width(double lo, double hi) { return hi > lo ? 1.0 / (hi - lo) : 0.0; }
+
+// Integral of a linear function from (y0, v0) to (y1, v1): twice the area and six times the
+// first moment (the constant factors are divided out once, at the end).
 inline void add_segment(double y0, double v0, double y1, double v1, double& area, double& moment) {
   const double h = y1 - y0;
-  area += 0.5 * h * (v0 + v1);
-  moment += h * (y0 * (2.0 * v0 + v1) + y1 * (v0 + 2.0 * v1)) / 6.0;
+  area += h * (v0 + v1);
+  moment += h * (y0 * (2.0 * v0 + v1) + y1 * (v0 + 2.0 * v1));  // six times the moment
 }
 
 // Integrates the upper envelope of n lines over [p, q], each line given by its values at p
@@ -64,6 +56,73 @@ void integrate_envelope(double p, double q, const double* vp, const double* vq, 
     if (next < 0) return;
     cur = next;
     u0 = u_next;
+  }
+}
+
+inline void add_trapezoid(double a, double b, double c, double d, double h, double& area, double& moment) {
+  add_segment(a, 0.0, b, h, area, moment);
+  add_segment(b, h, c, h, area, moment);
+  add_segment(c, h, d, 0.0, area, moment);
+}
+
+inline void add_clipped(const Clipped& s, double& area, double& moment) {
+  add_trapezoid(s.a, s.b_clip, s.c_clip, s.d, s.w, area, moment);
+}
+
+// Two clipped sets that overlap only where the left one falls and the right one rises (every
+// pair of neighbours of a partition): max(f, g) = f + g - min(f, g), and on the overlap
+// min(f, g) = min(w_f, w_g, F, G) with F, G the unclipped edges, a triangle clipped flat.
+// False when the sets are not in that position (the sweep handles them).
+bool integrate_pair(const Clipped& s0, const Clipped& s1, double& area, double& moment) {
+  const bool first_left = s0.a < s1.a || (s0.a == s1.a && s0.d <= s1.d);
+  const Clipped& f = first_left ? s0 : s1;
+  const Clipped& g = first_left ? s1 : s0;
+  if (!(f.c <= g.a && g.b >= f.d)) return false;
+  add_clipped(f, area, moment);
+  add_clipped(g, area, moment);
+  if (!(g.a < f.d)) return true;  // disjoint supports
+  const double fall = f.d - f.c, rise = g.b - g.a;  // both > 0 here
+  const double apex = (f.d - g.a) / (fall + rise);
+  const double h = std::min(std::min(f.w, g.w), apex);
+  double a_min = 0.0, m_min = 0.0;
+  add_trapezoid(g.a, g.a + h * rise, f.d - h * fall, f.d, h, a_min, m_min);
+  area -= a_min;
+  moment -= m_min;
+  return true;
+}
+
+// The general case: every corner and clip point is a breakpoint; between two breakpoints each
+// set is linear and the upper envelope (with its crossings) is integrated exactly.
+void integrate_by_sweep(const Clipped* active, int n, double lo, double hi, double& area, double& moment) {
+  std::array<double, 4 * kMaxSets + 2> breaks;
+  int nb = 0;
+  breaks[nb++] = lo;
+  breaks[nb++] = hi;
+  for (int j = 0; j < n; ++j) {
+    for (double y : {active[j].a, active[j].b_clip, active[j].c_clip, active[j].d}) {
+      if (!(y > lo && y < hi)) continue;
+      int k = nb++;  // insertion sort: a few corners, mostly in order already
+      for (; k > 0 && breaks[k - 1] > y; --k) breaks[k] = breaks[k - 1];
+      breaks[k] = y;
+    }
+  }
+  std::array<double, kMaxSets> vp, vq;
+  for (int k = 0; k + 1 < nb; ++k) {
+    const double p = breaks[k], q = breaks[k + 1];
+    if (!(q > p)) continue;
+    const double m = 0.5 * (p + q);
+    bool any = false;
+    for (int j = 0; j < n; ++j) {
+      vp[j] = active[j].piece_value(m, p);
+      vq[j] = active[j].piece_value(m, q);
+      any = any || vp[j] > 0.0 || vq[j] > 0.0;
+    }
+    if (!any) continue;
+    if (n == 1) {
+      add_segment(p, vp[0], q, vq[0], area, moment);
+    } else {
+      integrate_envelope(p, q, vp.data(), vq.data(), n, area, moment);
+    }
   }
 }
 
@@ -103,15 +162,31 @@ bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const T
   n_rules_ = static_cast<int>(rules.size());
   in_range_ = input_range;
   out_range_ = output_range;
+  for (int i = 0; i < n_in_; ++i) {
+    in_inv_rise_[i] = inverse_width(inputs_[i].a, inputs_[i].b);
+    in_inv_fall_[i] = inverse_width(inputs_[i].c, inputs_[i].d);
+  }
+  for (int o = 0; o < n_out_; ++o) {
+    out_inv_rise_[o] = inverse_width(outputs_[o].a, outputs_[o].b);
+    out_inv_fall_[o] = inverse_width(outputs_[o].c, outputs_[o].d);
+  }
   return true;
 }
 
 double MamdaniSiso::clamp_input(double z) const { return std::clamp(z, in_range_.lo, in_range_.hi); }
 
+double MamdaniSiso::input_membership(int i, double z) const {
+  const Trapezoid& t = inputs_[i];
+  if (z < t.a || z > t.d) return 0.0;
+  if (z < t.b) return (z - t.a) * in_inv_rise_[i];
+  if (z <= t.c) return 1.0;
+  return (t.d - z) * in_inv_fall_[i];
+}
+
 void MamdaniSiso::output_strengths(double z, std::array<double, kMaxSets>& strengths) const {
   z = clamp_input(z);
-  std::array<double, kMaxSets> mu{};
-  for (int i = 0; i < n_in_; ++i) mu[i] = inputs_[i].membership(z);
+  std::array<double, kMaxSets> mu;
+  for (int i = 0; i < n_in_; ++i) mu[i] = input_membership(i, z);
   strengths.fill(0.0);
   for (int r = 0; r < n_rules_; ++r)
     strengths[rules_[r].output_set] = std::max(strengths[rules_[r].output_set], mu[rules_[r].input_set]);
@@ -125,51 +200,52 @@ double MamdaniSiso::aggregated(double z, double y) const {
   return mu;
 }
 
-double MamdaniSiso::evaluate(double z) const {
-  if (std::isnan(z)) return fallback();
+int MamdaniSiso::clipped_sets(double z, std::array<detail::ClippedSet, kMaxSets>& active) const {
   std::array<double, kMaxSets> w;
   output_strengths(z, w);
-
-  std::array<Clipped, kMaxSets> active;
   int n = 0;
-  std::array<double, 4 * kMaxSets + 2> breaks;
-  int nb = 0;
-  const double lo = out_range_.lo, hi = out_range_.hi;
-  breaks[nb++] = lo;
-  breaks[nb++] = hi;
   for (int o = 0; o < n_out_; ++o) {
     if (!(w[o] > 0.0)) continue;
     const Trapezoid& t = outputs_[o];
-    const Clipped c{t.a, t.b, t.c, t.d, t.a + w[o] * (t.b - t.a), t.d - w[o] * (t.d - t.c), w[o]};
-    if (c.d <= lo || c.a >= hi) continue;  // wholly outside the range that is integrated
+    const Clipped c{t.a, t.b, t.c, t.d, t.a + w[o] * (t.b - t.a), t.d - w[o] * (t.d - t.c), w[o],
+                    out_inv_rise_[o], out_inv_fall_[o]};
+    if (c.d <= out_range_.lo || c.a >= out_range_.hi) continue;  // wholly outside the range
     active[n++] = c;
-    for (double y : {c.a, c.b_clip, c.c_clip, c.d})
-      if (y > lo && y < hi) breaks[nb++] = y;
   }
-  if (n == 0) return fallback();
-  std::sort(breaks.begin(), breaks.begin() + nb);
+  return n;
+}
 
-  double area = 0.0, moment = 0.0;
-  std::array<double, kMaxSets> vp, vq;
-  for (int k = 0; k + 1 < nb; ++k) {
-    const double p = breaks[k], q = breaks[k + 1];
-    if (!(q > p)) continue;
-    const double m = 0.5 * (p + q);
-    bool any = false;
-    for (int j = 0; j < n; ++j) {
-      vp[j] = active[j].piece_value(m, p);
-      vq[j] = active[j].piece_value(m, q);
-      any = any || vp[j] > 0.0 || vq[j] > 0.0;
-    }
-    if (!any) continue;
-    if (n == 1) {
-      add_segment(p, vp[0], q, vq[0], area, moment);
-    } else {
-      integrate_envelope(p, q, vp.data(), vq.data(), n, area, moment);
-    }
-  }
+double MamdaniSiso::centroid(double area, double moment) const {
   if (!(area > 0.0)) return fallback();
-  return std::clamp(moment / area, lo, hi);
+  return std::clamp(moment / (3.0 * area), out_range_.lo, out_range_.hi);  // (6*moment)/(3*(2*area))
+}
+
+double MamdaniSiso::evaluate(double z) const {
+  if (std::isnan(z)) return fallback();
+  std::array<Clipped, kMaxSets> active;
+  const int n = clipped_sets(z, active);
+  if (n == 0) return fallback();
+  const double lo = out_range_.lo, hi = out_range_.hi;
+  bool inside = true;
+  for (int j = 0; j < n; ++j) inside = inside && active[j].a >= lo && active[j].d <= hi;
+  double area = 0.0, moment = 0.0;
+  // One set, or two neighbours (what a partition ever fires), in closed form; else the sweep.
+  if (inside && n == 1) {
+    add_clipped(active[0], area, moment);
+  } else if (!(inside && n == 2 && integrate_pair(active[0], active[1], area, moment))) {
+    area = moment = 0.0;
+    integrate_by_sweep(active.data(), n, lo, hi, area, moment);
+  }
+  return centroid(area, moment);
+}
+
+double MamdaniSiso::evaluate_by_sweep(double z) const {
+  if (std::isnan(z)) return fallback();
+  std::array<Clipped, kMaxSets> active;
+  const int n = clipped_sets(z, active);
+  double area = 0.0, moment = 0.0;
+  integrate_by_sweep(active.data(), n, out_range_.lo, out_range_.hi, area, moment);
+  return centroid(area, moment);
 }
 
 std::array<Trapezoid, 4> four_set_partition(double b1, double b2) {

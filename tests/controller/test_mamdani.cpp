@@ -176,6 +176,25 @@ TEST(Mamdani, MatchesBruteForceOnRandomTrapezoidSystems) {
   }
 }
 
+TEST(Mamdani, ClosedFormsAgreeWithTheSweep) {
+  // evaluate() integrates one set or two neighbours in closed form; the sweep is the general
+  // algorithm. Both are exact, so they agree to rounding on every partition and input.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    double b[4];
+    for (double& v : b) v = 0.01 + 0.98 * unit(rng);
+    std::sort(b, b + 2);
+    std::sort(b + 2, b + 4);
+    if (b[0] == b[1] || b[2] == b[3]) continue;
+    const auto m = four_set(b[0], b[1], b[2], b[3]);
+    for (int k = 0; k <= 100; ++k) {
+      const double z = trial % 2 ? unit(rng) : k / 100.0;
+      EXPECT_NEAR(m.evaluate(z), m.evaluate_by_sweep(z), 1e-13) << trial << " " << z;
+    }
+  }
+}
+
 TEST(Mamdani, EvaluateAllocatesNothingAndIsDeterministic) {
   const auto m = four_set(0.2, 0.7, 0.4, 0.6);
   double sum = 0.0;

@@ -41,6 +41,25 @@ struct Rule {
 inline constexpr int kMaxSets = 8;
 inline constexpr int kMaxRules = 16;
 
+namespace detail {
+// One output set clipped at its rule strength w: the trapezoid a, b', c', d of height w, where
+// b' = a + w*(b - a) and c' = d - w*(d - c) are the clip points; edge slopes precomputed.
+struct ClippedSet {
+  double a, b, c, d;      // the set's own corners
+  double b_clip, c_clip;
+  double w;
+  double inv_rise, inv_fall;
+  // The value at y of the linear piece that holds m (an interval's midpoint): pieces meet at
+  // corners only, so one piece covers a whole interval between breakpoints.
+  double piece_value(double m, double y) const {
+    if (m <= a || m >= d) return 0.0;
+    if (m < b_clip) return (y - a) * inv_rise;
+    if (m <= c_clip) return w;
+    return (d - y) * inv_fall;
+  }
+};
+}  // namespace detail
+
 class MamdaniSiso {
  public:
   MamdaniSiso() = default;
@@ -53,6 +72,10 @@ class MamdaniSiso {
   // The crisp output for input z (clamped to the input range; NaN gives the midpoint).
   // Allocates nothing.
   double evaluate(double z) const;
+
+  // The same by the general sweep alone, without the closed forms evaluate() uses for one set or
+  // two neighbouring sets (tests compare the two).
+  double evaluate_by_sweep(double z) const;
 
   // The clip level of each output set for input z (max over the rules that conclude it).
   void output_strengths(double z, std::array<double, kMaxSets>& strengths) const;
@@ -69,8 +92,15 @@ class MamdaniSiso {
 
  private:
   double clamp_input(double z) const;
+  // The clipped output sets that can contribute to the centroid; returns how many.
+  int clipped_sets(double z, std::array<detail::ClippedSet, kMaxSets>& active) const;
+  double centroid(double twice_area, double six_moment) const;
+  // Membership with the precomputed inverse edge widths (no division on the hot path).
+  double input_membership(int i, double z) const;
 
   std::array<Trapezoid, kMaxSets> inputs_{}, outputs_{};
+  // 1/(b - a) and 1/(d - c) of every set (0 for a vertical edge, which is never evaluated).
+  std::array<double, kMaxSets> in_inv_rise_{}, in_inv_fall_{}, out_inv_rise_{}, out_inv_fall_{};
   std::array<Rule, kMaxRules> rules_{};
   int n_in_ = 0, n_out_ = 0, n_rules_ = 0;
   Range in_range_{}, out_range_{};

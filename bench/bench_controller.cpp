@@ -1,0 +1,114 @@
+// One Mamdani evaluation and one controller step (SMFC with shared and with separate valve
+// tuners, SMC, PI), in ns. The inputs cycle through a precomputed noisy sequence so that every
+// branch of the centroid and of the law is taken, as in a run.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "pneuforce/controller/config.hpp"
+#include "pneuforce/controller/fuzzy_tuner.hpp"
+#include "pneuforce/controller/sliding_mode.hpp"
+
+namespace {
+
+using namespace pneuforce::controller;
+
+std::vector<double> inputs(std::size_t n) {
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> z(n);
+  for (double& v : z) v = u(rng);
+  return z;
+}
+
+void BM_MamdaniEvaluate(benchmark::State& state) {
+  FuzzySystemConfig c;
+  if (state.range(0) == 1) {  // a tuned-looking, non-uniform partition
+    c.in_b1 = 0.12;
+    c.in_b2 = 0.55;
+    c.out_b1 = 0.4;
+    c.out_b2 = 0.71;
+  }
+  const auto system = make_four_set_system(c);
+  const auto z = inputs(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(system.evaluate(z[k]));
+    k = (k + 1) & 4095;
+  }
+  state.SetLabel(state.range(0) == 1 ? "non-uniform partition" : "uniform partition");
+}
+BENCHMARK(BM_MamdaniEvaluate)->Arg(0)->Arg(1);
+
+struct Run {
+  std::vector<Measurement> m;
+  std::vector<Reference> r;
+};
+
+Run sine_run(std::size_t n) {
+  std::mt19937_64 rng(2);
+  std::normal_distribution<double> noise(0.0, 5.0);
+  Run run;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = k * 1e-3;
+    Reference r;
+    r.f = 150.0 - 100.0 * std::cos(2.0 * M_PI * 2.0 * t);
+    r.df = 400.0 * M_PI * std::sin(2.0 * M_PI * 2.0 * t);
+    r.has_derivatives = true;
+    Measurement m;
+    m.t = t;
+    m.f = r.f - 20.0 * std::sin(2.0 * M_PI * 2.0 * t - 0.3) + noise(rng);
+    m.x = 0.04 + m.f / 1e4;
+    run.m.push_back(m);
+    run.r.push_back(r);
+  }
+  return run;
+}
+
+void bench_step(benchmark::State& state, Controller& c) {
+  const Run run = sine_run(8192);
+  c.reset(run.m[0], run.r[0]);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(c.step(run.m[k], run.r[k]));
+    if (++k == run.m.size()) {
+      k = 0;
+      c.reset(run.m[0], run.r[0]);
+    }
+  }
+}
+
+void BM_SmfcStepShared(benchmark::State& state) {
+  SmfcController c(SmfcConfig{});
+  bench_step(state, c);
+  state.SetLabel("4 tuners (valve 2 shares valve 1's)");
+}
+BENCHMARK(BM_SmfcStepShared);
+
+void BM_SmfcStepSeparate(benchmark::State& state) {
+  SmfcConfig config;
+  config.share_valve_tuners = false;
+  config.friction.enabled = state.range(0) == 1;
+  SmfcController c(config);
+  bench_step(state, c);
+  state.SetLabel(config.friction.enabled ? "7 tuners, friction compensation on" : "7 tuners (c1 + 3 per valve)");
+}
+BENCHMARK(BM_SmfcStepSeparate)->Arg(0)->Arg(1);
+
+void BM_SmcStep(benchmark::State& state) {
+  SmcController c(SmcConfig{});
+  bench_step(state, c);
+}
+BENCHMARK(BM_SmcStep);
+
+void BM_PiStep(benchmark::State& state) {
+  PiController c(PiConfig{});
+  bench_step(state, c);
+}
+BENCHMARK(BM_PiStep);
+
+}  // namespace
+
+BENCHMARK_MAIN();
