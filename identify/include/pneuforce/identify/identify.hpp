@@ -130,8 +130,9 @@ struct IdentifySummary {
   double residual_variance = 0.0;           // cost*2/(m - n): the covariance's scale
   int residual_count = 0, free_parameter_count = 0;
   double total_time_s = 0.0;
-  // Filled by identify() for the report: the parameter table.
+  // Copies for the reports: the parameter table and the correlation of the free parameters.
   std::vector<ParameterEstimate> table;
+  Eigen::MatrixXd correlation;
 
   std::string BriefReport() const;
   std::string FullReport() const;

@@ -1,0 +1,133 @@
+#include "pneuforce/identify/config.hpp"
+
+#include <charconv>
+#include <sstream>
+
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/core/toml_reader.hpp"
+
+namespace pneuforce::identify {
+
+namespace {
+std::string trim(std::string s) {
+  const auto a = s.find_first_not_of(" \t");
+  const auto b = s.find_last_not_of(" \t");
+  return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+}
+
+void read_parameter(TableReader& parent, const std::string& key, const toml::node& node, ParameterConfig* c) {
+  if (node.is_number()) {
+    c->free = false;
+    c->start = node.is_integer() ? static_cast<double>(*node.value<int64_t>()) : *node.value<double>();
+    return;
+  }
+  if (!node.is_table()) parent.fail(key, "expected a number (fixed value) or a table {free, start, lower, upper, scale}");
+  TableReader t(*node.as_table(), parent.source(), parent.path_of(key));
+  c->free = t.boolean("free", c->free);
+  c->start = t.number("start", c->start);
+  c->lower = t.number("lower", c->lower);
+  c->upper = t.number("upper", c->upper);
+  const std::string scale = t.string("scale", to_string(c->scale));
+  if (scale == "log") c->scale = Scale::log;
+  else if (scale == "linear") c->scale = Scale::linear;
+  else t.fail("scale", "expected \"log\" or \"linear\"");
+  t.finish();
+}
+
+void read_solver(TableReader& s, IdentifyOptions* o) {
+  if (auto stages = s.optional_string("stages")) {
+    o->stages.clear();
+    std::stringstream in(*stages);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      item = trim(item);
+      if (item == "mechanics") o->stages.push_back(Stage::mechanics);
+      else if (item == "valves") o->stages.push_back(Stage::valves);
+      else if (item == "joint") o->stages.push_back(Stage::joint);
+      else s.fail("stages", "unknown stage '" + item + "' (expected a comma-separated list of mechanics, valves, joint)");
+    }
+  }
+  o->max_iterations = static_cast<int>(s.number("max_iterations", o->max_iterations));
+  o->function_tolerance = s.number("function_tolerance", o->function_tolerance);
+  o->segment_s = s.number("segment_s", o->segment_s);
+  o->continuity_weight = s.number("continuity_weight", o->continuity_weight);
+  const std::string loss = s.string("loss", to_string(o->loss));
+  if (loss == "none") o->loss = Loss::none;
+  else if (loss == "huber") o->loss = Loss::huber;
+  else if (loss == "cauchy") o->loss = Loss::cauchy;
+  else s.fail("loss", "expected \"none\", \"huber\" or \"cauchy\"");
+  o->loss_scale = s.number("loss_scale", o->loss_scale);
+  o->num_threads = static_cast<int>(s.number("num_threads", o->num_threads));
+  o->min_reciprocal_condition_number = s.number("min_reciprocal_condition_number", o->min_reciprocal_condition_number);
+  o->geometry_tolerance = s.number("geometry_tolerance", o->geometry_tolerance);
+  o->fail_on_undetermined = s.boolean("fail_on_undetermined", o->fail_on_undetermined);
+  s.finish();
+}
+
+// Puts IsValid's "section.key: why" on the key's line in the file when the key is there.
+[[noreturn]] void refuse_invalid(const toml::table& root, const std::string& source, const std::string& why) {
+  const std::string key = why.substr(0, why.find(':'));
+  const toml::node_view<const toml::node> node = root.at_path(key);
+  if (node) {
+    const auto& where = node.node()->source().begin;
+    throw InputError(located(source, static_cast<int>(where.line), static_cast<int>(where.column), "key '" + why));
+  }
+  throw InputError(source + ": " + why);
+}
+
+IdentifyOptions read(const toml::table& root_table, const std::string& source) {
+  IdentifyOptions o;
+  TableReader root(root_table, source);
+  if (auto params = root.table("parameters")) {
+    params->for_each([&](const std::string& key, const toml::node& node) {
+      const auto id = plant::find_param(key);
+      if (!id) params->fail(key, "unknown plant parameter");
+      read_parameter(*params, key, node, &o.parameters[static_cast<int>(*id)]);
+    });
+  }
+  if (auto solver = root.table("solver")) read_solver(*solver, &o);
+  root.finish();
+  std::string why;
+  if (!o.IsValid(&why)) {
+    const auto colon = why.find(':');
+    refuse_invalid(root_table, source, colon == std::string::npos ? why : why.substr(0, colon) + "'" + why.substr(colon));
+  }
+  return o;
+}
+
+std::string number_text(double v) {
+  char buf[32];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, end);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+}  // namespace
+
+IdentifyOptions load_identify_config(const std::string& path) { return read(parse_toml_file(path), path); }
+
+IdentifyOptions identify_config_from_string(std::string_view text, const std::string& source_name) {
+  return read(parse_toml_string(text, source_name), source_name);
+}
+
+std::string identify_config_to_toml(const IdentifyOptions& o) {
+  std::ostringstream out;
+  out << "[solver]\nstages = \"";
+  for (std::size_t i = 0; i < o.stages.size(); ++i) out << (i ? ", " : "") << to_string(o.stages[i]);
+  out << "\"\nmax_iterations = " << o.max_iterations << "\nfunction_tolerance = " << number_text(o.function_tolerance)
+      << "\nsegment_s = " << number_text(o.segment_s) << "\ncontinuity_weight = " << number_text(o.continuity_weight)
+      << "\nloss = \"" << to_string(o.loss) << "\"\nloss_scale = " << number_text(o.loss_scale)
+      << "\nnum_threads = " << o.num_threads
+      << "\nmin_reciprocal_condition_number = " << number_text(o.min_reciprocal_condition_number)
+      << "\ngeometry_tolerance = " << number_text(o.geometry_tolerance)
+      << "\nfail_on_undetermined = " << (o.fail_on_undetermined ? "true" : "false") << "\n\n[parameters]\n";
+  for (const auto& row : plant::param_table()) {
+    const ParameterConfig& c = o.parameters[static_cast<int>(row.id)];
+    out << row.name << " = { free = " << (c.free ? "true" : "false") << ", start = " << number_text(c.start)
+        << ", lower = " << number_text(c.lower) << ", upper = " << number_text(c.upper) << ", scale = \""
+        << to_string(c.scale) << "\" }  # " << row.unit << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace pneuforce::identify

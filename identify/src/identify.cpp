@@ -1,0 +1,138 @@
+// identify(): logs in, parameters with intervals, fits and diagnostics out.
+#include "pneuforce/identify/identify.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "internal.hpp"
+#include "pneuforce/core/error.hpp"
+
+namespace pneuforce::identify {
+
+namespace {
+using detail::FreeParameter;
+constexpr double kZ95 = 1.959963984540054;
+
+std::string log_name(const db::RigLog& log, const char* role, std::size_t index) {
+  if (auto source = log.meta("source")) return *source;
+  return std::string(role) + " log " + std::to_string(index + 1);
+}
+
+std::vector<detail::LogData> convert(const std::vector<db::RigLog>& logs, const char* role,
+                                     const IdentifyOptions& o) {
+  std::vector<detail::LogData> out;
+  const plant::Params base = o.start_params();
+  for (std::size_t i = 0; i < logs.size(); ++i)
+    out.push_back(detail::log_data_from_rig_log(logs[i], log_name(logs[i], role, i), base, o.geometry_tolerance));
+  return out;
+}
+
+ParameterEstimate fixed_row(const plant::ParamInfo& row, const ParameterConfig& c) {
+  ParameterEstimate e;
+  e.id = row.id;
+  e.name = row.name;
+  e.unit = row.unit;
+  e.start = e.estimate = e.ci_low = e.ci_high = c.start;
+  e.lower = c.lower;
+  e.upper = c.upper;
+  e.fixed = true;
+  return e;
+}
+
+void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& free,
+                    const detail::FitOutput& fo, IdentifyResult* r) {
+  const int nf = static_cast<int>(free.size());
+  Eigen::VectorXd d(nf);
+  for (int i = 0; i < nf; ++i) {
+    const FreeParameter& fp = free[i];
+    const plant::ParamInfo& row = plant::param_info(fp.id);
+    ParameterEstimate e = fixed_row(row, o.parameters[static_cast<int>(fp.id)]);
+    e.fixed = false;
+    const double z = fo.z[i];
+    e.estimate = fp.value(z);
+    d(i) = fp.dvalue_dz(z);
+    const double span = fp.z_upper - fp.z_lower;
+    e.at_bound = z - fp.z_lower < 1e-6 * span || fp.z_upper - z < 1e-6 * span;
+    for (const auto& name : fo.undetermined) e.undetermined |= name == row.name;
+    const double sz = std::sqrt(std::max(0.0, fo.covariance_z(i, i)));
+    if (!e.undetermined) {
+      e.std_error = d(i) * sz;
+      // The interval is symmetric in the solver's coordinates: multiplicative for log scale.
+      e.ci_low = fp.value(z - kZ95 * sz);
+      e.ci_high = fp.value(z + kZ95 * sz);
+    } else {
+      e.ci_low = -INFINITY;
+      e.ci_high = INFINITY;
+    }
+    r->estimates.push_back(e);
+    r->free_ids.push_back(fp.id);
+  }
+  for (const auto& row : plant::param_table()) {
+    const ParameterConfig& c = o.parameters[static_cast<int>(row.id)];
+    if (!c.free) r->estimates.push_back(fixed_row(row, c));
+  }
+  r->covariance = d.asDiagonal() * fo.covariance_z * d.asDiagonal();
+  r->correlation = Eigen::MatrixXd::Identity(nf, nf);
+  for (int i = 0; i < nf; ++i)
+    for (int j = 0; j < nf; ++j) {
+      const double s = std::sqrt(r->covariance(i, i) * r->covariance(j, j));
+      if (i != j) r->correlation(i, j) = s > 0.0 ? r->covariance(i, j) / s : 0.0;
+    }
+}
+}  // namespace
+
+IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::vector<db::RigLog>& validation,
+                        const IdentifyOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("identify options: " + why);
+  if (estimation.empty()) throw InputError("identify: no estimation log given");
+  const std::vector<detail::LogData> est = convert(estimation, "estimation", options);
+  const std::vector<detail::LogData> val = convert(validation, "validation", options);
+  for (const auto& log : est) detail::check_excitation(log);
+
+  const std::vector<FreeParameter> free = detail::free_parameters(options);
+  const detail::FitOutput fo = detail::fit(est, free, options);
+
+  IdentifyResult r;
+  IdentifySummary& s = r.summary;
+  s.stages = fo.stages;
+  s.free_parameter_count = static_cast<int>(free.size());
+  r.params = options.start_params();
+  if (!fo.ok) {
+    s.ok = false;
+    s.message = fo.message;
+    for (const auto& row : plant::param_table())
+      r.estimates.push_back(fixed_row(row, options.parameters[static_cast<int>(row.id)]));
+    for (auto& e : r.estimates) e.fixed = !options.parameters[static_cast<int>(e.id)].free;
+  } else {
+    r.params = detail::params_from_z(options.start_params(), free, fo.z);
+    fill_estimates(options, free, fo, &r);
+    s.residuals = fo.residuals;
+    s.undetermined = fo.undetermined;
+    s.residual_variance = fo.residual_variance;
+    s.residual_count = fo.residual_count;
+    for (const auto& log : est) s.fits.push_back(detail::free_run_fit(log, r.params, "estimation"));
+    for (const auto& log : val) s.fits.push_back(detail::free_run_fit(log, r.params, "validation"));
+    s.ok = true;
+    std::string diverged;
+    for (const auto& f : s.fits)
+      if (!f.simulated_ok) diverged += (diverged.empty() ? "" : ", ") + f.name;
+    if (!diverged.empty()) {
+      s.ok = false;
+      s.message = "the identified model's free-run simulation diverged on " + diverged;
+    } else if (!s.undetermined.empty()) {
+      std::string names;
+      for (const auto& n : s.undetermined) names += (names.empty() ? "" : ", ") + n;
+      s.message = "too little excitation: the data cannot determine " + names +
+                  " (fix them in the configuration or add experiments that excite them)";
+      s.ok = !options.fail_on_undetermined;
+    }
+  }
+  s.table = r.estimates;
+  s.correlation = r.correlation;
+  s.total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace pneuforce::identify

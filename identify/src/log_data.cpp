@@ -1,0 +1,173 @@
+// Rig logs as the fit sees them: channels, per-log payload and supply, noise levels.
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "internal.hpp"
+#include "pneuforce/core/error.hpp"
+
+namespace pneuforce::identify::detail {
+
+using plant::ParamId;
+
+namespace {
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double std_dev(const std::vector<double>& y) {
+  if (y.size() < 2) return 0.0;
+  double mean = 0.0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(y.size());
+  double s = 0.0;
+  for (double v : y) s += (v - mean) * (v - mean);
+  return std::sqrt(s / static_cast<double>(y.size() - 1));
+}
+
+std::optional<double> meta_number(const db::RigLog& log, const std::string& name, const std::string& key) {
+  auto text = log.meta(key);
+  if (!text) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(text->c_str(), &end);
+  if (end == text->c_str() || *end != '\0' || !std::isfinite(v))
+    throw InputError(name + ": metadata '" + key + "': expected a number, got '" + *text + "'");
+  return v;
+}
+}  // namespace
+
+double estimate_noise_sigma(const std::vector<double>& y) {
+  if (y.size() < 3) return 1.0;
+  std::vector<double> d2(y.size() - 2);
+  double step = 0.0;
+  for (std::size_t k = 1; k + 1 < y.size(); ++k) {
+    d2[k - 1] = std::abs(y[k + 1] - 2.0 * y[k] + y[k - 1]);
+    const double d = std::abs(y[k] - y[k - 1]);
+    if (d > 0.0 && (step == 0.0 || d < step)) step = d;
+  }
+  const double sigma = 1.4826 * median_of(std::move(d2)) / std::sqrt(6.0);
+  const double quantization = step / std::sqrt(12.0);
+  const double floor = std::max(quantization, 1e-12 * (1.0 + std::abs(y.front())));
+  return std::max(sigma, floor);
+}
+
+LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, const plant::Params& base,
+                              double geometry_tolerance) {
+  LogData out;
+  out.name = name;
+  for (const char* column : {"t", "u1", "u2", "p1", "p2", "x", "f"})
+    if (!log.column_index(column)) throw InputError(name + ": column '" + column + "' missing (rig-log.md)");
+  out.t = log.column("t");
+  out.u1 = log.column("u1");
+  out.u2 = log.column("u2");
+  out.p1 = log.column("p1");
+  out.p2 = log.column("p2");
+  out.x = log.column("x");
+  out.f = log.column("f");
+  if (out.rows() < 100) throw InputError(name + ": too short to identify from (" + std::to_string(out.rows()) + " rows, need 100 or more)");
+
+  out.params = base;
+  const auto payload = meta_number(log, name, "payload_kg");
+  if (!payload) throw InputError(name + ": metadata 'payload_kg' missing (each experiment's payload must be known)");
+  if (*payload < 0.0) throw InputError(name + ": metadata 'payload_kg': must be >= 0");
+  out.params[ParamId::payload_kg] = *payload;
+  if (auto supply = meta_number(log, name, "supply_pa")) out.params[ParamId::supply_pa] = *supply;
+  if (auto period = meta_number(log, name, "sample_period_s")) {
+    out.period_s = *period;
+  } else {
+    std::vector<double> steps(out.rows() - 1);
+    for (std::size_t k = 1; k < out.rows(); ++k) steps[k - 1] = out.t[k] - out.t[k - 1];
+    out.period_s = median_of(std::move(steps));
+  }
+  if (!(out.period_s > 0.0)) throw InputError(name + ": metadata 'sample_period_s': must be > 0");
+
+  for (ParamId id : {ParamId::bore_m, ParamId::rod_m, ParamId::stroke_m}) {
+    const std::string key(plant::param_info(id).name);
+    const auto value = meta_number(log, name, key);
+    if (!value) continue;
+    const double expected = base[id];
+    if (std::abs(*value - expected) > geometry_tolerance * std::max(std::abs(expected), 1e-3))
+      throw InputError(name + ": metadata '" + key + "' = " + std::to_string(*value) +
+                       " but the identification's geometry has " + std::to_string(expected) +
+                       ": a log from another rig geometry (set [parameters." + key + "] start to match)");
+  }
+
+  out.sigma.f = estimate_noise_sigma(out.f);
+  out.sigma.p1 = estimate_noise_sigma(out.p1);
+  out.sigma.p2 = estimate_noise_sigma(out.p2);
+  out.sigma.x = estimate_noise_sigma(out.x);
+  return out;
+}
+
+void check_excitation(const LogData& log) {
+  // Signal-to-noise of each measured channel: below this nothing but noise moves.
+  constexpr double kMinRatio = 20.0;
+  const double rf = std_dev(log.f) / log.sigma.f;
+  const double rp = std::max(std_dev(log.p1) / log.sigma.p1, std_dev(log.p2) / log.sigma.p2);
+  const double rx = std_dev(log.x) / log.sigma.x;
+  if (rf < kMinRatio && rp < kMinRatio && rx < kMinRatio) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%s: too little excitation (std/noise: force %.1f, pressure %.1f, position %.1f; need %.0f)",
+                  log.name.c_str(), rf, rp, rx, kMinRatio);
+    throw InputError(buf);
+  }
+  if (std_dev(log.u1) < 1e-3 && std_dev(log.u2) < 1e-3)
+    throw InputError(log.name + ": too little excitation (the valve commands are constant)");
+}
+
+double FreeParameter::value(double z) const {
+  return kind == Scale::log ? start * std::exp(z) : start + scale * z;
+}
+double FreeParameter::dvalue_dz(double z) const {
+  return kind == Scale::log ? start * std::exp(z) : scale;
+}
+
+std::vector<FreeParameter> free_parameters(const IdentifyOptions& options) {
+  std::vector<FreeParameter> out;
+  for (const auto& row : plant::param_table()) {
+    const ParameterConfig& c = options.parameters[static_cast<int>(row.id)];
+    if (!c.free) continue;
+    FreeParameter fp;
+    fp.id = row.id;
+    fp.kind = c.scale;
+    fp.start = c.start;
+    if (c.scale == Scale::log) {
+      fp.z_lower = std::log(c.lower / c.start);
+      fp.z_upper = std::log(c.upper / c.start);
+    } else {
+      // A typical magnitude: the start value, or a tenth of the range when the start is 0.
+      fp.scale = std::abs(c.start) > 0.0 ? std::abs(c.start) : 0.1 * (c.upper - c.lower);
+      fp.z_lower = (c.lower - c.start) / fp.scale;
+      fp.z_upper = (c.upper - c.start) / fp.scale;
+    }
+    out.push_back(fp);
+  }
+  return out;
+}
+
+bool in_stage(ParamId id, Stage stage) {
+  if (stage == Stage::joint) return true;
+  switch (id) {
+    case ParamId::bore_m: case ParamId::rod_m: case ParamId::stroke_m: case ParamId::ambient_pa:
+      return true;  // geometry acts on both the force balance and the chambers
+    case ParamId::mass_kg: case ParamId::viscous_nspm: case ParamId::coulomb_n: case ParamId::static_n:
+    case ParamId::stribeck_mps: case ParamId::stiffness_npm: case ParamId::contact_m:
+    case ParamId::env_damping_nspm: case ParamId::stop_stiffness_npm: case ParamId::stop_damping_nspm:
+    case ParamId::payload_kg: case ParamId::friction_smoothing_mps:
+      return stage == Stage::mechanics;
+    default:
+      return stage == Stage::valves;
+  }
+}
+
+plant::Params params_from_z(const plant::Params& base, const std::vector<FreeParameter>& free,
+                            const std::vector<double>& z) {
+  plant::Params p = base;
+  for (std::size_t i = 0; i < free.size(); ++i) p[free[i].id] = free[i].value(z[i]);
+  return p;
+}
+
+}  // namespace pneuforce::identify::detail

@@ -1,0 +1,93 @@
+// The Ceres-style reports of an identification: one paragraph, or everything.
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <string>
+
+#include "pneuforce/identify/identify.hpp"
+
+namespace pneuforce::identify {
+
+namespace {
+std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string format(const char* fmt, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
+  return buf;
+}
+
+std::string flags_of(const ParameterEstimate& e) {
+  std::string f;
+  if (e.fixed) f += "fixed ";
+  if (e.at_bound) f += "at-bound ";
+  if (e.undetermined) f += "undetermined ";
+  if (!f.empty()) f.pop_back();
+  return f;
+}
+}  // namespace
+
+std::string IdentifySummary::BriefReport() const {
+  std::string out = format("Identification %s: %d free parameters, %d residuals, %.1f s",
+                           ok ? "CONVERGED" : "FAILED", free_parameter_count, residual_count, total_time_s);
+  for (const auto& st : stages)
+    out += format("; %s %d it, cost %.4g -> %.4g", to_string(st.stage), st.iterations, st.initial_cost, st.final_cost);
+  for (const auto& fit : fits)
+    if (!fit.channels.empty())
+      out += format("; fit f %.1f %% (%s %s)", fit.channels.front().fit_percent, fit.role.c_str(), fit.name.c_str());
+  if (!message.empty()) out += ". " + message;
+  return out + "\n";
+}
+
+std::string IdentifySummary::FullReport() const {
+  std::string out = BriefReport() + "\n";
+  out += format("%-24s %-11s %12s %12s %12s %12s %12s  %s\n", "parameter", "unit", "start", "estimate",
+                "std error", "95% low", "95% high", "flags");
+  for (const auto& e : table)
+    out += format("%-24s %-11s %12.5g %12.5g %12.3g %12.5g %12.5g  %s\n", e.name.c_str(), e.unit.c_str(), e.start,
+                  e.estimate, e.std_error, e.ci_low, e.ci_high, flags_of(e).c_str());
+  out += "\nFit % = 100*(1 - |y - yhat|/|y - mean y|), free run driven by the logged commands\n";
+  out += format("%-10s %-28s %9s %9s %9s %9s\n", "role", "log", "f", "p1", "p2", "x");
+  for (const auto& fit : fits) {
+    out += format("%-10s %-28s", fit.role.c_str(), fit.name.c_str());
+    for (const auto& c : fit.channels) out += format(" %9.2f", c.fit_percent);
+    out += fit.simulated_ok ? "\n" : "  (diverged)\n";
+  }
+  out += "\nNoise sigma estimated per log (f N, p1 Pa, p2 Pa, x m):\n";
+  for (const auto& fit : fits) {
+    out += format("  %-28s", fit.name.c_str());
+    for (const auto& c : fit.channels) out += format(" %10.3g", c.noise_sigma);
+    out += "\n";
+  }
+  out += format("\nResiduals in noise sigmas (multiple shooting, final estimate); variance factor %.4g\n",
+                residual_variance);
+  out += format("%-8s %10s %10s %10s %12s\n", "channel", "mean", "std", "max |r|", "|r| > 5");
+  for (const auto& r : residuals)
+    out += format("%-8s %10.3f %10.3f %10.2f %11.3f%%\n", r.channel.c_str(), r.mean, r.std_dev, r.max_abs,
+                  100.0 * r.outlier_fraction);
+  if (!undetermined.empty()) {
+    out += "\nNot determined by the data (rank-deficient Jacobian):";
+    for (const auto& n : undetermined) out += " " + n;
+    out += "\n";
+  }
+  if (correlation.rows() > 0) {
+    out += "\nCorrelation of the free parameters\n";
+    std::vector<const ParameterEstimate*> free_rows;
+    for (const auto& e : table)
+      if (!e.fixed) free_rows.push_back(&e);
+    for (std::size_t i = 0; i < free_rows.size() && i < static_cast<std::size_t>(correlation.rows()); ++i) {
+      out += format("%-16.16s", free_rows[i]->name.c_str());
+      for (std::size_t j = 0; j <= i; ++j) out += format(" %5.2f", correlation(i, j));
+      out += "\n";
+    }
+  }
+  for (const auto& st : stages) {
+    out += format("\n---- stage %s: %s (%.2f s)\n", to_string(st.stage), st.termination.c_str(), st.time_s);
+    out += st.full_report;
+  }
+  return out;
+}
+
+}  // namespace pneuforce::identify
