@@ -1,6 +1,8 @@
 #include "pneuforce/rig/deploy.hpp"
 
+#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 
@@ -151,6 +153,19 @@ void say(std::FILE* progress, const std::string& text) {
   if (progress) std::fprintf(progress, "deploy: %s\n", text.c_str());
 }
 
+// Wall-clock UTC with microseconds: when the valves started to move (tag "loop_started_at").
+std::string utc_now_us() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t seconds = std::chrono::system_clock::to_time_t(now);
+  const auto us = std::chrono::duration_cast<std::chrono::microseconds>(now.time_since_epoch()).count() % 1000000;
+  std::tm tm{};
+  gmtime_r(&seconds, &tm);
+  char text[48];
+  std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%06dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(us));
+  return text;
+}
+
 void run_and_record(const Context& x, const sim::Scenario& s, Backend& backend, db::SampleWriter& writer, DeploySummary* d) {
   Supervisor supervisor(x.rig.limits, x.rig.period_s, backend.measures_supply());
   LoopOptions lo;
@@ -161,6 +176,7 @@ void run_and_record(const Context& x, const sim::Scenario& s, Backend& backend, 
   lo.dry_run = x.options.dry_run;
   lo.safe = x.rig.safe;
   auto c = x.prototype.clone();
+  x.store.set_tag(d->run_id, "loop_started_at", utc_now_us());
   {
     RealtimeScope rt(x.rig.rt_priority, x.options.realtime_scheduling && x.options.pace == Pace::realtime);
     d->memory_locked = rt.memory_locked();
