@@ -1,5 +1,5 @@
 pneuforce_library(controller
   SOURCES src/pi.cpp src/factory.cpp src/mamdani.cpp src/fuzzy_tuner.cpp src/smfc_config.cpp
           src/defaults.cpp src/friction_compensation.cpp src/sliding_mode.cpp src/config.cpp
-          src/config_save.cpp
+          src/config_save.cpp src/export.cpp
   DEPS pneuforce::core)
