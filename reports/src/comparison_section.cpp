@@ -131,8 +131,9 @@ void add_table(Page& page, const std::vector<Column>& columns, const MetricTable
 void add_bar_chart(Page& page, const std::vector<Column>& columns, const MetricTable& table,
                    const std::vector<std::string>& scenarios, const std::string& key) {
   std::vector<std::string> groups;
+  // A tuning's start-controller metrics ("start:<scenario>") stay in the tables only.
   for (const auto& s : scenarios)
-    if (table.count({s, key})) groups.push_back(s);
+    if (table.count({s, key}) && s.rfind("start:", 0) != 0) groups.push_back(s);
   if (groups.empty()) return;
   // One slot per (scenario, run) and a gap slot between scenarios: bars of one scenario stand
   // together, each run keeps its colour across the scenarios.

@@ -2,6 +2,7 @@
 // controller before and after.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 
 #include "fuzzy_systems.hpp"
@@ -59,6 +60,27 @@ void read_history(const nlohmann::json& doc, std::vector<double>& cost, std::vec
   best.resize(cost.size(), NAN);
 }
 
+// "stages": [{stage, algorithm, evaluations, best_cost, time_s, result}] of the search.
+void add_stages(Page& page, const nlohmann::json& doc) {
+  if (!doc.is_object() || !doc.contains("stages") || !doc["stages"].is_array() || doc["stages"].empty()) return;
+  auto field = [](const nlohmann::json& j, const char* key) -> std::string {
+    if (!j.contains(key)) return "-";
+    const auto& v = j[key];
+    if (v.is_string()) return v.get<std::string>();
+    if (v.is_number()) return format_number(v.get<double>(), 6);
+    return v.dump();
+  };
+  auto& b = page.body();
+  b += "<table><tr><th class=\"pf-text\">stage</th><th class=\"pf-text\">algorithm</th><th>evaluations</th>"
+       "<th>best cost</th><th>time (s)</th><th class=\"pf-text\">result</th></tr>\n";
+  for (const auto& st : doc["stages"])
+    b += "<tr><td class=\"pf-text\">" + escape_html(field(st, "stage")) + "</td><td class=\"pf-text\">" +
+         escape_html(field(st, "algorithm")) + "</td><td>" + escape_html(field(st, "evaluations")) + "</td><td>" +
+         escape_html(field(st, "best_cost")) + "</td><td>" + escape_html(field(st, "time_s")) +
+         "</td><td class=\"pf-text\">" + escape_html(field(st, "result")) + "</td></tr>\n";
+  b += "</table>\n";
+}
+
 void add_history(Page& page, const RunData& run) {
   page.body() += "<h3>Best cost against evaluations</h3>\n";
   const char* name = find_artifact(run, "tuning-history.json") ? "tuning-history.json" : "history.json";
@@ -79,13 +101,14 @@ void add_history(Page& page, const RunData& run) {
   }
   ChartSpec c{"Cost per evaluation and best so far", "evaluation", "cost"};
   c.x = page.add_data(evaluation, 1, 10);
-  // A cost that falls by decades reads better on a log axis; only possible when all are > 0.
-  c.log_y = lo > 0.0 && hi / lo > 100.0;
+  // Penalised evaluations cost tens of times the best: a log axis keeps the best visible.
+  c.log_y = lo > 0.0 && hi / lo > 10.0;
   c.series = {{"cost of the evaluation", page.add_data(cost), palette_color(8), false, true},
               {"best so far", page.add_data(best), palette_color(0)}};
   page.add_chart(c);
   page.body() += "<p class=\"pf-meta\">" + std::to_string(cost.size()) + " evaluations; best cost " +
                  format_number(best.back(), 6) + ".</p>\n";
+  add_stages(page, *doc);
 }
 
 const db::ArtifactRecord* start_controller(const RunData& run) {
@@ -155,6 +178,9 @@ void add_gain_table(Page& page, const std::vector<FuzzySystemView>& before, cons
 std::vector<FuzzySystemView> systems_of(Page& page, const RunData& run, const db::ArtifactRecord& a) {
   std::string error;
   auto systems = fuzzy_systems_from_toml(a.content, &error);
+  // The controller TOML nests the systems under [smfc.*]; the prefix says nothing here.
+  for (auto& sys : systems)
+    if (sys.name.rfind("smfc.", 0) == 0) sys.name.erase(0, 5);
   if (!error.empty()) page.missing(run_label(run), "Artifact \"" + a.name + "\" is not valid TOML: " + error);
   return systems;
 }
@@ -187,10 +213,50 @@ void add_controllers(Page& page, const RunData& run) {
   add_gain_table(page, before, after);
 }
 
+// The tuning stores the tuned controller's metrics under each scenario and the start
+// controller's under "start:<scenario>".
+void add_tuned_against_start(Page& page, const RunData& run) {
+  std::vector<std::string> scenarios;
+  for (const auto& s : ordered_scenarios(run.metrics))
+    if (s.rfind("start:", 0) != 0 && !s.empty()) scenarios.push_back(s);
+  auto value = [&](const std::string& scenario, const std::string& key) -> std::optional<double> {
+    for (const auto& m : run.metrics)
+      if (m.scenario == scenario && m.key == key) return m.value;
+    return std::nullopt;
+  };
+  std::vector<std::string> keys;
+  for (const auto& k : ordered_metric_keys(run.metrics))
+    if (is_tracking_metric(k) || k == "cost") keys.push_back(k);
+  std::string rows;
+  for (const auto& s : scenarios) {
+    std::string row;
+    bool any = false;
+    for (const auto& k : keys) {
+      const auto tuned = value(s, k), start = value("start:" + s, k);
+      if (!tuned || !start) {
+        row += "<td>-</td>";
+        continue;
+      }
+      any = true;
+      const bool better = *tuned < *start, worse = *tuned > *start;
+      row += std::string(better ? "<td class=\"pf-best\">" : worse ? "<td class=\"pf-worst\">" : "<td>") +
+             format_number(*start) + " &rarr; " + format_number(*tuned) + "</td>";
+    }
+    if (any) rows += "<tr><td class=\"pf-text\">" + escape_html(s) + "</td>" + row + "</tr>\n";
+  }
+  if (rows.empty()) return;
+  auto& b = page.body();
+  b += "<h3>Start against tuned controller</h3>\n<p class=\"pf-meta\">On the tuning's plant: start &rarr; tuned; "
+       "green where the tuned one is lower.</p>\n<table><tr><th class=\"pf-text\">scenario</th>";
+  for (const auto& k : keys) b += "<th>" + escape_html(k) + "</th>";
+  b += "</tr>\n" + rows + "</table>\n";
+}
+
 }  // namespace
 
 void add_tuning(Page& page, const RunData& run) {
   add_history(page, run);
+  add_tuned_against_start(page, run);
   add_controllers(page, run);
   add_parameter_table(page, run);
 }

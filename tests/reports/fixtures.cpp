@@ -1,6 +1,7 @@
 #include "fixtures.hpp"
 
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -125,7 +126,8 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
 }
 
 std::string smfc_toml(double b1, double b2, double gain_max) {
-  std::string out = "kind = \"smfc\"\neps = 20.0\nfilter_hz = 50.0\n";
+  // The layout of controller_config_to_toml (docs/controller.md).
+  std::string out = "kind = \"smfc\"\nperiod_s = 0.001\nfilter_hz = 50.0\n\n[smfc]\neps = 20.0\nshare_valve_tuners = true\n";
   char buf[256];
   auto system = [&](const char* table, double scale) {
     std::snprintf(buf, sizeof buf,
@@ -134,10 +136,11 @@ std::string smfc_toml(double b1, double b2, double gain_max) {
                   table, scale, b1, b2, b1 * 0.9, b2 * 1.05 > 0.95 ? 0.95 : b2 * 1.05, gain_max);
     out += buf;
   };
-  system("c1", 5.0);
-  system("valve1.alpha1", 5.0);
-  system("valve1.alpha2", 50.0);
-  system("valve1.lambda", 100.0);
+  system("smfc.c1", 5.0);
+  system("smfc.valve1.alpha1", 5.0);
+  system("smfc.valve1.alpha2", 50.0);
+  system("smfc.valve1.lambda", 100.0);
+  out += "\n[smfc.valve1.beta]\nmode = \"ratio\"\nratio1 = -1.0\nratio2 = -1.0\n\n[friction]\nenabled = false\n";
   return out;
 }
 
@@ -160,12 +163,24 @@ RunData make_tuning_run(const std::string& id, std::size_t evaluations) {
   RunData run;
   run.info = info(id, db::RunKind::tuning, "tune smfc on identified plant");
   run.parents = {{"id0001", "plant"}};
+  // As pneuforce tune stores them: tuned metrics per scenario, the start's under "start:".
   run.metrics = scenario_metrics(0.6);
-  nlohmann::json history = nlohmann::json::array();
+  for (const auto& m : scenario_metrics(1.0)) run.metrics.push_back({"start:" + m.scenario, m.key, m.value});
+  run.metrics.push_back({"", "cost", 1.04});
+  run.metrics.push_back({"", "start_cost", 101.0});
+  nlohmann::json history;
+  std::vector<double> costs, best;
   for (std::size_t k = 0; k < evaluations; ++k) {
     const double cost = 100.0 * std::exp(-0.05 * static_cast<double>(k)) * (1.0 + 0.3 * std::sin(1.7 * k)) + 1.0;
-    history.push_back({{"evaluation", k + 1}, {"cost", cost}});
+    costs.push_back(cost);
+    best.push_back(best.empty() ? cost : std::min(best.back(), cost));
   }
+  history["cost"] = costs;
+  history["best_cost"] = best;
+  history["stages"] = {{{"stage", "global"}, {"algorithm", "GN_CRS2_LM"}, {"evaluations", evaluations / 2},
+                        {"best_cost", 3.5}, {"time_s", 1.2}, {"result", "maxeval reached"}},
+                       {{"stage", "local"}, {"algorithm", "LN_BOBYQA"}, {"evaluations", evaluations - evaluations / 2},
+                        {"best_cost", best.empty() ? 0.0 : best.back()}, {"time_s", 0.4}, {"result", "xtol reached"}}};
   run.artifacts = {{"history.json", "application/json", history.dump()},
                    {"controller-start.toml", "application/toml", smfc_toml(1.0 / 3.0, 2.0 / 3.0, 1.0)},
                    {"controller.toml", "application/toml", smfc_toml(0.22, 0.71, 1.4)}};

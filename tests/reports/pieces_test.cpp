@@ -58,9 +58,9 @@ TEST(FuzzySystems, EveryTableWithSystemKeysIsOneSystem) {
   const auto systems = fuzzy_systems_from_toml(testing::smfc_toml(0.25, 0.5, 2.0), &error);
   EXPECT_TRUE(error.empty()) << error;
   ASSERT_EQ(systems.size(), 4u);
-  EXPECT_EQ(systems[0].name, "c1");
-  EXPECT_EQ(systems[1].name, "valve1.alpha1");
-  EXPECT_EQ(systems[3].name, "valve1.lambda");
+  EXPECT_EQ(systems[0].name, "smfc.c1");
+  EXPECT_EQ(systems[1].name, "smfc.valve1.alpha1");
+  EXPECT_EQ(systems[3].name, "smfc.valve1.lambda");
   EXPECT_DOUBLE_EQ(systems[2].input_scale, 50.0);
   EXPECT_DOUBLE_EQ(systems[2].in_b1, 0.25);
   EXPECT_DOUBLE_EQ(systems[2].gain_max, 2.0);

@@ -144,8 +144,25 @@ TEST(Report, TuningShowsHistoryMembershipAndGainRanges) {
   EXPECT_NE(charts.find("Large (after)"), std::string::npos);
   EXPECT_EQ(summary.charts, 1u + 4u * 2u);
   // gain_max went from 1 to 1.4 in every system, and is marked as changed.
-  EXPECT_NE(html.find("<td class=\"pf-best\">1 &rarr; 1.4</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">valve1.lambda</td><td>0 &rarr; 0</td><td class=\"pf-best\">1 &rarr; 1.4</td>"),
+            std::string::npos);
+  // The search's stages, and the start controller against the tuned one per scenario.
+  EXPECT_NE(html.find("<td class=\"pf-text\">LN_BOBYQA</td>"), std::string::npos);
+  EXPECT_NE(html.find("<h3>Start against tuned controller</h3>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">cycloid</td><td class=\"pf-best\">2 &rarr; 1.2</td>"), std::string::npos);
+  // Costs from 101 down to about 1: a log axis.
+  EXPECT_NE(charts.find("\"log_y\":true"), std::string::npos);
   EXPECT_TRUE(summary.notes.empty()) << summary.full();
+}
+
+// Older or other tools write the history as a list of evaluations.
+TEST(Report, TuningHistoryAsAListOfEvaluations) {
+  auto run = testing::make_tuning_run("tu0003", 0);
+  run.artifacts[0].content = R"([{"evaluation": 1, "cost": 5.0}, {"evaluation": 2, "cost": 7.0}, {"evaluation": 3, "cost": 2.0}])";
+  const auto html = build_html_report({run}, ReportOptions{});
+  // Best so far follows from the costs: 5, 5, 2.
+  EXPECT_NE(html.find("[5,5,2]"), std::string::npos);
+  EXPECT_NE(html.find("3 evaluations; best cost 2."), std::string::npos);
 }
 
 TEST(Report, TuningWithoutArtifactsSaysWhatIsMissing) {
