@@ -1,5 +1,6 @@
 // The run database: how fast 1 kHz rig samples stream in through the writer, what one push
 // costs the rig loop, how long comparing 100 runs takes, and importing a one-minute log.
+#include <time.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -24,6 +25,14 @@ std::string fresh_db(const char* name) {
   return path.string();
 }
 
+// CPU seconds of the whole process (producer and writer thread): on a shared machine the wall
+// clock also counts other people's jobs, this does not.
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 void remove_db(const std::string& path) {
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
 }
@@ -40,17 +49,20 @@ void rig_row(double* row, std::int64_t k) {
   row[7] = 50.0 + 20.0 * std::sin(6.0 * t);
 }
 
-// End to end: push every row (yielding when the ring is full, as a producer faster than the
-// disk must), then flush; the rate counts rows committed to the file.
+// End to end: push every row, then flush; the rate counts rows committed to the file.
 void BM_WriterIngest(benchmark::State& state) {
   const std::string path = fresh_db("ingest");
   auto store = Store::open(path);
   const auto rows = state.range(0);
   double row[8];
+  double cpu_s = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
     const std::string id = store->create_run({RunKind::deployment, "ingest", "{}", {}, ""});
-    auto writer = store->open_sample_writer(id, kChannels, 1 << 16);
+    // A ring that holds the whole batch, so the producer never spins: the figures are the
+    // writer thread's (a real rig pushes at 1 kHz and never fills the ring).
+    auto writer = store->open_sample_writer(id, kChannels, static_cast<std::size_t>(rows));
+    const double cpu_start = process_cpu_s();
     state.ResumeTiming();
     for (std::int64_t k = 0; k < rows; ++k) {
       rig_row(row, k);
@@ -58,16 +70,18 @@ void BM_WriterIngest(benchmark::State& state) {
     }
     writer->flush();
     state.PauseTiming();
+    cpu_s += process_cpu_s() - cpu_start;
     if (writer->rows_committed() != static_cast<std::uint64_t>(rows)) state.SkipWithError("rows lost");
     writer.reset();
     store->finish_run(id, RunStatus::finished);
     state.ResumeTiming();
   }
   state.SetItemsProcessed(state.iterations() * rows);
+  state.counters["rows_per_cpu_s"] = static_cast<double>(state.iterations() * rows) / cpu_s;
   store.reset();
   remove_db(path);
 }
-BENCHMARK(BM_WriterIngest)->Arg(200000)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WriterIngest)->Arg(200000)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(3);
 
 // What the rig loop pays per sample while the writer thread drains in the background.
 void BM_WriterPush(benchmark::State& state) {
