@@ -120,8 +120,8 @@ void rk4_step(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, cons
 // (about -2e4 1/s at 0.6 kg) and the laminar valve mode are damped at any step size, and order
 // 4 keeps the trajectory close enough to the reference that the PI closed loop, which amplifies
 // differences through stick-slip, stays within the spec's bar. GRK4T was chosen over
-// Shampine's A-stable set (same cost) because its smaller error constants gave the same
-// accuracy with about 25% fewer steps on the reference scenarios (docs/plant.md).
+// Shampine's A-stable set (same cost per step) because its smaller error constants needed
+// fewer steps for the bar (figures in docs/plant.md).
 struct Ros4Coefficients {
   double gamma, a21, a31, a32, c21, c31, c32, c41, c42, c43;
   double b[4], e[4];
@@ -174,8 +174,10 @@ struct RosenbrockSystem {
 
   RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s), j(&jac) {
     d_xi = 1.0 / (1.0 - g * jac.xixi);
-    d1 = 1.0 / (1.0 - g * jac.p1p1);
-    d2 = 1.0 / (1.0 - g * jac.p2p2);
+    const T a1 = 1.0 - g * jac.p1p1, a2 = 1.0 - g * jac.p2p2;
+    const T inv_a1a2 = 1.0 / (a1 * a2);  // one division for both chambers
+    d1 = a2 * inv_a1a2;
+    d2 = a1 * inv_a1a2;
     q1 = d1 * g * (jac.p1v + g * jac.p1x);
     q2 = d2 * g * (jac.p2v + g * jac.p2x);
     inv_denominator = 1.0 / (1.0 - g * (g * jac.vx + jac.vv + jac.vp1 * q1 + jac.vp2 * q2));

@@ -300,7 +300,10 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   const T mdot1 = valve_flow(s.p1, xi1, p[ParamId::c_fill1], p[ParamId::c_exh1], &fill1, &dm1_dp, &dm1_dxi);
   const T mdot2 = valve_flow(s.p2, xi2, p[ParamId::c_fill2], p[ParamId::c_exh2], &fill2, &dm2_dp, &dm2_dxi);
   const T& n = p[ParamId::polytropic_n];
-  const T inv_v1 = 1.0 / volume1(s.x), inv_v2 = 1.0 / volume2(s.x);
+  // One division for both volumes.
+  const T vol1 = volume1(s.x), vol2 = volume2(s.x);
+  const T inv_v1v2 = 1.0 / (vol1 * vol2);
+  const T inv_v1 = vol2 * inv_v1v2, inv_v2 = vol1 * inv_v1v2;
   out.d.p1 = (gas_gain * mdot1 - n * s.p1 * area1 * s.v) * inv_v1;
   out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) * inv_v2;
   out.supply_mass_flow = fill1 + fill2;
