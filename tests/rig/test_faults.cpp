@@ -49,6 +49,7 @@ void expect_safe_abort(const FaultRun& run, Trip expected, double within_s) {
   EXPECT_EQ(r.reason.rfind(trip_name(expected), 0), 0u) << r.reason;
   EXPECT_GE(r.trip.t_s, kFaultAt - 1e-9);
   EXPECT_LE(r.trip.t_s, kFaultAt + within_s + 1e-9) << r.reason;
+  ::testing::Test::RecordProperty("detection_ms", std::to_string((r.trip.t_s - kFaultAt) * 1e3));
   // The valves were told safe in the period that tripped, and nothing after it.
   ASSERT_FALSE(run.writes.empty());
   const WrittenCommand& last = run.writes.back();
