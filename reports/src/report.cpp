@@ -31,6 +31,7 @@ void add_run(Page& page, const RunData& run) {
     case db::RunKind::simulation:
       add_metrics_table(page, run);
       add_time_series(page, run);
+      add_deployed_controller(page, run);
       add_parameter_table(page, run);
       break;
   }

@@ -27,6 +27,8 @@ void add_time_series(Page& page, const RunData& run);
 void add_identification(Page& page, const RunData& run);
 // Best cost against evaluations, membership functions and gain ranges before and after.
 void add_tuning(Page& page, const RunData& run);
+// The fuzzy tuners of the run's controller.toml, when it has any (deployments, simulations).
+void add_deployed_controller(Page& page, const RunData& run);
 // Several runs: metrics side by side with the best per row marked, bars per scenario.
 void add_comparison(Page& page, const std::vector<RunData>& runs);
 

@@ -254,6 +254,26 @@ void add_tuned_against_start(Page& page, const RunData& run) {
 
 }  // namespace
 
+void add_deployed_controller(Page& page, const RunData& run) {
+  const auto* artifact = find_artifact(run, "controller.toml");
+  if (!artifact) return;
+  std::string error;
+  auto systems = fuzzy_systems_from_toml(artifact->content, &error);
+  if (systems.empty()) return;  // PI, SMC: their few gains are in the artifact itself
+  for (auto& sys : systems)
+    if (sys.name.rfind("smfc.", 0) == 0) sys.name.erase(0, 5);
+  page.body() += "<h3>Controller: fuzzy gain tuners</h3>\n";
+  auto& b = page.body();
+  b += "<table><tr><th class=\"pf-text\">system</th><th>gain_min</th><th>gain_max</th><th>input_scale</th>"
+       "<th>in_b1</th><th>in_b2</th><th>out_b1</th><th>out_b2</th></tr>\n";
+  for (const auto& a : systems)
+    b += "<tr><td class=\"pf-text\">" + escape_html(a.name) + "</td><td>" + format_number(a.gain_min) + "</td><td>" +
+         format_number(a.gain_max) + "</td><td>" + format_number(a.input_scale) + "</td><td>" + format_number(a.in_b1) +
+         "</td><td>" + format_number(a.in_b2) + "</td><td>" + format_number(a.out_b1) + "</td><td>" +
+         format_number(a.out_b2) + "</td></tr>\n";
+  b += "</table>\n";
+}
+
 void add_tuning(Page& page, const RunData& run) {
   add_history(page, run);
   add_tuned_against_start(page, run);

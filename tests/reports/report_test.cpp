@@ -237,6 +237,17 @@ TEST(Report, DeploymentMetricsSplitIntoTrackingGapAndTiming) {
   EXPECT_EQ(html.find("<th>predicted_rmse_n</th>"), std::string::npos);
 }
 
+TEST(Report, DeploymentShowsTheFuzzyTunersOfItsController) {
+  auto run = make_closed_loop_run("de0011", db::RunKind::deployment, 50, true, 1.0);
+  run.artifacts = {{"controller.toml", "application/toml", testing::smfc_toml(0.25, 0.5, 3.0)}};
+  const auto html = build_html_report({run}, ReportOptions{});
+  EXPECT_NE(html.find("<h3>Controller: fuzzy gain tuners</h3>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">valve1.alpha2</td><td>0</td><td>3</td><td>50</td><td>0.25</td><td>0.5</td>"),
+            std::string::npos);
+  run.artifacts = {{"controller.toml", "application/toml", "kind = \"pi\"\n[pi]\nkp = 0.01\nki = 0.2\n"}};
+  EXPECT_EQ(build_html_report({run}, ReportOptions{}).find("fuzzy gain tuners"), std::string::npos);
+}
+
 // The rig logs every internal and writes 0 where a controller computes nothing (PI).
 TEST(Report, ZeroInternalsCountAsAbsent) {
   auto run = make_closed_loop_run("de0010", db::RunKind::deployment, 200, true, 1.0);
