@@ -18,7 +18,14 @@ void check(TableReader& reader, bool ok, const std::string& why) {
   const std::string key = why.substr(0, colon);
   const std::string reason = colon == std::string::npos ? why : why.substr(colon + 2);
   const auto dot = key.find('.');  // a nested struct's message: report it on its first table
-  reader.fail(key.substr(0, dot), dot == std::string::npos ? reason : key.substr(dot + 1) + ": " + reason);
+  if (dot != std::string::npos) reader.fail(key.substr(0, dot), key.substr(dot + 1) + ": " + reason);
+  if (!reader.has(key)) {
+    // The faulty key kept its default and conflicts with one the file gives: point at that one.
+    for (const auto& [given, value] : reader.raw())
+      if (reason.find(given.str()) != std::string::npos)
+        reader.fail(given.str(), "conflicts with " + key + " (left at its default), which " + reason);
+  }
+  reader.fail(key, reason);
 }
 
 template <class Config>

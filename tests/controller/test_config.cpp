@@ -111,6 +111,7 @@ TEST(ControllerConfig, InvalidDocumentsAreRefusedWithKeyAndPosition) {
     const char* expected;
   } cases[] = {
       {"kind = \"smfc\"\n[smfc.c1]\nin_b1 = 0.7\nin_b2 = 0.6\n", "bad.toml:4:9: key 'smfc.c1.in_b2': must be greater than in_b1"},
+      {"kind = \"smfc\"\n[smfc.c1]\nin_b1 = 0.9\n", "bad.toml:3:9: key 'smfc.c1.in_b1': conflicts with in_b2 (left at its default), which must be greater than in_b1"},
       {"kind = \"smfc\"\n[smfc.valve1.alpha1]\nout_b1 = 1.5\n", "bad.toml:3:10: key 'smfc.valve1.alpha1.out_b1': must lie in (0, 1)"},
       {"kind = \"smfc\"\n[smfc.valve1.alpha2]\nin_b1 = 0\n", "key 'smfc.valve1.alpha2.in_b1': must lie in (0, 1)"},
       {"kind = \"smfc\"\n[smfc.valve1.lambda]\ngain_min = 2\ngain_max = 1\n", "bad.toml:4:12: key 'smfc.valve1.lambda.gain_max': must be >= gain_min"},

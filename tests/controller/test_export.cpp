@@ -75,7 +75,9 @@ void expect_fll_agrees(const NamedFuzzySystem& s) {
     worst = std::max(worst, std::fabs(y[k] - tuner.gain(x[k])));
     ASSERT_NEAR(y[k], tuner.gain(x[k]), tolerance(s.config)) << s.name << " at input " << x[k];
   }
-  ::testing::Test::RecordProperty(s.name + "_worst_abs_difference", std::to_string(worst));
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", worst);
+  ::testing::Test::RecordProperty(s.name + "_worst_abs_difference", text);
 }
 
 TEST(FuzzyliteExport, FuzzyliteIsInstalled) {
