@@ -11,6 +11,7 @@
 
 #include "command.hpp"
 #include "pneuforce/controller/config.hpp"
+#include "pneuforce/controller/export.hpp"
 #include "pneuforce/controller/factory.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/stop_signal.hpp"
@@ -187,13 +188,22 @@ void store_results(db::Store& store, const std::string& id, const tune::TuneResu
   store.add_metrics(id, metrics);
 }
 
-std::vector<std::string> write_outputs(const std::string& prefix, const tune::TuneResult& r) {
-  std::vector<std::string> written;
-  const std::string path = prefix + ".toml";
+void write_text(const std::string& path, const std::string& text, std::vector<std::string>& written) {
   std::ofstream out(path);
-  out << controller::controller_config_to_toml(r.best);
+  out << text;
   if (!out) throw InputError("--out: cannot write " + path);
   written.push_back(path);
+}
+
+// PREFIX.toml deploys; each fuzzy system also goes to PREFIX.<system>.fll and .fis (one SISO
+// engine per file, as fuzzylite and MATLAB hold one system per file). PI and SMC have none.
+std::vector<std::string> write_outputs(const std::string& prefix, const tune::TuneResult& r) {
+  std::vector<std::string> written;
+  write_text(prefix + ".toml", controller::controller_config_to_toml(r.best), written);
+  for (const auto& system : controller::fuzzy_systems(r.best)) {
+    write_text(prefix + "." + system.name + ".fll", controller::to_fll(system), written);
+    write_text(prefix + "." + system.name + ".fis", controller::to_fis(system), written);
+  }
   return written;
 }
 
@@ -297,7 +307,7 @@ void setup(CLI::App& root) {
   cmd->add_option("--local", o->local, "Local polish: LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or none");
   cmd->add_flag("--noise", o->noise, "Simulate with the rig's noise, quantization and valve (seeded) instead of the ideal model");
   cmd->add_option("--config", o->config, "Tuning configuration TOML ([search], [objective], [parameters], [robust])");
-  cmd->add_option("--out", o->out, "Write the tuned controller to PREFIX.toml");
+  cmd->add_option("--out", o->out, "Write the tuned controller to PREFIX.toml (and each fuzzy system to PREFIX.<system>.fll/.fis)");
   cmd->add_option("--seed", o->seed, "Seed of the search, the noise and the robust draws")
       ->each([o](const std::string&) { o->seed_given = true; });
   add_db_option(cmd, &o->db_path);
