@@ -10,6 +10,9 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${PNEUFORCE_ASAN_BUILD_DIR:-$ROOT/build-asan}"
 JOBS="${PNEUFORCE_JOBS:-$(nproc)}"
 start=$(date +%s)
+# ccache keyed on paths relative to the checkout, so that a fresh clone elsewhere (CI) reuses
+# what an earlier build compiled; the line tables of -g1 do not depend on the directory.
+export CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=1
 
 cmake --preset asan -S "$ROOT" -B "$BUILD_DIR" >&2
 cmake --build "$BUILD_DIR" -j"$JOBS" >&2

@@ -7,6 +7,9 @@
 
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/controller/force_filter.hpp"
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/db/rig_log.hpp"
+#include "pneuforce/plant/params.hpp"
 
 namespace pneuforce::property {
 namespace {
@@ -42,6 +45,27 @@ TEST(Regression, ForceSignalsIgnoreANonFiniteSampleButFollowTheNextOne) {
   EXPECT_TRUE(std::isfinite(signals.integral_error()));
   signals.update(20.0, 10.0);
   EXPECT_GT(signals.filtered(), 10.0);
+}
+
+// Found by fuzz_rig_config (fuzz/regressions/rig_config/toml_error_quotes_a_newline.toml):
+// toml++ quotes the text it saw, newline included ("expected 'true', saw 'tru\n'"), which split
+// the one-line InputError. located() now escapes control characters.
+TEST(Regression, ATomlSyntaxErrorThatQuotesANewlineStaysOneLine) {
+  for (const char* text : {"mass_kg = tru\n\n", "mass_kg = \"a\x01b\n", "\"odd\\nkey\" = 1\n"}) {
+    try {
+      plant::params_from_toml_string(text, "fuzz.toml", plant::reference_params());
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      const std::string message = e.what();
+      EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+      EXPECT_EQ(message.find('\x01'), std::string::npos) << message;
+      EXPECT_EQ(message.rfind("fuzz.toml:1:", 0), 0u) << message;
+    }
+  }
+}
+
+TEST(Regression, LocatedEscapesControlCharactersAndKeepsTheRest) {
+  EXPECT_EQ(located("f.log", 3, 4, "saw 'a\r\nb\tc\x7f' \xc3\xa9"), "f.log:3:4: saw 'a\\r\\nb\\tc\\x7f' \xc3\xa9");
 }
 
 }  // namespace
