@@ -30,7 +30,7 @@ struct TuneCommandOptions {
   int robust = -1;
   double time_limit_s = -1.0;
   std::uint64_t seed = 0;
-  bool seed_given = false, controller_given = false, noise = false, json = false, quiet = false;
+  bool seed_given = false, controller_given = false, noise = false, ideal = false, json = false, quiet = false;
 };
 
 // The plant the tuning runs on, where it came from, and its uncertainty when known.
@@ -136,7 +136,9 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
   if (o.robust >= 0) t.robust.variants = o.robust;
   if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
   if (o.seed_given) t.seed = t.objective.seed = t.robust.seed = o.seed;
-  if (o.noise) t.objective.noise = true;
+  if (o.noise && o.ideal) throw InputError("--noise and --ideal: choose one");
+  if (o.noise) t.objective.rig = tune::RigMode::noisy;
+  if (o.ideal) t.objective.rig = tune::RigMode::ideal;
   if (!o.global.empty()) t.global_algorithm = o.global;
   if (!o.local.empty()) t.local_algorithm = o.local;
   std::string why;
@@ -305,7 +307,8 @@ void setup(CLI::App& root) {
   cmd->add_option("--time-limit", o->time_limit_s, "Stop after this many seconds, keeping the best (0: none)");
   cmd->add_option("--global", o->global, "Global algorithm: GN_CRS2_LM, GN_ISRES, GN_DIRECT_L, G_MLSL_LDS or none");
   cmd->add_option("--local", o->local, "Local polish: LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or none");
-  cmd->add_flag("--noise", o->noise, "Simulate with the rig's noise, quantization and valve (seeded) instead of the ideal model");
+  cmd->add_flag("--noise", o->noise, "Simulate with the rig's sensor noise and 12-bit converters (seeded)");
+  cmd->add_flag("--ideal", o->ideal, "Simulate the plant alone: no valve deadband or lag, exact sensors");
   cmd->add_option("--config", o->config, "Tuning configuration TOML ([search], [objective], [parameters], [robust])");
   cmd->add_option("--out", o->out, "Write the tuned controller to PREFIX.toml (and each fuzzy system to PREFIX.<system>.fll/.fis)");
   cmd->add_option("--seed", o->seed, "Seed of the search, the noise and the robust draws")

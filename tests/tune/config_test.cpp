@@ -36,7 +36,7 @@ reference = "smc"
 error_weight = 2.0
 chattering_weight = 0.5
 air_weight = 0
-noise = true
+rig = "noisy"
 seed = 9
 max_error_n = 250
 threads = 1
@@ -68,7 +68,7 @@ sigma_scale = 2
   EXPECT_EQ(o.objective.normalisation, Normalisation::range_duration);
   EXPECT_EQ(o.objective.reference.kind, controller::ControllerKind::smc);
   EXPECT_DOUBLE_EQ(o.objective.error_weight, 2.0);
-  EXPECT_TRUE(o.objective.noise);
+  EXPECT_EQ(o.objective.rig, RigMode::noisy);
   EXPECT_EQ(o.objective.threads, 1);
   EXPECT_FALSE(o.parameters.share_valves);
   EXPECT_TRUE(o.parameters.filter_hz);

@@ -45,7 +45,7 @@ TEST(Objective, RangeNormalisationAndErrorMetrics) {
 
 TEST(Objective, DeterministicForASeedWhateverTheThreads) {
   ObjectiveOptions o = testing::short_objective();
-  o.noise = true;
+  o.rig = RigMode::noisy;
   o.seed = 42;
   o.threads = 1;
   Objective one(testing::nominal_plant(), o);
@@ -129,6 +129,31 @@ TEST(Objective, OptionsValidateThemselves) {
   o.scenarios.clear();
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_THROW(Objective(testing::nominal_plant(), o), InputError);
+}
+
+}  // namespace
+}  // namespace pneuforce::tune
+
+namespace pneuforce::tune {
+namespace {
+
+TEST(Objective, ModelModeKeepsTheValveAndIsNoiseFree) {
+  ObjectiveOptions o = testing::short_objective();
+  const auto c = controller::builtin_controller_config("smfc");
+  o.rig = RigMode::model;
+  o.seed = 1;
+  const double model = Objective(testing::nominal_plant(), o).cost(c);
+  o.seed = 2;
+  EXPECT_EQ(Objective(testing::nominal_plant(), o).cost(c), model);  // no noise: the seed is irrelevant
+  o.rig = RigMode::ideal;
+  const double ideal = Objective(testing::nominal_plant(), o).cost(c);
+  EXPECT_NE(ideal, model);  // the simulated rig's plant has a valve deadband and lag; ideal drops them
+  // Without valve dynamics in the parameters, model and ideal are the same plant.
+  std::vector<PlantVariant> no_valve{{"reference", plant::reference_params(), 0.0}};
+  o.rig = RigMode::model;
+  const double a = Objective(no_valve, o).cost(c);
+  o.rig = RigMode::ideal;
+  EXPECT_NEAR(Objective(no_valve, o).cost(c), a, 1e-9 * a);
 }
 
 }  // namespace

@@ -87,7 +87,7 @@ controller::ControllerConfig reference_controller(TableReader& r, const std::str
 
 void read_objective(TableReader r, ObjectiveOptions& o, const std::string& config_dir) {
   refuse_unknown(r, {"scenarios", "error_metric", "normalisation", "reference", "error_weight", "chattering_weight",
-                     "air_weight", "chattering_scale_per_s", "air_scale_g_per_s", "noise", "seed", "failure_cost",
+                     "air_weight", "chattering_scale_per_s", "air_scale_g_per_s", "rig", "seed", "failure_cost",
                      "max_error_n", "threads"});
   if (r.has("scenarios")) {
     try {
@@ -113,7 +113,12 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
   o.air_weight = r.number("air_weight", o.air_weight);
   o.chattering_scale_per_s = r.number("chattering_scale_per_s", o.chattering_scale_per_s);
   o.air_scale_g_per_s = r.number("air_scale_g_per_s", o.air_scale_g_per_s);
-  o.noise = r.boolean("noise", o.noise);
+  if (auto m = r.optional_string("rig")) {
+    if (*m == "ideal") o.rig = RigMode::ideal;
+    else if (*m == "model") o.rig = RigMode::model;
+    else if (*m == "noisy") o.rig = RigMode::noisy;
+    else r.fail("rig", "expected \"ideal\", \"model\" or \"noisy\", got \"" + *m + "\"");
+  }
   const double seed = r.number("seed", static_cast<double>(o.seed));
   if (!(seed >= 0.0 && seed == std::floor(seed))) r.fail("seed", "expected a whole number >= 0");
   o.seed = static_cast<std::uint64_t>(seed);
@@ -224,7 +229,7 @@ std::string tune_options_to_json(const TuneOptions& o) {
                     {"normalisation", to_string(b.normalisation)}, {"reference", controller::kind_name(b.reference.kind)},
                     {"error_weight", b.error_weight}, {"chattering_weight", b.chattering_weight},
                     {"air_weight", b.air_weight}, {"chattering_scale_per_s", b.chattering_scale_per_s},
-                    {"air_scale_g_per_s", b.air_scale_g_per_s}, {"noise", b.noise}, {"seed", b.seed},
+                    {"air_scale_g_per_s", b.air_scale_g_per_s}, {"rig", to_string(b.rig)}, {"seed", b.seed},
                     {"failure_cost", b.failure_cost}, {"max_error_n", b.max_error_n}, {"threads", b.threads}};
   const ParameterSelection& p = o.parameters;
   auto system = [](const SystemSelection& s) {

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "pneuforce/core/error.hpp"
+#include "pneuforce/plant/simulated_rig.hpp"
 #include "pneuforce/sim/episode.hpp"
 #include "worker_pool.hpp"
 
@@ -29,6 +30,15 @@ const char* to_string(Aggregate aggregate) {
     case Aggregate::mean: return "mean";
     case Aggregate::mean_plus_k_std: return "mean+k*std";
     case Aggregate::worst: return "worst";
+  }
+  return "?";
+}
+
+const char* to_string(RigMode mode) {
+  switch (mode) {
+    case RigMode::ideal: return "ideal";
+    case RigMode::model: return "model";
+    case RigMode::noisy: return "noisy";
   }
   return "?";
 }
@@ -167,7 +177,15 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     scenario.payload_kg += variants_[v].payload_offset_kg;
     sim::EpisodeOptions eo;
     eo.record = false;
-    eo.rig.ideal = !options_.noise;
+    eo.rig.ideal = options_.rig == RigMode::ideal;
+    if (options_.rig == RigMode::model) {
+      // Exact sensors: no noise, and converters so fine that quantization is below round-off.
+      for (plant::Channel* ch : {&eo.rig.sensors.force, &eo.rig.sensors.pressure, &eo.rig.sensors.position,
+                                 &eo.rig.sensors.command}) {
+        ch->noise_sigma = 0.0;
+        ch->bits = 52;
+      }
+    }
     // The seed depends on the job only: the same noise whatever thread runs it.
     eo.rig.seed = options_.seed * 1000003ULL + static_cast<std::uint64_t>(j);
     try {

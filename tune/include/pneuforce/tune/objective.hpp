@@ -23,9 +23,16 @@ namespace pneuforce::tune {
 enum class ErrorMetric { iae, ise, itae };
 enum class Normalisation { reference_controller, range_duration };
 enum class Aggregate { mean, mean_plus_k_std, worst };
+// How the plant is simulated:
+//   ideal  the rig's ideal mode: the plant alone (valve deadband and lag dropped, exact sensors);
+//   model  the plant as its parameters say, valve deadband and lag included, exact sensors
+//          (no noise, no quantization): deterministic, and faithful to an identified valve;
+//   noisy  the simulated rig's sensors (Gaussian noise, 12-bit converters) too, seeded.
+enum class RigMode { ideal, model, noisy };
 const char* to_string(ErrorMetric metric);
 const char* to_string(Normalisation normalisation);
 const char* to_string(Aggregate aggregate);
+const char* to_string(RigMode mode);
 
 struct ObjectiveOptions {
   std::vector<sim::Scenario> scenarios = sim::reference_scenarios();
@@ -42,9 +49,8 @@ struct ObjectiveOptions {
   // range_duration: TV0 and A0 (A0 = air_scale_g_per_s * duration).
   double chattering_scale_per_s = 20.0;
   double air_scale_g_per_s = 1.0;
-  // false: the rig's ideal mode (no noise, quantization, valve lag or deadband); true: the
-  // simulated rig's sensors and valve, with noise seeded by seed and the episode's index.
-  bool noise = false;
+  // noisy: each episode's noise is seeded by seed and the episode's index.
+  RigMode rig = RigMode::model;
   std::uint64_t seed = 1;
   // A failed episode costs failure_cost*(2 - fraction of the duration simulated): large,
   // finite, and smaller for a controller that lasts longer (a slope for the optimiser).
