@@ -55,8 +55,9 @@ void BM_RigLoopPeriod_SimSmfc(benchmark::State& state) {
     periods += r.timing.periods;
   }
   writer->flush();
-  state.counters["us_per_period"] = benchmark::Counter(static_cast<double>(periods) * 1e-6,
-                                                       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // CPU seconds per control period (Google Benchmark's rates are per CPU second).
+  state.counters["cpu_per_period"] = benchmark::Counter(static_cast<double>(periods),
+                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   store->finish_run(id, db::RunStatus::finished);
   std::filesystem::remove(path);
 }
