@@ -62,7 +62,9 @@ double NormalSource::normal() {
 }
 
 double quantize(double value, const Channel& channel) {
-  const double codes = static_cast<double>(1LL << channel.bits);
+  // A shift is cheaper than ldexp; ldexp keeps odd widths (< 1 or > 62 bits) defined.
+  const double codes = channel.bits >= 1 && channel.bits <= 62 ? static_cast<double>(1LL << channel.bits)
+                                                               : std::ldexp(1.0, channel.bits);
   const double lsb = (channel.upper - channel.lower) / codes;
   const double code = std::clamp(std::floor((value - channel.lower) / lsb + 0.5), 0.0, codes - 1.0);
   return channel.lower + code * lsb;
