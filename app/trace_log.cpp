@@ -1,15 +1,9 @@
 #include "trace_log.hpp"
 
-#include <charconv>
-
 namespace pneuforce::app {
 
 namespace {
-std::string number_text(double v) {
-  char buf[32];
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, end);
-}
+std::string number_text(double v) { return db::format_number(v); }
 }  // namespace
 
 db::RigLog trace_to_rig_log(const sim::Trace& tr, const plant::Params& truth, double period_s,

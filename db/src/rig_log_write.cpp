@@ -42,12 +42,22 @@ void RigLog::set_meta(const std::string& key, const std::string& value) {
 }
 
 namespace {
+// Shortest text that reads back to the same double, in plain decimals when that stays short
+// (300000 rather than 3e+05, which is what an engineer writes for a pressure), else in the
+// shortest form at all (1e-300).
 void append_number(std::string& out, double value) {
-  char buf[32];
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
-  out.append(buf, end);
+  char buf[400];
+  std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, value, std::chars_format::fixed);
+  if (r.ec != std::errc() || r.ptr - buf > 20) r = std::to_chars(buf, buf + sizeof buf, value);
+  out.append(buf, r.ptr);
 }
 }  // namespace
+
+std::string format_number(double value) {
+  std::string out;
+  append_number(out, value);
+  return out;
+}
 
 std::string rig_log_to_string(const RigLog& log) {
   std::string out;

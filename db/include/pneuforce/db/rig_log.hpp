@@ -39,6 +39,9 @@ RigLog rig_log_from_string(std::string_view text, const std::string& source_name
 // Writes the log in the spec's format with every value printed so that it reads back to the
 // same double (shortest round-trip representation).
 void write_rig_log(const RigLog& log, const std::string& path);
+// A number as the writer prints it: the shortest text that reads back to the same double, in
+// plain decimals when that is at most 20 characters (300000, 0.001), else shortest (1e-300).
+std::string format_number(double value);
 std::string rig_log_to_string(const RigLog& log);
 
 }  // namespace pneuforce::db
