@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -159,6 +160,28 @@ TEST(ControllerConfig, ExactDoubleIsShortestAndExact) {
   EXPECT_EQ(exact_double(1.0 / 3.0), "0.3333333333333333");
   EXPECT_EQ(std::stod(exact_double(1e-300 / 3.0)), 1e-300 / 3.0);
   EXPECT_EQ(exact_double(-2e20), "-2e+20");
+}
+
+}  // namespace
+}  // namespace pneuforce::controller
+
+namespace pneuforce::controller {
+namespace {
+
+// The commented example of docs/controller.md is a valid document and is the paper default.
+TEST(ControllerConfig, DocumentedExampleIsThePaperDefault) {
+  std::ifstream doc(std::string(PNEUFORCE_SOURCE_DIR) + "/docs/controller.md");
+  ASSERT_TRUE(doc) << "docs/controller.md not found";
+  std::stringstream text;
+  text << doc.rdbuf();
+  const std::string md = text.str();
+  const auto start = md.find("```toml\n");
+  ASSERT_NE(start, std::string::npos);
+  const auto body = start + 8;
+  const auto end = md.find("```", body);
+  const ControllerConfig c = parse_controller_config(md.substr(body, end - body), "docs/controller.md");
+  EXPECT_EQ(c.kind, ControllerKind::smfc);
+  EXPECT_EQ(c.smfc, default_smfc_config());
 }
 
 }  // namespace
