@@ -89,6 +89,16 @@ TEST(Tune, EveryAlgorithmPairRunsWithinItsBudget) {
     }
 }
 
+TEST(Tune, WithoutImprovementTheStartIsReturnedExactly) {
+  TuneOptions o;  // the paper-default SMFC: a switching controller that sees round-off
+  o.objective = testing::short_objective();
+  o.budget = 1;
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  EXPECT_EQ(r.best, r.start);
+  EXPECT_EQ(r.summary.best_cost, r.summary.start_cost);
+  EXPECT_EQ(r.cost_history.front(), r.summary.start_cost);
+}
+
 TEST(Tune, RobustTuningUsesTheVariants) {
   auto o = short_pi_tuning(6);
   o.robust.variants = 2;

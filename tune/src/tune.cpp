@@ -72,6 +72,7 @@ struct Search {
   std::vector<double> best_x;
   double best_cost = std::numeric_limits<double>::infinity();
   bool interrupted = false, out_of_time = false;
+  bool best_is_start = false;
 
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - started).count(); }
   long long evaluations() const { return static_cast<long long>(cost_history.size()); }
@@ -81,7 +82,9 @@ struct Search {
     return interrupted || out_of_time || evaluations() >= options.budget;
   }
 
-  double evaluate(const double* x, unsigned n) {
+  // `exact` is the configuration itself when the caller has it (the start: its box point maps
+  // back to it only up to round-off, and a switching controller can tell the difference).
+  double evaluate(const double* x, unsigned n, const controller::ControllerConfig* exact = nullptr) {
     if (must_stop()) {
       if (current) current->force_stop();
       return best_cost;  // not an evaluation: nothing recorded
@@ -89,7 +92,7 @@ struct Search {
     const std::vector<double> t(x, x + n);
     double cost;
     try {
-      cost = objective.cost(parameterisation.to_config(t));
+      cost = objective.cost(exact ? *exact : parameterisation.to_config(t));
     } catch (const std::exception&) {
       cost = 2.0 * options.objective.failure_cost;  // never a crash, never NaN for the optimiser
     }
@@ -97,6 +100,7 @@ struct Search {
     if (cost < best_cost) {
       best_cost = cost;
       best_x = t;
+      best_is_start = exact != nullptr;
     }
     best_history.push_back(best_cost);
     if (options.progress) {
@@ -215,8 +219,8 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   Search search(options, parameterisation, objective);
   // The start is the first evaluation, so the result is never worse than it.
   const std::vector<double> x0 = parameterisation.to_vector(parameterisation.start());
-  search.evaluate(x0.data(), static_cast<unsigned>(x0.size()));
-  if (search.best_x.empty()) search.best_x = x0;
+  search.evaluate(x0.data(), static_cast<unsigned>(x0.size()), &parameterisation.start());
+  if (search.best_x.empty()) search.best_x = x0, search.best_is_start = true;
 
   TuneSummary& s = result.summary;
   const long long remaining = options.budget - search.evaluations();
@@ -228,7 +232,7 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
 
   result.start = parameterisation.start();
   result.best_vector = search.best_x;
-  result.best = parameterisation.to_config(search.best_x);
+  result.best = search.best_is_start ? result.start : parameterisation.to_config(search.best_x);
   result.cost_history = std::move(search.cost_history);
   result.best_history = std::move(search.best_history);
   result.start_evaluation = objective.evaluate(result.start);
