@@ -2,6 +2,7 @@
 // The page being built: HTML body text, the numeric series the charts share, and the chart
 // specifications that assets/report.js turns into uPlot charts.
 #include <cstddef>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,6 +57,11 @@ class Page {
   void missing(const std::string& run_label, const std::string& what);
 
   std::string& body() { return body_; }
+  // The runs the report holds, so that lineage can link within the page.
+  void set_runs(const std::vector<RunData>& runs) {
+    for (const auto& r : runs) run_ids_.insert(r.info.id);
+  }
+  bool has_run(const std::string& id) const { return run_ids_.count(id) != 0; }
   const ReportOptions& options() const { return options_; }
   std::size_t stride_for(std::size_t rows) const;
 
@@ -69,6 +75,7 @@ class Page {
   nlohmann::json charts_ = nlohmann::json::array();
   std::size_t heat_maps_ = 0;
   std::vector<std::string> notes_;
+  std::set<std::string> run_ids_;
 };
 
 // The palette, and the colour of series i.

@@ -84,6 +84,7 @@ std::string build_html_report(const std::vector<RunData>& runs, const ReportOpti
   if (!options.IsValid(&error)) throw InputError("report options: " + error);
   if (runs.empty()) throw InputError("report: no runs given");
   Page page(options);
+  page.set_runs(runs);
   if (runs.size() > 1) {
     add_contents(page, runs);
     add_comparison(page, runs);

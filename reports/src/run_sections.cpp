@@ -15,13 +15,16 @@ const std::vector<std::string>& spec_metric_order() {
   return keys;
 }
 
-std::string lineage_text(const RunData& run) {
-  std::string text;
+// The parents as HTML; a parent that is also in this report links to its section.
+std::string lineage_html(const Page& page, const RunData& run) {
+  std::string html;
   for (const auto& p : run.parents) {
-    if (!text.empty()) text += ", ";
-    text += p.parent_id + (p.role.empty() ? "" : " (" + p.role + ")");
+    if (!html.empty()) html += ", ";
+    const std::string id = escape_html(p.parent_id);
+    html += page.has_run(p.parent_id) ? "<a href=\"#run-" + id + "\">" + id + "</a>" : id;
+    if (!p.role.empty()) html += " (" + escape_html(p.role) + ")";
   }
-  return text.empty() ? "none" : text;
+  return html.empty() ? "none" : html;
 }
 
 void add_artifact_list(Page& page, const RunData& run) {
@@ -61,7 +64,7 @@ void add_run_header(Page& page, const RunData& run) {
   b += key_value_row("started / ended", i.started_at + " / " + (i.ended_at.empty() ? "-" : i.ended_at));
   b += key_value_row("software", i.software_version + " (" + i.git_commit + ") on " + i.host);
   if (i.seed) b += key_value_row("seed", std::to_string(*i.seed));
-  b += key_value_row("derived from", lineage_text(run));
+  b += "<tr><th>derived from</th><td>" + lineage_html(page, run) + "</td></tr>\n";
   if (!i.notes.empty()) b += key_value_row("notes", i.notes);
   b += "</table>\n";
   if (!i.config_json.empty() && i.config_json != "{}")

@@ -259,6 +259,17 @@ TEST(Report, ZeroInternalsCountAsAbsent) {
   EXPECT_NE(html.find("No adapted gains in the samples"), std::string::npos);
 }
 
+TEST(Report, LineageLinksToParentsInThePage) {
+  auto ident = testing::make_identification_run("id0001", 10);
+  auto tune = testing::make_tuning_run("tu0001", 5);  // parent id0001 (plant)
+  auto deploy = make_closed_loop_run("de0001", db::RunKind::deployment, 10, false, 1.0);  // id0001, tu0001
+  const auto html = build_html_report({tune, ident}, ReportOptions{});
+  EXPECT_NE(html.find("<td><a href=\"#run-id0001\">id0001</a> (plant)</td>"), std::string::npos);
+  EXPECT_NE(html.find("id=\"run-id0001\""), std::string::npos);
+  const auto alone = build_html_report({deploy}, ReportOptions{});
+  EXPECT_NE(alone.find("<td>id0001 (plant), tu0001 (controller)</td>"), std::string::npos);
+}
+
 TEST(Report, HostileTextIsEscapedEverywhere) {
   auto run = make_closed_loop_run("x\"><b>", db::RunKind::simulation, 50, false, 1.0);
   run.info.name = "</script><script>window.pfFail('injected')</script>";
