@@ -22,9 +22,6 @@ constexpr int kZ = kMaxFreeParameters;
 // Segment states are solver coordinates in these units (mm, cm/s, bar) so that they are of the
 // same order as the scaled parameters.
 constexpr double kXScale = 1e-3, kVScale = 1e-2, kPScale = 1e5;
-// The friction law is stiff near v = 0: explicit RK4 needs sub-steps of 100 us (plant-model.md).
-constexpr double kMaxSubstepS = 1e-4;
-constexpr double kToleranceScale = 10.0;
 // Velocity continuity is weighted as a position jump over this time.
 constexpr double kVelocityTimeS = 0.01;
 
@@ -42,7 +39,6 @@ struct Context {
   const LogData* log = nullptr;
   const std::vector<FreeParameter>* free = nullptr;
   const IdentifyOptions* options = nullptr;
-  int substeps = 10;
   int preroll = 0;                 // periods of command history that set the spools
   plant::IntegratorOptions integrator;
   std::vector<double> motion_x, motion_v;  // the valves stage's input (from the mechanics)
@@ -99,46 +95,23 @@ void preroll_spools(const plant::Model<T>& m, const Context& c, int k0, T* xi1, 
   }
 }
 
-// ---- mechanics: x, v driven by the measured pressures -------------------------------------
+// ---- valves: p1, p2 driven by the commands and the smoothed motion --------------------------
+// RK4 is stable for h*lambda below about 2.8 on the negative real axis. The sub-step count is
+// taken on the values, so a Jet's derivative parts follow the same steps.
+constexpr double kRk4StableProduct = 2.5;
+
+// The valves' fastest mode: the laminar branch near pressure balance in the smallest volume.
 template <class T>
-void mechanics_rhs(const plant::Model<T>& m, const T& x, const T& v, double p1, double p2, T* dx, T* dv) {
-  const T& pa = m.p[ParamId::ambient_pa];
-  const T force = m.area1 * (p1 - pa) - m.area2 * (p2 - pa) - m.p[ParamId::viscous_nspm] * v -
-                  m.friction_force(v) - m.contact_force(x, v) + m.end_stop_force(x, v);
-  *dx = v;
-  *dv = force * m.inv_total_mass;
+int valve_substeps(const plant::Model<T>& m, double period_s) {
+  auto val = [&](ParamId id) { return std::abs(value_of(m.p[id])); };
+  const double c_max = std::max({val(ParamId::c_fill1), val(ParamId::c_exh1), val(ParamId::c_fill2), val(ParamId::c_exh2)});
+  const double v_min = std::min(val(ParamId::dead_volume1_m3), val(ParamId::dead_volume2_m3));
+  double lambda = std::abs(value_of(m.gas_gain)) * c_max * std::abs(value_of(m.flow_gain)) *
+                  std::abs(value_of(m.psi_at_laminar)) / (1.0 - plant::kLaminarRatio) / v_min;
+  if (m.has_lag) lambda += 1.0 / val(ParamId::valve_lag_s);
+  return std::clamp(static_cast<int>(std::ceil(period_s * lambda / kRk4StableProduct)), 1, 200);
 }
 
-template <class T, class Visit>
-bool simulate_mechanics(const plant::Model<T>& m, const Context& c, const Segment& seg, T x, T v,
-                        Visit&& visit, T* x_end, T* v_end) {
-  const LogData& log = *c.log;
-  const double h = log.period_s / c.substeps;
-  for (int k = seg.begin; k < seg.end; ++k) {
-    visit(k, x, v);
-    if (k + 1 == seg.end && !seg.has_next) break;
-    const double p1a = log.p1[k], p1b = log.p1[k + 1], p2a = log.p2[k], p2b = log.p2[k + 1];
-    for (int i = 0; i < c.substeps; ++i) {
-      // Pressures between samples: linear interpolation of the measurements.
-      const double s0 = double(i) / c.substeps, s1 = (i + 0.5) / c.substeps, s2 = (i + 1.0) / c.substeps;
-      auto p1_at = [&](double s) { return p1a + s * (p1b - p1a); };
-      auto p2_at = [&](double s) { return p2a + s * (p2b - p2a); };
-      T k1x, k1v, k2x, k2v, k3x, k3v, k4x, k4v;
-      mechanics_rhs(m, x, v, p1_at(s0), p2_at(s0), &k1x, &k1v);
-      mechanics_rhs(m, T(x + 0.5 * h * k1x), T(v + 0.5 * h * k1v), p1_at(s1), p2_at(s1), &k2x, &k2v);
-      mechanics_rhs(m, T(x + 0.5 * h * k2x), T(v + 0.5 * h * k2v), p1_at(s1), p2_at(s1), &k3x, &k3v);
-      mechanics_rhs(m, T(x + h * k3x), T(v + h * k3v), p1_at(s2), p2_at(s2), &k4x, &k4v);
-      x += (h / 6.0) * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
-      v += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-    }
-    if (!std::isfinite(value_of(x)) || !std::isfinite(value_of(v))) return false;
-  }
-  *x_end = x;
-  *v_end = v;
-  return true;
-}
-
-// ---- valves: p1, p2 driven by the commands and the mechanics' motion ----------------------
 template <class T>
 void valve_rhs(const plant::Model<T>& m, double x, double v, const T* s, const T& db1, const T& db2, T* d) {
   T xi1 = s[2], xi2 = s[3];
@@ -164,7 +137,8 @@ template <class T, class Visit>
 bool simulate_valves(const plant::Model<T>& m, const Context& c, const Segment& seg, T p1, T p2,
                      Visit&& visit, T* p1_end, T* p2_end) {
   const LogData& log = *c.log;
-  const double h = log.period_s / c.substeps;
+  const int substeps = valve_substeps(m, log.period_s);
+  const double h = log.period_s / substeps;
   T s[4] = {p1, p2, T(0.0), T(0.0)};
   preroll_spools(m, c, seg.begin, &s[2], &s[3]);
   for (int k = seg.begin; k < seg.end; ++k) {
@@ -172,9 +146,9 @@ bool simulate_valves(const plant::Model<T>& m, const Context& c, const Segment& 
     if (k + 1 == seg.end && !seg.has_next) break;
     const T db1 = m.deadband(T(log.u1[k])), db2 = m.deadband(T(log.u2[k]));
     const double xa = c.motion_x[k], xb = c.motion_x[k + 1], va = c.motion_v[k], vb = c.motion_v[k + 1];
-    for (int i = 0; i < c.substeps; ++i) {
+    for (int i = 0; i < substeps; ++i) {
       auto at = [&](double a, double b, double frac) { return a + frac * (b - a); };
-      const double f0 = double(i) / c.substeps, f1 = (i + 0.5) / c.substeps, f2 = (i + 1.0) / c.substeps;
+      const double f0 = double(i) / substeps, f1 = (i + 0.5) / substeps, f2 = (i + 1.0) / substeps;
       T k1[4], k2[4], k3[4], k4[4], tmp[4];
       valve_rhs(m, at(xa, xb, f0), at(va, vb, f0), s, db1, db2, k1);
       for (int j = 0; j < 4; ++j) tmp[j] = s[j] + 0.5 * h * k1[j];
@@ -251,18 +225,7 @@ struct SegmentResidual {
     const double w = c->options->continuity_weight;
     const double sigma_v = sg.x / kVelocityTimeS;
     T* out = r;
-    if (stage == Stage::mechanics) {
-      auto visit = [&](int k, const T& x, const T& v) {
-        *out++ = robust(T((x - log.x[k]) / sg.x), loss, ls);
-        *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / sg.f), loss, ls);
-      };
-      T xe, ve;
-      if (!simulate_mechanics(m, *c, *seg, T(s[0] * kXScale), T(s[1] * kVScale), visit, &xe, &ve)) return false;
-      if (next) {
-        *out++ = w * (xe - next[0] * kXScale) / sg.x;
-        *out++ = w * (ve - next[1] * kVScale) / sigma_v;
-      }
-    } else if (stage == Stage::valves) {
+    if (stage == Stage::valves) {
       auto visit = [&](int k, const T& p1, const T& p2) {
         *out++ = robust(T((p1 - log.p1[k]) / sg.p1), loss, ls);
         *out++ = robust(T((p2 - log.p2[k]) / sg.p2), loss, ls);
@@ -294,6 +257,38 @@ struct SegmentResidual {
       }
     }
     return true;
+  }
+};
+
+// The mechanics stage: equation error on every sample, no simulation. The force sensor against
+// the contact law, f = K (x - xe), and the motion equation with the measured pressures and force,
+// (M + payload) a = A1 (p1 - pa) - A2 (p2 - pa) - B v - Ff(v) - f + Fstop, with x, v, a from the
+// smoothed position. Cheap and free of the output-error's local minima; its small
+// errors-in-variables bias is what the joint stage removes.
+struct MechanicsEquationResidual {
+  const Context* c;
+  int begin, end;
+
+  template <class T>
+  bool operator()(const T* z, T* r) const {
+    const plant::Model<T> m(make_params(z, *c));
+    const LogData& log = *c->log;
+    const Loss loss = c->options->loss;
+    const double ls = c->options->loss_scale;
+    const double a1 = value_of(m.area1), a2 = value_of(m.area2);
+    const double sigma_motion = std::sqrt(a1 * a1 * log.sigma.p1 * log.sigma.p1 +
+                                          a2 * a2 * log.sigma.p2 * log.sigma.p2 + log.sigma.f * log.sigma.f);
+    const T& pa = m.p[ParamId::ambient_pa];
+    const T total_mass = m.p[ParamId::mass_kg] + m.p[ParamId::payload_kg];
+    T* out = r;
+    for (int k = begin; k < end; ++k) {
+      const T x(log.x_smooth[k]), v(log.v_smooth[k]);
+      *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / log.sigma.f), loss, ls);
+      const T drive = m.area1 * (log.p1[k] - pa) - m.area2 * (log.p2[k] - pa);
+      const T rhs = drive - m.p[ParamId::viscous_nspm] * v - m.friction_force(v) - log.f[k] + m.end_stop_force(x, v);
+      *out++ = robust(T((total_mass * log.a_smooth[k] - rhs) / sigma_motion), loss, ls);
+    }
+    return std::isfinite(value_of(r[0]));
   }
 };
 
@@ -380,16 +375,13 @@ class Fitter {
       c->log = &log;
       c->free = &free_;
       c->options = &options_;
-      c->substeps = std::max(1, static_cast<int>(std::ceil(log.period_s / kMaxSubstepS - 1e-9)));
       // Enough history for the spool to forget its start (8 lags), within reason.
       const double lag_bound = std::max(lag, free_lag_upper());
       c->preroll = std::clamp(static_cast<int>(std::ceil(8.0 * lag_bound / log.period_s)), 0, 400);
-      // The production integrator with its local tolerances 10x looser: a third fewer steps
-      // (each one costs a Jacobian's worth of Jet arithmetic) for about 1 mN of force.
-      c->integrator.position_tol_m *= kToleranceScale;
-      c->integrator.velocity_tol_mps *= kToleranceScale;
-      c->integrator.pressure_tol_pa *= kToleranceScale;
-      c->integrator.spool_tol *= kToleranceScale;
+      c->integrator.position_tol_m *= o.integrator_tolerance_scale;
+      c->integrator.velocity_tol_mps *= o.integrator_tolerance_scale;
+      c->integrator.pressure_tol_pa *= o.integrator_tolerance_scale;
+      c->integrator.spool_tol *= o.integrator_tolerance_scale;
       contexts_.push_back(std::move(c));
       segments_.push_back(make_segments(log));
     }
@@ -410,6 +402,7 @@ class Fitter {
     out.z.assign(z_.begin(), z_.begin() + static_cast<std::ptrdiff_t>(free_.size()));
     if (!covariance(&out)) return out;
     residual_statistics(&out);
+    out.covariance_z *= out.residual_correlation_samples;
     out.ok = true;
     return out;
   }
@@ -432,10 +425,9 @@ class Fitter {
       s.begin = begin;
       s.end = end;
       s.has_next = end < n;
-      // Start from the measurements: x, a central-difference velocity, p1, p2.
-      const int a = std::max(0, begin - 3), b = std::min(n - 1, begin + 3);
-      s.state[0] = log.x[begin] / kXScale;
-      s.state[1] = (b > a ? (log.x[b] - log.x[a]) / ((b - a) * log.period_s) : 0.0) / kVScale;
+      // Start from the measurements: smoothed x and its derivative, p1, p2.
+      s.state[0] = log.x_smooth[begin] / kXScale;
+      s.state[1] = log.v_smooth[begin] / kVScale;
       s.state[2] = log.p1[begin] / kPScale;
       s.state[3] = log.p2[begin] / kPScale;
       segs.push_back(s);
@@ -450,25 +442,11 @@ class Fitter {
     return n;
   }
 
-  // The mechanics' segment-wise motion, the valves stage's input.
+  // The valves stage's motion input: the smoothed position and its derivative.
   void compute_motion() {
-    for (std::size_t l = 0; l < contexts_.size(); ++l) {
-      Context& c = *contexts_[l];
-      const plant::Model<double> m(make_params(z_.data(), c));
-      c.motion_x.assign(c.log->rows(), 0.0);
-      c.motion_v.assign(c.log->rows(), 0.0);
-      for (const Segment& seg : segments_[l]) {
-        auto visit = [&](int k, double x, double v) {
-          c.motion_x[k] = x;
-          c.motion_v[k] = v;
-        };
-        double xe = 0.0, ve = 0.0;
-        if (!simulate_mechanics(m, c, seg, seg.state[0] * kXScale, seg.state[1] * kVScale, visit, &xe, &ve)) {
-          // Keep the measured position where the mechanics cannot be simulated.
-          for (int k = seg.begin; k < seg.end; ++k) c.motion_x[k] = c.log->x[k], c.motion_v[k] = 0.0;
-        }
-        if (seg.has_next) c.motion_x[seg.end] = xe, c.motion_v[seg.end] = ve;
-      }
+    for (auto& c : contexts_) {
+      c->motion_x = c->log->x_smooth;
+      c->motion_v = c->log->v_smooth;
     }
   }
 
@@ -487,6 +465,20 @@ class Fitter {
       if (!in_stage(free_[i].id, stage)) continue;
       problem->SetParameterLowerBound(z_.data(), static_cast<int>(i), free_[i].z_lower);
       problem->SetParameterUpperBound(z_.data(), static_cast<int>(i), free_[i].z_upper);
+    }
+    if (stage == Stage::mechanics) {
+      constexpr int kChunk = 500;  // samples per residual block: enough blocks for the threads
+      for (const auto& c : contexts_) {
+        const int n = static_cast<int>(c->log->rows());
+        for (int begin = 0; begin < n; begin += kChunk) {
+          const int end = std::min(n, begin + kChunk);
+          auto* functor = new MechanicsEquationResidual{c.get(), begin, end};
+          problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
+              nullptr, z_.data());
+        }
+      }
+      return;
     }
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
       auto& segs = segments_[l];
@@ -517,9 +509,14 @@ class Fitter {
     build(stage, &problem, &blocks);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.max_num_iterations = options_.max_iterations;
-    so.function_tolerance = options_.function_tolerance;
+    // The first two stages only have to bring the joint stage near its optimum.
+    const bool last = stage == options_.stages.back();
+    so.max_num_iterations = last ? options_.max_iterations : std::min(options_.max_iterations, 25);
+    so.function_tolerance = last ? options_.function_tolerance : std::max(options_.function_tolerance, 1e-6);
     so.num_threads = options_.num_threads;
+    // A trial step far from the start can make a segment diverge: that step is refused and the
+    // trust region shrinks; only a long run of them is a failure.
+    so.max_num_consecutive_invalid_steps = 50;
     so.logging_type = ceres::SILENT;
     // With bounds Ceres line-searches every step; bisection needs costs only, where the default
     // cubic interpolation would evaluate a Jacobian at every trial point.
@@ -630,14 +627,32 @@ class Fitter {
   }
 
   void residual_statistics(FitOutput* out) {
+    constexpr int kMaxLag = 200;
     struct Acc {
       double sum = 0, sum2 = 0, max_abs = 0;
       long long n = 0, outliers = 0;
+      std::vector<double> lag_sum = std::vector<double>(kMaxLag + 1, 0.0);
       void add(double r) {
         sum += r, sum2 += r * r, max_abs = std::max(max_abs, std::abs(r)), ++n;
         outliers += std::abs(r) > 5.0 ? 1 : 0;
       }
+      void add_segment(const std::vector<double>& r) {
+        for (int lag = 1; lag <= kMaxLag; ++lag)
+          for (std::size_t i = 0; i + lag < r.size(); ++i) lag_sum[lag] += r[i] * r[i + lag];
+      }
+      // Sokal's window: sum the autocorrelation until it first drops below 0.05.
+      double correlation_time() const {
+        if (sum2 <= 0.0) return 1.0;
+        double tau = 1.0;
+        for (int lag = 1; lag <= kMaxLag; ++lag) {
+          const double rho = lag_sum[lag] / sum2;
+          if (rho < 0.05) break;
+          tau += 2.0 * rho;
+        }
+        return tau;
+      }
     } acc[4];
+    std::vector<double> series[4];
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
       const Context& c = *contexts_[l];
       const LogData& log = *c.log;
@@ -646,13 +661,18 @@ class Fitter {
         plant::State<double> s0, e;
         s0.x = seg.state[0] * kXScale, s0.v = seg.state[1] * kVScale;
         s0.p1 = seg.state[2] * kPScale, s0.p2 = seg.state[3] * kPScale;
+        for (auto& sr : series) sr.clear();
         auto visit = [&](int k, const plant::State<double>& st) {
-          acc[0].add((m.contact_force(st.x, st.v) - log.f[k]) / log.sigma.f);
-          acc[1].add((st.p1 - log.p1[k]) / log.sigma.p1);
-          acc[2].add((st.p2 - log.p2[k]) / log.sigma.p2);
-          acc[3].add((st.x - log.x[k]) / log.sigma.x);
+          series[0].push_back((m.contact_force(st.x, st.v) - log.f[k]) / log.sigma.f);
+          series[1].push_back((st.p1 - log.p1[k]) / log.sigma.p1);
+          series[2].push_back((st.p2 - log.p2[k]) / log.sigma.p2);
+          series[3].push_back((st.x - log.x[k]) / log.sigma.x);
         };
         simulate_joint(m, c, seg, s0, visit, &e);
+        for (int i = 0; i < 4; ++i) {
+          for (double r : series[i]) acc[i].add(r);
+          acc[i].add_segment(series[i]);
+        }
       }
     }
     const char* names[4] = {"f", "p1", "p2", "x"};
@@ -667,6 +687,7 @@ class Fitter {
         r.outlier_fraction = static_cast<double>(acc[i].outliers) / n;
       }
       out->residuals.push_back(r);
+      out->residual_correlation_samples = std::max(out->residual_correlation_samples, acc[i].correlation_time());
     }
   }
 

@@ -71,7 +71,8 @@ void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& 
     const ParameterConfig& c = o.parameters[static_cast<int>(row.id)];
     if (!c.free) r->estimates.push_back(fixed_row(row, c));
   }
-  r->covariance = d.asDiagonal() * fo.covariance_z * d.asDiagonal();
+  const Eigen::MatrixXd c = d.asDiagonal() * fo.covariance_z * d.asDiagonal();
+  r->covariance = 0.5 * (c + c.transpose());
   r->correlation = Eigen::MatrixXd::Identity(nf, nf);
   for (int i = 0; i < nf; ++i)
     for (int j = 0; j < nf; ++j) {
@@ -111,6 +112,7 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
     s.residuals = fo.residuals;
     s.undetermined = fo.undetermined;
     s.residual_variance = fo.residual_variance;
+    s.residual_correlation_samples = fo.residual_correlation_samples;
     s.residual_count = fo.residual_count;
     for (const auto& log : est) s.fits.push_back(detail::free_run_fit(log, r.params, "estimation"));
     for (const auto& log : val) s.fits.push_back(detail::free_run_fit(log, r.params, "validation"));

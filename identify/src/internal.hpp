@@ -21,6 +21,9 @@ struct LogData {
   double period_s = 1e-3;
   plant::Params params;  // the fixed values with this log's payload and supply
   std::vector<double> t, u1, u2, p1, p2, x, f;
+  // Position smoothed by a local quadratic fit (Savitzky-Golay, +-10 ms) and its first two
+  // derivatives: the regressors of the mechanics stage and the start of the segment states.
+  std::vector<double> x_smooth, v_smooth, a_smooth;
   NoiseSigma sigma;
   std::size_t rows() const { return t.size(); }
 };
@@ -34,6 +37,11 @@ double estimate_noise_sigma(const std::vector<double>& y);
 // metadata or channels, or one whose geometry differs from `base`.
 LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, const plant::Params& base,
                               double geometry_tolerance);
+
+// Local quadratic least-squares fit over +-half_width samples: value, slope and curvature per
+// sample (the windows are shifted inward at the ends).
+void savitzky_golay(const std::vector<double>& y, double period_s, int half_width, std::vector<double>* value,
+                    std::vector<double>* first, std::vector<double>* second);
 
 // Refuses a log that does not move the plant enough to identify anything (InputError).
 void check_excitation(const LogData& log);
@@ -62,6 +70,7 @@ struct FitOutput {
   std::vector<StageSummary> stages;
   std::vector<ResidualStats> residuals;
   double residual_variance = 0.0;
+  double residual_correlation_samples = 1.0;
   int residual_count = 0;
 };
 

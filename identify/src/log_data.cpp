@@ -1,7 +1,9 @@
 // Rig logs as the fit sees them: channels, per-log payload and supply, noise levels.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <optional>
 
 #include "internal.hpp"
 #include "pneuforce/core/error.hpp"
@@ -54,6 +56,34 @@ double estimate_noise_sigma(const std::vector<double>& y) {
   return std::max(sigma, floor);
 }
 
+void savitzky_golay(const std::vector<double>& y, double period_s, int half_width, std::vector<double>* value,
+                    std::vector<double>* first, std::vector<double>* second) {
+  const int n = static_cast<int>(y.size());
+  const int m = std::max(1, std::min(half_width, (n - 1) / 2));
+  // Normal equations of the fit beta0 + beta1 j + beta2 j^2 over j = -m..m.
+  double s0 = 0, s2 = 0, s4 = 0;
+  for (int j = -m; j <= m; ++j) s0 += 1, s2 += double(j) * j, s4 += double(j) * j * j * j;
+  const double det = s0 * s4 - s2 * s2;
+  value->assign(y.size(), 0.0);
+  first->assign(y.size(), 0.0);
+  second->assign(y.size(), 0.0);
+  for (int k = 0; k < n; ++k) {
+    const int c = std::clamp(k, m, n - 1 - m);
+    double sy = 0, sjy = 0, sj2y = 0;
+    for (int j = -m; j <= m; ++j) {
+      const double v = y[c + j];
+      sy += v, sjy += j * v, sj2y += double(j) * j * v;
+    }
+    const double b0 = (s4 * sy - s2 * sj2y) / det;
+    const double b2 = (s0 * sj2y - s2 * sy) / det;
+    const double b1 = sjy / s2;
+    const double j0 = k - c;
+    (*value)[k] = b0 + b1 * j0 + b2 * j0 * j0;
+    (*first)[k] = (b1 + 2.0 * b2 * j0) / period_s;
+    (*second)[k] = 2.0 * b2 / (period_s * period_s);
+  }
+}
+
 LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, const plant::Params& base,
                               double geometry_tolerance) {
   LogData out;
@@ -95,6 +125,8 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
                        ": a log from another rig geometry (set [parameters." + key + "] start to match)");
   }
 
+  const int half_width = std::max(2, static_cast<int>(std::lround(0.01 / out.period_s)));
+  savitzky_golay(out.x, out.period_s, half_width, &out.x_smooth, &out.v_smooth, &out.a_smooth);
   out.sigma.f = estimate_noise_sigma(out.f);
   out.sigma.p1 = estimate_noise_sigma(out.p1);
   out.sigma.p2 = estimate_noise_sigma(out.p2);

@@ -87,6 +87,8 @@ bool IdentifyOptions::IsValid(std::string* error) const {
   if (!(segment_s > 0.0)) return refuse("solver.segment_s: must be > 0");
   if (!(continuity_weight >= 0.0)) return refuse("solver.continuity_weight: must be >= 0");
   if (!(loss_scale > 0.0)) return refuse("solver.loss_scale: must be > 0");
+  if (!(integrator_tolerance_scale > 0.0 && integrator_tolerance_scale <= 1000.0))
+    return refuse("solver.integrator_tolerance_scale: must be in (0, 1000]");
   if (num_threads < 1) return refuse("solver.num_threads: must be >= 1");
   if (!(min_reciprocal_condition_number > 0.0 && min_reciprocal_condition_number < 1.0))
     return refuse("solver.min_reciprocal_condition_number: must be in (0, 1)");

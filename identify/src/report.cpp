@@ -61,8 +61,9 @@ std::string IdentifySummary::FullReport() const {
     for (const auto& c : fit.channels) out += format(" %10.3g", c.noise_sigma);
     out += "\n";
   }
-  out += format("\nResiduals in noise sigmas (multiple shooting, final estimate); variance factor %.4g\n",
-                residual_variance);
+  out += format("\nResiduals in noise sigmas (multiple shooting, final estimate); variance factor %.4g, "
+                "correlation time %.1f samples (both scale the covariance)\n",
+                residual_variance, residual_correlation_samples);
   out += format("%-8s %10s %10s %10s %12s\n", "channel", "mean", "std", "max |r|", "|r| > 5");
   for (const auto& r : residuals)
     out += format("%-8s %10.3f %10.3f %10.2f %11.3f%%\n", r.channel.c_str(), r.mean, r.std_dev, r.max_abs,

@@ -60,6 +60,9 @@ struct IdentifyOptions {
   Loss loss = Loss::none;                   // robust loss for logs with outliers
   double loss_scale = 3.0;                  // in noise standard deviations
   int num_threads = 2;
+  // The model is integrated by the plant's production integrator with its local error
+  // tolerances multiplied by this (looser = fewer steps of Jet arithmetic).
+  double integrator_tolerance_scale = 1.0;
   // Covariance: singular values below this (relative to the largest) count as not determined.
   double min_reciprocal_condition_number = 1e-12;
   // A log whose metadata bore_m / rod_m / stroke_m differ from the parameters by more than this
@@ -128,6 +131,10 @@ struct IdentifySummary {
   std::vector<ResidualStats> residuals;     // estimation residuals of the last stage
   std::vector<std::string> undetermined;    // parameter names the data cannot determine
   double residual_variance = 0.0;           // cost*2/(m - n): the covariance's scale
+  // Integrated autocorrelation time of the residuals, in samples (largest over the channels):
+  // the covariance is scaled by it too, because m correlated residuals carry the information of
+  // about m / tau independent ones.
+  double residual_correlation_samples = 1.0;
   int residual_count = 0, free_parameter_count = 0;
   double total_time_s = 0.0;
   // Copies for the reports: the parameter table and the correlation of the free parameters.

@@ -1,0 +1,93 @@
+// The evidence of issue 5 on a case small enough for CI: simulated-rig logs (noise,
+// quantization, valve lag and deadband) from a truth 30 % away from the start values.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "pneuforce/identify/experiment.hpp"
+#include "pneuforce/identify/identify.hpp"
+
+namespace pneuforce::identify {
+namespace {
+
+using plant::ParamId;
+
+// The reference rig with every identified parameter moved 30 % or more from the start values.
+plant::Params far_truth() {
+  plant::Params t = plant::simulated_rig_params();
+  t[ParamId::stiffness_npm] *= 1.3;
+  t[ParamId::contact_m] *= 1.3;
+  t[ParamId::mass_kg] *= 1.3;
+  t[ParamId::viscous_nspm] *= 0.7;
+  t[ParamId::coulomb_n] *= 1.3;
+  t[ParamId::static_n] *= 1.3;
+  t[ParamId::stribeck_mps] *= 1.3;
+  t[ParamId::c_fill1] *= 1.3;
+  t[ParamId::c_exh1] *= 0.7;
+  t[ParamId::c_fill2] *= 0.7;
+  t[ParamId::c_exh2] *= 1.3;
+  t[ParamId::critical_ratio] = 0.39;  // start 0.30
+  t[ParamId::polytropic_n] = 1.36;    // start 1.04 (set below)
+  return t;
+}
+
+db::RigLog experiment(const std::string& design, double duration_s, double payload_kg, std::uint64_t seed,
+                      const plant::Params& truth) {
+  ExperimentOptions o;
+  o.design = design;
+  o.duration_s = duration_s;
+  o.payload_kg = payload_kg;
+  o.seed = seed;
+  o.truth = truth;
+  ExperimentResult r = run_experiment(o);
+  EXPECT_TRUE(r.ok) << design << ": " << r.failure;
+  r.log.set_meta("source", design + "-" + std::to_string(seed));
+  return r.log;
+}
+
+TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
+  const plant::Params truth = far_truth();
+  const std::vector<db::RigLog> estimation = {experiment("multisine", 6.0, 0.0, 11, truth),
+                                              experiment("random-steps", 6.0, 3.0, 12, truth),
+                                              experiment("chirp", 6.0, 0.0, 13, truth)};
+  const std::vector<db::RigLog> validation = {experiment("multisine", 5.0, 1.0, 14, truth)};
+  IdentifyOptions options;
+  options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
+  std::string why;
+  ASSERT_TRUE(options.IsValid(&why)) << why;
+  const IdentifyResult r = identify(estimation, validation, options);
+  ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
+
+  int free = 0, covered = 0;
+  for (const auto& e : r.estimates) {
+    if (e.fixed) continue;
+    ++free;
+    const double t = truth[e.id];
+    ASSERT_GE(std::abs(t - e.start) / e.start, 0.299) << e.name << " starts too near the truth for this test";
+    const bool loose = e.id == ParamId::static_n || e.id == ParamId::stribeck_mps ||
+                       e.id == ParamId::critical_ratio || e.id == ParamId::polytropic_n;
+    EXPECT_NEAR(e.estimate, t, (loose ? 0.20 : 0.05) * t) << e.name;
+    covered += (t >= e.ci_low && t <= e.ci_high) ? 1 : 0;
+  }
+  EXPECT_EQ(free, 13);
+  EXPECT_GE(covered, (9 * free + 9) / 10) << r.summary.FullReport();
+  EXPECT_TRUE(r.summary.undetermined.empty());
+
+  ASSERT_EQ(r.summary.fits.size(), 4u);
+  const LogFit& val = r.summary.fits.back();
+  EXPECT_EQ(val.role, "validation");
+  ASSERT_TRUE(val.simulated_ok);
+  EXPECT_GE(val.channels.front().fit_percent, 95.0) << "validation force fit";
+  // The covariance is of the free parameters, symmetric and positive on its diagonal.
+  ASSERT_EQ(r.covariance.rows(), free);
+  for (int i = 0; i < free; ++i) {
+    EXPECT_GT(r.covariance(i, i), 0.0);
+    for (int j = 0; j < free; ++j) {
+      EXPECT_EQ(r.covariance(i, j), r.covariance(j, i));
+      EXPECT_LE(std::abs(r.correlation(i, j)), 1.0 + 1e-9);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pneuforce::identify
