@@ -54,6 +54,8 @@ void setup(CLI::App& root) {
   cmd->add_option("--pace", cli->pace, "realtime (1 period per period) or fast (no sleeping)")->capture_default_str();
   cmd->add_flag("--dry-run", o.dry_run, "Read and record the sensors with both valves held at their safe values");
   cmd->add_flag("--no-rt", cli->no_rt, "Do not ask for SCHED_FIFO and locked memory");
+  cmd->add_flag("--no-prediction-check", o.skip_prediction_check,
+                "Deploy even when the model predicts the run crossing a limit (the supervisor still trips)");
   add_db_option(cmd, &cli->db_path);
   add_json_option(cmd, &cli->json);
   add_quiet_option(cmd, &cli->quiet);

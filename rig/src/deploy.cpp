@@ -9,11 +9,11 @@
 #include <nlohmann/json.hpp>
 
 #include "deploy_sources.hpp"
+#include "prediction.hpp"
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/stop_signal.hpp"
 #include "pneuforce/rig/realtime.hpp"
-#include "pneuforce/sim/episode.hpp"
 
 namespace pneuforce::rig {
 
@@ -120,14 +120,9 @@ std::vector<db::MetricRecord> run_metrics(const DeploySummary& d) {
   return m;
 }
 
-std::vector<GapItem> sim_to_real_gap(const detail::PlantSource& plant, const controller::Controller& prototype,
-                                     const sim::Scenario& s, const sim::Metrics& achieved) {
-  auto c = prototype.clone();
-  sim::EpisodeOptions options;
-  options.record = false;
-  const sim::EpisodeResult predicted = sim::run_closed_loop(plant.params, *c, s, options);
+std::vector<GapItem> sim_to_real_gap(const sim::Metrics& predicted, const sim::Metrics& achieved) {
   std::vector<GapItem> gap;
-  const auto p = predicted.metrics.items();
+  const auto p = predicted.items();
   const auto a = achieved.items();
   for (std::size_t i = 0; i < p.size(); ++i) gap.push_back({p[i].first, p[i].second, a[i].second});
   return gap;
@@ -191,7 +186,7 @@ void run_and_record(const Context& x, const sim::Scenario& s, Backend& backend, 
   d->samples_dropped = writer.rows_dropped();
 }
 
-DeploySummary deploy_one(const Context& x, const sim::Scenario& s) {
+DeploySummary deploy_one(const Context& x, const sim::Scenario& s, const detail::Prediction& prediction) {
   DeploySummary d;
   d.scenario = s.name;
   d.rig_name = x.rig.name;
@@ -220,7 +215,7 @@ DeploySummary deploy_one(const Context& x, const sim::Scenario& s) {
     say(x.progress, d.run_id + ": " + nr.name + " (" + pace_name(x.options.pace) + ", " +
                         format_seconds(s.duration_s + x.rig.ramp_in_s + x.rig.ramp_out_s) + ")");
     run_and_record(x, s, *backend, *writer, &d);
-    if (!x.options.dry_run && !d.loop.aborted) d.gap = sim_to_real_gap(x.plant, x.prototype, s, d.loop.metrics);
+    if (!x.options.dry_run && !d.loop.aborted) d.gap = sim_to_real_gap(prediction.metrics, d.loop.metrics);
     x.store.add_metrics(d.run_id, run_metrics(d));
     x.store.add_artifact(d.run_id, {"timing.json", "application/json", d.loop.timing.to_json()});
     d.status = d.loop.aborted ? db::RunStatus::aborted : db::RunStatus::finished;
@@ -254,11 +249,20 @@ std::vector<DeploySummary> deploy(const DeployOptions& o, db::Store& store, std:
     if (!problem.empty()) throw InputError("deploy: refused before the valves move: " + problem);
   }
   const detail::PlantSource plant = detail::resolve_plant(controller, store);
+  std::vector<detail::Prediction> predictions(scenarios.size());
+  if (!o.dry_run) {
+    for (std::size_t i = 0; i < scenarios.size(); ++i) {
+      predictions[i] = detail::predict(plant, *prototype, scenarios[i], rig.limits);
+      if (!predictions[i].problem.empty() && !o.skip_prediction_check)
+        throw InputError("deploy: refused before the valves move: scenario '" + scenarios[i].name + "': " +
+                         predictions[i].problem + " (--no-prediction-check to try it on the rig anyway)");
+    }
+  }
   const Context x{o, rig, controller, *prototype, plant, store, progress};
   db::install_stop_handlers();
   std::vector<DeploySummary> out;
-  for (const auto& s : scenarios) {
-    out.push_back(deploy_one(x, s));
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    out.push_back(deploy_one(x, scenarios[i], predictions[i]));
     say(progress, out.back().BriefReport());
     if (db::stop_requested()) break;  // a signal ends the deployment, not just this scenario
   }

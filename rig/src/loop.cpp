@@ -1,5 +1,6 @@
 #include "pneuforce/rig/loop.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -147,6 +148,7 @@ class LoopRun {
   bool with_supply_;
   LoopResult result_;
   std::int64_t start_ns_ = 0, period_ns_ = 0;
+  long long total_ = 0;  // periods on the run's grid
   int consecutive_overruns_ = 0;
   double air_at_scenario_start_kg_ = std::nan(""), air_at_scenario_end_kg_ = std::nan("");
   double row_[kMaxColumns] = {};
@@ -215,7 +217,7 @@ bool LoopRun::period(long long k, std::int64_t wake_ns, std::int64_t deadline_ns
     overrun = end_ns > deadline_ns + period_ns_;
     // The next deadline still ahead: missed periods are skipped, not run back to back.
     *next_k = overrun ? (end_ns - start_ns_) / period_ns_ + 1 : k + 1;
-    result_.timing.missed_periods += *next_k - (k + 1);
+    result_.timing.missed_periods += std::min(*next_k, total_) - (k + 1);
   } else {
     overrun = end_ns - wake_ns > period_ns_;
     *next_k = k + 1;
@@ -261,13 +263,13 @@ void LoopRun::finish_overrun(bool overrun) {
 
 LoopResult LoopRun::run() {
   period_ns_ = static_cast<std::int64_t>(std::llround(o_.period_s * 1e9));
-  const long long total = static_cast<long long>(std::llround(plan_.total_s() / o_.period_s));
+  total_ = static_cast<long long>(std::llround(plan_.total_s() / o_.period_s));
   io_.backend.activate();
   io_.supervisor.reset(o_.safe);
   prefault_stack();
   start_ns_ = now_ns() + period_ns_;
   long long k = 0;
-  while (k < total) {
+  while (k < total_) {
     const std::int64_t deadline = start_ns_ + k * period_ns_;
     if (o_.pace == Pace::realtime) sleep_until(deadline, io_.stop_signal);
     const std::int64_t wake = now_ns();

@@ -108,6 +108,30 @@ TEST_F(Deploy, ReferenceBeyondTheForceLimitIsRefusedBeforeAnyRun) {
   EXPECT_TRUE(store_->list_runs({}).empty());
 }
 
+TEST_F(Deploy, ARunTheModelPredictsOverALimitIsRefusedUnlessAskedFor) {
+  // The reference (max 250 N) fits inside 256 - 5 N, but PI overshoots it to ~258.6 N.
+  const std::string rig =
+      dir_.write("close.toml", "name = \"close\"\n[limits]\nforce_max_n = 256.0\nreference_margin_n = 5.0\n");
+  DeployOptions o = fast("pi", "sine-low");
+  o.rig_config = rig;
+  try {
+    deploy(o, *store_, nullptr);
+    FAIL() << "expected a refusal";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the model (the simulated rig's nominal parameters) predicts f = "), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("limits.force_max_n = 256"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(store_->list_runs({}).empty());
+  // Forced through, the supervisor stops it on the rig.
+  o.skip_prediction_check = true;
+  const auto out = deploy(o, *store_, nullptr);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].status, db::RunStatus::aborted);
+  EXPECT_EQ(out[0].reason.rfind("force-high", 0), 0u) << out[0].reason;
+  EXPECT_EQ(store_->find_run(out[0].run_id)->status, db::RunStatus::aborted);
+}
+
 TEST_F(Deploy, ControllerPeriodThatIsNotTheRigsIsRefused) {
   const std::string rig = dir_.write("slow.toml", "name = \"slow\"\nperiod_s = 0.002\n");
   DeployOptions o = fast("pi", "cycloid");

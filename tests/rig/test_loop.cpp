@@ -123,13 +123,15 @@ TEST(RigLoop, CommandsAreRateLimited) {
 TEST(RigLoop, RealtimeSkipsMissedPeriodsInsteadOfCatchingUp) {
   const auto scenario = testing::short_scenario("sine-low", 0.3);
   ScriptedBackend script(constant_script(10, 50.0, 3.3e5, 3.0e5, 0.045), 1e-3);
-  // One period at t = 0.1 s takes 5.5 ms longer.
-  FaultInjector backend(script, Fault{FaultKind::compute_delay, 0.1, 0.0005, 5.5e-3});
+  // Periods from t = 0.1 s for 20 ms take 5.5 ms longer (a window, not one period: a loaded
+  // machine may itself skip the period at 0.1 s).
+  FaultInjector backend(script, Fault{FaultKind::compute_delay, 0.1, 0.02, 5.5e-3});
   backend.configure();
   controller::PiController pi(controller::PiConfig{});
   Limits limits;
   limits.frozen_periods = 0;
   limits.valve_check_periods = 0;
+  limits.max_consecutive_overruns = 0;
   Supervisor supervisor(limits, 1e-3, false);
   RecordingWriter sink(sample_columns(false), 1000);
   LoopOptions o;
@@ -141,12 +143,12 @@ TEST(RigLoop, RealtimeSkipsMissedPeriodsInsteadOfCatchingUp) {
   // (No upper bound: a loaded machine without SCHED_FIFO misses more periods of its own.)
   EXPECT_GE(r.timing.overruns, 1);
   EXPECT_EQ(r.timing.periods + r.timing.missed_periods, 300);  // the grid, not a burst
-  // The row after the slow period is at least 5 periods later: nothing was run back to back.
+  // The row after the first slow period is at least 5 periods later: nothing run back to back.
   std::size_t slow = 0;
   while (slow < sink.rows() && sink.at(slow, "t") < 0.1 - 1e-9) ++slow;
   ASSERT_LT(slow + 1, sink.rows());
   EXPECT_GE(sink.at(slow + 1, "t") - sink.at(slow, "t"), 0.0059);
-  EXPECT_GT(r.timing.wake_latency.count(), 250);
+  EXPECT_EQ(r.timing.wake_latency.count(), r.timing.periods);
   EXPECT_GE(r.timing.compute.max_s(), 5.5e-3);
 }
 

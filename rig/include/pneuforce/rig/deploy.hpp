@@ -3,7 +3,8 @@
 // every sample, the scenario metrics, the loop's timing statistics, lineage to the tuning run
 // the controller came from, and the sim-to-real gap (what the model the tuning used predicted
 // for this controller, next to what the rig did). A controller whose configuration breaks
-// the rig's envelope is refused before anything is created or any valve moves.
+// the rig's envelope (its period, a reference beyond the force limits, or a run the model
+// predicts to cross a limit) is refused before anything is created or any valve moves.
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -26,6 +27,9 @@ struct DeployOptions {
   Pace pace = Pace::realtime;
   bool dry_run = false;            // sensors read and recorded, valves held safe
   bool realtime_scheduling = true; // mlockall + SCHED_FIFO when permitted (realtime pace)
+  // The model's prediction of each scenario must stay inside the rig's limits, or the
+  // deployment is refused; this skips that check (the supervisor still trips on the rig).
+  bool skip_prediction_check = false;
 
   bool IsValid(std::string* error) const;
 };
