@@ -96,6 +96,11 @@ class SampleWriter {
   virtual std::uint64_t rows_dropped() const = 0;
 };
 
+// A Store (one SQLite connection) belongs to the thread that opened it; open one per thread or
+// per process as needed: any number of processes may write the same file at once (WAL, busy
+// timeout, IMMEDIATE transactions). While a run it created is running, the Store refreshes that
+// run's heartbeat every kHeartbeatPeriod_s from a thread of its own; a run still running when
+// the Store is destroyed is marked aborted.
 class Store {
  public:
   // Opens (creating and migrating when needed) the database at path. A file that is not a
