@@ -137,7 +137,15 @@ class LoopRun {
  private:
   // One period; false when the run ends (normally or tripped).
   bool period(long long k, std::int64_t wake_ns, std::int64_t deadline_ns, long long* next_k);
+  // Reads and checks the sensors (and polls the stop flag).
+  TripEvent sense(long long k, double t, RigSample* s, bool* normal_end);
+  // Computes, limits and writes this period's command; the safe one when `stop` or on a trip.
+  TripEvent actuate(long long k, const RigSample& s, const controller::Reference& ref, bool stop, RigCommand* cmd);
   TripEvent control(long long k, const RigSample& s, const controller::Reference& ref, RigCommand* cmd);
+  // Compute time and overrun of the period; returns the next period to run.
+  long long schedule(long long k, std::int64_t wake_ns, std::int64_t deadline_ns);
+  void record(const RigSample& s, const RigCommand& cmd, const controller::Reference& ref, Phase phase, double ts,
+              bool tripped);
   void go_safe(double t_s) noexcept;
   void finish_overrun(bool overrun);
 
@@ -167,62 +175,99 @@ TripEvent LoopRun::control(long long k, const RigSample& s, const controller::Re
   return io_.supervisor.limit_command(cmd, s.t);
 }
 
-bool LoopRun::period(long long k, std::int64_t wake_ns, std::int64_t deadline_ns, long long* next_k) {
-  const double t = static_cast<double>(k) * o_.period_s;
-  RigSample s;
+TripEvent LoopRun::sense(long long k, double t, RigSample* s, bool* normal_end) {
   TripEvent trip;
-  bool normal_end = false;
-  const IoStatus read = io_.backend.read(t, &s);
-  if (read == IoStatus::error) trip = TripEvent{Trip::read_error, 0, 0.0, 0.0, t};
-  if (read == IoStatus::deactivate) normal_end = true;
+  const IoStatus read = io_.backend.read(t, s);
+  if (read == IoStatus::error) {
+    // What the row records for a failed read: no value, rather than a stale or zero one.
+    s->t = t;
+    s->f = s->p1 = s->p2 = s->x = s->ps = std::nan("");
+    trip = TripEvent{Trip::read_error, 0, 0.0, 0.0, t};
+  }
+  *normal_end = read == IoStatus::deactivate;
   if (!trip && io_.stop_signal) {
     if (const int sig = io_.stop_signal()) trip = TripEvent{signal_trip(sig), 0, static_cast<double>(sig), 0.0, t};
   }
-  if (!trip && !normal_end) trip = io_.supervisor.check_sample(s);
+  if (!trip && !*normal_end) trip = io_.supervisor.check_sample(*s);
   if (k == 0) {
-    result_.start_force_n = s.f;
-    plan_.set_start_force(std::isfinite(s.f) ? s.f : 0.0);
+    result_.start_force_n = s->f;
+    plan_.set_start_force(std::isfinite(s->f) ? s->f : 0.0);
   }
-  Phase phase;
-  double ts;
-  const controller::Reference ref = plan_.at(t, &phase, &ts);
+  return trip;
+}
 
-  RigCommand cmd = o_.safe;
-  if (!trip && !normal_end && !o_.dry_run) {
+TripEvent LoopRun::actuate(long long k, const RigSample& s, const controller::Reference& ref, bool stop, RigCommand* cmd) {
+  const double t = s.t;
+  TripEvent trip;
+  *cmd = o_.safe;
+  if (!stop && !o_.dry_run) {
     try {
-      trip = control(k, s, ref, &cmd);
+      trip = control(k, s, ref, cmd);
     } catch (...) {
       trip = TripEvent{Trip::exception, 0, 0.0, 0.0, t};
     }
+    if (trip) *cmd = o_.safe;
   }
-  if (trip || normal_end) cmd = o_.safe;
-  if (io_.backend.write(t, cmd) == IoStatus::error && !trip) {
+  if (io_.backend.write(t, *cmd) == IoStatus::error && !stop && !trip) {
     trip = TripEvent{Trip::write_error, 0, 0.0, 0.0, t};
-    cmd = o_.safe;
-    io_.backend.write(t, cmd);  // one more attempt; deactivate() follows
+    *cmd = o_.safe;
+    io_.backend.write(t, *cmd);  // one more attempt; deactivate() follows
   }
-  result_.last_written = cmd;
-  if (!trip && !o_.dry_run && !normal_end) {
-    trip = io_.supervisor.check_valves(s, cmd);
+  result_.last_written = *cmd;
+  if (!stop && !trip && !o_.dry_run) {
+    trip = io_.supervisor.check_valves(s, *cmd);
     if (trip) {
       go_safe(t);
-      cmd = o_.safe;
+      *cmd = o_.safe;
     }
   }
+  return trip;
+}
 
+long long LoopRun::schedule(long long k, std::int64_t wake_ns, std::int64_t deadline_ns) {
   const std::int64_t end_ns = now_ns();
   result_.timing.compute.add(1e-9 * static_cast<double>(end_ns - wake_ns));
+  long long next_k = k + 1;
   bool overrun;
   if (o_.pace == Pace::realtime) {
     overrun = end_ns > deadline_ns + period_ns_;
     // The next deadline still ahead: missed periods are skipped, not run back to back.
-    *next_k = overrun ? (end_ns - start_ns_) / period_ns_ + 1 : k + 1;
-    result_.timing.missed_periods += std::min(*next_k, total_) - (k + 1);
+    if (overrun) next_k = (end_ns - start_ns_) / period_ns_ + 1;
+    result_.timing.missed_periods += std::min(next_k, total_) - (k + 1);
   } else {
     overrun = end_ns - wake_ns > period_ns_;
-    *next_k = k + 1;
   }
   finish_overrun(overrun);
+  return next_k;
+}
+
+void LoopRun::record(const RigSample& s, const RigCommand& cmd, const controller::Reference& ref, Phase phase,
+                     double ts, bool tripped) {
+  if (io_.sink) {
+    fill_row(row_, s, cmd, ref.f, phase, with_supply_, o_.dry_run ? nullptr : &io_.controller->internals());
+    if (io_.sink->push(row_)) ++result_.samples_pushed;
+    else ++result_.samples_dropped;
+  }
+  if (phase == Phase::scenario && !tripped) {
+    if (std::isnan(air_at_scenario_start_kg_)) air_at_scenario_start_kg_ = io_.backend.air_used_kg();
+    air_at_scenario_end_kg_ = io_.backend.air_used_kg();
+    metrics_.add(ts, ref.f, std::isfinite(s.f_true) ? s.f_true : s.f, cmd.u1, cmd.u2);
+  }
+  ++result_.timing.periods;
+  result_.end_t_s = s.t;
+}
+
+bool LoopRun::period(long long k, std::int64_t wake_ns, std::int64_t deadline_ns, long long* next_k) {
+  const double t = static_cast<double>(k) * o_.period_s;
+  RigSample s;
+  bool normal_end = false;
+  TripEvent trip = sense(k, t, &s, &normal_end);
+  Phase phase;
+  double ts;
+  const controller::Reference ref = plan_.at(t, &phase, &ts);
+  RigCommand cmd;
+  if (TripEvent late = actuate(k, s, ref, trip || normal_end, &cmd); !trip) trip = late;
+  *next_k = schedule(k, wake_ns, deadline_ns);
   if (!trip) {
     trip = io_.supervisor.check_overruns(consecutive_overruns_, t);
     if (trip) {
@@ -230,19 +275,7 @@ bool LoopRun::period(long long k, std::int64_t wake_ns, std::int64_t deadline_ns
       cmd = o_.safe;
     }
   }
-
-  if (io_.sink) {
-    fill_row(row_, s, cmd, ref.f, phase, with_supply_, o_.dry_run ? nullptr : &io_.controller->internals());
-    if (io_.sink->push(row_)) ++result_.samples_pushed;
-    else ++result_.samples_dropped;
-  }
-  if (phase == Phase::scenario && !trip) {
-    if (std::isnan(air_at_scenario_start_kg_)) air_at_scenario_start_kg_ = io_.backend.air_used_kg();
-    air_at_scenario_end_kg_ = io_.backend.air_used_kg();
-    metrics_.add(ts, ref.f, std::isfinite(s.f_true) ? s.f_true : s.f, cmd.u1, cmd.u2);
-  }
-  ++result_.timing.periods;
-  result_.end_t_s = t;
+  record(s, cmd, ref, phase, ts, static_cast<bool>(trip));
   if (trip) {
     result_.aborted = true;
     result_.trip = trip;
