@@ -1,7 +1,8 @@
 // Tuning throughput (docs/benchmarks.md, "Tuning"): closed-loop episodes per second, on one
 // core and through the objective's pool on every core, and the time of 2,000 evaluations of
-// the six-case objective. The objective path is the one tune() runs: the ideal rig, metrics
-// only (record = false), a controller built from its configuration per evaluation.
+// the six-case objective. The objective path is the one tune() runs: rig mode "model" (the
+// simulated rig's plant with its valve deadband and lag, exact sensors), metrics only
+// (record = false), a controller built from its configuration per evaluation.
 #include <benchmark/benchmark.h>
 
 #include "pneuforce/controller/config.hpp"
@@ -15,7 +16,7 @@ namespace tune = pneuforce::tune;
 namespace sim = pneuforce::sim;
 
 std::vector<tune::PlantVariant> nominal() {
-  return {tune::PlantVariant{"nominal", pneuforce::plant::reference_params(), 0.0}};
+  return {tune::PlantVariant{"nominal", pneuforce::plant::simulated_rig_params(), 0.0}};
 }
 
 const char* kind_of(const benchmark::State& state) {
@@ -29,9 +30,13 @@ void BM_Episode10s(benchmark::State& state) {
   const sim::Scenario scenario = *sim::find_scenario("sine-low");
   sim::EpisodeOptions options;
   options.record = false;
-  options.rig.ideal = true;
+  for (auto* ch : {&options.rig.sensors.force, &options.rig.sensors.pressure, &options.rig.sensors.position,
+                   &options.rig.sensors.command}) {
+    ch->noise_sigma = 0.0;  // as the objective's "model" mode
+    ch->bits = 52;
+  }
   for (auto _ : state) {
-    const auto r = sim::run_closed_loop(pneuforce::plant::reference_params(), *controller, scenario, options);
+    const auto r = sim::run_closed_loop(pneuforce::plant::simulated_rig_params(), *controller, scenario, options);
     benchmark::DoNotOptimize(r.metrics.iae_ns);
   }
   state.SetLabel(kind_of(state));
