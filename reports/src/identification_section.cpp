@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "html.hpp"
 #include "sections.hpp"
@@ -113,19 +114,32 @@ std::string heat_color(double r) {
   return buf;
 }
 
+// {"names": [...], "matrix": [[...]]} under "correlation", or the correlation computed from
+// the same under "covariance" (what pneuforce identify stores): r_ij = C_ij/sqrt(C_ii*C_jj).
+bool read_correlation(const nlohmann::json& doc, std::vector<std::string>& names, std::vector<std::vector<double>>& r) {
+  const bool direct = doc.contains("correlation") && doc["correlation"].is_object();
+  if (!direct && !(doc.contains("covariance") && doc["covariance"].is_object())) return false;
+  const auto& m = doc[direct ? "correlation" : "covariance"];
+  for (const auto& n : m.value("names", nlohmann::json::array())) names.push_back(n.is_string() ? n.get<std::string>() : "?");
+  for (const auto& row : m.value("matrix", nlohmann::json::array())) r.push_back(numbers(row));
+  if (names.empty() || r.size() != names.size()) return false;
+  for (const auto& row : r)
+    if (row.size() != names.size()) return false;
+  if (!direct) {
+    std::vector<double> sd(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) sd[i] = std::sqrt(r[i][i]);
+    for (std::size_t i = 0; i < names.size(); ++i)
+      for (std::size_t j = 0; j < names.size(); ++j) r[i][j] = sd[i] > 0 && sd[j] > 0 ? r[i][j] / (sd[i] * sd[j]) : NAN;
+  }
+  return true;
+}
+
 void add_correlation(Page& page, const RunData& run, const nlohmann::json& doc) {
   page.body() += "<h3>Parameter correlations</h3>\n";
-  auto it = doc.find("correlation");
-  if (it == doc.end() || !it->is_object()) {
-    page.missing(run_label(run), "No correlation matrix in identification.json.");
-    return;
-  }
   std::vector<std::string> names;
-  for (const auto& n : it->value("names", nlohmann::json::array()))
-    names.push_back(n.is_string() ? n.get<std::string>() : "?");
-  const auto matrix = it->value("matrix", nlohmann::json::array());
-  if (names.empty() || !matrix.is_array() || matrix.size() != names.size()) {
-    page.missing(run_label(run), "The correlation matrix in identification.json is not square over its names.");
+  std::vector<std::vector<double>> matrix;
+  if (!read_correlation(doc, names, matrix)) {
+    page.missing(run_label(run), "No square correlation or covariance matrix over named parameters in identification.json.");
     return;
   }
   auto& b = page.body();
@@ -135,9 +149,8 @@ void add_correlation(Page& page, const RunData& run, const nlohmann::json& doc) 
   b += "</tr>\n";
   for (std::size_t i = 0; i < names.size(); ++i) {
     b += "<tr><th class=\"pf-text\">" + escape_html(names[i]) + "</th>";
-    const auto row = numbers(matrix[i]);
     for (std::size_t j = 0; j < names.size(); ++j) {
-      const double r = j < row.size() ? row[j] : NAN;
+      const double r = matrix[i][j];
       if (!std::isfinite(r)) {
         b += "<td>-</td>";
         continue;
@@ -152,30 +165,43 @@ void add_correlation(Page& page, const RunData& run, const nlohmann::json& doc) 
   page.add_heat_map_count();
 }
 
-// Fit per log and channel, as identify's summary gives it: "fits": [{name, role, simulated_ok,
-// channels: [{channel, fit_percent, rms, noise_sigma}]}].
+// Fit per log and channel as pneuforce identify stores it: "fits": [{log, role, simulated_ok,
+// channels: {f: {fit_percent, rms, noise_sigma}, ...}}] (channels may also be a list with "channel").
+std::vector<std::pair<std::string, nlohmann::json>> fit_channels(const nlohmann::json& fit) {
+  std::vector<std::pair<std::string, nlohmann::json>> out;
+  const auto channels = fit.value("channels", nlohmann::json());
+  if (channels.is_object())
+    for (const auto& [name, c] : channels.items()) out.emplace_back(name, c);
+  else if (channels.is_array())
+    for (const auto& c : channels) out.emplace_back(text(c, "channel", text(c, "name")), c);
+  return out;
+}
+
 void add_fit_table(Page& page, const nlohmann::json& doc) {
   auto fits = doc.find("fits");
   if (fits == doc.end() || !fits->is_array() || fits->empty()) return;
   std::vector<std::string> channels;
   for (const auto& f : *fits)
-    for (const auto& c : f.value("channels", nlohmann::json::array()))
-      if (auto n = text(c, "channel"); !n.empty() && std::find(channels.begin(), channels.end(), n) == channels.end())
-        channels.push_back(n);
+    for (const auto& [name, c] : fit_channels(f))
+      if (!name.empty() && std::find(channels.begin(), channels.end(), name) == channels.end()) channels.push_back(name);
   auto& b = page.body();
-  b += "<h3>Fit per log</h3>\n<p class=\"pf-meta\">fit % = 100*(1 - |y - yhat|/|y - mean y|); validation logs by a "
-       "free run driven by their commands.</p>\n<table><tr><th class=\"pf-text\">log</th><th class=\"pf-text\">role</th>";
+  b += "<h3>Fit per log</h3>\n<p class=\"pf-meta\">fit % = 100*(1 - |y - yhat|/|y - mean y|) of a free run of the "
+       "identified model driven by the log's commands; rms of y - yhat in the channel's unit.</p>\n"
+       "<table><tr><th class=\"pf-text\">log</th><th class=\"pf-text\">role</th>";
   for (const auto& c : channels) b += "<th>fit " + escape_html(c) + " (%)</th>";
+  for (const auto& c : channels) b += "<th>rms " + escape_html(c) + "</th>";
   b += "<th class=\"pf-text\">free run</th></tr>\n";
   for (const auto& f : *fits) {
-    b += "<tr><td class=\"pf-text\">" + escape_html(text(f, "name")) + "</td><td class=\"pf-text\">" +
+    b += "<tr><td class=\"pf-text\">" + escape_html(text(f, "log", text(f, "name"))) + "</td><td class=\"pf-text\">" +
          escape_html(text(f, "role")) + "</td>";
-    for (const auto& c : channels) {
-      double value = NAN;
-      for (const auto& fc : f.value("channels", nlohmann::json::array()))
-        if (text(fc, "channel") == c && fc.contains("fit_percent") && fc["fit_percent"].is_number()) value = fc["fit_percent"];
-      b += "<td>" + (std::isfinite(value) ? format_number(value, 4) : std::string("-")) + "</td>";
-    }
+    const auto values = fit_channels(f);
+    for (const char* key : {"fit_percent", "rms"})
+      for (const auto& c : channels) {
+        double value = NAN;
+        for (const auto& [name, fc] : values)
+          if (name == c && fc.contains(key) && fc[key].is_number()) value = fc[key].get<double>();
+        b += "<td>" + (std::isfinite(value) ? format_number(value, 4) : std::string("-")) + "</td>";
+      }
     b += std::string("<td class=\"pf-text\">") + (f.value("simulated_ok", true) ? "ok" : "diverged") + "</td></tr>\n";
   }
   b += "</table>\n";
@@ -198,20 +224,76 @@ void add_residual_stats(Page& page, const nlohmann::json& doc) {
   b += "</table>\n";
 }
 
+// "stages": [{stage, iterations, initial_cost, final_cost, time_s, converged, termination}].
+void add_stages(Page& page, const nlohmann::json& doc) {
+  auto stages = doc.find("stages");
+  if (stages == doc.end() || !stages->is_array() || stages->empty()) return;
+  auto num = [](const nlohmann::json& j, const char* key, int digits) {
+    return j.contains(key) && j[key].is_number() ? format_number(j[key].get<double>(), digits) : std::string("-");
+  };
+  auto& b = page.body();
+  b += "<h3>Solver stages</h3>\n<table><tr><th class=\"pf-text\">stage</th><th>iterations</th><th>initial cost</th>"
+       "<th>final cost</th><th>time (s)</th><th class=\"pf-text\">converged</th><th class=\"pf-text\">termination</th></tr>\n";
+  for (const auto& st : *stages)
+    b += "<tr><td class=\"pf-text\">" + escape_html(text(st, "stage")) + "</td><td>" + num(st, "iterations", 6) +
+         "</td><td>" + num(st, "initial_cost", 6) + "</td><td>" + num(st, "final_cost", 6) + "</td><td>" +
+         num(st, "time_s", 3) + "</td><td class=\"pf-text\">" + (st.value("converged", false) ? "yes" : "no") +
+         "</td><td class=\"pf-text\">" + escape_html(text(st, "termination")) + "</td></tr>\n";
+  b += "</table>\n";
+}
+
+// start, interval and "undetermined" per parameter from "parameters": [{name, start, ci95, undetermined}].
+std::map<std::string, ParameterExtra> parameter_extras(const nlohmann::json& doc) {
+  std::map<std::string, ParameterExtra> out;
+  if (!doc.contains("parameters") || !doc["parameters"].is_array()) return out;
+  for (const auto& p : doc["parameters"]) {
+    if (!p.is_object()) continue;
+    ParameterExtra e;
+    if (p.contains("start") && p["start"].is_number()) e.start = p["start"].get<double>();
+    const auto ci = numbers(p.value("ci95", nlohmann::json()));
+    if (ci.size() == 2 && std::isfinite(ci[0]) && std::isfinite(ci[1])) e.ci95 = std::make_pair(ci[0], ci[1]);
+    e.undetermined = p.value("undetermined", false);
+    out[text(p, "name")] = e;
+  }
+  return out;
+}
+
+void add_status(Page& page, const nlohmann::json& doc) {
+  const std::string message = text(doc, "message");
+  const bool ok = doc.value("ok", true);
+  if (!ok || !message.empty())
+    page.body() += std::string("<p class=\"") + (ok ? "pf-meta" : "pf-missing") + "\">" + (ok ? "" : "Identification failed: ") +
+                   escape_html(message) + "</p>\n";
+  std::string undetermined;
+  for (const auto& n : doc.value("undetermined", nlohmann::json::array()))
+    if (n.is_string()) undetermined += (undetermined.empty() ? "" : ", ") + n.get<std::string>();
+  if (!undetermined.empty())
+    page.body() += "<p class=\"pf-missing\">Not determined by the data (rank-deficient Jacobian): " +
+                   escape_html(undetermined) + ".</p>\n";
+}
+
 }  // namespace
 
 void add_identification(Page& page, const RunData& run) {
-  add_parameter_table(page, run);
-  if (run.parameters.empty()) page.missing(run_label(run), "No parameters stored for this identification.");
   auto doc = json_artifact(page, run, "identification.json");
-  if (!doc) return;
+  if (!doc || !doc->is_object()) {
+    add_parameter_table(page, run);
+    if (run.parameters.empty()) page.missing(run_label(run), "No parameters stored for this identification.");
+    return;
+  }
+  add_status(page, *doc);
+  const auto extras = parameter_extras(*doc);
+  add_parameter_table(page, run, &extras);
+  if (run.parameters.empty()) page.missing(run_label(run), "No parameters stored for this identification.");
+  add_correlation(page, run, *doc);
   add_fit_table(page, *doc);
   add_residual_stats(page, *doc);
-  add_correlation(page, run, *doc);
+  add_stages(page, *doc);
   page.body() += "<h3>Measured and simulated channels</h3>\n";
   auto logs = doc->find("logs");
   if (logs == doc->end() || !logs->is_array() || logs->empty()) {
-    page.missing(run_label(run), "No logs with measured and simulated channels in identification.json.");
+    page.missing(run_label(run), "identification.json holds no per-log traces (\"logs\"): measured against simulated "
+                                 "channels and residuals over time cannot be drawn (docs/reports.md gives the fields).");
     return;
   }
   for (std::size_t i = 0; i < logs->size(); ++i) add_log_charts(page, run, (*logs)[i], i);

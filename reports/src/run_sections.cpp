@@ -165,15 +165,22 @@ void add_metrics_table(Page& page, const RunData& run) {
   }
 }
 
-void add_parameter_table(Page& page, const RunData& run) {
+void add_parameter_table(Page& page, const RunData& run, const std::map<std::string, ParameterExtra>* extras) {
   if (run.parameters.empty()) return;
+  const bool with_start = extras && std::any_of(extras->begin(), extras->end(), [](const auto& e) { return e.second.start; });
   auto& b = page.body();
-  b += "<h3>Parameters</h3>\n<table class=\"pf-params\"><tr><th class=\"pf-text\">name</th><th>value</th>"
-       "<th class=\"pf-text\">unit</th><th>std error</th><th>95 % interval</th><th>lower bound</th>"
+  b += "<h3>Parameters</h3>\n<table class=\"pf-params\"><tr><th class=\"pf-text\">name</th>";
+  if (with_start) b += "<th>start</th>";
+  b += "<th>value</th><th class=\"pf-text\">unit</th><th>std error</th><th>95 % interval</th><th>lower bound</th>"
        "<th>upper bound</th><th class=\"pf-text\">status</th></tr>\n";
   for (const auto& p : run.parameters) {
+    const ParameterExtra* extra = nullptr;
+    if (extras)
+      if (auto it = extras->find(p.name); it != extras->end()) extra = &it->second;
     std::string interval = "-", status = p.fixed ? "fixed" : "estimated";
-    if (p.std_error && std::isfinite(*p.std_error)) {
+    if (extra && extra->ci95 && !p.fixed) {
+      interval = "[" + format_number(extra->ci95->first) + ", " + format_number(extra->ci95->second) + "]";
+    } else if (p.std_error && std::isfinite(*p.std_error)) {
       const double half = 1.96 * *p.std_error;  // normal approximation of the estimate
       interval = "[" + format_number(p.value - half) + ", " + format_number(p.value + half) + "]";
     }
@@ -181,10 +188,13 @@ void add_parameter_table(Page& page, const RunData& run) {
     const double tolerance = 1e-9 * std::max(1.0, std::abs(p.value));
     const bool at_lower = p.lower && std::abs(p.value - *p.lower) <= tolerance;
     const bool at_upper = p.upper && std::abs(p.value - *p.upper) <= tolerance;
+    const bool undetermined = extra && extra->undetermined;
     if (!p.fixed && (at_lower || at_upper)) status = at_lower ? "at lower bound" : "at upper bound";
-    const std::string cls = (!p.fixed && (at_lower || at_upper)) ? " class=\"pf-bound\"" : "";
-    b += "<tr><td class=\"pf-text\">" + escape_html(p.name) + "</td><td" + cls + ">" + format_number(p.value, 6) +
-         "</td><td class=\"pf-text\">" + escape_html(p.unit) + "</td><td>" +
+    if (undetermined) status = "not determined by the data";
+    const std::string cls = (!p.fixed && (at_lower || at_upper || undetermined)) ? " class=\"pf-bound\"" : "";
+    b += "<tr><td class=\"pf-text\">" + escape_html(p.name) + "</td>";
+    if (with_start) b += "<td>" + (extra && extra->start ? format_number(*extra->start, 6) : std::string("-")) + "</td>";
+    b += "<td" + cls + ">" + format_number(p.value, 6) + "</td><td class=\"pf-text\">" + escape_html(p.unit) + "</td><td>" +
          (p.std_error ? format_number(*p.std_error, 3) : std::string("-")) + "</td><td>" + interval + "</td><td>" +
          (p.lower ? format_number(*p.lower) : std::string("-")) + "</td><td>" +
          (p.upper ? format_number(*p.upper) : std::string("-")) + "</td><td class=\"pf-text\">" + status +

@@ -1,7 +1,9 @@
 #pragma once
 // The sections of a report, one function per kind of content. Each writes into the page and,
 // when the run lacks what it shows, says so in the page instead of failing.
+#include <map>
 #include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -19,8 +21,14 @@ std::string run_label(const RunData& run);
 void add_run_header(Page& page, const RunData& run);
 // The run's metrics: a row per scenario, a column per key.
 void add_metrics_table(Page& page, const RunData& run);
+// What an identification knows of a parameter beyond its record.
+struct ParameterExtra {
+  std::optional<double> start;
+  std::optional<std::pair<double, double>> ci95;  // the identification's own interval
+  bool undetermined = false;
+};
 // The run's parameters with bounds, standard errors and 95 % intervals.
-void add_parameter_table(Page& page, const RunData& run);
+void add_parameter_table(Page& page, const RunData& run, const std::map<std::string, ParameterExtra>* extras = nullptr);
 // Reference and measured force, error, valve commands, sliding variable, adapted gains.
 void add_time_series(Page& page, const RunData& run);
 // Measured against simulated channels per log, residuals, correlation heat map.

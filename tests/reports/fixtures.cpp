@@ -98,13 +98,32 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
                     {"coulomb_n", 14.0, 0.0, 100.0, 1.1, false, "N"},
                     {"supply_pa", 600000.0, std::nullopt, std::nullopt, std::nullopt, true, "Pa"}};
   run.metrics = {{"", "fit_pct_f", 96.5}, {"", "fit_pct_p1", 98.1}, {"chirp", "fit_pct_f", 97.0}, {"steps", "fit_pct_f", 95.2}};
+  // identification.json as pneuforce identify writes it, plus the per-log traces ("logs").
   nlohmann::json doc;
-  doc["correlation"] = {{"names", {"stiffness_npm", "contact_m", "mass_kg", "coulomb_n"}},
-                        {"matrix", {{1.0, 0.85, -0.2, 0.1}, {0.85, 1.0, -0.1, 0.05}, {-0.2, -0.1, 1.0, -0.7}, {0.1, 0.05, -0.7, 1.0}}}};
-  doc["fits"] = {{{"name", "chirp"}, {"role", "estimation"}, {"simulated_ok", true},
-                  {"channels", {{{"channel", "f"}, {"fit_percent", 97.0}}, {{"channel", "p1"}, {"fit_percent", 98.4}}}}},
-                 {{"name", "steps"}, {"role", "validation"}, {"simulated_ok", false},
-                  {"channels", {{{"channel", "f"}, {"fit_percent", 95.2}}}}}};
+  doc["ok"] = true;
+  doc["message"] = "";
+  // Covariance of stiffness, contact, mass, coulomb: sd 35, 2e-5, 0.05, 1.1 and correlations
+  // 0.85 (stiffness/contact), -0.7 (mass/coulomb).
+  const double sd[] = {35.0, 2e-5, 0.05, 1.1};
+  const double r[4][4] = {{1.0, 0.85, -0.2, 0.1}, {0.85, 1.0, -0.1, 0.05}, {-0.2, -0.1, 1.0, -0.7}, {0.1, 0.05, -0.7, 1.0}};
+  nlohmann::json cov = nlohmann::json::array();
+  for (int i = 0; i < 4; ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int j = 0; j < 4; ++j) row.push_back(r[i][j] * sd[i] * sd[j]);
+    cov.push_back(row);
+  }
+  doc["covariance"] = {{"names", {"stiffness_npm", "contact_m", "mass_kg", "coulomb_n"}}, {"matrix", cov}};
+  doc["parameters"] = {{{"name", "stiffness_npm"}, {"start", 9000.0}, {"estimate", 10250.0}, {"ci95", {10180.0, 10320.0}},
+                        {"undetermined", false}},
+                       {{"name", "coulomb_n"}, {"start", 20.0}, {"estimate", 14.0}, {"ci95", {11.8, 16.2}}, {"undetermined", true}}};
+  doc["undetermined"] = {"coulomb_n"};
+  doc["stages"] = {{{"stage", "mechanics"}, {"iterations", 12}, {"initial_cost", 5e4}, {"final_cost", 812.5},
+                    {"time_s", 2.5}, {"converged", true}, {"termination", "Function tolerance reached."}}};
+  doc["fits"] = {{{"log", "chirp"}, {"role", "estimation"}, {"simulated_ok", true},
+                  {"channels", {{"f", {{"fit_percent", 97.0}, {"rms", 0.8}, {"noise_sigma", 0.5}}},
+                                {"p1", {{"fit_percent", 98.4}, {"rms", 410.0}, {"noise_sigma", 200.0}}}}}},
+                 {{"log", "steps"}, {"role", "validation"}, {"simulated_ok", false},
+                  {"channels", {{"f", {{"fit_percent", 95.2}, {"rms", nullptr}, {"noise_sigma", 0.5}}}}}}};
   doc["residuals"] = {{{"channel", "f"}, {"mean", 0.02}, {"std_dev", 1.1}, {"max_abs", 4.2}, {"outlier_fraction", 0.001}}};
   doc["logs"] = nlohmann::json::array();
   for (const char* name : {"chirp", "steps"}) {

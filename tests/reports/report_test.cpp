@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <regex>
 
+#include <nlohmann/json.hpp>
+
 #include "fixtures.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/reports/report.hpp"
@@ -110,15 +112,50 @@ TEST(Report, IdentificationShowsParametersCorrelationAndChannels) {
   EXPECT_EQ(summary.heat_maps, 1u);
   EXPECT_EQ(summary.charts, 8u);  // 2 logs x 2 channels x (fit, residual)
   EXPECT_NE(html.find("stiffness_npm"), std::string::npos);
-  // 1.96 sigma interval of 10250 +- 35.
-  EXPECT_NE(html.find("[1.018e+04, 1.032e+04]"), std::string::npos);
+  // contact_m has no interval in identification.json: 1.96 sigma of 0.0402 +- 2e-5.
+  EXPECT_NE(html.find("[0.04016, 0.04024]"), std::string::npos);
   EXPECT_NE(html.find("at upper bound"), std::string::npos);
   EXPECT_NE(html.find(">0.85</td>"), std::string::npos);
   EXPECT_NE(chart_titles(html).find("Residual f (measured - simulated)"), std::string::npos);
   EXPECT_NE(html.find("<th>fit p1 (%)</th>"), std::string::npos);
-  EXPECT_NE(html.find("<td>95.2</td><td>-</td><td class=\"pf-text\">diverged</td>"), std::string::npos);
+  // steps: fit f 95.2, no p1, no rms; its free run diverged.
+  EXPECT_NE(html.find(">steps</td><td class=\"pf-text\">validation</td><td>95.2</td><td>-</td><td>-</td><td>-</td>"
+                      "<td class=\"pf-text\">diverged</td>"),
+            std::string::npos);
+  // The correlation comes from the stored covariance.
+  EXPECT_NE(html.find(">-0.7</td>"), std::string::npos);
+  // identify's own interval, start value and "undetermined" flag.
+  EXPECT_NE(html.find("<td>9000</td><td>10250</td>"), std::string::npos);
+  EXPECT_NE(html.find("[10180, 10320]"), std::string::npos);
+  EXPECT_NE(html.find("not determined by the data"), std::string::npos);
+  EXPECT_NE(html.find("Function tolerance reached."), std::string::npos);
   EXPECT_NE(html.find("<td class=\"pf-text\">f</td><td>0.02</td><td>1.1</td><td>4.2</td><td>0.1</td>"), std::string::npos);
   EXPECT_TRUE(summary.notes.empty()) << summary.full();
+}
+
+// Other writers may give the correlation itself and channels as a list.
+TEST(Report, IdentificationAlternativeForms) {
+  auto run = testing::make_identification_run("id0003", 20);
+  auto doc = nlohmann::json::parse(run.artifacts[0].content);
+  doc.erase("covariance");
+  doc["correlation"] = {{"names", {"a", "b"}}, {"matrix", {{1.0, 0.33}, {0.33, 1.0}}}};
+  doc["fits"] = {{{"name", "log1"}, {"channels", {{{"channel", "x"}, {"fit_percent", 88.0}}}}}};
+  doc["logs"][0].erase("t");
+  doc["logs"][0]["sample_period_s"] = 0.002;
+  run.artifacts[0].content = doc.dump();
+  ReportSummary summary;
+  const auto html = build_html_report({run}, ReportOptions{}, &summary);
+  EXPECT_NE(html.find(">0.33</td>"), std::string::npos);
+  EXPECT_NE(html.find(">log1</td><td class=\"pf-text\"></td><td>88</td>"), std::string::npos);
+  EXPECT_NE(html.find("[0,0.002,0.004"), std::string::npos);
+  EXPECT_EQ(summary.heat_maps, 1u);
+  EXPECT_TRUE(summary.notes.empty()) << summary.full();
+  // Without traces: the tables stay, the charts are said to be missing.
+  doc.erase("logs");
+  run.artifacts[0].content = doc.dump();
+  build_html_report({run}, ReportOptions{}, &summary);
+  EXPECT_EQ(summary.charts, 0u);
+  EXPECT_NE(summary.full().find("holds no per-log traces"), std::string::npos);
 }
 
 TEST(Report, IdentificationWithoutArtifactKeepsParameterTable) {
