@@ -99,6 +99,20 @@ TEST(Tune, WithoutImprovementTheStartIsReturnedExactly) {
   EXPECT_EQ(r.cost_history.front(), r.summary.start_cost);
 }
 
+TEST(Tune, ConvergedLocalSearchIsRestartedFromItsResult) {
+  auto o = short_pi_tuning(300);
+  o.objective.scenarios.resize(1);
+  o.global_algorithm = "none";
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const auto& st = r.summary.stages;
+  ASSERT_GE(st.size(), 3u) << r.summary.FullReport();
+  EXPECT_EQ(st[1].stage, "local");
+  EXPECT_EQ(st[2].stage, "local-1");
+  EXPECT_LE(r.summary.evaluations, 300);
+  // Each restart starts from the best so far, so the best never gets worse across stages.
+  for (std::size_t i = 2; i < st.size(); ++i) EXPECT_LE(st[i].best_cost, st[i - 1].best_cost);
+}
+
 TEST(Tune, RobustTuningUsesTheVariants) {
   auto o = short_pi_tuning(6);
   o.robust.variants = 2;

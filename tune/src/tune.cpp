@@ -229,6 +229,19 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
                                       : static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(remaining)));
   s.stages.push_back(run_stage(search, "global", options.global_algorithm, true, global_budget));
   s.stages.push_back(run_stage(search, "local", options.local_algorithm, false, options.budget - search.evaluations()));
+  // A local method that converged before its budget is restarted from its result: a fresh
+  // trust region (or simplex) often goes further (docs/tuning.md, "Search"), until a restart
+  // no longer improves by more than 1e-4 relative.
+  for (int restart = 1; options.local_algorithm != "none" && !search.must_stop(); ++restart) {
+    const double before = search.best_cost;
+    const StageReport& last = s.stages.back();
+    if (last.result.find("xtol") == std::string::npos && last.result.find("ftol") == std::string::npos &&
+        last.result != "success")
+      break;
+    s.stages.push_back(run_stage(search, "local-" + std::to_string(restart), options.local_algorithm, false,
+                                 options.budget - search.evaluations()));
+    if (!(search.best_cost < before * (1.0 - 1e-4))) break;
+  }
 
   result.start = parameterisation.start();
   result.best_vector = search.best_x;
