@@ -177,8 +177,8 @@ void run_and_record(const Context& x, const sim::Scenario& s, Backend& backend, 
     d->memory_locked = rt.memory_locked();
     d->fifo = rt.fifo();
     d->warnings = rt.warnings();
-    for (const auto& w : d->warnings)
-      if (x.progress) std::fprintf(x.progress, "deploy: warning: %s\n", w.c_str());
+    for (const auto& w : d->warnings)  // warnings are not progress: --quiet keeps them
+      std::fprintf(x.progress ? x.progress : stderr, "deploy: warning: %s\n", w.c_str());
     d->loop = run_loop({backend, c.get(), supervisor, &writer, &db::stop_signal}, s, lo);
   }
   writer.flush();

@@ -24,11 +24,8 @@ void SimBackend::configure() {
   rig_.reset_to_contact(options_.initial_force_n);
   held_ = options_.safe;
   const plant::SensorSpec& s = rig_.options().sensors;
-  plant::Channel position = s.position;
-  position.upper = truth_[plant::ParamId::stroke_m];
   rails(s.force, &rail_low_[0], &rail_high_[0]);
   rails(s.pressure, &rail_low_[1], &rail_high_[1]);
-  rails(position, &rail_low_[2], &rail_high_[2]);
 }
 
 void SimBackend::activate() {
@@ -67,7 +64,7 @@ IoStatus SimBackend::read(double t_s, RigSample* out) noexcept {
     if (m.f <= rail_low_[0] || m.f >= rail_high_[0]) out->saturated |= kForceBit;
     if (m.p1 <= rail_low_[1] || m.p1 >= rail_high_[1]) out->saturated |= kP1Bit;
     if (m.p2 <= rail_low_[1] || m.p2 >= rail_high_[1]) out->saturated |= kP2Bit;
-    // Position rails are the cylinder's own ends (0 = retracted): not a converter fault.
+    // The position converter spans the stroke: its rails are the cylinder's ends, not a fault.
   }
   return IoStatus::ok;
 }

@@ -35,7 +35,7 @@ class ScriptedBackend final : public Backend {
   void deactivate() noexcept override;
   bool measures_supply() const noexcept override { return !input_.ps.empty(); }
 
-  // Every write in order, then (when deactivated) the safe command marked by deactivations().
+  // Every command written since activate(), in order (up to max_writes).
   const std::vector<WrittenCommand>& writes() const { return writes_; }
   int deactivations() const { return deactivations_; }
   int reads() const { return reads_; }

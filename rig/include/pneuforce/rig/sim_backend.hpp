@@ -37,7 +37,7 @@ class SimBackend final : public Backend {
   plant::SimulatedRig rig_;
   RigCommand held_{};
   double air_at_activation_kg_ = 0.0;
-  double rail_low_[3] = {}, rail_high_[3] = {};  // force, pressure, position converter rails
+  double rail_low_[2] = {}, rail_high_[2] = {};  // force and pressure converter rails
   const char* error_ = "";
 };
 
