@@ -8,6 +8,7 @@
 
 #include "pneuforce/rig/fault_injector.hpp"
 #include "pneuforce/rig/loop.hpp"
+#include "deploy_test_util.hpp"
 #include "rig_test_support.hpp"
 
 namespace pneuforce::rig {
@@ -209,6 +210,39 @@ TEST_F(ScriptedFaults, StuckValveOnAReplayTrips) {
   ASSERT_TRUE(run.result.aborted);
   EXPECT_EQ(run.result.trip.trip, Trip::valve_stuck) << run.result.reason;
   EXPECT_EQ(run.writes.back().command.u1, kSafe.u1);
+}
+
+// The same through the database's own sample writer: what is stored is every period to the trip.
+TEST(FaultsInTheDatabase, EverySampleBeforeTheFaultIsStored) {
+  testing::TempDir dir;
+  auto store = db::Store::open(dir.path("runs.db"));
+  const FaultKind kinds[] = {FaultKind::force_spike, FaultKind::nan_force, FaultKind::frozen_force};
+  for (FaultKind kind : kinds) {
+    SCOPED_TRACE(fault_name(kind));
+    const std::string id = store->create_run({db::RunKind::deployment, fault_name(kind), "{}", std::nullopt, ""});
+    SimBackendOptions o = testing::sim_options(50.0);
+    o.safe = kSafe;
+    SimBackend rig(plant::simulated_rig_params(), o);
+    FaultInjector backend(rig, Fault{kind, kFaultAt, 1.0, 450.0});
+    backend.configure();
+    auto writer = store->open_sample_writer(id, sample_columns(false));
+    controller::PiController pi(controller::PiConfig{});
+    Supervisor supervisor(Limits{}, kPeriod, false);
+    LoopOptions lo = testing::fast_options(0.1);
+    lo.safe = kSafe;
+    const LoopResult r = run_loop({backend, &pi, supervisor, writer.get(), nullptr}, testing::short_scenario("sine-low", 2.0), lo);
+    writer->flush();
+    store->finish_run(id, db::RunStatus::aborted, r.reason);
+    ASSERT_TRUE(r.aborted);
+    const db::RigLog log = store->samples(id);
+    const auto periods = static_cast<std::size_t>(std::llround(r.trip.t_s / kPeriod)) + 1;
+    ASSERT_EQ(log.rows(), periods);
+    EXPECT_EQ(writer->rows_dropped(), 0u);
+    EXPECT_NEAR(log.column("t").back(), r.trip.t_s, 1e-12);
+    EXPECT_EQ(log.column("u1").back(), kSafe.u1);
+    EXPECT_EQ(log.column("u2").back(), kSafe.u2);
+    EXPECT_EQ(store->find_run(id)->status_reason, r.reason);
+  }
 }
 
 }  // namespace
