@@ -67,11 +67,13 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
 
 // Puts IsValid's "section.key: why" on the key's line in the file when the key is there.
 [[noreturn]] void refuse_invalid(const toml::table& root, const std::string& source, const std::string& why) {
-  const std::string key = why.substr(0, why.find(':'));
+  const auto colon = why.find(':');
+  const std::string key = why.substr(0, colon);
   const toml::node_view<const toml::node> node = root.at_path(key);
-  if (node) {
+  if (node && colon != std::string::npos) {
     const auto& where = node.node()->source().begin;
-    throw InputError(located(source, static_cast<int>(where.line), static_cast<int>(where.column), "key '" + why));
+    throw InputError(located(source, static_cast<int>(where.line), static_cast<int>(where.column),
+                             "key '" + key + "'" + why.substr(colon)));
   }
   throw InputError(source + ": " + why);
 }
@@ -89,10 +91,7 @@ IdentifyOptions read(const toml::table& root_table, const std::string& source) {
   if (auto solver = root.table("solver")) read_solver(*solver, &o);
   root.finish();
   std::string why;
-  if (!o.IsValid(&why)) {
-    const auto colon = why.find(':');
-    refuse_invalid(root_table, source, colon == std::string::npos ? why : why.substr(0, colon) + "'" + why.substr(colon));
-  }
+  if (!o.IsValid(&why)) refuse_invalid(root_table, source, why);
   return o;
 }
 

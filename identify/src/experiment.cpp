@@ -117,7 +117,7 @@ Design make_design(const ExperimentOptions& o) {
   if (o.design == "chirp") {
     for (std::size_t k = 0; k < n; k += 5) {
       const double t = static_cast<double>(k) * kPeriodS;
-      add_reference(t, 140.0 + 70.0 * chirp(t, o.duration_s, 0.1, 4.0));
+      add_reference(t, 150.0 + 55.0 * chirp(t, o.duration_s, 0.1, 4.0));
     }
     for (std::size_t k = 0; k < n; ++k) {
       const double t = static_cast<double>(k) * kPeriodS;
@@ -130,7 +130,7 @@ Design make_design(const ExperimentOptions& o) {
     const std::vector<double> common_f{0.45, 1.3, 2.9, 6.1};
     for (std::size_t k = 0; k < n; k += 5) {
       const double t = static_cast<double>(k) * kPeriodS;
-      add_reference(t, 140.0 + 45.0 * multisine(t, ref_f));
+      add_reference(t, 150.0 + 32.0 * multisine(t, ref_f));
     }
     for (std::size_t k = 0; k < n; ++k) {
       const double t = static_cast<double>(k) * kPeriodS;
@@ -144,7 +144,8 @@ Design make_design(const ExperimentOptions& o) {
       add_reference(t, level);
       t += 0.3 + 0.8 * rng.uniform();
       add_reference(t - 1e-3, level);
-      level = 40.0 + 200.0 * rng.uniform();
+      // Steps of at most 80 N: a larger step down makes the PI overshoot out of contact.
+      level = std::clamp(level + 160.0 * (rng.uniform() - 0.5), 60.0, 240.0);
     }
     double dither = 0.0, common = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -255,7 +256,7 @@ std::string describe_design(const std::string& design) {
   if (design == "multisine")
     return "force multisine 0.15-3.1 Hz under the PI plus command multisines 2-45 Hz (differential) and 0.45-6 Hz (common mode): the whole model, both pressure levels";
   if (design == "random-steps")
-    return "random force steps 40-240 N under the PI plus a random-binary command dither: stick-slip (static, Coulomb, Stribeck), large pressure swings (critical ratio, conductances)";
+    return "random force steps 60-240 N under the PI plus a random-binary command dither: stick-slip (static, Coulomb, Stribeck), large pressure swings (critical ratio, conductances)";
   if (design == "free-motion")
     return "out of contact, a position loop sweeping the piston: mass and friction without the spring, fast strokes for the polytropic index";
   return "";

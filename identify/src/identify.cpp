@@ -58,8 +58,9 @@ void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& 
     if (!e.undetermined) {
       e.std_error = d(i) * sz;
       // The interval is symmetric in the solver's coordinates: multiplicative for log scale.
-      e.ci_low = fp.value(z - kZ95 * sz);
-      e.ci_high = fp.value(z + kZ95 * sz);
+      // ... and clipped to the bounds, outside which the model is not defined.
+      e.ci_low = std::max(e.lower, fp.value(z - kZ95 * sz));
+      e.ci_high = std::min(e.upper, fp.value(z + kZ95 * sz));
     } else {
       e.ci_low = -INFINITY;
       e.ci_high = INFINITY;

@@ -1,0 +1,154 @@
+// Logs as the fit sees them, the experiment designs, and the refusals of bad data.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "../../identify/src/internal.hpp"
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/identify/experiment.hpp"
+#include "pneuforce/identify/identify.hpp"
+#include "pneuforce/plant/simulated_rig.hpp"
+
+namespace pneuforce::identify {
+namespace {
+
+using plant::ParamId;
+
+db::RigLog short_log(const std::string& design, double duration_s = 3.0) {
+  ExperimentOptions o;
+  o.design = design;
+  o.duration_s = duration_s;
+  o.seed = 5;
+  ExperimentResult r = run_experiment(o);
+  EXPECT_TRUE(r.ok) << r.failure;
+  return r.log;
+}
+
+TEST(NoiseEstimate, RecoversWhiteNoiseOnASmoothSignal) {
+  plant::NormalSource rng(3);
+  std::vector<double> y(20000);
+  for (std::size_t k = 0; k < y.size(); ++k) y[k] = 100.0 * std::sin(2e-3 * k) + 0.5 * rng.normal();
+  EXPECT_NEAR(detail::estimate_noise_sigma(y), 0.5, 0.03);
+  // A flat quantized channel still gets a weight: the quantization step over sqrt(12).
+  std::vector<double> flat(1000, 1.0);
+  flat[500] = 1.25;
+  EXPECT_NEAR(detail::estimate_noise_sigma(flat), 0.25 / std::sqrt(12.0), 1e-12);
+}
+
+TEST(SavitzkyGolay, IsExactOnAQuadratic) {
+  std::vector<double> y(200);
+  const double dt = 1e-3;
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    const double t = k * dt;
+    y[k] = 0.01 + 0.2 * t - 3.0 * t * t;
+  }
+  std::vector<double> v, d1, d2;
+  detail::savitzky_golay(y, dt, 10, &v, &d1, &d2);
+  for (std::size_t k : {0u, 5u, 100u, 199u}) {
+    const double t = k * dt;
+    EXPECT_NEAR(v[k], y[k], 1e-12);
+    EXPECT_NEAR(d1[k], 0.2 - 6.0 * t, 1e-9);
+    EXPECT_NEAR(d2[k], -6.0, 1e-6);
+  }
+}
+
+TEST(Experiment, ContactDesignsStayInContactAndInsideTheStroke) {
+  for (const std::string design : {"chirp", "multisine", "random-steps"}) {
+    const db::RigLog log = short_log(design, 8.0);
+    const auto& f = log.column("f_true");
+    const auto& x = log.column("x_true");
+    double f_min = 1e9, x_max = 0.0;
+    for (std::size_t k = 200; k < log.rows(); ++k) f_min = std::min(f_min, f[k]), x_max = std::max(x_max, x[k]);
+    EXPECT_GT(f_min, 5.0) << design;
+    EXPECT_LT(x_max, 0.1) << design;
+    EXPECT_EQ(log.meta("design"), design);
+    EXPECT_TRUE(log.meta("payload_kg").has_value());
+    EXPECT_TRUE(log.meta("sample_period_s").has_value());
+  }
+}
+
+TEST(Experiment, FreeMotionMovesOutOfContact) {
+  const db::RigLog log = short_log("free-motion", 6.0);
+  const auto& f = log.column("f_true");
+  const auto& x = log.column("x_true");
+  const auto& v = log.column("v_true");
+  double v_max = 0.0;
+  for (std::size_t k = 600; k < log.rows(); ++k) {
+    EXPECT_EQ(f[k], 0.0) << "t = " << k * 1e-3;
+    EXPECT_GT(x[k], 0.002);
+    v_max = std::max(v_max, std::abs(v[k]));
+  }
+  EXPECT_GT(v_max, 0.01) << "the piston must actually move";
+}
+
+TEST(Experiment, RefusesUnknownDesignsAndBadOptions) {
+  ExperimentOptions o;
+  o.design = "sawtooth";
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("sawtooth"), std::string::npos);
+  EXPECT_THROW(run_experiment(o), InputError);
+  o = ExperimentOptions{};
+  o.duration_s = 0.1;
+  EXPECT_FALSE(o.IsValid(&why));
+}
+
+std::string identify_error(const db::RigLog& log) {
+  try {
+    identify({log}, {}, IdentifyOptions{});
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(IdentifyRefuses, ALogFromAnotherGeometry) {
+  db::RigLog log = short_log("multisine");
+  log.set_meta("source", "other-rig.csv");
+  log.set_meta("bore_m", "0.05");
+  const std::string e = identify_error(log);
+  EXPECT_NE(e.find("other-rig.csv"), std::string::npos) << e;
+  EXPECT_NE(e.find("bore_m"), std::string::npos) << e;
+}
+
+TEST(IdentifyRefuses, ALogWithoutItsPayload) {
+  db::RigLog log = short_log("multisine");
+  log.metadata.erase(std::remove_if(log.metadata.begin(), log.metadata.end(),
+                                    [](const auto& kv) { return kv.first == "payload_kg"; }),
+                     log.metadata.end());
+  EXPECT_NE(identify_error(log).find("payload_kg"), std::string::npos);
+}
+
+TEST(IdentifyRefuses, TooLittleExcitation) {
+  db::RigLog log = short_log("multisine");
+  // A rig left alone: constant commands, channels that only carry noise.
+  plant::NormalSource rng(9);
+  for (const char* c : {"u1", "u2"}) for (double& v : log.data[*log.column_index(c)]) v = 0.0;
+  for (double& v : log.data[*log.column_index("f")]) v = 50.0 + 0.5 * rng.normal();
+  for (double& v : log.data[*log.column_index("x")]) v = 0.045 + 5e-6 * rng.normal();
+  for (const char* c : {"p1", "p2"}) for (double& v : log.data[*log.column_index(c)]) v = 3e5 + 300 * rng.normal();
+  EXPECT_NE(identify_error(log).find("too little excitation"), std::string::npos) << identify_error(log);
+}
+
+TEST(IdentifyReports, WhatTheDataCannotDetermine) {
+  // Out of contact the force sensor reads nothing: stiffness and contact point are not in the
+  // data. The first second (leaving the contact point) is cut off.
+  db::RigLog log = short_log("free-motion", 4.0);
+  for (auto& column : log.data) column.erase(column.begin(), column.begin() + 1000);
+  IdentifyOptions o;
+  for (auto& c : o.parameters) c.free = false;
+  for (ParamId id : {ParamId::stiffness_npm, ParamId::contact_m, ParamId::mass_kg, ParamId::viscous_nspm})
+    o.parameters[static_cast<int>(id)].free = true;
+  o.stages = {Stage::mechanics};
+  const IdentifyResult r = identify({log}, {}, o);
+  EXPECT_FALSE(r.summary.ok);
+  EXPECT_NE(r.summary.message.find("stiffness_npm"), std::string::npos) << r.summary.message;
+  EXPECT_NE(r.summary.message.find("contact_m"), std::string::npos) << r.summary.message;
+  int undetermined = 0;
+  for (const auto& e : r.estimates) undetermined += e.undetermined ? 1 : 0;
+  EXPECT_EQ(undetermined, 2);
+  EXPECT_NE(r.summary.FullReport().find("rank-deficient"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pneuforce::identify
