@@ -54,7 +54,10 @@ std::vector<Column> columns_of(const std::vector<RunData>& runs, std::vector<std
       column_of_run->push_back(columns.size() - 1);
       continue;
     }
-    it->label = stripped;
+    // The parents tell a tuned controller from the default one of the same kind.
+    std::string parents;
+    for (const auto& p : run.parents) parents += (parents.empty() ? "" : ", ") + p.parent_id;
+    it->label = stripped + (parents.empty() ? "" : " (from " + parents + ")");
     it->ids += " " + run.info.id;
     it->scenarios.insert(it->scenarios.end(), scenarios.begin(), scenarios.end());
     column_of_run->push_back(static_cast<std::size_t>(it - columns.begin()));
@@ -85,6 +88,17 @@ std::string difference(double value, double first) {
   return "<span class=\"pf-diff\">" + std::string(buf) + "</span>";
 }
 
+// Which runs make up each merged column.
+void add_column_legend(Page& page, const std::vector<Column>& columns) {
+  auto& b = page.body();
+  b += "<p class=\"pf-meta\">Runs of the same controller on different scenarios share a column:</p>\n<table>"
+       "<tr><th class=\"pf-text\">column</th><th class=\"pf-text\">runs</th></tr>\n";
+  for (const auto& c : columns)
+    b += "<tr><td class=\"pf-text\">" + escape_html(c.label) + "</td><td class=\"pf-text\">" + escape_html(c.ids) +
+         "</td></tr>\n";
+  b += "</table>\n";
+}
+
 void add_table(Page& page, const std::vector<Column>& columns, const MetricTable& table,
                const std::vector<std::string>& scenarios, const std::vector<std::string>& keys) {
   auto& b = page.body();
@@ -93,7 +107,8 @@ void add_table(Page& page, const std::vector<Column>& columns, const MetricTable
   if (key_column) b += "<th class=\"pf-text\">metric</th>";
   for (const auto& c : columns) {
     b += "<th>" + escape_html(c.label);
-    if (c.ids.find(' ') != std::string::npos) b += "<br><span class=\"pf-diff\">" + escape_html(c.ids) + "</span>";
+    if (c.scenarios.size() > 1 && c.ids.find(' ') != std::string::npos)
+      b += "<br><span class=\"pf-diff\">" + std::to_string(std::count(c.ids.begin(), c.ids.end(), ' ') + 1) + " runs</span>";
     b += "</th>";
   }
   b += "</tr>\n";
@@ -174,8 +189,7 @@ void add_comparison(Page& page, const std::vector<RunData>& runs) {
     page.body() += "</section>\n";
     return;
   }
-  if (columns.size() < runs.size())
-    page.body() += "<p class=\"pf-meta\">Runs of the same controller on different scenarios share a column.</p>\n";
+  if (columns.size() < runs.size()) add_column_legend(page, columns);
   const auto scenarios = all_scenarios(runs);
   // A block per tracking metric (and fit percentage): its table and its bars per scenario;
   // timing and the like go into one table after them.
@@ -183,7 +197,9 @@ void add_comparison(Page& page, const std::vector<RunData>& runs) {
   for (const auto& k : all_keys(runs)) (is_tracking_metric(k) || higher_is_better(k) ? charted : other).push_back(k);
   auto& b = page.body();
   b += "<p class=\"pf-meta\">Best of each row in green, worst in orange; the percentage is the difference to the "
-       "first column (" + escape_html(columns.front().label) + ").</p>\n<div class=\"pf-grid\">\n";
+       "first column (" + escape_html(columns.front().label) + ").</p>\n";
+  // Two blocks a row while the tables are narrow enough.
+  b += columns.size() <= 3 ? "<div class=\"pf-grid\">\n" : "<div>\n";
   for (const auto& k : charted) {
     b += "<div class=\"pf-block\"><h3>" + escape_html(k) + "</h3>\n";
     add_table(page, columns, table, scenarios, {k});

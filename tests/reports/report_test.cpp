@@ -247,9 +247,11 @@ TEST(Report, PerScenarioRunsOfOneControllerShareAColumn) {
   }
   ReportSummary summary;
   const auto html = build_html_report(runs, ReportOptions{}, &summary);
-  EXPECT_NE(html.find("<th>deploy pi on reference-sim<br><span class=\"pf-diff\">pi0 pi1 pi2</span></th>"), std::string::npos);
-  EXPECT_NE(html.find("<th>deploy smfc on reference-sim<br>"), std::string::npos);
-  EXPECT_NE(html.find("Runs of the same controller on different scenarios share a column."), std::string::npos);
+  EXPECT_NE(html.find("<th>deploy pi on reference-sim (from tune-pi)<br><span class=\"pf-diff\">3 runs</span></th>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<th>deploy smfc on reference-sim (from tune-smfc)<br>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">deploy pi on reference-sim (from tune-pi)</td><td class=\"pf-text\">pi0 pi1 pi2</td>"),
+            std::string::npos);
   // sine-high: PI 6, SMFC 3.
   EXPECT_NE(html.find(">sine-high</td><td class=\"pf-worst\">6</td><td class=\"pf-best\">3"), std::string::npos);
   // Timing goes to the other-metrics table, without bars.
