@@ -5,4 +5,4 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${PNEUFORCE_BUILD_DIR:-$ROOT/build}"
 "$ROOT/scripts/setup.sh" pneuforce
-exec "$BUILD_DIR/app/pneuforce" simulate --controller pi --scenario all "$@"
+exec "$BUILD_DIR/app/pneuforce" demo "$@"
