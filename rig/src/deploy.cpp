@@ -203,7 +203,11 @@ DeploySummary deploy_one(const Context& x, const sim::Scenario& s, const detail:
 
   db::NewRun nr;
   nr.kind = db::RunKind::deployment;
-  nr.name = std::string(x.options.dry_run ? "dry-run " : "deploy ") + d.controller_kind + " " + s.name + " on " + x.rig.name;
+  // The name says where the controller came from, so that a tuned and a built-in controller of
+  // one kind stay apart in listings and comparisons.
+  const std::string origin = !d.tuning_run_id.empty() ? " tuned in " + d.tuning_run_id
+                             : d.controller_source == d.controller_kind ? " built-in" : " from " + d.controller_source;
+  nr.name = std::string(x.options.dry_run ? "dry-run " : "deploy ") + d.controller_kind + origin + " " + s.name + " on " + x.rig.name;
   nr.config_json = run_config_json(x.options, x.rig, x.controller, s);
   if (x.rig.backend == "sim") nr.seed = static_cast<std::int64_t>(x.rig.sim.seed);
   d.run_id = x.store.create_run(nr);
