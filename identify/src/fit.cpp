@@ -551,7 +551,8 @@ class Fitter {
     eo.num_threads = options_.num_threads;
     double cost = 0.0;
     ceres::CRSMatrix jac;
-    if (!problem.Evaluate(eo, &cost, nullptr, nullptr, &jac)) {
+    std::vector<double> residuals;
+    if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
       out->message = "the simulation diverged at the estimate (Jacobian evaluation failed)";
       return false;
     }
@@ -581,11 +582,13 @@ class Fitter {
     const Eigen::MatrixXd hss = h.bottomRightCorner(state_cols, state_cols);
     const Eigen::MatrixXd hst = h.bottomLeftCorner(state_cols, nf);
     Eigen::MatrixXd s = h.topLeftCorner(nf, nf);
+    Eigen::MatrixXd w = Eigen::MatrixXd::Zero(state_cols, nf);  // H_ss^-1 H_st
     if (state_cols > 0) {
       Eigen::MatrixXd reg = hss;
       reg.diagonal().array() += 1e-12 * std::max(1.0, hss.diagonal().maxCoeff());
       Eigen::LDLT<Eigen::MatrixXd> ldlt(reg);
-      s -= hst.transpose() * ldlt.solve(hst);
+      w = ldlt.solve(hst);
+      s -= hst.transpose() * w;
     }
     s = 0.5 * (s + s.transpose());
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(s);
@@ -622,8 +625,45 @@ class Fitter {
     }
     Eigen::MatrixXd c(nf, nf);
     cov.GetCovarianceBlock(zz.data(), zz.data(), c.data());
-    out->covariance_z = out->residual_variance * 0.5 * (c + c.transpose());
+    c = 0.5 * (c + c.transpose());
+    out->covariance_z = out->residual_variance * c;
+    out->sandwich_z = cluster_sandwich(jac, residuals, c, w, nf, z_cols, &out->clusters);
     return true;
+  }
+
+  // The cluster-robust ("sandwich") covariance with one cluster per segment: the spread of the
+  // segments' score contributions, mapped through the marginal inverse information. It stays
+  // honest when the residuals are coloured or the model is slightly wrong, where sigma^2 H^-1
+  // would be too narrow.
+  Eigen::MatrixXd cluster_sandwich(const ceres::CRSMatrix& jac, const std::vector<double>& r, const Eigen::MatrixXd& s_inv,
+                                   const Eigen::MatrixXd& w, int nf, int z_cols, int* clusters) const {
+    const int state_cols = static_cast<int>(w.rows());
+    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(nf, nf);
+    Eigen::VectorXd g_theta(nf), g_state(state_cols);
+    int row = 0, count = 0;
+    for (const auto& segs : segments_)
+      for (const Segment& seg : segs) {
+        const int rows = 4 * (seg.end - seg.begin) + (seg.has_next ? 4 : 0);
+        g_theta.setZero();
+        g_state.setZero();
+        for (int k = row; k < row + rows; ++k)
+          for (int i = jac.rows[k]; i < jac.rows[k + 1]; ++i) {
+            const int col = jac.cols[i];
+            const double v = jac.values[i] * r[k];
+            if (col < z_cols) {
+              if (col < nf) g_theta(col) += v;
+            } else {
+              g_state(col - z_cols) += v;
+            }
+          }
+        // The parameters' rows of H^-1 applied to the score: S^-1 (g_theta - W^T g_state).
+        const Eigen::VectorXd u = s_inv * (g_theta - w.transpose() * g_state);
+        meat += u * u.transpose();
+        row += rows;
+        ++count;
+      }
+    *clusters = count;
+    return count > 1 ? Eigen::MatrixXd(meat * (static_cast<double>(count) / (count - 1))) : meat;
   }
 
   void residual_statistics(FitOutput* out) {

@@ -39,9 +39,27 @@ ParameterEstimate fixed_row(const plant::ParamInfo& row, const ParameterConfig& 
   return e;
 }
 
+// The sandwich's correlations with, per parameter, the larger of the two variances: neither
+// estimate alone is safe (the model-based one is too narrow under model error, the sandwich is
+// noisy with few segments), and D C D stays a covariance.
+Eigen::MatrixXd conservative_covariance(const detail::FitOutput& fo) {
+  const Eigen::MatrixXd& model = fo.covariance_z;
+  const Eigen::MatrixXd& robust = fo.sandwich_z;
+  if (robust.rows() != model.rows() || fo.clusters < 2 * model.rows()) return model;
+  const Eigen::VectorXd rd = robust.diagonal().cwiseMax(0.0);
+  Eigen::VectorXd scale(model.rows());
+  for (int i = 0; i < model.rows(); ++i)
+    scale(i) = rd(i) > 0.0 ? std::sqrt(std::max(rd(i), model(i, i)) / rd(i)) : 0.0;
+  Eigen::MatrixXd c = scale.asDiagonal() * robust * scale.asDiagonal();
+  for (int i = 0; i < model.rows(); ++i)
+    if (rd(i) <= 0.0) c(i, i) = model(i, i);
+  return c;
+}
+
 void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& free,
                     const detail::FitOutput& fo, IdentifyResult* r) {
   const int nf = static_cast<int>(free.size());
+  const Eigen::MatrixXd cov_z = conservative_covariance(fo);
   Eigen::VectorXd d(nf);
   for (int i = 0; i < nf; ++i) {
     const FreeParameter& fp = free[i];
@@ -54,9 +72,11 @@ void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& 
     const double span = fp.z_upper - fp.z_lower;
     e.at_bound = z - fp.z_lower < 1e-6 * span || fp.z_upper - z < 1e-6 * span;
     for (const auto& name : fo.undetermined) e.undetermined |= name == row.name;
-    const double sz = std::sqrt(std::max(0.0, fo.covariance_z(i, i)));
+    const double sz = std::sqrt(std::max(0.0, cov_z(i, i)));
     if (!e.undetermined) {
       e.std_error = d(i) * sz;
+      e.std_error_model = d(i) * std::sqrt(std::max(0.0, fo.covariance_z(i, i)));
+      if (fo.sandwich_z.rows() == nf) e.std_error_robust = d(i) * std::sqrt(std::max(0.0, fo.sandwich_z(i, i)));
       // The interval is symmetric in the solver's coordinates: multiplicative for log scale.
       // ... and clipped to the bounds, outside which the model is not defined.
       e.ci_low = std::max(e.lower, fp.value(z - kZ95 * sz));
@@ -72,7 +92,7 @@ void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& 
     const ParameterConfig& c = o.parameters[static_cast<int>(row.id)];
     if (!c.free) r->estimates.push_back(fixed_row(row, c));
   }
-  const Eigen::MatrixXd c = d.asDiagonal() * fo.covariance_z * d.asDiagonal();
+  const Eigen::MatrixXd c = d.asDiagonal() * cov_z * d.asDiagonal();
   r->covariance = 0.5 * (c + c.transpose());
   r->correlation = Eigen::MatrixXd::Identity(nf, nf);
   for (int i = 0; i < nf; ++i)

@@ -65,7 +65,9 @@ struct FitOutput {
   bool ok = false;
   std::string message;
   std::vector<double> z;                  // one per free parameter
-  Eigen::MatrixXd covariance_z;           // scaled by the residual variance
+  Eigen::MatrixXd covariance_z;           // sigma^2 H^-1, scaled by the correlation time
+  Eigen::MatrixXd sandwich_z;             // cluster-robust, one cluster per segment
+  int clusters = 0;
   std::vector<std::string> undetermined;
   std::vector<StageSummary> stages;
   std::vector<ResidualStats> residuals;

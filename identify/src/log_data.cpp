@@ -185,8 +185,12 @@ bool in_stage(ParamId id, Stage stage) {
   switch (id) {
     case ParamId::bore_m: case ParamId::rod_m: case ParamId::stroke_m: case ParamId::ambient_pa:
       return true;  // geometry acts on both the force balance and the chambers
-    case ParamId::mass_kg: case ParamId::viscous_nspm: case ParamId::coulomb_n: case ParamId::static_n:
-    case ParamId::stribeck_mps: case ParamId::stiffness_npm: case ParamId::contact_m:
+    case ParamId::static_n: case ParamId::stribeck_mps:
+      // The low-speed friction is left to the joint stage: the smoothed velocity of the
+      // mechanics stage blurs exactly the region (|v| < a few vs) that determines it.
+      return false;
+    case ParamId::mass_kg: case ParamId::viscous_nspm: case ParamId::coulomb_n:
+    case ParamId::stiffness_npm: case ParamId::contact_m:
     case ParamId::env_damping_nspm: case ParamId::stop_stiffness_npm: case ParamId::stop_damping_nspm:
     case ParamId::payload_kg: case ParamId::friction_smoothing_mps:
       return stage == Stage::mechanics;

@@ -43,11 +43,12 @@ std::string IdentifySummary::BriefReport() const {
 
 std::string IdentifySummary::FullReport() const {
   std::string out = BriefReport() + "\n";
-  out += format("%-24s %-11s %12s %12s %12s %12s %12s  %s\n", "parameter", "unit", "start", "estimate",
-                "std error", "95% low", "95% high", "flags");
+  out += format("%-24s %-11s %12s %12s %12s %12s %12s  %-10s %9s %9s\n", "parameter", "unit", "start", "estimate",
+                "std error", "95% low", "95% high", "flags", "se model", "se robust");
   for (const auto& e : table)
-    out += format("%-24s %-11s %12.5g %12.5g %12.3g %12.5g %12.5g  %s\n", e.name.c_str(), e.unit.c_str(), e.start,
-                  e.estimate, e.std_error, e.ci_low, e.ci_high, flags_of(e).c_str());
+    out += format("%-24s %-11s %12.5g %12.5g %12.3g %12.5g %12.5g  %-10s %9.3g %9.3g\n", e.name.c_str(), e.unit.c_str(),
+                  e.start, e.estimate, e.std_error, e.ci_low, e.ci_high, flags_of(e).c_str(), e.std_error_model,
+                  e.std_error_robust);
   out += "\nFit % = 100*(1 - |y - yhat|/|y - mean y|), free run driven by the logged commands\n";
   out += format("%-10s %-28s %9s %9s %9s %9s\n", "role", "log", "f", "p1", "p2", "x");
   for (const auto& fit : fits) {

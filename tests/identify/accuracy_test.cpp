@@ -1,6 +1,7 @@
 // The evidence of issue 5 on a case small enough for CI: simulated-rig logs (noise,
 // quantization, valve lag and deadband) from a truth 30 % away from the start values.
 #include <cmath>
+#include <iostream>
 
 #include <gtest/gtest.h>
 
@@ -53,11 +54,19 @@ TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
   const std::vector<db::RigLog> validation = {experiment("multisine", 5.0, 1.0, 14, truth)};
   IdentifyOptions options;
   options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
+  options.max_iterations = 60;
+  options.integrator_tolerance_scale = 0.3;
+  std::vector<ProgressEvent> progress;
+  options.progress = [&](const ProgressEvent& e) { progress.push_back(e); };
   std::string why;
   ASSERT_TRUE(options.IsValid(&why)) << why;
   const IdentifyResult r = identify(estimation, validation, options);
   ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.back().stage, Stage::joint);
+  EXPECT_LT(progress.back().cost, progress.front().cost);
 
+  std::cout << r.summary.FullReport().substr(0, 4000) << "\n";
   int free = 0, covered = 0;
   for (const auto& e : r.estimates) {
     if (e.fixed) continue;

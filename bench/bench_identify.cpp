@@ -1,0 +1,60 @@
+// Wall time of a whole identification (the three stages, covariance, free-run fits) on
+// simulated-rig logs from a truth 30 % away from the start values, with Ceres on 2 threads.
+#include <benchmark/benchmark.h>
+
+#include "pneuforce/identify/experiment.hpp"
+#include "pneuforce/identify/identify.hpp"
+
+namespace {
+using pneuforce::plant::ParamId;
+namespace id = pneuforce::identify;
+
+pneuforce::plant::Params far_truth() {
+  auto t = pneuforce::plant::simulated_rig_params();
+  for (ParamId p : {ParamId::stiffness_npm, ParamId::contact_m, ParamId::mass_kg, ParamId::coulomb_n, ParamId::static_n,
+                    ParamId::stribeck_mps, ParamId::c_fill1, ParamId::c_exh2})
+    t[p] *= 1.3;
+  for (ParamId p : {ParamId::viscous_nspm, ParamId::c_exh1, ParamId::c_fill2}) t[p] *= 0.7;
+  t[ParamId::critical_ratio] = 0.39;
+  t[ParamId::polytropic_n] = 1.36;
+  return t;
+}
+
+std::vector<pneuforce::db::RigLog> logs(double duration_s) {
+  std::vector<pneuforce::db::RigLog> out;
+  const char* designs[3] = {"multisine", "random-steps", "chirp"};
+  for (int i = 0; i < 3; ++i) {
+    id::ExperimentOptions o;
+    o.design = designs[i];
+    o.duration_s = duration_s;
+    o.payload_kg = i == 1 ? 3.0 : 0.0;
+    o.seed = 21 + i;
+    o.truth = far_truth();
+    out.push_back(id::run_experiment(o).log);
+  }
+  return out;
+}
+
+void BM_IdentifyThreeLogs(benchmark::State& state) {
+  const auto estimation = logs(static_cast<double>(state.range(0)));
+  id::IdentifyOptions options;
+  options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
+  options.num_threads = 2;
+  int iterations = 0;
+  bool ok = true;
+  for (auto _ : state) {
+    const auto r = id::identify(estimation, {}, options);
+    ok = ok && r.summary.ok;
+    iterations = 0;
+    for (const auto& s : r.summary.stages) iterations += s.iterations;
+    benchmark::DoNotOptimize(r.params);
+  }
+  state.counters["solver_iterations"] = iterations;
+  state.counters["ok"] = ok ? 1 : 0;
+  state.counters["samples"] = 3.0 * static_cast<double>(state.range(0)) * 1000.0;
+}
+BENCHMARK(BM_IdentifyThreeLogs)->Arg(5)->Arg(20)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();
