@@ -154,7 +154,10 @@ void run(const DemoOptions& o) {
 
   progress.begin(stage, "HTML");
   const std::string report_path = o.out_dir + "/report.html";
-  std::vector<std::string> report_args = {"report"};
+  // The whole chain on one page: the identification, the three tunings, then the deployments.
+  std::vector<std::string> report_args = {"report", plant_id};
+  for (const auto& d : deployments)
+    if (d.source != "smfc") report_args.push_back(d.source);
   report_args.insert(report_args.end(), deployment_ids.begin(), deployment_ids.end());
   report_args.insert(report_args.end(), {"--out", report_path});
   run_stage(with(report_args), "report");

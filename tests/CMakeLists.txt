@@ -1,6 +1,6 @@
 # Tests mirror the modules: tests/<module>/*.cpp builds test_<module>, linked to that module only,
 # so that a change in one stage rebuilds one test binary.
-add_library(pneuforce_test_support STATIC support/alloc_counter.cpp)
+add_library(pneuforce_test_support STATIC support/alloc_counter.cpp support/browser.cpp)
 target_include_directories(pneuforce_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(pneuforce_test_support PUBLIC GTest::gtest)
 
