@@ -6,6 +6,8 @@ set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${PNEUFORCE_BUILD_DIR:-$ROOT/build}"
+# ccache keys on paths relative to the checkout, so a fresh clone elsewhere (CI) reuses the cache.
+export CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=true
 
 BUILD_PACKAGES=(g++ cmake ninja-build ccache pkg-config git libeigen3-dev libceres-dev libnlopt-cxx-dev
   libsqlite3-dev sqlite3 libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libcomedi-dev)
