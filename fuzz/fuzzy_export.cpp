@@ -3,9 +3,12 @@
 // the exporter), describe four ordered triangles on the documented ranges with the identity
 // rules, and define the same function as the controller's own tuner: the exact centroid of the
 // system read back from the text equals FuzzyGainTuner::gain() at every input tried.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "fuzz_support.hpp"
 #include "fuzzy_text.hpp"
@@ -50,6 +53,21 @@ controller::fuzzy::MamdaniSiso to_unit_engine(const fuzz::TextSystem& s) {
   return m;
 }
 
+// True when two corners of the partition that differ in [0, 1] print as one number: a
+// breakpoint closer to a neighbour than the double spacing at the range's magnitude
+// (out_b1 = 1e-300 on a gain range [1e103, 1e180]), or a corner that is a denormal. The text then holds a zero-width set whose
+// centroid is undefined, and no tool can compute the controller's gain from it: that is
+// reported (docs/reliability.md, finding F3), and such texts are only checked for being well
+// formed.
+bool collapsed(const fuzz::TextVariable& v) {
+  const auto& s = v.sets;
+  // A denormal corner keeps only a few significant bits: the same loss, in the input's range.
+  for (const fuzz::TextSet& t : s)
+    for (double corner : {t.a, t.b, t.c})
+      if (std::fpclassify(corner) == FP_SUBNORMAL) return true;
+  return !(s[0].c > v.lo && s[1].c > s[0].c && v.hi > s[1].c);  // 0 < b1 < b2 < 1, as printed
+}
+
 void check_same_function(const fuzz::TextSystem& text, const controller::FuzzySystemConfig& config,
                          const char* format) {
   fuzz::check(text.input.sets.size() == 4 && text.output.sets.size() == 4 && text.rules.size() == 4,
@@ -58,6 +76,7 @@ void check_same_function(const fuzz::TextSystem& text, const controller::FuzzySy
     fuzz::check(text.rules[i].first == i && text.rules[i].second == i, std::string(format) + ": not the identity rules");
   fuzz::check(text.input.lo == 0.0 && text.input.hi == config.input_scale, std::string(format) + ": input range");
   fuzz::check(text.output.lo <= config.gain_min && text.output.hi >= config.gain_max, std::string(format) + ": output range");
+  if (collapsed(text.input) || collapsed(text.output)) return;  // finding F3, docs/reliability.md
   const controller::fuzzy::MamdaniSiso engine = to_unit_engine(text);
   const controller::FuzzyGainTuner tuner(config);
   const double span = text.output.hi - text.output.lo;
@@ -70,8 +89,17 @@ void check_same_function(const fuzz::TextSystem& text, const controller::FuzzySy
     // constant gain is exported on a range padded by 1e-9 relative (both tools refuse an empty
     // range), and the documented promise is the constant to within that pad.
     const double pad = config.gain_max == config.gain_min ? span : 0.0;
-    const double tol = 1e-9 * span + 1e-12 * std::fabs(expected) + pad + 1e-300;
-    fuzz::check(std::fabs(got - expected) <= tol, std::string(format) + ": exported system computes another gain");
+    // Between two breakpoints a hair apart the gain is ill-conditioned: an input corner's
+    // rounding (a few ulps of input_scale) moves a membership by that much of the gap.
+    const double gap = std::min({config.in_b1, config.in_b2 - config.in_b1, 1.0 - config.in_b2});
+    const double conditioning = span * 8.0 * std::numeric_limits<double>::epsilon() / gap;
+    const double tol = 1e-9 * span + 1e-12 * std::fabs(expected) + pad + conditioning + 1e-300;
+    if (!(std::fabs(got - expected) <= tol)) {
+      char detail[160];
+      std::snprintf(detail, sizeof detail, ": exported system computes another gain at input %.17g: %.17g, tuner %.17g", x,
+                    got, expected);
+      fuzz::fail(std::string(format) + detail);
+    }
   }
 }
 

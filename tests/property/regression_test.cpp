@@ -7,6 +7,8 @@
 
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/controller/force_filter.hpp"
+#include "pneuforce/controller/mamdani.hpp"
+#include "pneuforce/controller/smfc.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/rig_log.hpp"
 #include "pneuforce/plant/params.hpp"
@@ -66,6 +68,37 @@ TEST(Regression, ATomlSyntaxErrorThatQuotesANewlineStaysOneLine) {
 
 TEST(Regression, LocatedEscapesControlCharactersAndKeepsTheRest) {
   EXPECT_EQ(located("f.log", 3, 4, "saw 'a\r\nb\tc\x7f' \xc3\xa9"), "f.log:3:4: saw 'a\\r\\nb\\tc\\x7f' \xc3\xa9");
+}
+
+// Found by fuzz_fuzzy_export (fuzz/regressions/fuzzy_export/denormal_input_scale.bin): a
+// denormal input_scale passed IsValid, 1/input_scale was infinite, and the tuner gave the range
+// midpoint at input 0 (0 * inf = NaN) instead of the Zero set's gain.
+TEST(Regression, AnInputScaleTooSmallToInvertIsRefused) {
+  controller::FuzzySystemConfig c;
+  c.input_scale = 3.48092189549943e-310;
+  std::string why;
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("input_scale"), std::string::npos) << why;
+  c.input_scale = 1e-300;  // small but invertible: still a valid scale
+  EXPECT_TRUE(c.IsValid(&why)) << why;
+}
+
+// Found by fuzz_fuzzy_export (fuzz/regressions/fuzzy_export/breakpoint_gap_too_narrow_to_invert.bin):
+// in_b2 - in_b1 = 2.6e-309 passed IsValid, the engine's inverse edge width was inf, memberships
+// came out inf and the tuner returned the range midpoint at z = b1 instead of Small's centroid.
+TEST(Regression, BreakpointsTooCloseToInvertAreRefusedByTheConfigAndTheEngine) {
+  controller::FuzzySystemConfig c{4.456150265998915e+102, 1.7742646236325652e-307, 1.8000499847532867e-307,
+                                  0.33306884765625, 0.6666666666666666, 15.0, 96.0};
+  std::string why;
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("in_b2"), std::string::npos) << why;
+  const controller::fuzzy::Trapezoid sets[1] = {controller::fuzzy::Trapezoid::triangle(0.0, 1e-310, 1.0)};
+  const controller::fuzzy::Rule rules[1] = {{0, 0}};
+  controller::fuzzy::MamdaniSiso m;
+  EXPECT_FALSE(m.configure(sets, sets, rules, {0.0, 1.0}, {0.0, 1.0}, &why));
+  c.in_b1 = 1e-300;  // tiny but invertible gaps stay valid
+  c.in_b2 = 2e-300;
+  EXPECT_TRUE(c.IsValid(&why)) << why;
 }
 
 }  // namespace
