@@ -146,6 +146,12 @@ bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const T
     if (!set.IsValid(error)) return false;
   for (const auto& set : outputs)
     if (!set.IsValid(error)) return false;
+  // Memberships multiply by the inverse edge widths: an edge too narrow to invert (below
+  // ~5.6e-309) would give memberships of inf (found by fuzz_fuzzy_export).
+  for (std::span<const Trapezoid> sets : {inputs, outputs})
+    for (const auto& t : sets)
+      if ((t.b > t.a && !std::isfinite(1.0 / (t.b - t.a))) || (t.d > t.c && !std::isfinite(1.0 / (t.d - t.c))))
+        return refuse(error, "a set edge is too narrow to invert (width below 1e-308)");
   for (const auto& r : rules) {
     if (r.input_set < 0 || r.input_set >= static_cast<int>(inputs.size()) || r.output_set < 0 ||
         r.output_set >= static_cast<int>(outputs.size()))

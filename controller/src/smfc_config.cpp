@@ -30,6 +30,10 @@ bool valid_breakpoints(double b1, double b2, const char* k1, const char* k2, std
     return refuse(error, std::string(k2) + ": must lie in (0, 1)");
   if (!(b1 < b2))
     return refuse(error, std::string(k2) + ": must be greater than " + k1 + " (0 < " + k1 + " < " + k2 + " < 1)");
+  // The engine divides by each set's edge widths (b1, b2 - b1, 1 - b2): one below ~5.6e-309
+  // has no finite inverse and gave memberships of inf (found by fuzz_fuzzy_export).
+  if (!finite(1.0 / b1) || !finite(1.0 / (b2 - b1)) || !finite(1.0 / (1.0 - b2)))
+    return refuse(error, std::string(k2) + ": breakpoints too close to each other or to 0 or 1");
   return true;
 }
 
@@ -47,6 +51,9 @@ bool non_negative(double v, const char* key, std::string* error) {
 
 bool FuzzySystemConfig::IsValid(std::string* error) const {
   if (!positive(input_scale, "input_scale", error)) return false;
+  // The tuner multiplies by 1/input_scale: below ~5.6e-309 (a denormal) that is infinite and
+  // every input would normalise to NaN or 1 (found by fuzz_fuzzy_export).
+  if (!std::isfinite(1.0 / input_scale)) return refuse(error, "input_scale: too small to invert");
   if (!valid_breakpoints(in_b1, in_b2, "in_b1", "in_b2", error)) return false;
   if (!valid_breakpoints(out_b1, out_b2, "out_b1", "out_b2", error)) return false;
   if (!non_negative(gain_min, "gain_min", error)) return false;
