@@ -218,7 +218,7 @@ void Parameterisation::add_beta(const std::string& prefix, int valve) {
 
 void Parameterisation::apply_bound_overrides(const ParameterSelection& selection) {
   for (const auto& [name, bounds] : selection.bounds) {
-    auto it = std::find_if(coordinates_.begin(), coordinates_.end(), [&](const Coordinate& k) { return k.name == name; });
+    auto it = std::find_if(coordinates_.begin(), coordinates_.end(), [&key = name](const Coordinate& k) { return k.name == key; });
     if (it == coordinates_.end())
       throw InputError("tune bounds: '" + name + "' is not a tuned coordinate of this " +
                        controller::kind_name(start_.kind) + " parameterisation");
