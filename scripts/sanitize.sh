@@ -23,7 +23,9 @@ built=$(date +%s)
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:check_initialization_order=1:print_summary=1"
 export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1:report_error_type=1"
 status=0
-ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 -LE no_asan "$@" || status=$?
+# The end-to-end demo test only chains child processes of stages whose own tests all run here;
+# under ASan its two whole demos would cost more CI time than the rest of the suite.
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 -LE no_asan -E '^Demo\.' "$@" || status=$?
 end=$(date +%s)
 echo "sanitize: build $((built - start)) s, tests $((end - built)) s, exit $status" >&2
 exit "$status"
