@@ -146,7 +146,9 @@ RigConfig rig_config_from_string(const std::string& text, const std::string& sou
   if (auto l = root.table("limits")) read_limits(*l, &c.limits);
   if (auto s = root.table("sim")) {
     const double seed = s->number("seed", 1.0);
-    if (seed < 0.0 || seed != std::floor(seed)) s->fail("seed", "expected a non-negative integer");
+    // 2^64 and above (inf too) do not fit the seed: the cast would be undefined (found by fuzz_rig_config).
+    if (seed < 0.0 || seed != std::floor(seed) || seed >= 18446744073709551616.0)
+      s->fail("seed", "expected a non-negative integer below 2^64");
     c.sim.seed = static_cast<std::uint64_t>(seed);
     c.sim.ideal = s->boolean("ideal", false);
     if (auto plant = s->optional_string("plant")) c.sim.plant_toml = beside(source, *plant);
