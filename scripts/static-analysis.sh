@@ -13,6 +13,16 @@ JOBS="${PNEUFORCE_JOBS:-$(nproc)}"
 # macros expand into code the checks were not written for).
 SOURCE_DIRS=(core plant controller sim db identify tune rig reports app fuzz)
 
+# Debian packages of the two tools, when missing (CI machines start from scripts/setup.sh's list).
+missing=()
+command -v clang-tidy > /dev/null || missing+=(clang-tidy)
+command -v cppcheck > /dev/null || missing+=(cppcheck)
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "static-analysis: installing ${missing[*]}" >&2
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2 ||
+    { apt-get update -qq >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2; }
+fi
+mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
   -DPNEUFORCE_BUILD_TESTS=OFF -DPNEUFORCE_BUILD_BENCH=OFF -DPNEUFORCE_BUILD_FUZZ=ON \
   -DCMAKE_EXPORT_COMPILE_COMMANDS=ON > "$BUILD_DIR.configure.log" 2>&1 ||
@@ -40,9 +50,21 @@ if [ "$WHAT" = both ] || [ "$WHAT" = cppcheck ]; then
   echo "static-analysis: cppcheck on ${#sources[@]} files" >&2
   # System and third-party headers are not given to cppcheck (missingIncludeSystem): it checks
   # our code, with the standard library's knowledge from --library=std.
+  # Each suppression below is a finding examined and found false (docs/reliability.md):
+  #   useInitializationList: members computed from locals of the constructor body (integrator.hpp).
+  #   uninitMemberVar NormalSource::s_: filled word by word by the constructor's loop.
+  #   iterators3 comparison_section.cpp: table.at() returns a reference into the table, not a
+  #     temporary; cppcheck takes the braced key for a temporary container.
+  #   passedByValue loop.cpp: LoopIo is a handful of references and pointers, copied on purpose.
+  #   missingReturn rig_config.cpp: the last statement calls TableReader::fail, [[noreturn]].
+  suppressions=(--suppress=useInitializationList
+    --suppress="uninitMemberVar:$ROOT/plant/src/simulated_rig.cpp"
+    --suppress="iterators3:$ROOT/reports/src/comparison_section.cpp"
+    --suppress="passedByValue:$ROOT/rig/src/loop.cpp"
+    --suppress="missingReturn:$ROOT/rig/src/rig_config.cpp")
   cppstatus=0
   cppcheck --std=c++20 --language=c++ --library=std --enable=warning,performance,portability \
-    --inline-suppr --suppress=missingIncludeSystem --suppress=unmatchedSuppression \
+    --inline-suppr --suppress=missingIncludeSystem --suppress=unmatchedSuppression "${suppressions[@]}" \
     --error-exitcode=1 --quiet -j "$JOBS" "${includes[@]}" -I "$ROOT/app" \
     --cppcheck-build-dir="$BUILD_DIR" "${sources[@]}" 2> "$BUILD_DIR/cppcheck.log" || cppstatus=1
   cat "$BUILD_DIR/cppcheck.log"
