@@ -25,8 +25,8 @@ fi
 mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT" -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ \
   -DPNEUFORCE_BUILD_TESTS=OFF -DPNEUFORCE_BUILD_BENCH=OFF -DPNEUFORCE_BUILD_FUZZ=ON \
-  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON > "$BUILD_DIR.configure.log" 2>&1 ||
-  { cat "$BUILD_DIR.configure.log" >&2; exit 1; }
+  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON > "$BUILD_DIR/configure.log" 2>&1 ||
+  { cat "$BUILD_DIR/configure.log" >&2; exit 1; }
 
 sources=()
 for dir in "${SOURCE_DIRS[@]}"; do
