@@ -59,6 +59,7 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   o->loss_scale = s.number("loss_scale", o->loss_scale);
   o->num_threads = static_cast<int>(s.number("num_threads", o->num_threads));
   o->integrator_tolerance_scale = s.number("integrator_tolerance_scale", o->integrator_tolerance_scale);
+  o->integrator_fixed_step_s = s.number("integrator_fixed_step_s", o->integrator_fixed_step_s);
   o->min_reciprocal_condition_number = s.number("min_reciprocal_condition_number", o->min_reciprocal_condition_number);
   o->geometry_tolerance = s.number("geometry_tolerance", o->geometry_tolerance);
   o->fail_on_undetermined = s.boolean("fail_on_undetermined", o->fail_on_undetermined);
@@ -118,6 +119,7 @@ std::string identify_config_to_toml(const IdentifyOptions& o) {
       << "\nsegment_s = " << number_text(o.segment_s) << "\ncontinuity_weight = " << number_text(o.continuity_weight)
       << "\nloss = \"" << to_string(o.loss) << "\"\nloss_scale = " << number_text(o.loss_scale)
       << "\nnum_threads = " << o.num_threads
+      << "\nintegrator_fixed_step_s = " << number_text(o.integrator_fixed_step_s)
       << "\nintegrator_tolerance_scale = " << number_text(o.integrator_tolerance_scale)
       << "\nmin_reciprocal_condition_number = " << number_text(o.min_reciprocal_condition_number)
       << "\ngeometry_tolerance = " << number_text(o.geometry_tolerance)

@@ -382,6 +382,12 @@ class Fitter {
       c->integrator.velocity_tol_mps *= o.integrator_tolerance_scale;
       c->integrator.pressure_tol_pa *= o.integrator_tolerance_scale;
       c->integrator.spool_tol *= o.integrator_tolerance_scale;
+      if (o.integrator_fixed_step_s > 0.0) {
+        // Every step accepted at the largest size: fixed steps of the same method.
+        c->integrator.max_step_s = o.integrator_fixed_step_s;
+        c->integrator.position_tol_m = c->integrator.velocity_tol_mps = 1e30;
+        c->integrator.pressure_tol_pa = c->integrator.spool_tol = 1e30;
+      }
       contexts_.push_back(std::move(c));
       segments_.push_back(make_segments(log));
     }

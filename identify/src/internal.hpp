@@ -30,7 +30,8 @@ struct LogData {
 
 // Standard deviation of the white part of a signal from its second differences
 // (var(y[k+1] - 2 y[k] + y[k-1]) = 6 sigma^2 for white noise), robust to outliers (MAD); floored
-// by the quantization step seen in the data so that a flat quantized channel still has a weight.
+// by the quantization step seen in the data over sqrt(12), so that a flat quantized channel still
+// has a weight.
 double estimate_noise_sigma(const std::vector<double>& y);
 
 // Converts a rig log; refuses (InputError naming the log and key) a log without the required

@@ -89,6 +89,8 @@ bool IdentifyOptions::IsValid(std::string* error) const {
   if (!(loss_scale > 0.0)) return refuse("solver.loss_scale: must be > 0");
   if (!(integrator_tolerance_scale > 0.0 && integrator_tolerance_scale <= 1000.0))
     return refuse("solver.integrator_tolerance_scale: must be in (0, 1000]");
+  if (!(integrator_fixed_step_s >= 0.0 && integrator_fixed_step_s <= 1e-2))
+    return refuse("solver.integrator_fixed_step_s: must be in [0, 0.01] s (0: adaptive)");
   if (num_threads < 1) return refuse("solver.num_threads: must be >= 1");
   if (!(min_reciprocal_condition_number > 0.0 && min_reciprocal_condition_number < 1.0))
     return refuse("solver.min_reciprocal_condition_number: must be in (0, 1)");

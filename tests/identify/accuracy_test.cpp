@@ -55,7 +55,6 @@ TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
   IdentifyOptions options;
   options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
   options.max_iterations = 60;
-  options.integrator_tolerance_scale = 0.3;
   std::vector<ProgressEvent> progress;
   options.progress = [&](const ProgressEvent& e) { progress.push_back(e); };
   std::string why;

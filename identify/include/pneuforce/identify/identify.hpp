@@ -60,9 +60,13 @@ struct IdentifyOptions {
   Loss loss = Loss::none;                   // robust loss for logs with outliers
   double loss_scale = 3.0;                  // in noise standard deviations
   int num_threads = 2;
-  // The model is integrated by the plant's production integrator with its local error
-  // tolerances multiplied by this (looser = fewer steps of Jet arithmetic).
-  double integrator_tolerance_scale = 1.0;
+  // The model is integrated by the plant's production integrator (the Rosenbrock method),
+  // adaptive with its local error tolerances multiplied by integrator_tolerance_scale: tighter
+  // than the rig's own (1.0), whose local errors near v = 0 bias static_n and stribeck_mps.
+  // integrator_fixed_step_s > 0 uses fixed steps of that length instead (a cost that is smooth
+  // in the parameters; no better on the simulated rig, see docs/identification.md).
+  double integrator_fixed_step_s = 0.0;
+  double integrator_tolerance_scale = 0.3;
   // Covariance: singular values below this (relative to the largest) count as not determined.
   double min_reciprocal_condition_number = 1e-12;
   // A log whose metadata bore_m / rod_m / stroke_m differ from the parameters by more than this
