@@ -145,29 +145,30 @@ void run(const IdentifyCli& c) {
                    e.iteration, e.cost, e.step_norm, e.elapsed_s);
     };
   auto store = db::Store::open(c.db_path);
-  std::vector<db::RigLog> est, val;
-  std::vector<db::LineageRecord> parents;
   nlohmann::json inputs = {{"estimation", c.estimation}, {"validation", c.validation}};
-  for (const auto& what : c.estimation) {
-    Source s = load_source(*store, what);
-    if (!s.run_id.empty()) parents.push_back({s.run_id, "estimation"});
-    est.push_back(std::move(s.log));
-  }
-  for (const auto& what : c.validation) {
-    Source s = load_source(*store, what);
-    if (!s.run_id.empty()) parents.push_back({s.run_id, "validation"});
-    val.push_back(std::move(s.log));
-  }
   db::NewRun nr;
   nr.kind = db::RunKind::identification;
-  nr.name = "identify " + std::to_string(est.size()) + " log(s)";
+  nr.name = "identify " + std::to_string(c.estimation.size()) + " log(s)";
   nr.config_json = nlohmann::json{{"inputs", inputs}, {"config_file", c.config},
                                   {"config", identify::identify_config_to_toml(options)}}.dump();
+  // The run exists before anything is read, so that a refused log is a failed run too.
   const std::string id = store->create_run(nr);
-  if (!parents.empty()) store->add_lineage(id, parents);
-  if (!c.quiet) std::fprintf(stderr, "identify: run %s, %zu estimation and %zu validation log(s)\n", id.c_str(), est.size(), val.size());
+  std::vector<db::RigLog> est, val;
   identify::IdentifyResult r;
   try {
+    std::vector<db::LineageRecord> parents;
+    for (const auto& what : c.estimation) {
+      Source s = load_source(*store, what);
+      if (!s.run_id.empty()) parents.push_back({s.run_id, "estimation"});
+      est.push_back(std::move(s.log));
+    }
+    for (const auto& what : c.validation) {
+      Source s = load_source(*store, what);
+      if (!s.run_id.empty()) parents.push_back({s.run_id, "validation"});
+      val.push_back(std::move(s.log));
+    }
+    if (!parents.empty()) store->add_lineage(id, parents);
+    if (!c.quiet) std::fprintf(stderr, "identify: run %s, %zu estimation and %zu validation log(s)\n", id.c_str(), est.size(), val.size());
     r = identify::identify(est, val, options);
     store_result(*store, id, r, options);
   } catch (const std::exception& e) {
