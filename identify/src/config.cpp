@@ -1,6 +1,7 @@
 #include "pneuforce/identify/config.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <sstream>
 
 #include "pneuforce/core/error.hpp"
@@ -34,6 +35,14 @@ void read_parameter(TableReader& parent, const std::string& key, const toml::nod
   t.finish();
 }
 
+// A count read as a number: refused unless a whole number an int holds (a cast of 1e55 to int
+// is undefined; found by fuzz_identify_config). IsValid checks the range that makes sense.
+int whole_number(TableReader& s, std::string_view key, int fallback) {
+  const double v = s.number(key, fallback);
+  if (!(v == std::floor(v) && std::fabs(v) <= 1.0e9)) s.fail(key, "expected a whole number");
+  return static_cast<int>(v);
+}
+
 void read_solver(TableReader& s, IdentifyOptions* o) {
   if (auto stages = s.optional_string("stages")) {
     o->stages.clear();
@@ -47,7 +56,7 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
       else s.fail("stages", "unknown stage '" + item + "' (expected a comma-separated list of mechanics, valves, joint)");
     }
   }
-  o->max_iterations = static_cast<int>(s.number("max_iterations", o->max_iterations));
+  o->max_iterations = whole_number(s, "max_iterations", o->max_iterations);
   o->function_tolerance = s.number("function_tolerance", o->function_tolerance);
   o->segment_s = s.number("segment_s", o->segment_s);
   o->continuity_weight = s.number("continuity_weight", o->continuity_weight);
@@ -57,7 +66,7 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   else if (loss == "cauchy") o->loss = Loss::cauchy;
   else s.fail("loss", "expected \"none\", \"huber\" or \"cauchy\"");
   o->loss_scale = s.number("loss_scale", o->loss_scale);
-  o->num_threads = static_cast<int>(s.number("num_threads", o->num_threads));
+  o->num_threads = whole_number(s, "num_threads", o->num_threads);
   o->integrator_tolerance_scale = s.number("integrator_tolerance_scale", o->integrator_tolerance_scale);
   o->integrator_fixed_step_s = s.number("integrator_fixed_step_s", o->integrator_fixed_step_s);
   o->min_reciprocal_condition_number = s.number("min_reciprocal_condition_number", o->min_reciprocal_condition_number);
