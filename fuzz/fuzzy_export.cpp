@@ -80,10 +80,16 @@ void check_same_function(const fuzz::TextSystem& text, const controller::FuzzySy
   const controller::fuzzy::MamdaniSiso engine = to_unit_engine(text);
   const controller::FuzzyGainTuner tuner(config);
   const double span = text.output.hi - text.output.lo;
-  for (double z : {0.0, 0.05, 0.2, config.in_b1, 0.5 * (config.in_b1 + config.in_b2), config.in_b2, 0.9, 1.0}) {
+  // The ends and the middle of every interval between input corners. Not the corners
+  // themselves: there a set one ulp wide of firing decides, and when the output sets differ in
+  // width by 1e38 (out_b2 = 6e-39) the gain jumps across the whole range for a change in the
+  // last bit of the input; both systems are right and disagree.
+  const double b1 = config.in_b1, b2 = config.in_b2;
+  for (double z : {0.0, 0.5 * b1, 0.5 * (b1 + b2), 0.5 * (b2 + 1.0), 1.0}) {
     const double x = z * config.input_scale;
     const double expected = tuner.gain(x);
-    const double got = text.output.lo + engine.evaluate(x / text.input.hi) * span;
+    // The same normalised input the tuner computed, so that only the text's corners differ.
+    const double got = text.output.lo + engine.evaluate(tuner.normalized_input(x)) * span;
     // Every corner in the text rounds once at the magnitude of its range (the 1e-12 relative
     // term: for lo >> span that is most of the error), then the engine's own rounding. A
     // constant gain is exported on a range padded by 1e-9 relative (both tools refuse an empty
