@@ -65,6 +65,11 @@ bool collapsed(const fuzz::TextVariable& v) {
   for (const fuzz::TextSet& t : s)
     for (double corner : {t.a, t.b, t.c})
       if (std::fpclassify(corner) == FP_SUBNORMAL) return true;
+  // An edge that was invertible in [0, 1] but, rounded in the text and mapped back, is not.
+  const double span = v.hi - v.lo;
+  for (const fuzz::TextSet& t : s)
+    for (double width : {(t.b - t.a) / span, (t.c - t.b) / span})
+      if (width > 0.0 && !std::isfinite(1.0 / width)) return true;
   return !(s[0].c > v.lo && s[1].c > s[0].c && v.hi > s[1].c);  // 0 < b1 < b2 < 1, as printed
 }
 
