@@ -23,9 +23,14 @@ built=$(date +%s)
 export ASAN_OPTIONS="halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:check_initialization_order=1:print_summary=1"
 export UBSAN_OPTIONS="halt_on_error=1:abort_on_error=1:print_stacktrace=1:report_error_type=1"
 status=0
-# The end-to-end demo test only chains child processes of stages whose own tests all run here;
-# under ASan its two whole demos would cost more CI time than the rest of the suite.
-ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 -LE no_asan -E '^Demo\.' "$@" || status=$?
+# Left out, with their reasons (docs/reliability.md, "Sanitizer suite"):
+#   Demo.*: the end-to-end demo only chains child processes of stages whose own tests all run
+#     here; under ASan its two whole demos would cost more CI time than the rest of the suite.
+#   IdentifyAccuracy.*: one full three-stage Ceres fit of long simulated logs; over 15 minutes
+#     under ASan. The same fit code runs here in the other identify tests, and this test runs
+#     in scripts/test.sh.
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 -LE no_asan \
+  -E '^(Demo|IdentifyAccuracy)\.' "$@" || status=$?
 end=$(date +%s)
 echo "sanitize: build $((built - start)) s, tests $((end - built)) s, exit $status" >&2
 exit "$status"
