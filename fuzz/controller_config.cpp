@@ -25,10 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::unique_ptr<controller::Controller> ctl;
   fuzz::check(fuzz::loads_or_refuses([&] { ctl = controller::make_controller(config); }),
               "a valid configuration does not build a controller");
-  // Finding F5 (docs/reliability.md): a period far beyond any control loop (period_s = 1e308
-  // is valid today) overflows the force integral and the command turns NaN. Reported, not
-  // changed here; such configurations are only checked up to building the controller.
-  if (ctl->period_s() > 1.0) return 0;
+  // Every accepted period lies in [1e-6, 1] s since finding F5 (docs/reliability.md: 1e308
+  // overflowed the force integral and the command turned NaN), so every one is stepped here.
   ctl->reset({0.0, 40.0, 3e5, 3e5, 0.05}, {50.0});
   const double forces[] = {40.0, 45.0, 400.0, -50.0, 60.0, 0.0, 1e6, 50.0};
   double t = 0.0;

@@ -140,7 +140,7 @@ ControllerConfig read_document(const toml::table& doc, const std::string& source
   ControllerConfig c = builtin_controller_config(*kind);
   const double period = root.number("period_s", c.pi.period_s);
   const double filter = root.number("filter_hz", c.pi.filter_hz);
-  if (!(period > 0.0)) root.fail("period_s", "must be a finite number > 0");
+  if (!is_valid_period_s(period)) root.fail("period_s", kPeriodExpectation);
   if (!(filter > 0.0)) root.fail("filter_hz", "must be a finite number > 0");
   c.pi.period_s = c.smc.period_s = c.smfc.period_s = period;
   c.pi.filter_hz = c.smc.filter_hz = c.smfc.filter_hz = filter;

@@ -13,7 +13,7 @@ bool PiConfig::IsValid(std::string* error) const {
   if (!(std::isfinite(kp) && kp >= 0.0)) return refuse("pi.kp: must be a finite number >= 0");
   if (!(std::isfinite(ki) && ki >= 0.0)) return refuse("pi.ki: must be a finite number >= 0");
   if (!(std::isfinite(filter_hz) && filter_hz > 0.0)) return refuse("filter_hz: must be > 0");
-  if (!(std::isfinite(period_s) && period_s > 0.0)) return refuse("period_s: must be > 0");
+  if (!is_valid_period_s(period_s)) return refuse("period_s: must be a number of seconds in [1e-06, 1]");
   return true;
 }
 

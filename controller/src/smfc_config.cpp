@@ -42,6 +42,11 @@ bool positive(double v, const char* key, std::string* error) {
   return refuse(error, std::string(key) + ": must be a finite number > 0");
 }
 
+bool valid_period(double period_s, std::string* error) {
+  if (is_valid_period_s(period_s)) return true;
+  return refuse(error, std::string("period_s: ") + kPeriodExpectation);
+}
+
 bool non_negative(double v, const char* key, std::string* error) {
   if (finite(v) && v >= 0.0) return true;
   return refuse(error, std::string(key) + ": must be a finite number >= 0");
@@ -96,7 +101,7 @@ bool SmcConfig::IsValid(std::string* error) const {
       !non_negative(eps, "eps", error))
     return false;
   if (!nested(beta.IsValid(error), "beta", error)) return false;
-  if (!positive(filter_hz, "filter_hz", error) || !positive(period_s, "period_s", error)) return false;
+  if (!positive(filter_hz, "filter_hz", error) || !valid_period(period_s, error)) return false;
   return nested(friction.IsValid(error), "friction", error);
 }
 
@@ -106,7 +111,7 @@ bool SmfcConfig::IsValid(std::string* error) const {
   for (int i = 0; i < valves; ++i)
     if (!nested(valve[i].IsValid(error), "valve" + std::to_string(i + 1), error)) return false;
   if (!non_negative(eps, "eps", error)) return false;
-  if (!positive(filter_hz, "filter_hz", error) || !positive(period_s, "period_s", error)) return false;
+  if (!positive(filter_hz, "filter_hz", error) || !valid_period(period_s, error)) return false;
   return nested(friction.IsValid(error), "friction", error);
 }
 

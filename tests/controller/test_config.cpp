@@ -1,5 +1,6 @@
 // Controller configuration as TOML: lossless round trips, defaults, and refusals that name the
 // file, line, column and key.
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <random>
@@ -50,6 +51,28 @@ TEST(ControllerConfig, PaperDefaultSmfcIsUniform) {
   std::string why;
   EXPECT_TRUE(c.IsValid(&why)) << why;
   EXPECT_TRUE(default_smc_config().IsValid(&why)) << why;
+}
+
+// Finding F5 (docs/reliability.md): periods outside [1e-6, 1] s overflowed the discrete
+// integrals and the command turned NaN; every controller's own IsValid refuses them too, so a
+// configuration built in code cannot bring them back.
+TEST(ControllerConfig, EveryKindRefusesAPeriodNoLoopRunsAt) {
+  for (double period_s : {1e308, 2.0, 1e-9, -1e-3, std::nan("")}) {
+    ControllerConfig c = builtin_controller_config("smfc");
+    c.pi.period_s = c.smc.period_s = c.smfc.period_s = period_s;
+    std::string why;
+    EXPECT_FALSE(c.pi.IsValid(&why)) << period_s;
+    EXPECT_NE(why.find("period_s"), std::string::npos) << why;
+    EXPECT_FALSE(c.smc.IsValid(&why)) << period_s;
+    EXPECT_FALSE(c.smfc.IsValid(&why)) << period_s;
+    EXPECT_NE(why.find("period_s"), std::string::npos) << why;
+  }
+  for (double period_s : {1e-6, 1e-3, 1.0}) {
+    ControllerConfig c = builtin_controller_config("smfc");
+    c.pi.period_s = c.smc.period_s = c.smfc.period_s = period_s;
+    std::string why;
+    EXPECT_TRUE(c.pi.IsValid(&why) && c.smc.IsValid(&why) && c.smfc.IsValid(&why)) << period_s << ": " << why;
+  }
 }
 
 TEST(ControllerConfig, RandomConfigurationsRoundTripExactly) {
@@ -132,7 +155,11 @@ TEST(ControllerConfig, InvalidDocumentsAreRefusedWithKeyAndPosition) {
       {"kind = \"pi\"\n[friction]\nenabled = true\n", "key 'friction': unknown key"},
       {"kind = \"fuzzy\"\n", "bad.toml:1:8: key 'kind': expected \"pi\", \"smc\" or \"smfc\""},
       {"[smc]\nc1 = 3\n", "key 'kind': is required"},
-      {"kind = \"smc\"\nperiod_s = -0.001\n", "key 'period_s': must be a finite number > 0"},
+      {"kind = \"smc\"\nperiod_s = -0.001\n", "key 'period_s': must be a number of seconds in [1e-06, 1]"},
+      // Finding F5: a period this long overflowed the error integral and the command turned NaN.
+      {"kind = \"pi\"\nperiod_s = 1e308\n", "bad.toml:2:12: key 'period_s': must be a number of seconds in [1e-06, 1]"},
+      {"kind = \"smfc\"\nperiod_s = 2.0\n", "key 'period_s': must be a number of seconds in [1e-06, 1]"},
+      {"kind = \"smfc\"\nperiod_s = 1e-9\n", "key 'period_s': must be a number of seconds in [1e-06, 1]"},
       {"kind = \"smc\"\n[smc\n", "bad.toml:2:"},
   };
   for (const auto& c : cases) {

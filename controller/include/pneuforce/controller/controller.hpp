@@ -8,6 +8,17 @@
 
 namespace pneuforce::controller {
 
+// The control periods a configuration may give. The plant's pressure dynamics take
+// milliseconds, so a period beyond a second controls nothing; at the far ends the discrete
+// integrals and differences overflow to inf and the command turns NaN (finding F5 of
+// docs/reliability.md), so such periods are refused rather than run.
+inline constexpr double kMinPeriodS = 1.0e-6;
+inline constexpr double kMaxPeriodS = 1.0;
+inline bool is_valid_period_s(double period_s) {
+  return period_s >= kMinPeriodS && period_s <= kMaxPeriodS;  // false for NaN
+}
+inline constexpr const char* kPeriodExpectation = "must be a number of seconds in [1e-06, 1]";
+
 struct Measurement {
   double t = 0.0;   // s
   double f = 0.0;   // measured contact force, N
