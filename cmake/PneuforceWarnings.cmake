@@ -1,6 +1,9 @@
 # One place for warning flags, so that every library and test builds the same way.
+# -Wno-restrict: GCC 12's false positives inside libstdc++'s std::string (GCC bug 105329);
+# clang (the fuzz build) has no such warning and would warn about the unknown option.
 function(pneuforce_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter -Wno-restrict)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter
+                         $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
 endfunction()
 
 # A stage library: sources under src/, the public header under include/pneuforce/<name>/.

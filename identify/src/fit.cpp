@@ -215,8 +215,7 @@ struct SegmentResidual {
   bool operator()(const T* z, const T* s, T* r) const { return eval(z, s, next, r); }
 
   template <class T>
-  bool eval(const T* z, const T* s, const double* next_state, T* r) const {
-    const double* next = next_state;
+  bool eval(const T* z, const T* s, const double* next_start, T* r) const {
     const plant::Model<T> m(make_params(z, *c));
     const LogData& log = *c->log;
     const NoiseSigma& sg = log.sigma;
@@ -232,9 +231,9 @@ struct SegmentResidual {
       };
       T p1e, p2e;
       if (!simulate_valves(m, *c, *seg, T(s[0] * kPScale), T(s[1] * kPScale), visit, &p1e, &p2e)) return false;
-      if (next) {
-        *out++ = w * (p1e - next[0] * kPScale) / sg.p1;
-        *out++ = w * (p2e - next[1] * kPScale) / sg.p2;
+      if (next_start) {
+        *out++ = w * (p1e - next_start[0] * kPScale) / sg.p1;
+        *out++ = w * (p2e - next_start[1] * kPScale) / sg.p2;
       }
     } else {
       auto visit = [&](int k, const plant::State<T>& st) {
@@ -249,11 +248,11 @@ struct SegmentResidual {
       s0.p1 = s[2] * kPScale;
       s0.p2 = s[3] * kPScale;
       if (!simulate_joint(m, *c, *seg, s0, visit, &e)) return false;
-      if (next) {
-        *out++ = w * (e.x - next[0] * kXScale) / sg.x;
-        *out++ = w * (e.v - next[1] * kVScale) / sigma_v;
-        *out++ = w * (e.p1 - next[2] * kPScale) / sg.p1;
-        *out++ = w * (e.p2 - next[3] * kPScale) / sg.p2;
+      if (next_start) {
+        *out++ = w * (e.x - next_start[0] * kXScale) / sg.x;
+        *out++ = w * (e.v - next_start[1] * kVScale) / sigma_v;
+        *out++ = w * (e.p1 - next_start[2] * kPScale) / sg.p1;
+        *out++ = w * (e.p2 - next_start[3] * kPScale) / sg.p2;
       }
     }
     return true;

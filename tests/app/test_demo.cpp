@@ -57,7 +57,9 @@ TEST(Demo, RunsTheWholeChainTwiceAndItsReportRenders) {
   // Every step is a finished run, and the lineage leads from a tuned deployment back to the
   // experiments through the tuning and the identification.
   auto store = db::Store::open((dir / "demo.db").string());
-  const auto runs = store->list_runs(db::RunFilter{.limit = 1000});
+  db::RunFilter limit_1000;
+  limit_1000.limit = 1000;
+  const auto runs = store->list_runs(limit_1000);
   EXPECT_EQ(runs.size(), 4u + 1u + 3u + 24u);
   for (const auto& r : runs) EXPECT_EQ(r.status, db::RunStatus::finished) << r.id << " " << r.name;
   const auto tuned_deployment = store->parents(first.doc["deployments"][0]["scenarios"]["cycloid"]["run_id"]);
@@ -79,7 +81,7 @@ TEST(Demo, RunsTheWholeChainTwiceAndItsReportRenders) {
   const DemoRun second = run_demo(dir, 20);
   ASSERT_EQ(second.exit_code, 0) << browser::read_file(dir / "err.txt");
   EXPECT_NE(second.doc["identification"], first.doc["identification"]);
-  EXPECT_EQ(store->list_runs(db::RunFilter{.limit = 1000}).size(), 2 * runs.size());
+  EXPECT_EQ(store->list_runs(limit_1000).size(), 2 * runs.size());
   for (const auto& id : deployment_ids) EXPECT_TRUE(store->find_run(id).has_value()) << id;
 }
 
