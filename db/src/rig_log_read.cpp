@@ -47,6 +47,23 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+// The first control character (other than tab) of a text, or npos. Metadata values and column
+// names carry none: a carriage return inside one reads back differently once the writer has
+// ended its line (found by fuzz_rig_log), and none belongs in a name or a value a person reads.
+std::size_t first_control_character(std::string_view s) {
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if ((c < 0x20 && c != '\t') || c == 0x7f) return i;
+  }
+  return std::string_view::npos;
+}
+
+std::string control_character_name(char c) {
+  static const char* const kHex = "0123456789ABCDEF";
+  const auto u = static_cast<unsigned char>(c);
+  return std::string("0x") + kHex[u >> 4] + kHex[u & 0xf];
+}
+
 std::string number_text(double v) {
   std::ostringstream out;
   out.precision(12);
@@ -121,6 +138,9 @@ class Reader {
   }
 
   void read_meta_line(const Line& line) {
+    if (const std::size_t at = first_control_character(line.text); at != std::string_view::npos)
+      fail(line.number, static_cast<int>(at) + 1,
+           "expected printable text in a metadata line, found the control character " + control_character_name(line.text[at]));
     std::string_view body = line.text.substr(1);
     const std::size_t colon = body.find(':');
     const std::string_view key = trim(body.substr(0, colon == std::string_view::npos ? body.size() : colon));
@@ -146,6 +166,9 @@ class Reader {
     for (const auto& field : fields) {
       const std::string name(trim(field.text));
       if (name.empty()) fail(line.number, field.column, "expected a column name, found an empty one");
+      if (const std::size_t at = first_control_character(field.text); at != std::string_view::npos)
+        fail(line.number, field.column + static_cast<int>(at),
+             "expected a printable column name, found the control character " + control_character_name(field.text[at]));
       if (name.front() == '#') fail(line.number, field.column, "expected the header row, found a metadata line after other lines");
       if (log_.column_index(name)) fail(line.number, field.column, "column '" + name + "' appears twice; expected each column once");
       log_.add_column(name);

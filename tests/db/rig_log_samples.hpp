@@ -54,6 +54,9 @@ inline std::vector<MalformedLog> malformed_logs() {
       {"wrong version", "# pneuforce rig log 2\n" + cols + r0, "bad.csv:1:21:", "format version 1"},
       {"bad metadata line", "# pneuforce rig log 1\n# no colon here\n" + cols + r0, "bad.csv:2:1:", "'# key: value'"},
       {"bad period", "# pneuforce rig log 1\n# sample_period_s: -1\n" + cols + r0, "bad.csv:2:19:", "sample_period_s"},
+      // Found by fuzz_rig_log: a carriage return inside a value read back as nothing once written.
+      {"control character in metadata", "# pneuforce rig log 1\n#r:\r\t\n" + cols + r0, "bad.csv:2:4:", "control character 0x0D"},
+      {"control character in a column name", h + "t,u1,u2,p1,p2,x,f,a\001z\n" + r0, "bad.csv:7:20:", "control character 0x01"},
       {"duplicate column", h + "t,u1,u2,p1,p2,x,f,u1\n", "bad.csv:7:19:", "appears twice"},
       {"no rows", h + cols, "bad.csv:8:1:", "at least one data row"},
       {"empty file", "", "bad.csv:1:1:", "empty file"},
