@@ -25,6 +25,7 @@ ChildResult run_self(const std::vector<std::string>& args) {
   argv_strings.push_back("/proc/self/exe");
   argv_strings.insert(argv_strings.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(argv_strings.size() + 1);
   for (auto& a : argv_strings) argv.push_back(a.data());
   argv.push_back(nullptr);
 

@@ -53,7 +53,7 @@ SampleRowInserter::SampleRowInserter(sql::Connection& db, std::int64_t run_no, c
   sample_block_ = &db.prepare("INSERT INTO samples (" + names + ") VALUES " + block);
   // SQLite allows 32766 parameters per statement; a log with hundreds of extras inserts them
   // one value at a time instead.
-  if (extras_.empty() || 4 * kBlockRows * extras_.size() > 32000) {
+  if (extras_.empty() || std::size_t{4} * kBlockRows * extras_.size() > 32000) {
     if (!extras_.empty()) extra_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES (?, ?, ?, ?)");
     return;
   }

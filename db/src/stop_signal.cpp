@@ -1,6 +1,6 @@
 #include "pneuforce/db/stop_signal.hpp"
 
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): POSIX sigaction, not in <csignal>
 
 #include <csignal>
 #include <cstring>

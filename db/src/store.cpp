@@ -1,6 +1,6 @@
 // Opening the run database, the runs themselves (create, finish, find, list, delete) and the
 // recovery of runs whose process died.
-#include <signal.h>
+#include <signal.h>  // NOLINT(modernize-deprecated-headers): POSIX kill, not in <csignal>
 #include <unistd.h>
 
 #include <cerrno>
@@ -178,7 +178,7 @@ std::string SqliteStore::insert_run(const NewRun& run) {
 
 std::string SqliteStore::create_run(const NewRun& run) {
   sql::Transaction tx(db_);
-  const std::string id = insert_run(run);
+  std::string id = insert_run(run);
   tx.commit();
   if (!heartbeat_) heartbeat_ = std::make_unique<Heartbeat>(db_.path());
   heartbeat_->add(id);

@@ -44,7 +44,7 @@ void SqliteStore::add_samples(const std::string& id, const RigLog& log) {
 
 std::string SqliteStore::import_rig_log(const RigLog& log, const NewRun& run) {
   sql::Transaction tx(db_);
-  const std::string id = insert_run(run);
+  std::string id = insert_run(run);
   insert_samples(run_no(id), id, log);
   const std::string now = utc_now_iso();
   db_.prepare("UPDATE runs SET status = 'finished', ended_at = ?, heartbeat_at = ? WHERE id = ?")

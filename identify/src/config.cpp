@@ -10,7 +10,7 @@
 namespace pneuforce::identify {
 
 namespace {
-std::string trim(std::string s) {
+std::string trim(const std::string& s) {
   const auto a = s.find_first_not_of(" \t");
   const auto b = s.find_last_not_of(" \t");
   return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);

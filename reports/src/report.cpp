@@ -90,7 +90,7 @@ std::string build_html_report(const std::vector<RunData>& runs, const ReportOpti
     add_comparison(page, runs);
   }
   for (const auto& run : runs) add_run(page, run);
-  const std::string html = page.finish(options.title.empty() ? default_title(runs) : options.title, summary);
+  std::string html = page.finish(options.title.empty() ? default_title(runs) : options.title, summary);
   if (summary) summary->runs = runs.size();
   return html;
 }

@@ -118,10 +118,10 @@ bool LoopOptions::IsValid(std::string* error) const {
 
 std::vector<std::string> sample_columns(bool with_supply) {
   std::vector<std::string> c = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref"};
-  if (with_supply) c.push_back("ps");
+  if (with_supply) c.emplace_back("ps");
   for (const char* name : {"phase", "f_filt", "df", "idf", "s", "c1", "alpha1_1", "alpha2_1", "lambda_1",
                            "alpha1_2", "alpha2_2", "lambda_2"})
-    c.push_back(name);
+    c.emplace_back(name);
   return c;
 }
 

@@ -116,8 +116,8 @@ std::vector<Scenario> reference_scenarios() {
 std::vector<std::string> scenario_names() {
   std::vector<std::string> names;
   for (const auto& s : reference_scenarios()) names.push_back(s.name);
-  names.push_back("multisine");
-  names.push_back("sine-<F>hz");
+  names.emplace_back("multisine");
+  names.emplace_back("sine-<F>hz");
   return names;
 }
 

@@ -74,7 +74,8 @@ double inverse(const Coordinate& k, double v) {
 
 }  // namespace
 
-std::pair<double, double> breakpoints_from_box(double t1, double t2, double g) {
+std::pair<double, double> breakpoints_from_box(double t1, double t2, double min_gap) {
+  const double g = min_gap;
   t1 = unit_clamp(t1);
   t2 = unit_clamp(t2);
   const double b1 = g + t1 * (1.0 - 4.0 * g);
@@ -82,7 +83,8 @@ std::pair<double, double> breakpoints_from_box(double t1, double t2, double g) {
   return {b1, b2};
 }
 
-std::pair<double, double> box_from_breakpoints(double b1, double b2, double g) {
+std::pair<double, double> box_from_breakpoints(double b1, double b2, double min_gap) {
+  const double g = min_gap;
   const double t1 = (b1 - g) / (1.0 - 4.0 * g);
   const double b1c = g + unit_clamp(t1) * (1.0 - 4.0 * g);
   return {t1, (b2 - b1c - g) / (1.0 - b1c - 2.0 * g)};

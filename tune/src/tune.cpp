@@ -38,6 +38,7 @@ const std::map<std::string, nlopt::algorithm>& local_algorithms() {
 
 std::vector<std::string> names_of(const std::map<std::string, nlopt::algorithm>& m) {
   std::vector<std::string> out;
+  out.reserve(m.size() + 1);
   for (const auto& [name, a] : m) out.push_back(name);
   out.push_back("none");
   return out;

@@ -180,7 +180,7 @@ struct Model {
     }
     if (r <= kLaminarRatio) {
       const T z = (r - b) * inv_subsonic_span;
-      const T root = sqrt(1.0 - z * z);
+      T root = sqrt(1.0 - z * z);
       *slope = -z * inv_subsonic_span / root;
       return root;
     }

@@ -20,7 +20,7 @@ class SimBackend final : public Backend {
   const char* name() const noexcept override { return "sim"; }
   void configure() override;
   void activate() override;
-  IoStatus read(double t_s, RigSample* sample) noexcept override;
+  IoStatus read(double t_s, RigSample* out) noexcept override;
   IoStatus write(double t_s, const RigCommand& command) noexcept override;
   void deactivate() noexcept override;
   bool measures_supply() const noexcept override { return options_.measure_supply; }
