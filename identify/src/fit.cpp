@@ -312,9 +312,9 @@ class ContinuedSegmentCost final : public ceres::CostFunction {
     if (!inner_.Evaluate(inner_p, r, jac ? inner_j : nullptr)) return false;
     if (jac && jac[2]) {
       const int n = num_residuals();
-      std::fill(jac[2], jac[2] + std::ptrdiff_t{n} * kState, 0.0);
+      std::fill(jac[2], jac[2] + static_cast<std::ptrdiff_t>(n) * kState, 0.0);
       for (int i = 0; i < kState; ++i)
-        jac[2][std::ptrdiff_t{n - kState + i} * kState + i] = functor_->next_slope(i);
+        jac[2][static_cast<std::ptrdiff_t>(n - kState + i) * kState + i] = functor_->next_slope(i);
     }
     return true;
   }
