@@ -103,6 +103,14 @@ TEST(TuneConfig, FaultsNameFileLineAndKey) {
   EXPECT_NE(error_of("[parameters.c1]\nscale = true\n").find("key 'parameters.c1.scale'"), std::string::npos);
   EXPECT_NE(error_of("[robust]\npayloads_kg = [-1]\n").find("key 'robust.payloads_kg'"), std::string::npos);
   EXPECT_NE(error_of("[robust]\nvariants = 2.5\n").find("key 'robust.variants'"), std::string::npos);
+  // Found by fuzz_tune_config: counts and seeds beyond their integer type were undefined casts.
+  EXPECT_NE(error_of("[robust]\nvariants = 3.2e110\n").find("tune.toml:2:12: key 'robust.variants': expected a whole number in [0, 2^31)"), std::string::npos)
+      << error_of("[robust]\nvariants = 3.2e110\n");
+  EXPECT_NE(error_of("[search]\nbudget = 1e300\n").find("key 'search.budget': expected a whole number in [1, 2^63)"), std::string::npos);
+  EXPECT_NE(error_of("[search]\nseed = 1.9e19\n").find("key 'search.seed'"), std::string::npos);
+  EXPECT_NE(error_of("[robust]\nseed = -1\n").find("key 'robust.seed'"), std::string::npos);
+  EXPECT_NE(error_of("[objective]\nthreads = nan\n").find("key 'objective.threads'"), std::string::npos);
+  EXPECT_NE(error_of("[objective]\nthreads = 1e10\n").find("key 'objective.threads'"), std::string::npos);
   EXPECT_NE(error_of("[search\n").find("tune.toml:1:"), std::string::npos);
 }
 
