@@ -5,6 +5,9 @@
 # Usage: scripts/fuzz.sh SECONDS [TARGET...]
 #   PNEUFORCE_FUZZ_BUILD_DIR  build directory (default build-fuzz/ in the repository)
 #   PNEUFORCE_FUZZ_PARALLEL   how many targets run at once (default 1; the machine has 2 cores)
+#   PNEUFORCE_FUZZ_SEED       libFuzzer's -seed (default: a new random seed each run). CI fixes
+#                             it, so that its short runs try the same mutations on every commit and
+#                             a red CI is a fault of the commit, not of the draw.
 # Each target starts from its seed corpus fuzz/corpus/<target>/ and fuzz/regressions/<target>/;
 # new inputs go to BUILD/corpus/<target>/ (the repository is not written), crashes to
 # BUILD/artifacts/<target>/, the full log to BUILD/logs/<target>.log. A crash found here belongs
@@ -39,11 +42,13 @@ run_one() {
   mkdir -p "$work" "$artifacts" "$(dirname "$log")"
   local seeds=("$ROOT/fuzz/corpus/$name")
   [ -d "$ROOT/fuzz/regressions/$name" ] && seeds+=("$ROOT/fuzz/regressions/$name")
+  local seed_option=()
+  [ -n "${PNEUFORCE_FUZZ_SEED:-}" ] && seed_option=(-seed="$PNEUFORCE_FUZZ_SEED")
   local dict=()
   [ -f "$ROOT/fuzz/dict/$name.dict" ] && dict=(-dict="$ROOT/fuzz/dict/$name.dict")
   local status=0
   "$exe" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
-    -print_final_stats=1 -artifact_prefix="$artifacts" "${dict[@]}" "$work" "${seeds[@]}" > "$log" 2>&1 || status=$?
+    -print_final_stats=1 -artifact_prefix="$artifacts" "${seed_option[@]}" "${dict[@]}" "$work" "${seeds[@]}" > "$log" 2>&1 || status=$?
   local execs corpus
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   corpus=$(find "$work" -type f | wc -l)
