@@ -6,14 +6,14 @@
 namespace pneuforce::controller {
 
 bool PiConfig::IsValid(std::string* error) const {
-  auto refuse = [&](const char* why) {
+  auto refuse = [&](const std::string& why) {
     if (error) *error = why;
     return false;
   };
   if (!(std::isfinite(kp) && kp >= 0.0)) return refuse("pi.kp: must be a finite number >= 0");
   if (!(std::isfinite(ki) && ki >= 0.0)) return refuse("pi.ki: must be a finite number >= 0");
   if (!(std::isfinite(filter_hz) && filter_hz > 0.0)) return refuse("filter_hz: must be > 0");
-  if (!is_valid_period_s(period_s)) return refuse("period_s: must be a number of seconds in [1e-06, 1]");
+  if (!is_valid_period_s(period_s)) return refuse(std::string("period_s: ") + kPeriodExpectation);
   return true;
 }
 

@@ -38,9 +38,7 @@ void read_parameter(TableReader& parent, const std::string& key, const toml::nod
 // A count read as a number: refused unless a whole number an int holds (a cast of 1e55 to int
 // is undefined; found by fuzz_identify_config). IsValid checks the range that makes sense.
 int whole_number(TableReader& s, std::string_view key, int fallback) {
-  const double v = s.number(key, fallback);
-  if (!(v == std::floor(v) && std::fabs(v) <= 1.0e9)) s.fail(key, "expected a whole number");
-  return static_cast<int>(v);
+  return s.whole_number<int>(key, fallback, -1.0e9, 1.0e9 + 1.0, "expected a whole number");
 }
 
 void read_solver(TableReader& s, IdentifyOptions* o) {

@@ -17,11 +17,8 @@ bool refuse(std::string* error, const std::string& why) {
 }
 
 int integer(TableReader& r, std::string_view key, int fallback, int lo, int hi) {
-  const auto v = r.optional_number(key);
-  if (!v) return fallback;
-  if (*v != std::floor(*v) || *v < lo || *v > hi)
-    r.fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return static_cast<int>(*v);
+  return r.whole_number<int>(key, fallback, lo, static_cast<double>(hi) + 1.0,
+                             "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
 }
 
 int aref_from(TableReader& r) {
@@ -145,11 +142,9 @@ RigConfig rig_config_from_string(const std::string& text, const std::string& sou
   }
   if (auto l = root.table("limits")) read_limits(*l, &c.limits);
   if (auto s = root.table("sim")) {
-    const double seed = s->number("seed", 1.0);
-    // 2^64 and above (inf too) do not fit the seed: the cast would be undefined (found by fuzz_rig_config).
-    if (seed < 0.0 || seed != std::floor(seed) || seed >= 18446744073709551616.0)
-      s->fail("seed", "expected a non-negative integer below 2^64");
-    c.sim.seed = static_cast<std::uint64_t>(seed);
+    // 2^64 and above (inf too) do not fit the seed (found by fuzz_rig_config).
+    c.sim.seed = s->whole_number<std::uint64_t>("seed", 1, 0.0, 18446744073709551616.0,
+                                                "expected a non-negative integer below 2^64");
     c.sim.ideal = s->boolean("ideal", false);
     if (auto plant = s->optional_string("plant")) c.sim.plant_toml = beside(source, *plant);
     c.sim.measure_supply = s->boolean("measure_supply", false);

@@ -23,17 +23,8 @@ void refuse_unknown(TableReader& r, std::initializer_list<const char*> known) {
     if (!names.contains(key.str())) r.fail(key.str(), "unknown key");
 }
 
-// A count or a seed read as a number: refused unless a whole number in [lo, hi) (casting 3e110
-// or nan to an integer is undefined; found by fuzz_tune_config). An absent key keeps the
-// default exactly (a 64-bit seed does not survive a round trip through double).
-template <class Int>
-Int whole_number(TableReader& r, std::string_view key, Int fallback, double lo, double hi, const char* range) {
-  const auto v = r.optional_number(key);
-  if (!v) return fallback;
-  if (!(*v >= lo && *v < hi && *v == std::floor(*v))) r.fail(key, std::string("expected a whole number in ") + range);
-  return static_cast<Int>(*v);
-}
-
+// Counts and seeds go through TableReader::whole_number (robust.variants = 3.2e110 was an
+// undefined cast; found by fuzz_tune_config).
 constexpr double kTwoTo31 = 2147483648.0;
 constexpr double kTwoTo63 = 9223372036854775808.0;
 constexpr double kTwoTo64 = 18446744073709551616.0;
@@ -74,10 +65,10 @@ void validate(TableReader& r, const Options& o, const char* fallback_key) {
 void read_search(TableReader r, TuneOptions& o) {
   o.global_algorithm = r.string("global", o.global_algorithm);
   o.local_algorithm = r.string("local", o.local_algorithm);
-  o.budget = whole_number<long long>(r, "budget", o.budget, 1.0, kTwoTo63, "[1, 2^63)");
+  o.budget = r.whole_number<long long>("budget", o.budget, 1.0, kTwoTo63, "expected a whole number in [1, 2^63)");
   o.global_fraction = r.number("global_fraction", o.global_fraction);
   o.time_limit_s = r.number("time_limit_s", o.time_limit_s);
-  o.seed = whole_number<std::uint64_t>(r, "seed", o.seed, 0.0, kTwoTo64, "[0, 2^64)");
+  o.seed = r.whole_number<std::uint64_t>("seed", o.seed, 0.0, kTwoTo64, "expected a whole number in [0, 2^64)");
   r.finish();
   std::string why;
   if (!o.IsValid(&why)) {
@@ -130,10 +121,10 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
     else if (*m == "noisy") o.rig = RigMode::noisy;
     else r.fail("rig", "expected \"ideal\", \"model\" or \"noisy\", got \"" + *m + "\"");
   }
-  o.seed = whole_number<std::uint64_t>(r, "seed", o.seed, 0.0, kTwoTo64, "[0, 2^64)");
+  o.seed = r.whole_number<std::uint64_t>("seed", o.seed, 0.0, kTwoTo64, "expected a whole number in [0, 2^64)");
   o.failure_cost = r.number("failure_cost", o.failure_cost);
   o.max_error_n = r.number("max_error_n", o.max_error_n);
-  o.threads = whole_number<int>(r, "threads", o.threads, 0.0, kTwoTo31, "[0, 2^31) (0: every core)");
+  o.threads = r.whole_number<int>("threads", o.threads, 0.0, kTwoTo31, "expected a whole number in [0, 2^31) (0: every core)");
   validate(r, o, "scenarios");
 }
 
@@ -168,7 +159,7 @@ void read_parameters(TableReader r, ParameterSelection& p) {
 
 void read_robust(TableReader r, RobustOptions& o) {
   refuse_unknown(r, {"variants", "aggregate", "k_std", "payloads_kg", "sigma_scale", "relative_std", "seed"});
-  o.variants = whole_number<int>(r, "variants", o.variants, 0.0, kTwoTo31, "[0, 2^31)");
+  o.variants = r.whole_number<int>("variants", o.variants, 0.0, kTwoTo31, "expected a whole number in [0, 2^31)");
   if (auto a = r.optional_string("aggregate")) {
     if (*a == "mean") o.aggregate = Aggregate::mean;
     else if (*a == "mean+k*std" || *a == "mean_std") o.aggregate = Aggregate::mean_plus_k_std;
@@ -179,7 +170,7 @@ void read_robust(TableReader r, RobustOptions& o) {
   if (r.has("payloads_kg")) o.payloads_kg = number_array(r, "payloads_kg");
   o.sigma_scale = r.number("sigma_scale", o.sigma_scale);
   o.relative_std = r.number("relative_std", o.relative_std);
-  o.seed = whole_number<std::uint64_t>(r, "seed", o.seed, 0.0, kTwoTo64, "[0, 2^64)");
+  o.seed = r.whole_number<std::uint64_t>("seed", o.seed, 0.0, kTwoTo64, "expected a whole number in [0, 2^64)");
   validate(r, o, "variants");
 }
 

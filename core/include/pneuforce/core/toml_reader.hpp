@@ -2,6 +2,7 @@
 // Strict reading of TOML configuration: every key must be known, every value of the right type
 // and inside its range, and every fault is reported as one line "FILE:LINE:COL: key 'a.b': ...".
 // A TableReader remembers the keys that were read; finish() refuses the ones that were not.
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <set>
@@ -26,6 +27,17 @@ class TableReader {
   double number(std::string_view key, double fallback);
   std::optional<double> optional_number(std::string_view key);
   double required_number(std::string_view key);
+  // An integer setting read as a number: a whole number in [lo, hi), else refused with
+  // `expected` (casting 3e110, inf or nan to an integer is undefined;
+  // found by the fuzzers in three loaders). Missing key: the fallback, exactly (a 64-bit seed
+  // does not survive a round trip through double).
+  template <class Int>
+  Int whole_number(std::string_view key, Int fallback, double lo, double hi, const std::string& expected) {
+    const std::optional<double> v = optional_number(key);
+    if (!v) return fallback;
+    if (!(*v >= lo && *v < hi && *v == std::floor(*v))) fail(key, expected);
+    return static_cast<Int>(*v);
+  }
   bool boolean(std::string_view key, bool fallback);
   std::string string(std::string_view key, const std::string& fallback);
   std::optional<std::string> optional_string(std::string_view key);
