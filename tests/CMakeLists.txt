@@ -4,6 +4,14 @@ add_library(pneuforce_test_support STATIC support/alloc_counter.cpp support/brow
 target_include_directories(pneuforce_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(pneuforce_test_support PUBLIC GTest::gtest)
 
+# The stand-in comedilib (support/fake_comedi/fake_comedi.h): the comedilib calls of
+# rig/src/comedi_backend.cpp over a card a test scripts. test_rig links it ahead of the rig
+# library (and so of libcomedi), so the dynamic linker binds the unchanged backend to it.
+add_library(pneuforce_fake_comedi SHARED support/fake_comedi/fake_comedi.cpp)
+target_include_directories(pneuforce_fake_comedi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support/fake_comedi
+                           ${COMEDI_INCLUDE_DIRS})
+pneuforce_warnings(pneuforce_fake_comedi)
+
 set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app property)
 foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
@@ -11,6 +19,9 @@ foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
     continue()
   endif()
   add_executable(test_${module} ${test_sources})
+  if(module STREQUAL "rig")
+    target_link_libraries(test_${module} PRIVATE pneuforce_fake_comedi)  # first: ahead of libcomedi
+  endif()
   if(module STREQUAL "property")
     # Property tests cut across stages: random plants, random controllers.
     target_link_libraries(test_${module} PRIVATE pneuforce::sim pneuforce::db)

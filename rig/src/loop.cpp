@@ -146,7 +146,8 @@ class LoopRun {
   long long schedule(long long k, std::int64_t wake_ns, std::int64_t deadline_ns);
   void record(const RigSample& s, const RigCommand& cmd, const controller::Reference& ref, Phase phase, double ts,
               bool tripped);
-  void go_safe(double t_s) noexcept;
+  bool go_safe(double t_s) noexcept;
+  void finish_safe(bool end_written, bool deactivated);
   void finish_overrun(bool overrun);
 
   LoopIo io_;
@@ -162,9 +163,28 @@ class LoopRun {
   double row_[kMaxColumns] = {};
 };
 
-void LoopRun::go_safe(double t_s) noexcept {
-  io_.backend.write(t_s, o_.safe);
+bool LoopRun::go_safe(double t_s) noexcept {
   result_.last_written = o_.safe;
+  return io_.backend.write(t_s, o_.safe) != IoStatus::error;
+}
+
+// After deactivate(): a safe write that failed at the end of the run or at deactivation is a
+// write-error of the run (an aborted run keeps its first reason and gets this one appended).
+void LoopRun::finish_safe(bool end_written, bool deactivated) {
+  result_.valves_safe = deactivated;
+  if (end_written && deactivated) return;
+  const std::string what = deactivated
+      ? std::string("the safe values could not be written at the end of the run (they were at deactivation)")
+      : std::string("the safe values could not be written at deactivation: the valves may be where the last command left them");
+  const char* error = io_.backend.last_error();
+  const std::string why = what + (error && *error ? std::string(": ") + error : std::string());
+  if (!result_.aborted) {
+    result_.aborted = true;
+    result_.trip = TripEvent{Trip::write_error, 0, 0.0, 0.0, result_.end_t_s};
+    result_.reason = std::string(trip_name(Trip::write_error)) + ": " + why;
+  } else {
+    result_.reason += "; then " + why;
+  }
 }
 
 TripEvent LoopRun::control(long long k, const RigSample& s, const controller::Reference& ref, RigCommand* cmd) {
@@ -311,12 +331,13 @@ LoopResult LoopRun::run() {
     if (!period(k, wake, deadline, &next)) break;
     k = next;
   }
-  if (!result_.aborted) go_safe(result_.end_t_s);
-  io_.backend.deactivate();
+  const bool end_written = result_.aborted || go_safe(result_.end_t_s);
+  const bool deactivated = io_.backend.deactivate();
   const double air = air_at_scenario_end_kg_ - air_at_scenario_start_kg_;
   result_.metrics = metrics_.finish(std::isfinite(air) ? air : std::nan(""));
   result_.scenario_periods = metrics_.samples();
   if (result_.aborted) result_.reason = describe(result_.trip, io_.backend.last_error());
+  finish_safe(end_written, deactivated);
   return result_;
 }
 }  // namespace

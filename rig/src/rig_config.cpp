@@ -30,7 +30,7 @@ int aref_from(TableReader& r) {
   r.fail("aref", "expected ground, common, diff or other");
 }
 
-void read_sensor(TableReader& parent, std::string_view key, SensorChannel* c, bool required) {
+void read_sensor(TableReader& parent, std::string_view key, SensorChannel* c, bool required, bool is_position = false) {
   auto t = parent.table(key);
   if (!t) {
     if (required) parent.fail(key, "is required: the analog input of this sensor ([comedi." + std::string(key) + "])");
@@ -44,6 +44,7 @@ void read_sensor(TableReader& parent, std::string_view key, SensorChannel* c, bo
   c->unit_per_volt = t->required_number("unit_per_volt");
   if (c->unit_per_volt == 0.0) t->fail("unit_per_volt", "must not be 0");
   c->offset = t->number("offset", 0.0);
+  if (is_position) c->rail_is_fault = t->boolean("rail_is_fault", false);
   t->finish();
 }
 
@@ -151,11 +152,12 @@ RigConfig rig_config_from_string(const std::string& text, const std::string& sou
     s->finish();
   }
   if (auto m = root.table("comedi")) {
+    c.comedi.source = source;
     c.comedi.device = m->string("device", c.comedi.device);
     read_sensor(*m, "f", &c.comedi.f, true);
     read_sensor(*m, "p1", &c.comedi.p1, true);
     read_sensor(*m, "p2", &c.comedi.p2, true);
-    read_sensor(*m, "x", &c.comedi.x, true);
+    read_sensor(*m, "x", &c.comedi.x, true, true);
     read_sensor(*m, "ps", &c.comedi.ps, false);
     read_valve(*m, "u1", &c.comedi.u1);
     read_valve(*m, "u2", &c.comedi.u2);

@@ -55,6 +55,9 @@ IoStatus ScriptedBackend::write(double t_s, const RigCommand& command) noexcept 
   return IoStatus::ok;
 }
 
-void ScriptedBackend::deactivate() noexcept { ++deactivations_; }
+bool ScriptedBackend::deactivate() noexcept {
+  ++deactivations_;
+  return true;
+}
 
 }  // namespace pneuforce::rig

@@ -76,6 +76,9 @@ IoStatus SimBackend::write(double t_s, const RigCommand& command) noexcept {
   return IoStatus::ok;
 }
 
-void SimBackend::deactivate() noexcept { held_ = options_.safe; }
+bool SimBackend::deactivate() noexcept {
+  held_ = options_.safe;
+  return true;
+}
 
 }  // namespace pneuforce::rig

@@ -63,7 +63,7 @@ class WriteLog final : public Backend {
     if (writes_.size() < writes_.capacity()) writes_.push_back({t, c});
     return inner_.write(t, c);
   }
-  void deactivate() noexcept override { inner_.deactivate(); }
+  bool deactivate() noexcept override { return inner_.deactivate(); }
   bool measures_supply() const noexcept override { return inner_.measures_supply(); }
   double air_used_kg() const noexcept override { return inner_.air_used_kg(); }
   const char* last_error() const noexcept override { return inner_.last_error(); }

@@ -55,7 +55,8 @@ class Backend {
   // Applies the commands for the period that started at t_s.
   virtual IoStatus write(double t_s, const RigCommand& command) noexcept = 0;
   // Sets the outputs to their safe values and releases the hardware; safe to call twice.
-  virtual void deactivate() noexcept = 0;
+  // false: the safe values could not be written (last_error() says why); the loop reports it.
+  virtual bool deactivate() noexcept = 0;
 
   virtual bool measures_supply() const noexcept { return false; }
   // Supply air used since activation, kg (NaN when the rig cannot know).

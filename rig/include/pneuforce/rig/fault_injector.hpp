@@ -40,7 +40,7 @@ class FaultInjector final : public Backend {
   void activate() override;
   IoStatus read(double t_s, RigSample* sample) noexcept override;
   IoStatus write(double t_s, const RigCommand& command) noexcept override;
-  void deactivate() noexcept override { inner_.deactivate(); }
+  bool deactivate() noexcept override { return inner_.deactivate(); }
   bool measures_supply() const noexcept override { return inner_.measures_supply(); }
   double air_used_kg() const noexcept override { return inner_.air_used_kg(); }
   const char* last_error() const noexcept override;

@@ -52,6 +52,7 @@ struct LoopResult {
   RigCommand last_written{};
   double start_force_n = 0.0;      // measured at activation
   double end_t_s = 0.0;            // t of the last period executed
+  bool valves_safe = true;         // false: deactivate() could not write the safe values
 };
 
 struct LoopIo {

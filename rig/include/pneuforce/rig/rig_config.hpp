@@ -43,6 +43,10 @@ struct SensorChannel {
   int aref = 0;                      // AREF_GROUND, AREF_COMMON, AREF_DIFF or AREF_OTHER
   double unit_per_volt = 1.0;        // SI value = unit_per_volt * volts + offset
   double offset = 0.0;
+  // Whether the converter at a rail (raw code 0 or maxdata) trips sensor-saturated: always for
+  // force and pressures; for the position only with [comedi.x] rail_is_fault = true, since a
+  // potentiometer over the stroke reads a rail at the cylinder's ends.
+  bool rail_is_fault = true;
 };
 
 struct ValveChannel {
@@ -53,8 +57,10 @@ struct ValveChannel {
 };
 
 struct ComediConfig {
+  std::string source = "(rig file)";  // the rig file, for messages that name its keys
   std::string device = "/dev/comedi0";
-  SensorChannel f, p1, p2, x, ps;    // ps optional
+  SensorChannel f, p1, p2, ps;       // ps optional
+  SensorChannel x{.rail_is_fault = false};
   ValveChannel u1, u2;
 };
 

@@ -32,7 +32,7 @@ class ScriptedBackend final : public Backend {
   void activate() override;
   IoStatus read(double t_s, RigSample* sample) noexcept override;
   IoStatus write(double t_s, const RigCommand& command) noexcept override;
-  void deactivate() noexcept override;
+  bool deactivate() noexcept override;
   bool measures_supply() const noexcept override { return !input_.ps.empty(); }
 
   // Every command written since activate(), in order (up to max_writes).

@@ -22,7 +22,7 @@ class SimBackend final : public Backend {
   void activate() override;
   IoStatus read(double t_s, RigSample* out) noexcept override;
   IoStatus write(double t_s, const RigCommand& command) noexcept override;
-  void deactivate() noexcept override;
+  bool deactivate() noexcept override;
   bool measures_supply() const noexcept override { return options_.measure_supply; }
   double air_used_kg() const noexcept override { return rig_.air_used_kg() - air_at_activation_kg_; }
   const char* last_error() const noexcept override { return error_; }
