@@ -3,8 +3,8 @@
 # `asan` preset of CMakePresets.json) and runs it with ctest. Any ASan report, any UB report
 # (-fno-sanitize-recover=undefined) and any leak fails the test that caused it, and so this script.
 # Usage: scripts/sanitize.sh [extra ctest arguments]   (build dir: $PNEUFORCE_ASAN_BUILD_DIR,
-# default build-asan/ in the repository). Tests labelled no_asan are left out, for the reasons
-# given in docs/reliability.md ("Sanitizer suite").
+# default build-asan/ in the repository). The two test groups named below are left out, for
+# the reasons given in docs/reliability.md ("Sanitizer suite").
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${PNEUFORCE_ASAN_BUILD_DIR:-$ROOT/build-asan}"
@@ -29,7 +29,7 @@ status=0
 #   IdentifyAccuracy.*: one full three-stage Ceres fit of long simulated logs; over 15 minutes
 #     under ASan. The same fit code runs here in the other identify tests, and this test runs
 #     in scripts/test.sh.
-ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 -LE no_asan \
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 \
   -E '^(Demo|IdentifyAccuracy)\.' "$@" || status=$?
 end=$(date +%s)
 echo "sanitize: build $((built - start)) s, tests $((end - built)) s, exit $status" >&2
