@@ -116,9 +116,27 @@ TEST_F(SimFaults, UnmeasuredSupplyLossFromCollapsingChambers) {
   expect_safe_abort(run_with_fault(*rig, {FaultKind::supply_loss, kFaultAt}, limits_), Trip::supply_loss, 0.1);
 }
 
+// Valve 1 stuck closed: PI winds up until it commands past valve_check_command, and the
+// supervisor trips exactly one window (valve_check_periods) after that, not "some time later".
 TEST_F(SimFaults, StuckValve) {
   auto rig = sim();
-  expect_safe_abort(run_with_fault(*rig, {FaultKind::stuck_valve, kFaultAt, 1e9, 0.0}, limits_), Trip::valve_stuck, 1.0);
+  const FaultRun run = run_with_fault(*rig, {FaultKind::stuck_valve, kFaultAt, 1e9, 0.0}, limits_);
+  ASSERT_TRUE(run.result.aborted);
+  ASSERT_EQ(run.result.trip.trip, Trip::valve_stuck) << run.result.reason;
+  // The commands as the loop wrote them (the log sits outside the injector), one per period up
+  // to the trip; the window starts where u1 last crossed the check threshold.
+  const auto trip_k = static_cast<std::size_t>(std::llround(run.result.trip.t_s / kPeriod));
+  ASSERT_GT(run.writes.size(), trip_k);
+  std::size_t start = trip_k;
+  while (start > 0 && std::abs(run.writes[start - 1].command.u1) >= limits_.valve_check_command &&
+         (run.writes[start - 1].command.u1 > 0) == (run.writes[trip_k - 1].command.u1 > 0))
+    --start;
+  const double crossed_s = static_cast<double>(start) * kPeriod;
+  EXPECT_GE(crossed_s, kFaultAt) << "the command was past the threshold before the fault";
+  EXPECT_EQ(trip_k - start + 1, static_cast<std::size_t>(limits_.valve_check_periods))
+      << "crossed at " << crossed_s << " s, tripped at " << run.result.trip.t_s << " s";
+  expect_safe_abort(run, Trip::valve_stuck, crossed_s - kFaultAt + limits_.valve_check_periods * kPeriod);
+  ::testing::Test::RecordProperty("windup_ms", std::to_string((crossed_s - kFaultAt) * 1e3));
 }
 
 TEST_F(SimFaults, ReadError) {
@@ -131,10 +149,14 @@ TEST_F(SimFaults, ReadError) {
 TEST_F(SimFaults, WriteError) {
   auto rig = sim();
   const FaultRun run = run_with_fault(*rig, {FaultKind::write_error, kFaultAt}, limits_);
-  EXPECT_TRUE(run.result.aborted);
-  EXPECT_EQ(run.result.trip.trip, Trip::write_error);
-  EXPECT_NEAR(run.result.trip.t_s, kFaultAt, 1e-12);
-  EXPECT_EQ(run.result.last_written.u1, kSafe.u1);  // the loop retried with the safe values
+  expect_safe_abort(run, Trip::write_error, 0.0);
+  EXPECT_NE(run.result.reason.find("injected I/O error"), std::string::npos) << run.result.reason;
+  // The period that failed: the controller's command, then the safe values once more.
+  ASSERT_GE(run.writes.size(), 2u);
+  const WrittenCommand& failed = run.writes[run.writes.size() - 2];
+  EXPECT_NEAR(failed.t_s, kFaultAt, 1e-12);
+  EXPECT_NE(failed.command.u1, kSafe.u1);
+  EXPECT_EQ(run.result.last_written.u1, kSafe.u1);
 }
 
 TEST_F(SimFaults, BurstOfOverruns) {
@@ -190,6 +212,7 @@ TEST_F(ScriptedFaults, EachFaultTripsWithItsReason) {
       {{FaultKind::pressure_over, kFaultAt, 1.0, 9e5}, Trip::p1_high, 0.0},
       {{FaultKind::supply_loss, kFaultAt}, Trip::supply_loss, 0.1},
       {{FaultKind::read_error, kFaultAt}, Trip::read_error, 0.0},
+      {{FaultKind::write_error, kFaultAt}, Trip::write_error, 0.0},
       {{FaultKind::compute_delay, kFaultAt, 1.0, 1.2e-3}, Trip::overruns, limits_.max_consecutive_overruns * kPeriod},
   };
   for (const Case& c : cases) {
