@@ -3,7 +3,10 @@
 // (force, both chamber pressures, position; supply pressure optional) and two analog outputs
 // (the valves), with the channel map and the calibration of a rig TOML file. The converters'
 // resolution and ranges are read from the card (comedi_get_maxdata, comedi_get_range), never
-// assumed. Without a card, configure() refuses with a message that names the device.
+// assumed. Without a card, configure() refuses with a message that names the device; a channel
+// map the card does not have is refused naming the rig file's key (comedi.f.channel, ...). A
+// force or pressure converter at a rail flags the sample saturated; the position only with
+// [comedi.x] rail_is_fault = true. Tests run it against tests/support/fake_comedi.
 #include <memory>
 
 #include "pneuforce/rig/backend.hpp"
