@@ -2,6 +2,7 @@
 // counts per thread, and in the ASan build leaves ASan's new/delete checks in force.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <memory>
 #include <thread>
@@ -17,10 +18,26 @@ TEST(AllocationCounter, CountsTheCallingThreadsAllocations) {
   auto one = std::make_unique<int>(1);
   std::vector<double> v(100);
   EXPECT_EQ(scope.allocations(), 2u);
-  std::thread([] { std::vector<int> elsewhere(10); }).join();
-  // std::thread's own state is allocated here; the vector in the other thread is not counted.
-  EXPECT_LE(scope.allocations(), 3u);
-  EXPECT_GE(scope.allocations(), 2u);
+}
+
+TEST(AllocationCounter, AnotherThreadsAllocationsAreNotCounted) {
+  std::atomic<int> phase{0};
+  std::size_t theirs = 0;
+  std::thread other([&] {
+    while (phase.load() != 1) std::this_thread::yield();
+    pneuforce::testing::AllocationScope mine;
+    std::vector<int> elsewhere(10);
+    theirs = mine.allocations();
+    phase.store(2);
+  });
+  {
+    pneuforce::testing::AllocationScope scope;
+    phase.store(1);
+    while (phase.load() != 2) std::this_thread::yield();
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  other.join();
+  EXPECT_EQ(theirs, 1u);
 }
 
 #if defined(__SANITIZE_ADDRESS__)
