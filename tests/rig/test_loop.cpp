@@ -38,17 +38,21 @@ TEST(RigLoop, AllocatesNothingOverThousandsOfPeriods) {
 }
 
 TEST(RigLoop, SimulatedRigLoopAllocatesNothingEither) {
-  const auto scenario = testing::short_scenario("sine-low", 2.0);
+  const auto scenario = *sim::find_scenario("sine-low");
   SimBackend backend(plant::simulated_rig_params(), testing::sim_options(scenario.f0_n));
   backend.configure();
   controller::PiController pi(controller::PiConfig{});
   Supervisor supervisor(Limits{}, 1e-3, false);
-  RecordingWriter sink(sample_columns(false), 3000);
+  RecordingWriter sink(sample_columns(false), 10400);
   pneuforce::testing::AllocationScope scope;
   const LoopResult result = run_loop({backend, &pi, supervisor, &sink, nullptr}, scenario, testing::fast_options());
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_FALSE(result.aborted) << result.reason;
-  EXPECT_LT(result.metrics.rmse_n, 30.0);  // PI tracks sine-low on the simulated rig
+  // PI on the whole sine-low case: `pneuforce simulate` reports rmse 4.82 N, max 18.4 N
+  // (docs/controller.md, seed 1); the loop adds a 0.5 s ramp in and the supervisor's rate limit
+  // and measured 4.85 N, 19.1 N. A period of delay, a lost or stale write would show here.
+  EXPECT_NEAR(result.metrics.rmse_n, 4.82, 0.25);
+  EXPECT_NEAR(result.metrics.max_abs_n, 18.4, 1.5);
 }
 
 TEST(RigLoop, RampsInFromTheMeasuredForceAndBackDown) {
