@@ -234,6 +234,8 @@ TEST_F(ComediDeploy, RealtimeDeploymentRunsUnderSchedFifoAtTheRigsPriorityWithMe
   Inside inside;
   fake_comedi_set_read_hook(look_inside, &inside);
   DeployOptions o = options();
+  // A loaded CI machine may stall the VM for 100 ms: that is not what this test is about.
+  o.rig_config = rig_file(testing::comedi_rig_toml(device_) + "[limits]\nmax_consecutive_overruns = 0\n");
   o.pace = Pace::realtime;
   o.realtime_scheduling = true;
   const bool privileged = may_use_fifo();
