@@ -24,6 +24,7 @@ pneuforce_library(reports
   SOURCES src/page.cpp src/html.cpp src/number_json.cpp src/run_sections.cpp
           src/timeseries_section.cpp src/identification_section.cpp src/tuning_section.cpp
           src/fuzzy_systems.cpp src/comparison_section.cpp src/report.cpp src/store_reader.cpp
+          src/decimate.cpp src/summary.cpp src/summary_section.cpp
           ${embedded_cpp}
   DEPS pneuforce::db nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 target_include_directories(pneuforce_reports PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

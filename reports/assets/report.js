@@ -90,7 +90,7 @@
     }
     var opts = {
       title: spec.title, width: width, height: spec.height, series: series, axes: axes, scales: scales,
-      legend: { live: spec.live_legend },
+      legend: { show: spec.legend !== false, live: spec.live_legend },
       hooks: { draw: [function () { markDrawn(index); }] },
     };
     if (spec.sync) opts.cursor = { sync: { key: spec.sync } };

@@ -68,6 +68,13 @@ std::vector<Column> columns_of(const std::vector<RunData>& runs, std::vector<std
 // Fit percentages are better high; every metric of scenarios.md is an error or a cost.
 bool higher_is_better(const std::string& key) { return key.rfind("fit", 0) == 0 || key.find("_fit") != std::string::npos; }
 
+// "predicted_rmse_n" -> "rmse_n": the tracking metric a derived key is about.
+std::string strip_prefix(const std::string& key) {
+  for (const char* prefix : {"predicted_", "gap_"})
+    if (key.rfind(prefix, 0) == 0) return key.substr(std::char_traits<char>::length(prefix));
+  return key;
+}
+
 std::vector<std::string> all_scenarios(const std::vector<RunData>& runs) {
   std::vector<db::MetricRecord> all;
   for (const auto& r : runs) all.insert(all.end(), r.metrics.begin(), r.metrics.end());
@@ -99,13 +106,29 @@ void add_column_legend(Page& page, const std::vector<Column>& columns) {
   b += "</table>\n";
 }
 
+// The columns that hold a value for any of `keys`: a column that would be "-" throughout (an
+// identification in a table of tracking errors) carries nothing and is left out.
+std::vector<std::size_t> columns_with(const MetricTable& table, std::size_t count, const std::vector<std::string>& keys) {
+  std::vector<bool> used(count, false);
+  for (const auto& [row, values] : table)
+    if (std::find(keys.begin(), keys.end(), row.second) != keys.end())
+      for (const auto& [column, v] : values) used[column] = true;
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < count; ++i)
+    if (used[i]) out.push_back(i);
+  return out;
+}
+
 void add_table(Page& page, const std::vector<Column>& columns, const MetricTable& table,
                const std::vector<std::string>& scenarios, const std::vector<std::string>& keys) {
   auto& b = page.body();
   const bool key_column = keys.size() > 1;
+  const auto shown = columns_with(table, columns.size(), keys);
+  if (shown.empty()) return;
   b += "<table class=\"pf-compare\"><tr><th class=\"pf-text\">scenario</th>";
   if (key_column) b += "<th class=\"pf-text\">metric</th>";
-  for (const auto& c : columns) {
+  for (std::size_t column : shown) {
+    const auto& c = columns[column];
     b += "<th>" + escape_html(c.label);
     if (c.scenarios.size() > 1 && c.ids.find(' ') != std::string::npos)
       b += "<br><span class=\"pf-diff\">" + std::to_string(std::count(c.ids.begin(), c.ids.end(), ' ') + 1) + " runs</span>";
@@ -124,10 +147,10 @@ void add_table(Page& page, const std::vector<Column>& columns, const MetricTable
         worst = higher_is_better(k) ? std::min(worst, v) : std::max(worst, v);
       }
       const bool differ = std::isfinite(best) && best != worst && values.size() > 1;
-      auto first = values.find(0);
+      auto first = values.find(shown.front());
       b += "<tr><td class=\"pf-text\">" + escape_html(s.empty() ? "(whole run)" : s) + "</td>";
       if (key_column) b += "<td class=\"pf-text\">" + escape_html(k) + "</td>";
-      for (std::size_t i = 0; i < columns.size(); ++i) {
+      for (std::size_t i : shown) {
         auto v = values.find(i);
         if (v == values.end()) {
           b += "<td>-</td>";
@@ -135,7 +158,7 @@ void add_table(Page& page, const std::vector<Column>& columns, const MetricTable
         }
         const char* cls = differ && v->second == best ? " class=\"pf-best\"" : differ && v->second == worst ? " class=\"pf-worst\"" : "";
         b += std::string("<td") + cls + ">" + format_number(v->second) +
-             (i > 0 && first != values.end() ? difference(v->second, first->second) : "") + "</td>";
+             (i != shown.front() && first != values.end() ? difference(v->second, first->second) : "") + "</td>";
       }
       b += "</tr>\n";
     }
@@ -150,9 +173,10 @@ void add_bar_chart(Page& page, const std::vector<Column>& columns, const MetricT
   for (const auto& s : scenarios)
     if (table.count({s, key}) && s.rfind("start:", 0) != 0) groups.push_back(s);
   if (groups.empty()) return;
+  const auto shown = columns_with(table, columns.size(), {key});
   // One slot per (scenario, run) and a gap slot between scenarios: bars of one scenario stand
   // together, each run keeps its colour across the scenarios.
-  const std::size_t per_group = columns.size() + 1;
+  const std::size_t per_group = shown.size() + 1;
   const std::size_t slots = groups.size() * per_group - 1;
   std::vector<double> x(slots);
   for (std::size_t k = 0; k < slots; ++k) x[k] = static_cast<double>(k);
@@ -161,14 +185,15 @@ void add_bar_chart(Page& page, const std::vector<Column>& columns, const MetricT
   c.x = page.add_data(x, 1, 10);
   c.height_px = 220;
   for (std::size_t g = 0; g < groups.size(); ++g)
-    c.x_ticks.push_back({static_cast<double>(g * per_group) + (static_cast<double>(columns.size()) - 1.0) / 2.0,
+    c.x_ticks.push_back({static_cast<double>(g * per_group) + (static_cast<double>(shown.size()) - 1.0) / 2.0,
                          groups[g].empty() ? "(whole run)" : groups[g]});
-  for (std::size_t r = 0; r < columns.size(); ++r) {
+  for (std::size_t slot = 0; slot < shown.size(); ++slot) {
+    const std::size_t r = shown[slot];
     std::vector<double> y(slots, NAN);
     for (std::size_t g = 0; g < groups.size(); ++g) {
       const auto& values = table.at({groups[g], key});
       auto v = values.find(r);
-      if (v != values.end()) y[g * per_group + r] = v->second;
+      if (v != values.end()) y[g * per_group + slot] = v->second;
     }
     c.series.push_back({columns[r].label, page.add_data(y), palette_color(r)});
   }
@@ -193,11 +218,20 @@ void add_comparison(Page& page, const std::vector<RunData>& runs) {
   const auto scenarios = all_scenarios(runs);
   // A block per tracking metric (and fit percentage): its table and its bars per scenario;
   // timing and the like go into one table after them.
-  std::vector<std::string> charted, other;
-  for (const auto& k : all_keys(runs)) (is_tracking_metric(k) || higher_is_better(k) ? charted : other).push_back(k);
+  std::vector<std::string> charted, other, tracking_family;
+  for (const auto& k : all_keys(runs)) {
+    (is_tracking_metric(k) || higher_is_better(k) ? charted : other).push_back(k);
+    if (is_tracking_metric(strip_prefix(k))) tracking_family.push_back(k);
+  }
+  // Each metric once: a tracking metric that repeats another everywhere gets a note instead.
+  std::vector<const RunData*> all;
+  for (const auto& r : runs) all.push_back(&r);
+  const auto repeated = repeated_keys(all, tracking_family);
+  for (auto* list : {&charted, &other}) std::erase_if(*list, [&](const std::string& k) { return repeated.count(k) != 0; });
   auto& b = page.body();
+  b += repeated_note(repeated);
   b += "<p class=\"pf-meta\">Best of each row in green, worst in orange; the percentage is the difference to the "
-       "first column (" + escape_html(columns.front().label) + ").</p>\n";
+       "first column of each table. A run with none of a table's metrics has no column there.</p>\n";
   // Two blocks a row while the tables are narrow enough.
   b += columns.size() <= 3 ? "<div class=\"pf-grid\">\n" : "<div>\n";
   for (const auto& k : charted) {

@@ -79,8 +79,8 @@ void add_log_charts(Page& page, const RunData& run, const nlohmann::json& log, s
   }
   const std::size_t rows = channels.front().measured.size();
   const auto t = log_time(log, rows);
-  const std::size_t stride = page.stride_for(rows);
-  const int t_index = page.add_data(t, stride, 10);
+  const Decimation plan = page.decimation_for(rows);
+  const int t_index = page.add_time(t, plan);
   const std::string sync = "ident-" + run.info.id + "-" + std::to_string(index);
   b += "<div class=\"pf-grid\">\n";
   for (const auto& ch : channels) {
@@ -92,13 +92,13 @@ void add_log_charts(Page& page, const RunData& run, const nlohmann::json& log, s
     ChartSpec fit{"Measured and simulated " + ch.name, "t (s)", ch.name + unit};
     fit.x = t_index;
     fit.sync = sync;
-    fit.series = {{"measured", page.add_data(ch.measured, stride), palette_color(0)},
-                  {"simulated", page.add_data(ch.simulated, stride), palette_color(1), true}};
+    fit.series = {{"measured", page.add_trace(ch.measured, plan), palette_color(0)},
+                  {"simulated", page.add_trace(ch.simulated, plan), palette_color(1), true}};
     page.add_chart(fit);
     ChartSpec residual{"Residual " + ch.name + " (measured - simulated)", "t (s)", ch.name + unit};
     residual.x = t_index;
     residual.sync = sync;
-    residual.series = {{"residual", page.add_data(ch.residual, stride), palette_color(4)}};
+    residual.series = {{"residual", page.add_trace(ch.residual, plan), palette_color(4)}};
     page.add_chart(residual);
   }
   b += "</div>\n";

@@ -13,15 +13,29 @@ const char* palette_color(std::size_t i) {
 }
 
 int Page::add_data(const std::vector<double>& values, std::size_t stride, int significant_digits) {
+  std::string text;
+  append_json_numbers(text, values, stride, significant_digits > 0 ? significant_digits : options_.significant_digits);
+  // A series the page already holds (the time axis and the reference of every run of one
+  // scenario, the summary's traces) is stored once and shared.
+  auto [it, inserted] = data_index_.emplace(std::move(text), data_count_);
+  if (!inserted) return it->second;
   if (data_count_ != 0) data_json_ += ',';
-  append_json_numbers(data_json_, values, stride,
-                      significant_digits > 0 ? significant_digits : options_.significant_digits);
+  data_json_ += it->first;
   return data_count_++;
 }
 
-std::size_t Page::stride_for(std::size_t rows) const {
-  const std::size_t max_points = options_.max_points_per_trace;
-  return rows <= max_points ? 1 : (rows + max_points - 1) / max_points;
+Decimation Page::decimation_for(std::size_t rows) const {
+  return plan_decimation(rows, options_.max_points_per_trace);
+}
+
+int Page::add_trace(const std::vector<double>& values, const Decimation& plan, int significant_digits) {
+  if (!plan.active()) return add_data(values, 1, significant_digits);
+  return add_data(decimate_min_max(values, plan), 1, significant_digits);
+}
+
+int Page::add_time(const std::vector<double>& t, const Decimation& plan) {
+  if (!plan.active()) return add_data(t, 1, 10);
+  return add_data(decimate_time(t, plan), 1, 10);
 }
 
 void Page::add_chart(const ChartSpec& spec) {
@@ -37,7 +51,7 @@ void Page::add_chart(const ChartSpec& spec) {
   const std::size_t index = charts_.size();
   charts_.push_back({{"title", spec.title}, {"x_label", spec.x_label}, {"y_label", spec.y_label},
                      {"y2_label", spec.y2_label}, {"x", spec.x}, {"series", series},
-                     {"bars", spec.bars}, {"log_y", spec.log_y}, {"live_legend", spec.live_legend && !spec.bars}, {"x_ticks", ticks},
+                     {"bars", spec.bars}, {"log_y", spec.log_y}, {"live_legend", spec.live_legend && !spec.bars}, {"legend", spec.legend}, {"x_ticks", ticks},
                      {"sync", spec.sync}, {"height", spec.height_px}});
   body_ += "<div class=\"pf-chart\" data-chart=\"" + std::to_string(index) + "\"></div>\n";
 }

@@ -3,12 +3,14 @@
 // specifications that assets/report.js turns into uPlot charts.
 #include <cstddef>
 #include <set>
+#include <unordered_map>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "decimate.hpp"
 #include "pneuforce/reports/report.hpp"
 
 namespace pneuforce::reports {
@@ -39,6 +41,7 @@ struct ChartSpec {
   bool bars = false;            // bar chart (x = slots, nulls = no bar)
   bool log_y = false;
   bool live_legend = true;      // values under the cursor in the legend (time series)
+  bool legend = true;           // false: no legend under the chart (small multiples share one)
   std::vector<XTick> x_ticks;   // labelled ticks instead of numbers (bars)
   std::string sync;             // charts with the same key share the cursor
   int height_px = 240;
@@ -48,8 +51,13 @@ class Page {
  public:
   explicit Page(const ReportOptions& options) : options_(options) {}
 
-  // Stores a series once for all charts that use it; every `stride`-th value is kept.
+  // Stores a series once for all charts that use it (an identical series already stored is
+  // shared: the returned index is the same); every `stride`-th value is kept.
   int add_data(const std::vector<double>& values, std::size_t stride = 1, int significant_digits = 0);
+  // Stores a sampled trace for drawing, min/max-decimated by `plan` (decimate.hpp); the time
+  // axis of the same plan with add_time.
+  int add_trace(const std::vector<double>& values, const Decimation& plan, int significant_digits = 0);
+  int add_time(const std::vector<double>& t, const Decimation& plan);
   // Appends a chart placeholder to the body; `wide` spans the whole width of a chart grid.
   void add_chart(const ChartSpec& spec);
   void add_heat_map_count() { ++heat_maps_; }
@@ -63,7 +71,8 @@ class Page {
   }
   bool has_run(const std::string& id) const { return run_ids_.count(id) != 0; }
   const ReportOptions& options() const { return options_; }
-  std::size_t stride_for(std::size_t rows) const;
+  // How a trace of `rows` samples is drawn (ReportOptions::max_points_per_trace).
+  Decimation decimation_for(std::size_t rows) const;
 
   std::string finish(const std::string& title, ReportSummary* summary);
 
@@ -72,6 +81,7 @@ class Page {
   std::string body_;
   std::string data_json_ = "[";
   int data_count_ = 0;
+  std::unordered_map<std::string, int> data_index_;  // serialized series -> index
   nlohmann::json charts_ = nlohmann::json::array();
   std::size_t heat_maps_ = 0;
   std::vector<std::string> notes_;

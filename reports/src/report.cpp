@@ -40,13 +40,13 @@ void add_run(Page& page, const RunData& run) {
 
 void add_contents(Page& page, const std::vector<RunData>& runs) {
   auto& b = page.body();
-  b += "<nav><table><tr><th class=\"pf-text\">run</th><th class=\"pf-text\">kind</th><th class=\"pf-text\">status</th>"
+  b += "<details class=\"pf-contents\"><summary>The " + std::to_string(runs.size()) + " runs of this report</summary>\n<nav><table><tr><th class=\"pf-text\">run</th><th class=\"pf-text\">kind</th><th class=\"pf-text\">status</th>"
        "<th class=\"pf-text\">started</th></tr>\n";
   for (const auto& r : runs)
     b += "<tr><td class=\"pf-text\"><a href=\"#run-" + escape_html(r.info.id) + "\">" + escape_html(run_label(r)) +
          "</a></td><td class=\"pf-text\">" + db::to_string(r.info.kind) + "</td><td class=\"pf-text\">" +
          db::to_string(r.info.status) + "</td><td class=\"pf-text\">" + escape_html(r.info.started_at) + "</td></tr>\n";
-  b += "</table></nav>\n";
+  b += "</table></nav>\n</details>\n";
 }
 
 std::string default_title(const std::vector<RunData>& runs) {
@@ -86,6 +86,7 @@ std::string build_html_report(const std::vector<RunData>& runs, const ReportOpti
   Page page(options);
   page.set_runs(runs);
   if (runs.size() > 1) {
+    add_summary(page, runs);
     add_contents(page, runs);
     add_comparison(page, runs);
   }

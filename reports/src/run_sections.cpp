@@ -1,6 +1,7 @@
 // The parts every kind of run shares: header, metrics table, parameter table, artifacts.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <optional>
 
 #include "html.hpp"
@@ -141,6 +142,53 @@ bool is_gap_key(const std::string& key) { return key.rfind("predicted_", 0) == 0
 
 }  // namespace
 
+namespace {
+bool same_value(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
+
+// Whether `key` repeats `earlier` in every run: the same scenarios, the same values.
+bool repeats(const std::vector<const RunData*>& runs, const std::string& key, const std::string& earlier) {
+  bool any = false;
+  for (const auto* r : runs) {
+    std::map<std::string, double> a, b;
+    for (const auto& m : r->metrics) {
+      if (m.key == key) a[m.scenario] = m.value;
+      if (m.key == earlier) b[m.scenario] = m.value;
+    }
+    if (a.size() != b.size()) return false;
+    for (const auto& [scenario, v] : a) {
+      auto it = b.find(scenario);
+      if (it == b.end() || !same_value(v, it->second)) return false;
+      any = true;
+    }
+  }
+  return any;
+}
+}  // namespace
+
+std::string repeated_note(const std::map<std::string, std::string>& repeated) {
+  if (repeated.empty()) return "";
+  std::string pairs;
+  bool pct = false;
+  for (const auto& [key, earlier] : repeated) {
+    pairs += (pairs.empty() ? "" : ", ") + escape_html(key) + " = " + escape_html(earlier);
+    pct = pct || (key.size() >= 8 && key.compare(key.size() - 8, 8, "rmse_pct") == 0);
+  }
+  return "<p class=\"pf-meta\">Not shown, as each equals another metric on every row: " + pairs +
+         (pct ? " (every reference here spans 100 N, so RMSE in % of the half range is the RMSE in N; docs/scenarios.md)" : "") +
+         ".</p>\n";
+}
+
+std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs, const std::vector<std::string>& keys) {
+  std::map<std::string, std::string> out;
+  for (std::size_t i = 0; i < keys.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (!out.count(keys[j]) && repeats(runs, keys[i], keys[j])) {
+        out[keys[i]] = keys[j];
+        break;
+      }
+  return out;
+}
+
 bool is_tracking_metric(const std::string& key) {
   const auto& spec = spec_metric_order();
   return std::find(spec.begin(), spec.end(), key) != spec.end();
@@ -157,7 +205,10 @@ void add_metrics_table(Page& page, const RunData& run) {
     if (is_tracking_metric(k)) tracking.push_back(k);
     else if (!is_gap_key(k)) other.push_back(k);
   }
+  const auto repeated = repeated_keys({&run}, tracking);
+  std::erase_if(tracking, [&](const std::string& k) { return repeated.count(k) != 0; });
   if (!tracking.empty()) metric_grid(page, run, tracking);
+  page.body() += repeated_note(repeated);
   gap_table(page, run, tracking);
   if (!other.empty()) {
     if (!tracking.empty()) page.body() += "<h3>Other metrics</h3>\n";

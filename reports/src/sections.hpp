@@ -39,6 +39,15 @@ void add_tuning(Page& page, const RunData& run);
 void add_deployed_controller(Page& page, const RunData& run);
 // Several runs: metrics side by side with the best per row marked, bars per scenario.
 void add_comparison(Page& page, const std::vector<RunData>& runs);
+// Several runs: the first screen (chain, headline table per controller, verdict, the paper's
+// figures for the best controller against the hand-set default).
+void add_summary(Page& page, const std::vector<RunData>& runs);
+
+// Keys whose value equals an earlier key's at every (scenario, run) where either is stored
+// (rmse_pct repeats rmse_n when every reference spans 100 N): key -> the key it repeats.
+std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs, const std::vector<std::string>& keys);
+// One line naming the repeated keys left out, and why ("" when none).
+std::string repeated_note(const std::map<std::string, std::string>& repeated);
 
 // The artifact called `name`, or nullptr.
 const db::ArtifactRecord* find_artifact(const RunData& run, const std::string& name);

@@ -9,10 +9,11 @@
 namespace pneuforce::reports {
 namespace {
 
-// The columns of one run placed in the page once each, at the run's stride.
+// The columns of one run placed in the page once each, min/max-decimated on one plan so that
+// they share the time axis.
 class RunColumns {
  public:
-  RunColumns(Page& page, const db::RigLog& log) : page_(page), log_(log), stride_(page.stride_for(log.rows())) {}
+  RunColumns(Page& page, const db::RigLog& log) : page_(page), log_(log), plan_(page.decimation_for(log.rows())) {}
 
   // A column the controller filled: the rig writes 0 for what a controller does not compute
   // (PI has no sliding variable or gains), so a column that is 0 or non-finite throughout is
@@ -24,29 +25,33 @@ class RunColumns {
       if (std::isfinite(v) && v != 0.0) return true;
     return false;
   }
+  void mark_plotted(const std::string& name) { used_.push_back(name); }
+  bool same(const std::string& a, const std::string& b) const { return log_.column(a) == log_.column(b); }
   int get(const std::string& name, double scale = 1.0) {
     const std::string key = name + "*" + std::to_string(scale);
     auto it = placed_.find(key);
     if (it != placed_.end()) return it->second;
     int index;
-    if (scale == 1.0) {
-      index = page_.add_data(log_.column(name), stride_, name == "t" ? 10 : 0);
+    if (name == "t") {
+      index = page_.add_time(log_.column(name), plan_);
+    } else if (scale == 1.0) {
+      index = page_.add_trace(log_.column(name), plan_);
     } else {
       std::vector<double> scaled = log_.column(name);
       for (auto& v : scaled) v *= scale;
-      index = page_.add_data(scaled, stride_);
+      index = page_.add_trace(scaled, plan_);
     }
     used_.push_back(name);
     return placed_[key] = index;
   }
-  int computed(const std::vector<double>& values) { return page_.add_data(values, stride_); }
-  std::size_t stride() const { return stride_; }
+  int computed(const std::vector<double>& values) { return page_.add_trace(values, plan_); }
+  const Decimation& plan() const { return plan_; }
   const std::vector<std::string>& used() const { return used_; }
 
  private:
   Page& page_;
   const db::RigLog& log_;
-  std::size_t stride_;
+  Decimation plan_;
   std::map<std::string, int> placed_;
   std::vector<std::string> used_;
 };
@@ -71,8 +76,11 @@ void add_gain_charts(Page& page, RunColumns& cols, int t, const std::string& syn
   bool any = false;
   for (const auto& g : gains) {
     ChartSpec c = time_chart(g.title, g.unit, t, sync);
-    if (cols.has(g.v1)) c.series.push_back({g.v2 ? "valve 1" : g.v1, cols.get(g.v1), palette_color(0)});
-    if (g.v2 && cols.has(g.v2)) c.series.push_back({"valve 2", cols.get(g.v2), palette_color(1), true});
+    // Shared tuners give valve 2 valve 1's gains sample for sample: one line says so.
+    const bool shared = g.v2 && cols.has(g.v1) && cols.has(g.v2) && cols.same(g.v1, g.v2);
+    if (cols.has(g.v1)) c.series.push_back({shared ? "valves 1 and 2 (shared)" : g.v2 ? "valve 1" : g.v1, cols.get(g.v1), palette_color(0)});
+    if (g.v2 && cols.has(g.v2) && !shared) c.series.push_back({"valve 2", cols.get(g.v2), palette_color(1), true});
+    if (shared) cols.mark_plotted(g.v2);
     if (c.series.empty()) continue;
     page.add_chart(c);
     any = true;
@@ -119,7 +127,9 @@ void add_time_series(Page& page, const RunData& run) {
   const std::string sync = "run-" + run.info.id;
   auto& b = page.body();
   b += "<p class=\"pf-meta\">" + std::to_string(log.rows()) + " samples";
-  if (cols.stride() > 1) b += ", every " + std::to_string(cols.stride()) + "th plotted";
+  if (cols.plan().active())
+    b += ", drawn as the minimum and maximum of each of " + std::to_string(cols.plan().buckets) +
+         " buckets (peaks kept; every sample is in the database and in <code>pneuforce runs export</code>)";
   b += "; the cursor is shared by the charts of this run.</p>\n";
   const int t = cols.get("t");
   add_force_charts(page, cols, log, t, sync);

@@ -24,9 +24,11 @@ struct RunData {
 struct ReportOptions {
   std::string title;            // default: "pneuforce report: <ids>"
   std::string generated_at;     // shown in the header, e.g. ISO 8601 UTC; empty = not shown
-  // Traces longer than this are thinned (every n-th point) so that the page stays small; the
-  // default keeps full rate for runs of up to 10 min at 1 kHz.
-  std::size_t max_points_per_trace = 600000;
+  // Traces longer than this are drawn as the minimum and maximum of max_points/2 buckets of
+  // consecutive samples (peaks survive; docs/reports.md), so that a page of many runs stays a
+  // few MB. 2400 points are 1200 buckets, one per pixel of the widest chart (1200 px plot area
+  // at the page's 1320 px). Every sample stays in the database and in `pneuforce runs export`.
+  std::size_t max_points_per_trace = 2400;
   // Significant digits of sample values in the page (plots need no more; t always gets 10).
   int significant_digits = 6;
   bool IsValid(std::string* error) const;
