@@ -37,22 +37,23 @@ std::vector<std::string> scenarios_of(const RunData& run, const nlohmann::json& 
 ControllerGroup group_of(const RunData& run, const nlohmann::json& config) {
   ControllerGroup g;
   g.kind = config_text(config, "controller_kind");
-  if (g.kind.empty()) {
-    // "deploy smfc ..." names the kind second.
-    const auto space = run.info.name.find(' ');
-    if (space != std::string::npos) g.kind = run.info.name.substr(space + 1, run.info.name.find(' ', space + 1) - space - 1);
+  if (g.kind.empty() && run.info.name.rfind("deploy ", 0) == 0) {
+    // "deploy smfc tuned in ..." names the kind second.
+    const auto end = run.info.name.find(' ', 7);
+    g.kind = run.info.name.substr(7, end == std::string::npos ? std::string::npos : end - 7);
   }
+  const std::string kind_label = g.kind.empty() ? "controller" : upper(g.kind);
   for (const auto& p : run.parents)
     if (p.role == "controller") g.tuning_run_id = p.parent_id;
   const std::string source = config_text(config, "controller");
   if (!g.tuning_run_id.empty()) {
     g.key = "tuned:" + g.tuning_run_id;
-    g.label = upper(g.kind) + " tuned in " + g.tuning_run_id;
+    g.label = kind_label + " tuned in " + g.tuning_run_id;
   } else if (run.info.kind == db::RunKind::deployment && !source.empty()) {
     g.key = "source:" + source + "|" + g.kind;
     const bool built_in = source == g.kind;
     g.hand_set_default = built_in && g.kind == "smfc";
-    g.label = upper(g.kind) + (built_in ? " hand-set default" : " from " + source);
+    g.label = kind_label + (built_in ? " hand-set default" : " from " + source);
   } else {
     g.key = "run:" + run.info.id;  // a simulation holds its own scenarios
     g.label = run_label(run);

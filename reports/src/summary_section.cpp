@@ -188,12 +188,12 @@ void add_figures(Page& page, const ControllerGroup& best, const ControllerGroup*
     b += " <span style=\"color:" + std::string(palette_color(1)) + "\">&mdash; " +
          (other->hand_set_default ? std::string() : escape_html(other_role) + ": ") + escape_html(other->label) + "</span>";
   b += "</p>\n<div class=\"pf-grid3\">\n";
+  std::string absent;
   for (const char* scenario : {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"}) {
     auto it = best.runs.find(scenario);
     const RunData* a = it == best.runs.end() ? nullptr : it->second;
     if (!a || !a->samples.column_index("t") || !a->samples.column_index("f")) {
-      b += "<div><p class=\"pf-missing\">" + std::string(scenario) + ": no samples of " + escape_html(best.label) + ".</p></div>\n";
-      page.missing("summary", std::string(scenario) + ": no samples of " + best.label);
+      absent += std::string(absent.empty() ? "" : ", ") + scenario;
       continue;
     }
     const RunData* o = nullptr;
@@ -215,6 +215,7 @@ void add_figures(Page& page, const ControllerGroup& best, const ControllerGroup*
     b += "</div>\n";
   }
   b += "</div>\n";
+  if (!absent.empty()) b += "<p class=\"pf-meta\">Not drawn, no samples of this controller: " + escape_html(absent) + ".</p>\n";
 }
 
 }  // namespace

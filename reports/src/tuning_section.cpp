@@ -227,6 +227,8 @@ void add_tuned_against_start(Page& page, const RunData& run) {
   std::vector<std::string> keys;
   for (const auto& k : ordered_metric_keys(run.metrics))
     if (is_tracking_metric(k) || k == "cost") keys.push_back(k);
+  const auto repeated = repeated_keys({&run}, keys);
+  std::erase_if(keys, [&](const std::string& k) { return repeated.count(k) != 0; });
   std::string rows;
   for (const auto& s : scenarios) {
     std::string row;
@@ -249,7 +251,7 @@ void add_tuned_against_start(Page& page, const RunData& run) {
   b += "<h3>Start against tuned controller</h3>\n<p class=\"pf-meta\">On the tuning's plant: start &rarr; tuned; "
        "green where the tuned one is lower.</p>\n<table><tr><th class=\"pf-text\">scenario</th>";
   for (const auto& k : keys) b += "<th>" + escape_html(k) + "</th>";
-  b += "</tr>\n" + rows + "</table>\n";
+  b += "</tr>\n" + rows + "</table>\n" + repeated_note(repeated);
 }
 
 }  // namespace

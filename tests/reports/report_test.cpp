@@ -47,10 +47,12 @@ TEST(Report, SimulationRunHasTheFigureChartsAndMetrics) {
   EXPECT_NE(html.find("<th>air_g</th>"), std::string::npos);
 }
 
-TEST(Report, FullRateTracesGoInWhole) {
+TEST(Report, TracesWithinTheLimitGoInWhole) {
   const std::size_t rows = 12000;
   auto run = make_closed_loop_run("si0002", db::RunKind::deployment, rows, false, 1.0);
-  const auto html = build_html_report({run}, ReportOptions{});
+  ReportOptions options;
+  options.max_points_per_trace = rows;
+  const auto html = build_html_report({run}, options);
   const auto data_start = html.find("id=\"pf-data\">[");
   ASSERT_NE(data_start, std::string::npos);
   // The time column is the first array: all 12000 values, the last one 11.999 s.
@@ -60,15 +62,25 @@ TEST(Report, FullRateTracesGoInWhole) {
   EXPECT_NE(t.find(",11.999"), std::string::npos);
 }
 
-TEST(Report, LongTracesAreThinnedToTheLimit) {
+TEST(Report, LongTracesAreDecimatedToTheLimit) {
   ReportOptions options;
   options.max_points_per_trace = 1000;
   const auto html = build_html_report({make_closed_loop_run("si0003", db::RunKind::simulation, 10001, false, 1.0)}, options);
   const auto data_start = html.find("id=\"pf-data\">[");
   const std::string t = html.substr(data_start, html.find(']', data_start) - data_start);
-  EXPECT_LE(count(t, ",") + 1, 1000u);
-  EXPECT_GE(count(t, ",") + 1, 900u);
-  EXPECT_NE(html.find("every 11th plotted"), std::string::npos);
+  // 500 buckets, each drawn by its first and last time.
+  EXPECT_EQ(count(t, ",") + 1, 1000u);
+  EXPECT_NE(t.find("[0,0.019,0.02,"), std::string::npos) << t.substr(0, 40);
+  EXPECT_EQ(t.substr(t.size() - 3), ",10");  // the last sample's time stays the last point
+  EXPECT_NE(html.find("drawn as the minimum and maximum of each of 500 buckets"), std::string::npos);
+}
+
+TEST(Report, DefaultTracesAreOnePointPairPerPixel) {
+  // 10 s at 1 kHz: 1200 buckets (2400 points), the widest chart's plot width in pixels.
+  const auto html = build_html_report({make_closed_loop_run("si0004", db::RunKind::simulation, 10001, false, 1.0)}, ReportOptions{});
+  const auto data_start = html.find("id=\"pf-data\">[");
+  const std::string t = html.substr(data_start, html.find(']', data_start) - data_start);
+  EXPECT_EQ(count(t, ",") + 1, 2400u);
 }
 
 TEST(Report, PiRunSaysItHasNoAdaptedGains) {

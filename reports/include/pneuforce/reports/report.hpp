@@ -29,8 +29,10 @@ struct ReportOptions {
   // few MB. 2400 points are 1200 buckets, one per pixel of the widest chart (1200 px plot area
   // at the page's 1320 px). Every sample stays in the database and in `pneuforce runs export`.
   std::size_t max_points_per_trace = 2400;
-  // Significant digits of sample values in the page (plots need no more; t always gets 10).
-  int significant_digits = 6;
+  // Significant digits of sample values in the page (t always gets 10). Five resolve force to
+  // 0.01 N at 100 N, pressure to 10 Pa at 300 kPa and position to 1 um at 45 mm: 20 times finer
+  // than the simulated rig's 12-bit converters, so the plots lose nothing.
+  int significant_digits = 5;
   bool IsValid(std::string* error) const;
 };
 
