@@ -63,22 +63,45 @@ TEST_F(Browser, EveryChartRendersWithoutScriptErrors) {
   std::cout << "report: " << page.string() << "\n";
 }
 
+// The demo's page opens with the summary: it is the first section of the page, and its six
+// small multiples (the paper's figures) are drawn like every other chart.
+TEST_F(Browser, SummaryComesFirstAndItsFiguresDraw) {
+  const fs::path page = artefact_dir() / "report-chain.html";
+  const ReportSummary summary =
+      write_html_report(testing::make_chain({{"sine-high", 2.0}}, {"sine-1hz-p1.5"}, 1.5, 5000), ReportOptions{}, page.string());
+  const BrowserRun run = open_in_chromium(page, "--dump-dom");
+  ASSERT_EQ(run.exit_code, 0) << run.log;
+  expect_rendered(run, summary);
+  const auto main = run.dom.find("<main>");
+  const auto first_section = run.dom.find("<section", main);
+  ASSERT_NE(first_section, std::string::npos);
+  const std::string first_tag = run.dom.substr(first_section, run.dom.find('>', first_section) - first_section);
+  EXPECT_NE(first_tag.find("id=\"pf-summary\""), std::string::npos) << "the first section is " << first_tag;
+  const auto contents = run.dom.find("class=\"pf-contents\"");
+  ASSERT_NE(contents, std::string::npos);
+  const std::string summary_dom = run.dom.substr(first_section, contents - first_section);
+  EXPECT_NE(summary_dom.find("Best on the 6 reference cases: SMFC tuned in tu0001"), std::string::npos);
+  EXPECT_NE(summary_dom.find("held-out cases (1)"), std::string::npos);
+  EXPECT_EQ(count(summary_dom, "<canvas"), 6u);  // cycloid, sine-low, sine-high at 0 and 3 kg
+  // The runs table folds away and comes after the summary; no run section comes before it.
+  EXPECT_EQ(run.dom.find("id=\"run-"), run.dom.find("id=\"run-", contents));
+}
+
 TEST_F(Browser, ScreenshotIsKept) {
   const fs::path page = artefact_dir() / "report-screenshot.html";
-  // The first screen: the comparison of two closed-loop runs (docs/img/report.png).
-  auto runs = every_kind_of_run();
-  runs[0].info.name = "smfc sine-low";
-  const ReportSummary summary = write_html_report({runs[0], runs[1]}, ReportOptions{}, page.string());
+  // The first screen of the demo's kind of page: the summary.
+  const ReportSummary summary =
+      write_html_report(testing::make_chain({{"sine-high", 2.0}}, {}, 1.0, 5000), ReportOptions{}, page.string());
   const fs::path png = artefact_dir() / "report-screenshot.png";
   fs::remove(png);
   const BrowserRun run =
-      open_in_chromium(page, "--dump-dom --hide-scrollbars --window-size=1400,2000 --screenshot='" + png.string() + "'");
+      open_in_chromium(page, "--dump-dom --hide-scrollbars --window-size=1400,1000 --screenshot='" + png.string() + "'");
   ASSERT_EQ(run.exit_code, 0) << run.log;
   expect_rendered(run, summary);
   ASSERT_TRUE(fs::exists(png)) << run.log;
   const std::string bytes = read_file(png);
   EXPECT_EQ(bytes.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-  // A blank or error page compresses to a few kB; charts with 10,000-point traces do not.
+  // A blank or error page compresses to a few kB; a screen of tables and charts does not.
   EXPECT_GT(bytes.size(), 60000u);
   std::cout << "screenshot: " << png.string() << "\n";
 }

@@ -206,4 +206,37 @@ RunData make_tuning_run(const std::string& id, std::size_t evaluations) {
   return run;
 }
 
+RunData make_deployment_run(const std::string& id, const std::string& scenario, const std::string& tuning_id,
+                            double scale, std::size_t rows) {
+  RunData run = make_closed_loop_run(id, db::RunKind::deployment, rows, true, scale);
+  const bool tuned = !tuning_id.empty();
+  run.info.name = "deploy smfc " + std::string(tuned ? "tuned in " + tuning_id : "built-in") + " " + scenario + " on reference-sim";
+  run.info.config_json = R"({"controller":")" + std::string(tuned ? "run " + tuning_id : "smfc") +
+                         R"(","controller_kind":"smfc","scenario":")" + scenario + R"("})";
+  run.parents.clear();
+  if (tuned) run.parents.push_back({tuning_id, "controller"});
+  run.metrics.clear();
+  const double base = 10.0 * scale;
+  for (const char* key : {"rmse_n", "rmse_pct"}) run.metrics.push_back({scenario, key, base / 5.0});
+  run.metrics.push_back({scenario, "iae_ns", base});
+  run.metrics.push_back({scenario, "max_abs_n", 3.0 * base});
+  run.artifacts = {{"controller.toml", "application/toml",
+                    tuned ? smfc_toml(0.22, 0.71, 1.4) : smfc_toml(1.0 / 3.0, 2.0 / 3.0, 1.0)}};
+  return run;
+}
+
+std::vector<RunData> make_chain(const std::map<std::string, double>& tuned_scale, const std::vector<std::string>& held_out,
+                                double held_out_tuned_scale, std::size_t rows) {
+  const char* const cases[] = {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"};
+  std::vector<RunData> runs = {make_identification_run("id0001", 200), make_tuning_run("tu0001", 20)};
+  runs[1].parents = {{"id0001", "plant"}};
+  int n = 0;
+  auto scale_of = [&](const char* c) { return tuned_scale.count(c) ? tuned_scale.at(c) : 0.5; };
+  for (const char* c : cases) runs.push_back(make_deployment_run("dt" + std::to_string(n++), c, "tu0001", scale_of(c), rows));
+  for (const auto& c : held_out) runs.push_back(make_deployment_run("dt" + std::to_string(n++), c, "tu0001", held_out_tuned_scale, rows));
+  for (const char* c : cases) runs.push_back(make_deployment_run("dh" + std::to_string(n++), c, "", 1.0, rows));
+  for (const auto& c : held_out) runs.push_back(make_deployment_run("dh" + std::to_string(n++), c, "", 1.0, rows));
+  return runs;
+}
+
 }  // namespace pneuforce::reports::testing

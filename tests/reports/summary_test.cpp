@@ -13,42 +13,16 @@
 namespace pneuforce::reports {
 namespace {
 
-using testing::make_closed_loop_run;
-
 const char* const kCases[] = {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"};
 
-// A deployment run as `pneuforce deploy` stores it: one scenario, its config, its lineage.
 RunData deployment(const std::string& id, const std::string& scenario, const std::string& tuning_id, double scale,
                    std::size_t rows = 300) {
-  RunData run = make_closed_loop_run(id, db::RunKind::deployment, rows, true, scale);
-  const bool tuned = !tuning_id.empty();
-  run.info.name = "deploy smfc " + std::string(tuned ? "tuned in " + tuning_id : "built-in") + " " + scenario + " on reference-sim";
-  run.info.config_json = R"({"controller":")" + std::string(tuned ? "run " + tuning_id : "smfc") +
-                         R"(","controller_kind":"smfc","scenario":")" + scenario + R"("})";
-  run.parents.clear();
-  if (tuned) run.parents.push_back({tuning_id, "controller"});
-  run.metrics.clear();
-  const double base = 10.0 * scale;
-  for (const char* key : {"rmse_n", "rmse_pct"}) run.metrics.push_back({scenario, key, base / 5.0});
-  run.metrics.push_back({scenario, "iae_ns", base});
-  run.metrics.push_back({scenario, "max_abs_n", 3.0 * base});
-  run.artifacts = {{"controller.toml", "application/toml",
-                    tuned ? testing::smfc_toml(0.22, 0.71, 1.4) : testing::smfc_toml(1.0 / 3.0, 2.0 / 3.0, 1.0)}};
-  return run;
+  return testing::make_deployment_run(id, scenario, tuning_id, scale, rows);
 }
 
-// identification, tuning, the tuned SMFC and the hand-set default on the six cases (the tuned
-// one at `tuned_scale` of the default's error per case), plus optional held-out cases.
 std::vector<RunData> chain(const std::map<std::string, double>& tuned_scale, const std::vector<std::string>& held_out = {},
                            double held_out_tuned_scale = 1.0) {
-  std::vector<RunData> runs = {testing::make_identification_run("id0001", 200), testing::make_tuning_run("tu0001", 20)};
-  runs[1].parents = {{"id0001", "plant"}};
-  int n = 0;
-  for (const char* c : kCases) runs.push_back(deployment("dt" + std::to_string(n++), c, "tu0001", tuned_scale.count(c) ? tuned_scale.at(c) : 0.5));
-  for (const auto& c : held_out) runs.push_back(deployment("dt" + std::to_string(n++), c, "tu0001", held_out_tuned_scale));
-  for (const char* c : kCases) runs.push_back(deployment("dh" + std::to_string(n++), c, "", 1.0));
-  for (const auto& c : held_out) runs.push_back(deployment("dh" + std::to_string(n++), c, "", 1.0));
-  return runs;
+  return testing::make_chain(tuned_scale, held_out, held_out_tuned_scale, 300);
 }
 
 TEST(Summary, GroupsDeploymentsByTheirControllersLineage) {
