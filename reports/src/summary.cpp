@@ -150,7 +150,7 @@ void improvement(HeadlineRow& row, const std::vector<ControllerGroup>& groups, c
   double tuned = 0.0, start = 0.0;
   std::size_t n = 0;
   for (const auto& m : tuning->metrics) {
-    if (m.key != "iae_ns" || m.scenario.empty() || m.scenario.rfind("start:", 0) == 0) continue;
+    if (m.key != "iae_ns" || !is_reference_case(m.scenario)) continue;
     const auto s = metric_of(*tuning, "start:" + m.scenario, "iae_ns");
     if (!s) continue;
     tuned += m.value, start += *s, ++n;
@@ -255,7 +255,7 @@ std::string verdict(const Headline& h) {
   }
   if (h.best_held_out_iae != Headline::npos) {
     const auto& held = h.rows[h.best_held_out_iae];
-    out += " Held out (" + std::to_string(h.held_out_cases) + " cases): " +
+    out += " Held out (" + std::to_string(h.held_out_cases) + (h.held_out_cases == 1 ? " case" : " cases") + "): " +
            (h.best_held_out_iae == h.best_reference_iae ? std::string("it is best there too") : "best is " + escape_html(held.group->label)) +
            " (IAE " + format_number(held.held_out_iae->value) + " N s).";
   } else {

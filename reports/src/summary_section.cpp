@@ -110,6 +110,22 @@ std::string plant_box(const Page& page, const RunData* ident) {
   return b + "</div>";
 }
 
+// A tuning that also scored held-out cases on its model stores them under their own scenario
+// names (start controller under "start:<name>"): IAE summed over those, start -> tuned.
+std::string held_out_on_model(const RunData& tuning) {
+  double tuned = 0.0, start = 0.0;
+  std::size_t cases = 0;
+  for (const auto& m : tuning.metrics) {
+    if (m.key != "iae_ns" || m.scenario.empty() || m.scenario.rfind("start:", 0) == 0 || is_reference_case(m.scenario)) continue;
+    const auto s = metric_of(tuning, "start:" + m.scenario, "iae_ns");
+    if (!s) continue;
+    tuned += m.value, start += *s, ++cases;
+  }
+  if (cases == 0 || !(start > 0.0)) return "";
+  return "<p class=\"pf-meta\">held out on the model (" + std::to_string(cases) + (cases == 1 ? " case" : " cases") + "): IAE " + format_number(start) +
+         " &rarr; " + format_number(tuned) + " N s (" + percent(100.0 * (tuned - start) / start) + ")</p>";
+}
+
 std::string tunings_box(const Page& page, const std::vector<const RunData*>& tunings) {
   std::string b = "<div class=\"pf-step\"><h4>Tuned controllers</h4>";
   if (tunings.empty()) return b + "<p class=\"pf-meta\">No tuning run in this report.</p></div>";
@@ -118,7 +134,7 @@ std::string tunings_box(const Page& page, const std::vector<const RunData*>& tun
     const auto start = metric_of(*t, "", "start_cost"), best = metric_of(*t, "", "cost");
     if (start && best && *start != 0.0)
       b += ": cost " + format_number(*start) + " &rarr; " + format_number(*best) + " (" + percent(100.0 * (*best - *start) / *start) + ")";
-    b += "</p>";
+    b += "</p>" + held_out_on_model(*t);
   }
   b += "<p class=\"pf-meta\">cost on the identified model, start &rarr; tuned</p>";
   return b + "</div>";

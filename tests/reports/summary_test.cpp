@@ -123,6 +123,17 @@ TEST(Summary, ComparisonTablesCarryNoEmptyColumnAndEachMetricOnce) {
   EXPECT_EQ(html.find("<th>rmse_pct</th>"), std::string::npos);  // nor in any run's own table
 }
 
+TEST(Summary, HeldOutScoresOfTheTuningRunAreShownInTheChain) {
+  auto runs = chain({});
+  runs[1].metrics.push_back({"multisine-p1.5", "iae_ns", 8.0});
+  runs[1].metrics.push_back({"start:multisine-p1.5", "iae_ns", 10.0});
+  const std::string html = build_html_report(runs, ReportOptions{});
+  EXPECT_NE(html.find("held out on the model (1 case): IAE 10 &rarr; 8 N s (-20.0 %)"), std::string::npos);
+  // ... and they stay out of the in-sample figure of what tuning bought.
+  const auto groups = controller_groups(runs);
+  EXPECT_NEAR(*headline(groups, runs).rows[0].improvement_pct, -50.0, 1e-9);
+}
+
 TEST(Summary, ReportWithoutDeploymentsSaysSo) {
   const std::string html = build_html_report({testing::make_identification_run("id0001", 200), testing::make_tuning_run("tu0001", 20)},
                                              ReportOptions{});
