@@ -65,7 +65,7 @@ std::vector<Column> columns_of(const std::vector<RunData>& runs, std::vector<std
   return columns;
 }
 
-// Fit percentages are better high; every metric of scenarios.md is an error or a cost.
+// Fit percentages are better high; every metric of docs/scenarios.md is an error or a cost.
 bool higher_is_better(const std::string& key) { return key.rfind("fit", 0) == 0 || key.find("_fit") != std::string::npos; }
 
 // "predicted_rmse_n" -> "rmse_n": the tracking metric a derived key is about.

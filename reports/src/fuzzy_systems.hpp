@@ -1,7 +1,7 @@
 #pragma once
-// The fuzzy gain tuners of a controller TOML as the report draws them (smfc.md, "Fuzzy gain
-// tuning"): any table holding a system's keys (in_b1, in_b2, out_b1, out_b2, input_scale,
-// gain_min, gain_max) is one system, named by its dotted path.
+// The fuzzy gain tuners of a controller TOML as the report draws them (docs/controller.md,
+// "The control law", "SMFC: fuzzy gain tuning"): any table holding a system's keys (in_b1,
+// in_b2, out_b1, out_b2, input_scale, gain_min, gain_max) is one system, named by its dotted path.
 #include <array>
 #include <string>
 #include <vector>

@@ -54,9 +54,9 @@ const db::ArtifactRecord* find_artifact(const RunData& run, const std::string& n
 // The artifact parsed as JSON; nullopt (and a note on the page) when absent or malformed.
 std::optional<nlohmann::json> json_artifact(Page& page, const RunData& run, const std::string& name);
 
-// Metric keys in the order of scenarios.md, then any others in order of appearance.
+// Metric keys in the order of docs/scenarios.md, then any others in order of appearance.
 std::vector<std::string> ordered_metric_keys(const std::vector<db::MetricRecord>& metrics);
-// The metrics of scenarios.md (rmse_n ... air_g): the ones compared with bar charts.
+// The metrics of docs/scenarios.md (rmse_n ... air_g): the ones compared with bar charts.
 bool is_tracking_metric(const std::string& key);
 // Scenario names in order of appearance ("" = run-wide).
 std::vector<std::string> ordered_scenarios(const std::vector<db::MetricRecord>& metrics);
