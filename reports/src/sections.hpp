@@ -39,15 +39,24 @@ void add_tuning(Page& page, const RunData& run);
 void add_deployed_controller(Page& page, const RunData& run);
 // Several runs: metrics side by side with the best per row marked, bars per scenario.
 void add_comparison(Page& page, const std::vector<RunData>& runs);
+// Several runs: the first screen (chain, headline table per controller, verdict, the paper's
+// figures for the best controller against the hand-set default).
+void add_summary(Page& page, const std::vector<RunData>& runs);
+
+// Keys whose value equals an earlier key's at every (scenario, run) where either is stored
+// (rmse_pct repeats rmse_n when every reference spans 100 N): key -> the key it repeats.
+std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs, const std::vector<std::string>& keys);
+// One line naming the repeated keys left out, and why ("" when none).
+std::string repeated_note(const std::map<std::string, std::string>& repeated);
 
 // The artifact called `name`, or nullptr.
 const db::ArtifactRecord* find_artifact(const RunData& run, const std::string& name);
 // The artifact parsed as JSON; nullopt (and a note on the page) when absent or malformed.
 std::optional<nlohmann::json> json_artifact(Page& page, const RunData& run, const std::string& name);
 
-// Metric keys in the order of scenarios.md, then any others in order of appearance.
+// Metric keys in the order of docs/scenarios.md, then any others in order of appearance.
 std::vector<std::string> ordered_metric_keys(const std::vector<db::MetricRecord>& metrics);
-// The metrics of scenarios.md (rmse_n ... air_g): the ones compared with bar charts.
+// The metrics of docs/scenarios.md (rmse_n ... air_g): the ones compared with bar charts.
 bool is_tracking_metric(const std::string& key);
 // Scenario names in order of appearance ("" = run-wide).
 std::vector<std::string> ordered_scenarios(const std::vector<db::MetricRecord>& metrics);
