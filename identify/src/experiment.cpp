@@ -285,4 +285,107 @@ ExperimentResult run_experiment(const ExperimentOptions& o) {
   return out;
 }
 
+plant::Params SlideOptions::default_truth() {
+  plant::Params p = plant::reference_params();
+  p[ParamId::bore_m] = 0.04;
+  p[ParamId::rod_m] = 0.0;
+  p[ParamId::stroke_m] = 0.4;
+  p[ParamId::contact_m] = 0.399;  // beyond the travel: never touched
+  p[ParamId::mass_kg] = 12.0;
+  p[ParamId::viscous_nspm] = 60.0;
+  p[ParamId::coulomb_n] = 18.0;
+  p[ParamId::static_n] = 22.0;
+  p[ParamId::stribeck_mps] = 0.01;
+  return p;
+}
+
+bool SlideOptions::IsValid(std::string* error) const {
+  auto refuse = [&](const std::string& why) {
+    if (error) *error = why;
+    return false;
+  };
+  if (!(duration_s >= 1.0 && duration_s <= 3600.0)) return refuse("slide duration_s: must be in [1, 3600] s");
+  if (!(encoder_resolution_m > 0.0)) return refuse("slide encoder_resolution_m: must be > 0");
+  if (!(pressure_noise_pa >= 0.0)) return refuse("slide pressure_noise_pa: must be >= 0");
+  std::string why;
+  if (!plant::is_valid(truth, &why)) return refuse("slide truth: " + why);
+  return true;
+}
+
+db::RigLog simulated_slide_log(const SlideOptions& o) {
+  std::string why;
+  if (!o.IsValid(&why)) throw InputError(why);
+  const plant::Model<double> m(o.truth);
+  const double mass = o.truth[ParamId::mass_kg] + o.truth[ParamId::payload_kg];
+  const double stroke = o.truth[ParamId::stroke_m], pa = o.truth[ParamId::ambient_pa];
+  const std::size_t n = static_cast<std::size_t>(std::llround(o.duration_s / kPeriodS)) + 1;
+  plant::NormalSource rng(o.seed * 6151 + 29);
+  // A servo of about 2 Hz on the true state to a reference sweeping 60 % of the stroke, plus a
+  // force multisine: speeds from 0 to about 0.3 m/s with frequent reversals.
+  const double wn = 2.0 * kPi * 2.0, kp = mass * wn * wn, kd = 2.0 * 0.4 * wn * mass;
+  const double phase = 2.0 * kPi * rng.uniform();
+  const std::vector<double> dither_f{1.3, 2.9, 4.7, 7.1, 11.9};
+  plant::Channel pressure{0.0, 1.0e6, 12, o.pressure_noise_pa};
+  db::RigLog log;
+  std::vector<double> t(n), zero(n, 0.0), p1(n), p2(n), x(n), xt(n), vt(n), drive(n);
+  double xs = 0.5 * stroke, vs = 0.0;
+  constexpr int kSubsteps = 10;
+  const double h = kPeriodS / kSubsteps;
+  // The drive is continuous in time (a servo on the true state and a multisine), so that the
+  // logged pressures are the force at the sample instants, as a real drive's sensors would give.
+  auto drive_at = [&](double tt, double xx, double vv) {
+    const double ramp = std::min(1.0, tt / 1.0);
+    const double xr = 0.5 * stroke + ramp * stroke * (0.2 * chirp(tt, o.duration_s, 0.1, 1.2) +
+                                                     0.1 * std::sin(2.0 * kPi * 0.37 * tt + phase));
+    return std::clamp(kp * (xr - xx) - kd * vv + 25.0 * multisine(tt + phase, dither_f), -300.0, 300.0);
+  };
+  auto accel = [&](double tt, double xx, double vv) {
+    return (drive_at(tt, xx, vv) - o.truth[ParamId::viscous_nspm] * vv - m.friction_force(vv) +
+            m.end_stop_force(xx, vv) - m.contact_force(xx, vv)) / mass;
+  };
+  for (std::size_t k = 0; k < n; ++k) {
+    const double tk = static_cast<double>(k) * kPeriodS;
+    const double f = drive_at(tk, xs, vs);
+    t[k] = tk;
+    xt[k] = xs;
+    vt[k] = vs;
+    drive[k] = f;
+    const double p1_true = pa + (f + m.area2 * (o.p2_pa - pa)) / m.area1;
+    p1[k] = plant::quantize(p1_true + o.pressure_noise_pa * rng.normal(), pressure);
+    p2[k] = plant::quantize(o.p2_pa + o.pressure_noise_pa * rng.normal(), pressure);
+    x[k] = o.encoder_resolution_m * std::floor(xs / o.encoder_resolution_m + 0.5);
+    for (int i = 0; i < kSubsteps; ++i) {  // RK4, 0.1 ms: the friction mode near v = 0 is slow at 12 kg
+      const double ti = tk + i * h;
+      const double a1 = accel(ti, xs, vs), x1 = vs;
+      const double a2 = accel(ti + 0.5 * h, xs + 0.5 * h * x1, vs + 0.5 * h * a1), x2 = vs + 0.5 * h * a1;
+      const double a3 = accel(ti + 0.5 * h, xs + 0.5 * h * x2, vs + 0.5 * h * a2), x3 = vs + 0.5 * h * a2;
+      const double a4 = accel(ti + h, xs + h * x3, vs + h * a3), x4 = vs + h * a3;
+      xs += h / 6.0 * (x1 + 2.0 * x2 + 2.0 * x3 + x4);
+      vs += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    }
+  }
+  log.set_meta("rig", "slide-sim");
+  log.set_meta("payload_kg", number_text(o.truth[ParamId::payload_kg]));
+  log.set_meta("supply_pa", number_text(o.truth[ParamId::supply_pa]));
+  log.set_meta("sample_period_s", number_text(kPeriodS));
+  log.set_meta("bore_m", number_text(o.truth[ParamId::bore_m]));
+  log.set_meta("rod_m", number_text(o.truth[ParamId::rod_m]));
+  log.set_meta("stroke_m", number_text(o.truth[ParamId::stroke_m]));
+  log.set_meta("design", "slide");
+  log.set_meta("seed", std::to_string(o.seed));
+  log.set_meta("duration_s", number_text(o.duration_s));
+  auto add = [&](const char* name, const std::vector<double>& values) { log.add_column(name) = values; };
+  add("t", t);
+  add("u1", zero);
+  add("u2", zero);
+  add("p1", p1);
+  add("p2", p2);
+  add("x", x);
+  add("f", zero);
+  add("x_true", xt);
+  add("v_true", vt);
+  add("f_drive", drive);
+  return log;
+}
+
 }  // namespace pneuforce::identify

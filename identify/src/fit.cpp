@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <string>
 #include <memory>
 
 #include <Eigen/Cholesky>
@@ -188,6 +190,55 @@ bool simulate_joint(const plant::Model<T>& m, const Context& c, const Segment& s
   return true;
 }
 
+// ---- mechanics (output error): x, v driven by the measured pressures --------------------------
+// RK4 with sub-steps below the stability limit of the fastest mechanical mode (the friction slope
+// near v = 0, the contact spring, the end stops), taken on the values; the drive is linear
+// between samples (the free run of free_run.cpp does the same in double).
+template <class T>
+int mechanics_substeps(const plant::Model<T>& m, double period_s) {
+  auto val = [&](ParamId id) { return std::abs(value_of(m.p[id])); };
+  const double mass = val(ParamId::mass_kg) + val(ParamId::payload_kg);
+  const double slope = std::max(val(ParamId::static_n), val(ParamId::coulomb_n)) / val(ParamId::friction_smoothing_mps);
+  const double lambda = (val(ParamId::viscous_nspm) + val(ParamId::env_damping_nspm) + slope) / mass +
+                        std::sqrt((val(ParamId::stiffness_npm) + val(ParamId::stop_stiffness_npm)) / mass) +
+                        val(ParamId::stop_damping_nspm) / mass;
+  return std::clamp(static_cast<int>(std::ceil(period_s * lambda / kRk4StableProduct)), 1, 400);
+}
+
+template <class T, class Visit>
+bool simulate_mechanics(const plant::Model<T>& m, const Context& c, const Segment& seg, T x, T v, Visit&& visit,
+                        T* x_end, T* v_end) {
+  const LogData& log = *c.log;
+  const int substeps = mechanics_substeps(m, log.period_s);
+  const double h = log.period_s / substeps;
+  const T& pa = m.p[ParamId::ambient_pa];
+  const T inv_mass = 1.0 / (m.p[ParamId::mass_kg] + m.p[ParamId::payload_kg]);
+  const T& b = m.p[ParamId::viscous_nspm];
+  for (int k = seg.begin; k < seg.end; ++k) {
+    visit(k, x, v);
+    if (k + 1 == seg.end && !seg.has_next) break;
+    const T d0 = m.area1 * (log.p1[k] - pa) - m.area2 * (log.p2[k] - pa);
+    const T d1 = m.area1 * (log.p1[k + 1] - pa) - m.area2 * (log.p2[k + 1] - pa);
+    auto accel = [&](const T& xx, const T& vv, double frac) {
+      return (d0 + frac * (d1 - d0) - b * vv - m.friction_force(vv) - m.contact_force(xx, vv) +
+              m.end_stop_force(xx, vv)) * inv_mass;
+    };
+    for (int i = 0; i < substeps; ++i) {
+      const double f0 = double(i) / substeps, fm = (i + 0.5) / substeps, f1 = (i + 1.0) / substeps;
+      const T a1 = accel(x, v, f0), x1 = v;
+      const T a2 = accel(x + 0.5 * h * x1, v + 0.5 * h * a1, fm), x2 = v + 0.5 * h * a1;
+      const T a3 = accel(x + 0.5 * h * x2, v + 0.5 * h * a2, fm), x3 = v + 0.5 * h * a2;
+      const T a4 = accel(x + h * x3, v + h * a3, f1), x4 = v + h * a3;
+      x += (h / 6.0) * (x1 + 2.0 * x2 + 2.0 * x3 + x4);
+      v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    }
+    if (!std::isfinite(value_of(x)) || !std::isfinite(value_of(v))) return false;
+  }
+  *x_end = x;
+  *v_end = v;
+  return true;
+}
+
 // ---- residual functors: one segment each ---------------------------------------------------
 struct SegmentResidual {
   const Context* c;
@@ -225,7 +276,18 @@ struct SegmentResidual {
     const double w = c->options->continuity_weight;
     const double sigma_v = sg.x / kVelocityTimeS;
     T* out = r;
-    if (stage == Stage::valves) {
+    if (stage == Stage::mechanics) {  // output error: f and x from the measured pressures
+      auto visit = [&](int k, const T& x, const T& v) {
+        *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / sg.f), loss, ls);
+        *out++ = robust(T((x - log.x[k]) / sg.x), loss, ls);
+      };
+      T xe, ve;
+      if (!simulate_mechanics(m, *c, *seg, T(s[0] * kXScale), T(s[1] * kVScale), visit, &xe, &ve)) return false;
+      if (next_start) {
+        *out++ = w * (xe - next_start[0] * kXScale) / sg.x;
+        *out++ = w * (ve - next_start[1] * kVScale) / sigma_v;
+      }
+    } else if (stage == Stage::valves) {
       auto visit = [&](int k, const T& p1, const T& p2) {
         *out++ = robust(T((p1 - log.p1[k]) / sg.p1), loss, ls);
         *out++ = robust(T((p2 - log.p2[k]) / sg.p2), loss, ls);
@@ -262,12 +324,16 @@ struct SegmentResidual {
 
 // The mechanics stage: equation error on every sample, no simulation. The force sensor against
 // the contact law, f = K (x - xe), and the motion equation with the measured pressures and force,
-// (M + payload) a = A1 (p1 - pa) - A2 (p2 - pa) - B v - Ff(v) - f + Fstop, with x, v, a from the
-// smoothed position. Cheap and free of the output-error's local minima; its small
-// errors-in-variables bias is what the joint stage removes.
+// (M + payload) a = A1 (p1 - pa) - A2 (p2 - pa) - B v - Ff(v) - f + Fstop, all signals parallel
+// filtered by one Gaussian kernel (LogData::xf ...): the linear terms hold exactly between the
+// filtered signals, so the smoothing biases nothing but the friction's nonlinearity near v = 0.
+// Cheap and free of the output-error's local minima.
 struct MechanicsEquationResidual {
   const Context* c;
   int begin, end;
+  // Scratch for the friction series (Jets are trivially destructible; one block is evaluated by
+  // one thread at a time).
+  mutable std::vector<unsigned char> friction_;
 
   template <class T>
   bool operator()(const T* z, T* r) const {
@@ -280,13 +346,23 @@ struct MechanicsEquationResidual {
                                           a2 * a2 * log.sigma.p2 * log.sigma.p2 + log.sigma.f * log.sigma.f);
     const T& pa = m.p[ParamId::ambient_pa];
     const T total_mass = m.p[ParamId::mass_kg] + m.p[ParamId::payload_kg];
+    // The friction is not linear in v: filtering v and then taking Ff(v) would be sharp at a
+    // reversal where the filtered Ff(v) of the true motion is smooth (a biased Coulomb force).
+    // Ff of the filtered velocity is filtered once more, with the same kernel.
+    const int hw = log.filter_half_width;
+    const std::vector<double>& g = log.filter_kernel;
+    friction_.resize(static_cast<std::size_t>(end - begin + 2 * hw) * sizeof(T));
+    T* friction = reinterpret_cast<T*>(friction_.data());
+    for (int k = begin - hw; k < end + hw; ++k) new (friction + (k - begin + hw)) T(m.friction_force(T(log.vf[k])));
     T* out = r;
     for (int k = begin; k < end; ++k) {
-      const T x(log.x_smooth[k]), v(log.v_smooth[k]);
-      *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / log.sigma.f), loss, ls);
-      const T drive = m.area1 * (log.p1[k] - pa) - m.area2 * (log.p2[k] - pa);
-      const T rhs = drive - m.p[ParamId::viscous_nspm] * v - m.friction_force(v) - log.f[k] + m.end_stop_force(x, v);
-      *out++ = robust(T((total_mass * log.a_smooth[k] - rhs) / sigma_motion), loss, ls);
+      const T x(log.xf[k]), v(log.vf[k]);
+      *out++ = robust(T((m.contact_force(x, v) - log.ff[k]) / log.sigma.f), loss, ls);
+      const T drive = m.area1 * (log.p1f[k] - pa) - m.area2 * (log.p2f[k] - pa);
+      T filtered_friction(0.0);
+      for (int j = -hw; j <= hw; ++j) filtered_friction += g[j + hw] * friction[k - j - begin + hw];
+      const T rhs = drive - m.p[ParamId::viscous_nspm] * v - filtered_friction - log.ff[k] + m.end_stop_force(x, v);
+      *out++ = robust(T((total_mass * log.af[k] - rhs) / sigma_motion), loss, ls);
     }
     return std::isfinite(value_of(r[0]));
   }
@@ -348,20 +424,36 @@ class MarginalPrior final : public ceres::CostFunction {
 
 class ProgressCallback final : public ceres::IterationCallback {
  public:
-  ProgressCallback(const IdentifyOptions& o, Stage stage, std::chrono::steady_clock::time_point t0)
-      : options_(o), stage_(stage), t0_(t0) {}
+  ProgressCallback(const IdentifyOptions& o, Stage stage, std::chrono::steady_clock::time_point t0, int data_rows)
+      : options_(o), stage_(stage), t0_(t0), data_rows_(std::max(1, data_rows)) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (options_.progress) {
       const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
       options_.progress(ProgressEvent{stage_, s.iteration, s.cost, s.step_norm, elapsed});
     }
+    // The statistical stopping rule. Near the minimum a step that lowers the cost by dC moved
+    // the estimate by d standard errors with d^2 = 2 dC / (s2 tau) (the covariance being
+    // s2 tau H^-1); tau >= 1 and s2 = 2 C / m, so 2 dC / s2 < f^2 bounds d below f.
+    const double f = options_.stop_fraction_of_std_error;
+    if (f > 0.0 && s.iteration > 0 && s.step_is_successful && s.cost > 0.0) {
+      const double s2 = 2.0 * s.cost / data_rows_;
+      if (2.0 * s.cost_change / s2 < f * f) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "statistical rule: the last step moved the estimate by < %.3g standard errors", f);
+        reason_ = buf;
+        return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+      }
+    }
     return ceres::SOLVER_CONTINUE;
   }
+  const std::string& reason() const { return reason_; }
 
  private:
   const IdentifyOptions& options_;
   Stage stage_;
   std::chrono::steady_clock::time_point t0_;
+  int data_rows_;
+  std::string reason_;
 };
 
 // ---- the fit ---------------------------------------------------------------------------------
@@ -405,16 +497,46 @@ class Fitter {
         return out;
       }
       out.stages.push_back(summary);
+      if (stage == Stage::mechanics && !has_stage(options_.stages, Stage::joint)) {
+        // No joint stage will remove the equation error's bias (the smoothing's blur of the
+        // friction near v = 0): the mechanics' own output error does, the motion simulated
+        // per segment from the measured pressures against the measured x and f.
+        mechanics_output_error_ = true;
+        StageSummary oe;
+        const bool ok = solve(stage, &oe, &out.message);
+        out.stages.push_back(oe);
+        if (!ok) return out;
+      }
     }
     out.z.assign(z_.begin(), z_.begin() + static_cast<std::ptrdiff_t>(free_.size()));
     if (!covariance(&out)) return out;
-    residual_statistics(&out);
-    out.covariance_z *= out.residual_correlation_samples;
     out.ok = true;
     return out;
   }
 
  private:
+  // Where a residual block's rows sit and what they are: `samples` samples of `channels`
+  // channels (interleaved per sample), then `continuity` continuity rows.
+  struct BlockRows {
+    int first_row = 0, samples = 0, channels = 0, continuity = 0;
+    Stage stage{};
+    bool output_error = true;  // false: the mechanics' equation error
+  };
+  // mechanics f, motion (equation error); valves p1, p2; joint f, p1, p2, x; continuity;
+  // mechanics f, x (output error)
+  static constexpr int kChannelClasses = 11;
+  static constexpr int kContinuityClass = 8;
+  static int class_of(const BlockRows& b, int channel) {
+    if (b.stage == Stage::mechanics) return b.output_error ? 9 + channel : channel;
+    return b.stage == Stage::valves ? 2 + channel : 4 + channel;
+  }
+  static std::string class_name(int c) {
+    static const char* names[kChannelClasses] = {"mechanics f", "mechanics motion", "valves p1", "valves p2",
+                                                 "joint f", "joint p1", "joint p2", "joint x", "continuity",
+                                                 "mechanics f", "mechanics x"};
+    return names[c];
+  }
+
   double free_lag_upper() const {
     for (const auto& fp : free_)
       if (fp.id == ParamId::valve_lag_s) return std::min(fp.value(fp.z_upper), 0.02);
@@ -443,9 +565,14 @@ class Fitter {
     return segs;
   }
 
+  bool active(std::size_t i, const std::vector<Stage>& set) const {
+    for (Stage st : set)
+      if (in_stage(free_[i].id, st, options_.stages)) return true;
+    return false;
+  }
   int active_slots(Stage stage) const {
     int n = 0;
-    for (const auto& fp : free_) n += in_stage(fp.id, stage) ? 1 : 0;
+    for (std::size_t i = 0; i < free_.size(); ++i) n += active(i, {stage}) ? 1 : 0;
     return n;
   }
 
@@ -459,34 +586,47 @@ class Fitter {
 
   double* state_block(Segment& s, Stage stage) { return stage == Stage::valves ? s.state + 2 : s.state; }
 
-  // Builds the stage's problem; `blocks` gets z then every segment block in order.
-  void build(Stage stage, ceres::Problem* problem, std::vector<double*>* blocks) {
-    const int ss = SegmentResidual::state_size(stage);
+  // Builds the problem of a set of stages (one to solve, or those the covariance is computed
+  // from); `blocks` gets z then every segment block in order, `layout` the rows of every
+  // residual block in the order they were added (the order of Problem::Evaluate's residuals).
+  void build(const std::vector<Stage>& set, ceres::Problem* problem, std::vector<double*>* blocks,
+             std::vector<BlockRows>* layout) {
     problem->AddParameterBlock(z_.data(), kZ);
     blocks->push_back(z_.data());
     std::vector<int> constant;
     for (int i = 0; i < kZ; ++i)
-      if (i >= static_cast<int>(free_.size()) || !in_stage(free_[i].id, stage)) constant.push_back(i);
+      if (i >= static_cast<int>(free_.size()) || !active(static_cast<std::size_t>(i), set)) constant.push_back(i);
     if (!constant.empty()) problem->SetManifold(z_.data(), new ceres::SubsetManifold(kZ, constant));
     for (std::size_t i = 0; i < free_.size(); ++i) {
-      if (!in_stage(free_[i].id, stage)) continue;
+      if (!active(i, set)) continue;
       problem->SetParameterLowerBound(z_.data(), static_cast<int>(i), free_[i].z_lower);
       problem->SetParameterUpperBound(z_.data(), static_cast<int>(i), free_[i].z_upper);
     }
-    if (stage == Stage::mechanics) {
+    int row = 0;
+    for (Stage stage : set) add_stage(stage, problem, blocks, layout, &row);
+  }
+
+  void add_stage(Stage stage, ceres::Problem* problem, std::vector<double*>* blocks, std::vector<BlockRows>* layout,
+                 int* row) {
+    if (stage == Stage::mechanics && !mechanics_output_error_) {
       constexpr int kChunk = 500;  // samples per residual block: enough blocks for the threads
       for (const auto& c : contexts_) {
-        const int n = static_cast<int>(c->log->rows());
-        for (int begin = 0; begin < n; begin += kChunk) {
+        // The filtered signals are valid away from the ends, the filtered friction one kernel
+        // width further in.
+        const int first = 2 * c->log->filter_half_width, n = static_cast<int>(c->log->rows()) - first;
+        for (int begin = first; begin < n; begin += kChunk) {
           const int end = std::min(n, begin + kChunk);
-          auto* functor = new MechanicsEquationResidual{c.get(), begin, end};
+          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, {}};
           problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
               nullptr, z_.data());
+          layout->push_back({*row, end - begin, 2, 0, stage, false});
+          *row += 2 * (end - begin);
         }
       }
       return;
     }
+    const int ss = SegmentResidual::state_size(stage);
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
       auto& segs = segments_[l];
       for (auto& seg : segs) {
@@ -496,12 +636,15 @@ class Fitter {
       for (std::size_t j = 0; j < segs.size(); ++j) {
         auto* functor = new SegmentResidual{contexts_[l].get(), &segs[j], stage};
         double* own = state_block(segs[j], stage);
+        const int nr = functor->num_residuals();
+        const int channels = stage == Stage::joint ? 4 : 2;
+        layout->push_back({*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true});
+        *row += nr;
         if (segs[j].has_next) {
           ceres::CostFunction* cost = ss == 4 ? static_cast<ceres::CostFunction*>(new ContinuedSegmentCost<4>(functor))
                                               : new ContinuedSegmentCost<2>(functor);
           problem->AddResidualBlock(cost, nullptr, z_.data(), own, state_block(segs[j + 1], stage));
         } else {
-          const int nr = functor->num_residuals();
           ceres::CostFunction* cost = ss == 4 ? static_cast<ceres::CostFunction*>(new SegmentCost4(functor, nr))
                                               : new SegmentCost2(functor, nr);
           problem->AddResidualBlock(cost, nullptr, z_.data(), own);
@@ -513,11 +656,13 @@ class Fitter {
   bool solve(Stage stage, StageSummary* summary, std::string* message) {
     ceres::Problem problem;
     std::vector<double*> blocks;
-    build(stage, &problem, &blocks);
+    std::vector<BlockRows> layout;
+    build({stage}, &problem, &blocks, &layout);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    // The first two stages only have to bring the joint stage near its optimum.
-    const bool last = stage == options_.stages.back();
+    // The first two stages only have to bring the joint stage near its optimum; a stage that
+    // is the last for its parameters runs to the configured limits.
+    const bool last = stage == Stage::joint || !has_stage(options_.stages, Stage::joint);
     so.max_num_iterations = last ? options_.max_iterations : std::min(options_.max_iterations, 25);
     so.function_tolerance = last ? options_.function_tolerance : std::max(options_.function_tolerance, 1e-6);
     so.num_threads = options_.num_threads;
@@ -528,7 +673,9 @@ class Fitter {
     // With bounds Ceres line-searches every step; bisection needs costs only, where the default
     // cubic interpolation would evaluate a Jacobian at every trial point.
     so.line_search_interpolation_type = ceres::BISECTION;
-    ProgressCallback callback(options_, stage, t0_);
+    int data_rows = 0;
+    for (const auto& b : layout) data_rows += b.samples * b.channels;
+    ProgressCallback callback(options_, stage, t0_, data_rows);
     so.callbacks.push_back(&callback);
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
@@ -537,11 +684,18 @@ class Fitter {
     summary->initial_cost = s.initial_cost;
     summary->final_cost = s.final_cost;
     summary->time_s = s.total_time_in_seconds;
-    summary->converged = s.termination_type == ceres::CONVERGENCE;
-    summary->termination = s.message;
+    summary->termination_type = s.termination_type == ceres::CONVERGENCE || s.termination_type == ceres::USER_SUCCESS
+                                    ? Termination::converged
+                                : s.termination_type == ceres::NO_CONVERGENCE ? Termination::iteration_cap
+                                                                              : Termination::failed;
+    summary->converged = summary->termination_type == Termination::converged;
+    summary->termination = s.termination_type == ceres::USER_SUCCESS ? callback.reason() : s.message;
     summary->full_report = s.FullReport();
+    summary->method = stage == Stage::mechanics && !mechanics_output_error_ ? "equation error" : "output error";
     if (s.termination_type == ceres::FAILURE || !s.IsSolutionUsable() || !std::isfinite(s.final_cost)) {
       const bool at_start = s.iterations.size() <= 1;
+      summary->termination_type = Termination::failed;
+      summary->converged = false;
       *message = std::string(to_string(stage)) + " stage: " +
                  (at_start ? "the simulation diverged at the start values (" : "solver failure (") + s.message + ")";
       return false;
@@ -549,10 +703,68 @@ class Fitter {
     return true;
   }
 
+  // The stages the covariance is computed from: the joint stage when it ran (it fits every
+  // parameter to every channel), else every stage that ran (each fits its own parameters).
+  std::vector<Stage> covariance_stages() const {
+    if (has_stage(options_.stages, Stage::joint)) return {Stage::joint};
+    std::vector<Stage> out;
+    for (Stage st : {Stage::mechanics, Stage::valves})
+      if (has_stage(options_.stages, st) && active_slots(st)) out.push_back(st);
+    return out;
+  }
+
+  // Per channel class: residual moments, outliers, and the lagged products within each block
+  // (the autocorrelation for the correlation time).
+  struct ClassStats {
+    static constexpr int kMaxLag = 200;
+    double sum = 0, sum2 = 0, max_abs = 0;
+    long long n = 0, outliers = 0;
+    std::vector<double> lag_sum = std::vector<double>(kMaxLag + 1, 0.0);
+    // Sokal's window: sum the autocorrelation until it first drops below 0.05.
+    double correlation_time() const {
+      if (sum2 <= 0.0) return 1.0;
+      double tau = 1.0;
+      for (int lag = 1; lag <= kMaxLag; ++lag) {
+        const double rho = lag_sum[lag] / sum2;
+        if (rho < 0.05) break;
+        tau += 2.0 * rho;
+      }
+      return tau;
+    }
+  };
+
+  std::vector<ClassStats> class_statistics(const std::vector<BlockRows>& layout, const std::vector<double>& r) const {
+    std::vector<ClassStats> acc(kChannelClasses);
+    for (const BlockRows& b : layout) {
+      for (int ch = 0; ch < b.channels; ++ch) {
+        ClassStats& a = acc[class_of(b, ch)];
+        const double* base = r.data() + b.first_row + ch;
+        for (int k = 0; k < b.samples; ++k) {
+          const double v = base[static_cast<std::ptrdiff_t>(k) * b.channels];
+          a.sum += v, a.sum2 += v * v, a.max_abs = std::max(a.max_abs, std::abs(v)), ++a.n;
+          a.outliers += std::abs(v) > 5.0 ? 1 : 0;
+        }
+        for (int lag = 1; lag <= ClassStats::kMaxLag && lag < b.samples; ++lag) {
+          double s = 0.0;
+          for (int k = 0; k + lag < b.samples; ++k)
+            s += base[static_cast<std::ptrdiff_t>(k) * b.channels] * base[static_cast<std::ptrdiff_t>(k + lag) * b.channels];
+          a.lag_sum[lag] += s;
+        }
+      }
+      ClassStats& c = acc[kContinuityClass];
+      for (int i = 0; i < b.continuity; ++i) {
+        const double v = r[b.first_row + b.samples * b.channels + i];
+        c.sum += v, c.sum2 += v * v, c.max_abs = std::max(c.max_abs, std::abs(v)), ++c.n;
+      }
+    }
+    return acc;
+  }
+
   bool covariance(FitOutput* out) {
     ceres::Problem problem;
     std::vector<double*> blocks;
-    build(Stage::joint, &problem, &blocks);
+    std::vector<BlockRows> layout;
+    build(covariance_stages(), &problem, &blocks, &layout);
     ceres::Problem::EvaluateOptions eo;
     eo.parameter_blocks = blocks;
     eo.num_threads = options_.num_threads;
@@ -565,12 +777,57 @@ class Fitter {
     }
     const int nf = static_cast<int>(free_.size());
     int state_cols = 0;
-    for (const auto& segs : segments_) state_cols += 4 * static_cast<int>(segs.size());
-    const int z_cols = jac.num_cols - state_cols;  // the tangent size of z (nf) or kZ
+    for (std::size_t b = 1; b < blocks.size(); ++b) state_cols += problem.ParameterBlockTangentSize(blocks[b]);
+    const int z_cols = jac.num_cols - state_cols;  // the tangent size of z: the free parameters
     const int n = nf + state_cols;
+
+    // Each channel weighted by its own residual variance and correlation time: a channel the
+    // model fits to its noise (or exactly, a constant one) must not borrow the scale of one it
+    // does not, and a smoothed regressor's coloured equation error must not be counted as white.
+    const std::vector<ClassStats> acc = class_statistics(layout, residuals);
+    long long data_rows = 0;
+    double data_sum2 = 0.0, tau_max = 1.0;
+    for (int c = 0; c < kChannelClasses; ++c)
+      if (c != kContinuityClass && acc[c].sum2 > 0.0) data_rows += acc[c].n, data_sum2 += acc[c].sum2, tau_max = std::max(tau_max, acc[c].correlation_time());
+    const double dof_share = std::max(0.05, 1.0 - static_cast<double>(n) / std::max<long long>(1, data_rows));
+    const double pooled = data_sum2 / std::max(1.0, static_cast<double>(data_rows) * dof_share);
+    std::vector<double> weight(kChannelClasses, 0.0);
+    for (int c = 0; c < kChannelClasses; ++c) {
+      const ClassStats& a = acc[c];
+      if (a.n == 0) continue;
+      ResidualStats rs;
+      rs.channel = class_name(c);
+      rs.count = static_cast<int>(a.n);
+      const double nn = static_cast<double>(a.n);
+      rs.mean = a.sum / nn;
+      rs.std_dev = std::sqrt(std::max(0.0, a.sum2 / nn - rs.mean * rs.mean));
+      rs.max_abs = a.max_abs;
+      rs.outlier_fraction = static_cast<double>(a.outliers) / nn;
+      if (c == kContinuityClass) {
+        // Continuity ties the segments together: weighted as the data were before, by the pooled scale.
+        rs.variance_factor = pooled;
+        rs.correlation_samples = tau_max;
+      } else {
+        rs.variance_factor = a.sum2 / (nn * dof_share);
+        rs.correlation_samples = a.correlation_time();
+      }
+      if (rs.variance_factor > 0.0) weight[c] = 1.0 / (rs.variance_factor * rs.correlation_samples);
+      out->residuals.push_back(rs);
+    }
+    out->residual_count = static_cast<int>(data_rows);
+    out->residual_variance = pooled;
+    out->residual_correlation_samples = tau_max;
+    std::vector<double> row_weight(residuals.size(), 0.0);
+    for (const BlockRows& b : layout) {
+      for (int k = 0; k < b.samples; ++k)
+        for (int ch = 0; ch < b.channels; ++ch) row_weight[b.first_row + k * b.channels + ch] = weight[class_of(b, ch)];
+      for (int i = 0; i < b.continuity; ++i) row_weight[b.first_row + b.samples * b.channels + i] = weight[kContinuityClass];
+    }
+
     Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
     std::vector<std::pair<int, double>> row;
     for (int r = 0; r < jac.num_rows; ++r) {
+      if (row_weight[r] == 0.0) continue;
       row.clear();
       for (int i = jac.rows[r]; i < jac.rows[r + 1]; ++i) {
         const int c = jac.cols[i];
@@ -578,11 +835,8 @@ class Fitter {
         if (mapped >= 0 && jac.values[i] != 0.0) row.emplace_back(mapped, jac.values[i]);
       }
       for (const auto& [a, va] : row)
-        for (const auto& [b, vb] : row) h(a, b) += va * vb;
+        for (const auto& [b, vb] : row) h(a, b) += row_weight[r] * va * vb;
     }
-    out->residual_count = jac.num_rows;
-    const int dof = std::max(1, jac.num_rows - n);
-    out->residual_variance = 2.0 * cost / dof;
 
     // Marginalise the segment states out (Schur complement): their uncertainty widens the
     // parameters' intervals as it should.
@@ -632,110 +886,44 @@ class Fitter {
     }
     Eigen::MatrixXd c(nf, nf);
     cov.GetCovarianceBlock(zz.data(), zz.data(), c.data());
-    c = 0.5 * (c + c.transpose());
-    out->covariance_z = out->residual_variance * c;
-    out->sandwich_z = cluster_sandwich(jac, residuals, c, w, nf, z_cols, &out->clusters);
+    out->covariance_z = 0.5 * (c + c.transpose());
+    out->sandwich_z = cluster_sandwich(jac, residuals, row_weight, layout, out->covariance_z, w, nf, z_cols, &out->clusters);
     return true;
   }
 
-  // The cluster-robust ("sandwich") covariance with one cluster per segment: the spread of the
-  // segments' score contributions, mapped through the marginal inverse information. It stays
-  // honest when the residuals are coloured or the model is slightly wrong, where sigma^2 H^-1
-  // would be too narrow.
-  Eigen::MatrixXd cluster_sandwich(const ceres::CRSMatrix& jac, const std::vector<double>& r, const Eigen::MatrixXd& s_inv,
-                                   const Eigen::MatrixXd& w, int nf, int z_cols, int* clusters) const {
+  // The cluster-robust ("sandwich") covariance with one cluster per residual block (a segment,
+  // or a mechanics chunk of 0.5 s): the spread of the blocks' weighted score contributions,
+  // mapped through the marginal inverse information. It stays honest when the residuals are
+  // coloured or the model is slightly wrong, where the model-based one would be too narrow.
+  Eigen::MatrixXd cluster_sandwich(const ceres::CRSMatrix& jac, const std::vector<double>& r,
+                                   const std::vector<double>& row_weight, const std::vector<BlockRows>& layout,
+                                   const Eigen::MatrixXd& s_inv, const Eigen::MatrixXd& w, int nf, int z_cols,
+                                   int* clusters) const {
     const int state_cols = static_cast<int>(w.rows());
     Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(nf, nf);
     Eigen::VectorXd g_theta(nf), g_state(state_cols);
-    int row = 0, count = 0;
-    for (const auto& segs : segments_)
-      for (const Segment& seg : segs) {
-        const int rows = 4 * (seg.end - seg.begin) + (seg.has_next ? 4 : 0);
-        g_theta.setZero();
-        g_state.setZero();
-        for (int k = row; k < row + rows; ++k)
-          for (int i = jac.rows[k]; i < jac.rows[k + 1]; ++i) {
-            const int col = jac.cols[i];
-            const double v = jac.values[i] * r[k];
-            if (col < z_cols) {
-              if (col < nf) g_theta(col) += v;
-            } else {
-              g_state(col - z_cols) += v;
-            }
+    int count = 0;
+    for (const BlockRows& b : layout) {
+      const int rows = b.samples * b.channels + b.continuity;
+      g_theta.setZero();
+      g_state.setZero();
+      for (int k = b.first_row; k < b.first_row + rows; ++k)
+        for (int i = jac.rows[k]; i < jac.rows[k + 1]; ++i) {
+          const int col = jac.cols[i];
+          const double v = row_weight[k] * jac.values[i] * r[k];
+          if (col < z_cols) {
+            if (col < nf) g_theta(col) += v;
+          } else {
+            g_state(col - z_cols) += v;
           }
-        // The parameters' rows of H^-1 applied to the score: S^-1 (g_theta - W^T g_state).
-        const Eigen::VectorXd u = s_inv * (g_theta - w.transpose() * g_state);
-        meat += u * u.transpose();
-        row += rows;
-        ++count;
-      }
+        }
+      // The parameters' rows of H^-1 applied to the score: S^-1 (g_theta - W^T g_state).
+      const Eigen::VectorXd u = s_inv * (g_theta - w.transpose() * g_state);
+      meat += u * u.transpose();
+      ++count;
+    }
     *clusters = count;
     return count > 1 ? Eigen::MatrixXd(meat * (static_cast<double>(count) / (count - 1))) : meat;
-  }
-
-  void residual_statistics(FitOutput* out) {
-    constexpr int kMaxLag = 200;
-    struct Acc {
-      double sum = 0, sum2 = 0, max_abs = 0;
-      long long n = 0, outliers = 0;
-      std::vector<double> lag_sum = std::vector<double>(kMaxLag + 1, 0.0);
-      void add(double r) {
-        sum += r, sum2 += r * r, max_abs = std::max(max_abs, std::abs(r)), ++n;
-        outliers += std::abs(r) > 5.0 ? 1 : 0;
-      }
-      void add_segment(const std::vector<double>& r) {
-        for (int lag = 1; lag <= kMaxLag; ++lag)
-          for (std::size_t i = 0; i + lag < r.size(); ++i) lag_sum[lag] += r[i] * r[i + lag];
-      }
-      // Sokal's window: sum the autocorrelation until it first drops below 0.05.
-      double correlation_time() const {
-        if (sum2 <= 0.0) return 1.0;
-        double tau = 1.0;
-        for (int lag = 1; lag <= kMaxLag; ++lag) {
-          const double rho = lag_sum[lag] / sum2;
-          if (rho < 0.05) break;
-          tau += 2.0 * rho;
-        }
-        return tau;
-      }
-    } acc[4];
-    std::vector<double> series[4];
-    for (std::size_t l = 0; l < contexts_.size(); ++l) {
-      const Context& c = *contexts_[l];
-      const LogData& log = *c.log;
-      const plant::Model<double> m(make_params(z_.data(), c));
-      for (const Segment& seg : segments_[l]) {
-        plant::State<double> s0, e;
-        s0.x = seg.state[0] * kXScale, s0.v = seg.state[1] * kVScale;
-        s0.p1 = seg.state[2] * kPScale, s0.p2 = seg.state[3] * kPScale;
-        for (auto& sr : series) sr.clear();
-        auto visit = [&](int k, const plant::State<double>& st) {
-          series[0].push_back((m.contact_force(st.x, st.v) - log.f[k]) / log.sigma.f);
-          series[1].push_back((st.p1 - log.p1[k]) / log.sigma.p1);
-          series[2].push_back((st.p2 - log.p2[k]) / log.sigma.p2);
-          series[3].push_back((st.x - log.x[k]) / log.sigma.x);
-        };
-        simulate_joint(m, c, seg, s0, visit, &e);
-        for (int i = 0; i < 4; ++i) {
-          for (double r : series[i]) acc[i].add(r);
-          acc[i].add_segment(series[i]);
-        }
-      }
-    }
-    const char* names[4] = {"f", "p1", "p2", "x"};
-    for (int i = 0; i < 4; ++i) {
-      ResidualStats r;
-      r.channel = names[i];
-      if (acc[i].n > 0) {
-        const double n = static_cast<double>(acc[i].n);
-        r.mean = acc[i].sum / n;
-        r.std_dev = std::sqrt(std::max(0.0, acc[i].sum2 / n - r.mean * r.mean));
-        r.max_abs = acc[i].max_abs;
-        r.outlier_fraction = static_cast<double>(acc[i].outliers) / n;
-      }
-      out->residuals.push_back(r);
-      out->residual_correlation_samples = std::max(out->residual_correlation_samples, acc[i].correlation_time());
-    }
   }
 
   std::vector<FreeParameter> free_;
@@ -744,6 +932,7 @@ class Fitter {
   std::vector<double> z_;
   std::vector<std::unique_ptr<Context>> contexts_;
   std::vector<std::vector<Segment>> segments_;
+  bool mechanics_output_error_ = false;  // the mechanics stage's second pass (no joint stage)
 };
 
 }  // namespace
@@ -752,6 +941,29 @@ FitOutput fit(const std::vector<LogData>& logs, const std::vector<FreeParameter>
               const IdentifyOptions& options) {
   Fitter fitter(logs, free, options);
   return fitter.run();
+}
+
+bool valves_free_run(const LogData& log, const plant::Params& params, std::vector<double>* p1,
+                     std::vector<double>* p2) {
+  Context c;
+  c.log = &log;
+  const double lag = params[ParamId::valve_lag_s];
+  c.preroll = std::clamp(static_cast<int>(std::ceil(8.0 * lag / log.period_s)), 0, 400);
+  c.motion_x = log.x_smooth;
+  c.motion_v = log.v_smooth;
+  Segment whole;
+  whole.begin = 0;
+  whole.end = static_cast<int>(log.rows());
+  whole.has_next = false;
+  const plant::Model<double> m(params);
+  p1->assign(log.rows(), NAN);
+  p2->assign(log.rows(), NAN);
+  auto visit = [&](int k, double a, double b) {
+    (*p1)[k] = a;
+    (*p2)[k] = b;
+  };
+  double e1 = 0.0, e2 = 0.0;
+  return simulate_valves(m, c, whole, log.p1[0], log.p2[0], visit, &e1, &e2);
 }
 
 }  // namespace pneuforce::identify::detail

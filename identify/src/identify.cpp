@@ -101,6 +101,46 @@ void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& 
       if (i != j) r->correlation(i, j) = s > 0.0 ? r->covariance(i, j) / s : 0.0;
     }
 }
+// The free runs that score the stages that ran: the whole plant when the joint stage ran, else
+// the part each stage fitted.
+std::vector<Simulation> simulations(const std::vector<Stage>& stages) {
+  if (detail::has_stage(stages, Stage::joint)) return {Simulation::plant};
+  std::vector<Simulation> out;
+  if (detail::has_stage(stages, Stage::mechanics)) out.push_back(Simulation::mechanics);
+  if (detail::has_stage(stages, Stage::valves)) out.push_back(Simulation::valves);
+  return out;
+}
+
+std::string fit_meaning(const std::vector<Stage>& stages) {
+  std::string ran;
+  for (Stage st : stages) ran += (ran.empty() ? "" : ", ") + std::string(to_string(st));
+  if (detail::has_stage(stages, Stage::joint))
+    return "stages " + ran + ": fit % of f, p1, p2, x from a free run of the whole plant driven by the logged commands";
+  std::string out = "stages " + ran + " (no joint stage): fit %";
+  if (detail::has_stage(stages, Stage::mechanics))
+    out += " of x and f from the motion simulated from the measured pressures (mechanics)";
+  if (detail::has_stage(stages, Stage::valves))
+    out += std::string(detail::has_stage(stages, Stage::mechanics) ? "; " : "") +
+           " of p1 and p2 simulated from the logged commands and the measured motion (valves)";
+  return out + "; the whole plant was not simulated";
+}
+
+// A free parameter that no requested stage fits cannot be determined by that stage subset.
+void check_stage_coverage(const IdentifyOptions& o) {
+  std::string missing;
+  for (const auto& row : plant::param_table()) {
+    if (!o.parameters[static_cast<int>(row.id)].free) continue;
+    bool fitted = false;
+    for (Stage st : o.stages) fitted |= detail::in_stage(row.id, st, o.stages);
+    if (!fitted) missing += (missing.empty() ? "" : ", ") + std::string(row.name);
+  }
+  if (missing.empty()) return;
+  std::string ran;
+  for (Stage st : o.stages) ran += (ran.empty() ? "" : ", ") + std::string(to_string(st));
+  throw InputError("solver.stages = \"" + ran + "\" cannot determine the free parameters " + missing +
+                   " (fix them in [parameters] or add the stage that fits them: valves for the valve and "
+                   "thermodynamic ones, joint for any)");
+}
 }  // namespace
 
 IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::vector<db::RigLog>& validation,
@@ -109,9 +149,10 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
   std::string why;
   if (!options.IsValid(&why)) throw InputError("identify options: " + why);
   if (estimation.empty()) throw InputError("identify: no estimation log given");
+  check_stage_coverage(options);
   const std::vector<detail::LogData> est = convert(estimation, "estimation", options);
   const std::vector<detail::LogData> val = convert(validation, "validation", options);
-  for (const auto& log : est) detail::check_excitation(log);
+  for (const auto& log : est) detail::check_excitation(log, options.stages);
 
   const std::vector<FreeParameter> free = detail::free_parameters(options);
   const detail::FitOutput fo = detail::fit(est, free, options);
@@ -119,6 +160,7 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
   IdentifyResult r;
   IdentifySummary& s = r.summary;
   s.stages = fo.stages;
+  s.fit_meaning = fit_meaning(options.stages);
   s.free_parameter_count = static_cast<int>(free.size());
   r.params = options.start_params();
   if (!fo.ok) {
@@ -135,12 +177,15 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
     s.residual_variance = fo.residual_variance;
     s.residual_correlation_samples = fo.residual_correlation_samples;
     s.residual_count = fo.residual_count;
-    for (const auto& log : est) s.fits.push_back(detail::free_run_fit(log, r.params, "estimation"));
-    for (const auto& log : val) s.fits.push_back(detail::free_run_fit(log, r.params, "validation"));
+    for (Simulation sim : simulations(options.stages)) {
+      for (const auto& log : est) s.fits.push_back(detail::free_run_fit(log, r.params, "estimation", sim));
+      for (const auto& log : val) s.fits.push_back(detail::free_run_fit(log, r.params, "validation", sim));
+    }
     s.ok = true;
     std::string diverged;
     for (const auto& f : s.fits)
-      if (!f.simulated_ok) diverged += (diverged.empty() ? "" : ", ") + f.name;
+      if (!f.simulated_ok)
+        diverged += (diverged.empty() ? "" : ", ") + f.name + " (" + to_string(f.simulation) + ")";
     if (!diverged.empty()) {
       s.ok = false;
       s.message = "the identified model's free-run simulation diverged on " + diverged;

@@ -24,6 +24,15 @@ struct LogData {
   // Position smoothed by a local quadratic fit (Savitzky-Golay, +-10 ms) and its first two
   // derivatives: the regressors of the mechanics stage and the start of the segment states.
   std::vector<double> x_smooth, v_smooth, a_smooth;
+  // The mechanics stage's regressors, "parallel filtered" (IDIM practice): one Gaussian kernel g
+  // applied to every signal of the force balance, so that x*g'' and x*g' are exactly the second
+  // and first derivative of the filtered position and the linear terms of the balance hold
+  // between the filtered signals as they do between the raw ones (filtering only the position
+  // would attenuate the acceleration and not the drive: a biased mass). Valid on samples
+  // [filter_half_width, rows - filter_half_width).
+  std::vector<double> xf, vf, af, p1f, p2f, ff;
+  std::vector<double> filter_kernel;  // g itself (2 half_width + 1 taps): the friction is filtered in the fit
+  int filter_half_width = 0;
   NoiseSigma sigma;
   std::size_t rows() const { return t.size(); }
 };
@@ -44,8 +53,17 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
 void savitzky_golay(const std::vector<double>& y, double period_s, int half_width, std::vector<double>* value,
                     std::vector<double>* first, std::vector<double>* second);
 
-// Refuses a log that does not move the plant enough to identify anything (InputError).
-void check_excitation(const LogData& log);
+// Convolution with a sampled Gaussian of standard deviation sigma_samples (truncated at 4 sigma,
+// normalised) or its first or second time derivative (order 1, 2); the `half_width` samples at
+// each end are left at 0.
+void gaussian_filter(const std::vector<double>& y, double period_s, double sigma_samples, int order,
+                     std::vector<double>* out, int* half_width, std::vector<double>* kernel_out = nullptr);
+
+// Refuses a log whose channels for the given stages do not move (InputError naming the stage):
+// mechanics needs x (or f) to move, valves p1 or p2 and the commands, joint any channel and the
+// commands. Constant valve commands are fine for the mechanics alone.
+void check_excitation(const LogData& log, const std::vector<Stage>& stages);
+bool has_stage(const std::vector<Stage>& stages, Stage stage);
 
 // One free parameter: value = start * exp(z) (log) or start + scale * z (linear).
 struct FreeParameter {
@@ -59,8 +77,9 @@ struct FreeParameter {
 std::vector<FreeParameter> free_parameters(const IdentifyOptions& options);
 
 // The identification's groups: the mechanics stage frees the mechanical parameters, the valves
-// stage the valve and thermodynamic ones, the joint stage everything.
-bool in_stage(plant::ParamId id, Stage stage);
+// stage the valve and thermodynamic ones, the joint stage everything; the low-speed friction
+// belongs to the mechanics stage only when no joint stage follows (`stages`: those that run).
+bool in_stage(plant::ParamId id, Stage stage, const std::vector<Stage>& stages);
 
 struct FitOutput {
   bool ok = false;
@@ -84,7 +103,15 @@ FitOutput fit(const std::vector<LogData>& logs, const std::vector<FreeParameter>
 plant::Params params_from_z(const plant::Params& base, const std::vector<FreeParameter>& free,
                             const std::vector<double>& z);
 
-// Free run of the model driven by the log's commands from its first samples (validation).
-LogFit free_run_fit(const LogData& log, const plant::Params& model_params, const std::string& role);
+// Free run of the model from the log's first samples (nlgreyest's compare), with traces:
+// `simulation` plant: the whole plant from the commands; mechanics: x, v and the contact force
+// from the measured pressures; valves: p1, p2 from the commands and the measured (smoothed) motion.
+LogFit free_run_fit(const LogData& log, const plant::Params& model_params, const std::string& role,
+                    Simulation simulation);
+
+// The valves' free run (fit.cpp, which holds the valve simulation): p1, p2 over the whole log;
+// false when it diverged (the rest NaN).
+bool valves_free_run(const LogData& log, const plant::Params& params, std::vector<double>* p1,
+                     std::vector<double>* p2);
 
 }  // namespace pneuforce::identify::detail

@@ -84,6 +84,43 @@ void savitzky_golay(const std::vector<double>& y, double period_s, int half_widt
   }
 }
 
+void gaussian_filter(const std::vector<double>& y, double period_s, double sigma_samples, int order,
+                     std::vector<double>* out, int* half_width, std::vector<double>* kernel_out) {
+  const int m = static_cast<int>(std::ceil(4.0 * sigma_samples));
+  const int n = static_cast<int>(y.size());
+  std::vector<double> g(2 * m + 1), kernel(2 * m + 1);
+  double sum = 0.0;
+  for (int j = -m; j <= m; ++j) sum += g[j + m] = std::exp(-0.5 * j * j / (sigma_samples * sigma_samples));
+  const double s2 = sigma_samples * sigma_samples;
+  // d/dt and d2/dt2 of the kernel (x*g' = (x*g)'; the convolution sums y[k - j] kernel[j]),
+  // then corrected for the truncation so that they are exact on a line and a parabola:
+  // sum d2 = 0 (else the position itself leaks in), sum j^2 d2 = 2 / T^2, -T sum j d1 = 1.
+  double sum_d2 = 0.0;
+  for (int j = -m; j <= m; ++j) {
+    const double gj = g[j + m] / sum;
+    g[j + m] = gj;
+    kernel[j + m] = order == 0 ? gj : order == 1 ? -j / s2 * gj : (j * j / s2 - 1.0) / s2 * gj;
+    sum_d2 += kernel[j + m];
+  }
+  if (order > 0) {
+    double moment = 0.0;
+    for (int j = -m; j <= m; ++j) {
+      if (order == 2) kernel[j + m] -= sum_d2 * g[j + m];
+      moment += (order == 1 ? -double(j) : double(j) * j) * kernel[j + m];
+    }
+    const double target = order == 1 ? 1.0 / period_s : 2.0 / (period_s * period_s);
+    for (double& c : kernel) c *= target / moment;
+  }
+  out->assign(y.size(), 0.0);
+  for (int k = m; k < n - m; ++k) {
+    double acc = 0.0;
+    for (int j = -m; j <= m; ++j) acc += y[k - j] * kernel[j + m];
+    (*out)[k] = acc;
+  }
+  *half_width = m;
+  if (kernel_out) *kernel_out = kernel;
+}
+
 LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, const plant::Params& base,
                               double geometry_tolerance) {
   LogData out;
@@ -97,6 +134,13 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
   out.p2 = log.column("p2");
   out.x = log.column("x");
   out.f = log.column("f");
+  for (const char* column : {"t", "u1", "u2", "p1", "p2", "x", "f"}) {
+    const auto& values = log.column(column);
+    for (std::size_t k = 0; k < values.size(); ++k)
+      if (!std::isfinite(values[k]))
+        throw InputError(name + ": column '" + column + "', data row " + std::to_string(k + 1) +
+                         ": not a finite number");
+  }
   if (out.rows() < 100) throw InputError(name + ": too short to identify from (" + std::to_string(out.rows()) + " rows, need 100 or more)");
 
   out.params = base;
@@ -127,6 +171,14 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
 
   const int half_width = std::max(2, static_cast<int>(std::lround(0.01 / out.period_s)));
   savitzky_golay(out.x, out.period_s, half_width, &out.x_smooth, &out.v_smooth, &out.a_smooth);
+  // 4 ms: the bandwidth of the +-10 ms quadratic fit above, about 40 Hz.
+  const double sigma_samples = std::max(1.5, 0.002 / out.period_s);
+  gaussian_filter(out.x, out.period_s, sigma_samples, 0, &out.xf, &out.filter_half_width, &out.filter_kernel);
+  gaussian_filter(out.x, out.period_s, sigma_samples, 1, &out.vf, &out.filter_half_width);
+  gaussian_filter(out.x, out.period_s, sigma_samples, 2, &out.af, &out.filter_half_width);
+  gaussian_filter(out.p1, out.period_s, sigma_samples, 0, &out.p1f, &out.filter_half_width);
+  gaussian_filter(out.p2, out.period_s, sigma_samples, 0, &out.p2f, &out.filter_half_width);
+  gaussian_filter(out.f, out.period_s, sigma_samples, 0, &out.ff, &out.filter_half_width);
   out.sigma.f = estimate_noise_sigma(out.f);
   out.sigma.p1 = estimate_noise_sigma(out.p1);
   out.sigma.p2 = estimate_noise_sigma(out.p2);
@@ -134,20 +186,36 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
   return out;
 }
 
-void check_excitation(const LogData& log) {
+bool has_stage(const std::vector<Stage>& stages, Stage stage) {
+  return std::find(stages.begin(), stages.end(), stage) != stages.end();
+}
+
+void check_excitation(const LogData& log, const std::vector<Stage>& stages) {
   // Signal-to-noise of each measured channel: below this nothing but noise moves.
   constexpr double kMinRatio = 20.0;
   const double rf = std_dev(log.f) / log.sigma.f;
   const double rp = std::max(std_dev(log.p1) / log.sigma.p1, std_dev(log.p2) / log.sigma.p2);
   const double rx = std_dev(log.x) / log.sigma.x;
-  if (rf < kMinRatio && rp < kMinRatio && rx < kMinRatio) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%s: too little excitation (std/noise: force %.1f, pressure %.1f, position %.1f; need %.0f)",
-                  log.name.c_str(), rf, rp, rx, kMinRatio);
-    throw InputError(buf);
+  const bool commands_move = std_dev(log.u1) >= 1e-3 || std_dev(log.u2) >= 1e-3;
+  char buf[240];
+  for (Stage stage : stages) {
+    // What each stage fits: mechanics the motion (x, and f in contact) from the measured
+    // pressures; valves the pressures from the commands; joint everything from the commands.
+    const bool outputs_move = stage == Stage::mechanics ? (rx >= kMinRatio || rf >= kMinRatio)
+                              : stage == Stage::valves  ? rp >= kMinRatio
+                                                        : (rf >= kMinRatio || rp >= kMinRatio || rx >= kMinRatio);
+    if (!outputs_move) {
+      std::snprintf(buf, sizeof buf,
+                    "%s: too little excitation for the %s stage (std/noise: force %.1f, pressure %.1f, position %.1f; "
+                    "need %.0f)",
+                    log.name.c_str(), to_string(stage), rf, rp, rx, kMinRatio);
+      throw InputError(buf);
+    }
+    if (stage != Stage::mechanics && !commands_move)
+      throw InputError(log.name + ": too little excitation for the " + to_string(stage) +
+                       " stage (the valve commands are constant; a log without valve excitation can only fit "
+                       "the mechanics: solver.stages = \"mechanics\")");
   }
-  if (std_dev(log.u1) < 1e-3 && std_dev(log.u2) < 1e-3)
-    throw InputError(log.name + ": too little excitation (the valve commands are constant)");
 }
 
 double FreeParameter::value(double z) const {
@@ -180,15 +248,16 @@ std::vector<FreeParameter> free_parameters(const IdentifyOptions& options) {
   return out;
 }
 
-bool in_stage(ParamId id, Stage stage) {
+bool in_stage(ParamId id, Stage stage, const std::vector<Stage>& stages) {
   if (stage == Stage::joint) return true;
   switch (id) {
     case ParamId::bore_m: case ParamId::rod_m: case ParamId::stroke_m: case ParamId::ambient_pa:
       return true;  // geometry acts on both the force balance and the chambers
     case ParamId::static_n: case ParamId::stribeck_mps:
-      // The low-speed friction is left to the joint stage: the smoothed velocity of the
-      // mechanics stage blurs exactly the region (|v| < a few vs) that determines it.
-      return false;
+      // The low-speed friction is left to the joint stage when there is one: the smoothed
+      // velocity of the mechanics stage blurs exactly the region (|v| < a few vs) that
+      // determines it. Without a joint stage the mechanics stage is all there is.
+      return stage == Stage::mechanics && !has_stage(stages, Stage::joint);
     case ParamId::mass_kg: case ParamId::viscous_nspm: case ParamId::coulomb_n:
     case ParamId::stiffness_npm: case ParamId::contact_m:
     case ParamId::env_damping_nspm: case ParamId::stop_stiffness_npm: case ParamId::stop_damping_nspm:

@@ -15,6 +15,22 @@ const char* to_string(Stage stage) {
   }
   return "?";
 }
+const char* to_string(Termination t) {
+  switch (t) {
+    case Termination::converged: return "converged";
+    case Termination::iteration_cap: return "iteration cap";
+    case Termination::failed: return "failed";
+  }
+  return "?";
+}
+const char* to_string(Simulation s) {
+  switch (s) {
+    case Simulation::plant: return "plant";
+    case Simulation::mechanics: return "mechanics";
+    case Simulation::valves: return "valves";
+  }
+  return "?";
+}
 const char* to_string(Scale scale) { return scale == Scale::log ? "log" : "linear"; }
 const char* to_string(Loss loss) {
   switch (loss) {
@@ -84,6 +100,8 @@ bool IdentifyOptions::IsValid(std::string* error) const {
   if (stages.empty()) return refuse("solver.stages: at least one stage");
   if (max_iterations < 1) return refuse("solver.max_iterations: must be >= 1");
   if (!(function_tolerance > 0.0)) return refuse("solver.function_tolerance: must be > 0");
+  if (!(stop_fraction_of_std_error >= 0.0 && stop_fraction_of_std_error < 1.0))
+    return refuse("solver.stop_fraction_of_std_error: must be in [0, 1) (0: off)");
   if (!(segment_s > 0.0)) return refuse("solver.segment_s: must be > 0");
   if (!(continuity_weight >= 0.0)) return refuse("solver.continuity_weight: must be >= 0");
   if (!(loss_scale > 0.0)) return refuse("solver.loss_scale: must be > 0");

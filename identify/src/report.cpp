@@ -33,10 +33,15 @@ std::string IdentifySummary::BriefReport() const {
   std::string out = format("Identification %s: %d free parameters, %d residuals, %.1f s",
                            ok ? "CONVERGED" : "FAILED", free_parameter_count, residual_count, total_time_s);
   for (const auto& st : stages)
-    out += format("; %s %d it, cost %.4g -> %.4g", to_string(st.stage), st.iterations, st.initial_cost, st.final_cost);
+    out += format("; %s (%s) %d it (%s), %.2f s, cost %.4g -> %.4g", to_string(st.stage), st.method.c_str(),
+                  st.iterations, to_string(st.termination_type), st.time_s, st.initial_cost, st.final_cost);
   for (const auto& fit : fits)
-    if (!fit.channels.empty())
-      out += format("; fit f %.1f %% (%s %s)", fit.channels.front().fit_percent, fit.role.c_str(), fit.name.c_str());
+    for (const auto& c : fit.channels)
+      if (std::isfinite(c.fit_percent)) {  // the first channel that moves
+        out += format("; fit %s %.1f %% (%s %s, %s)", c.channel.c_str(), c.fit_percent, fit.role.c_str(),
+                      fit.name.c_str(), to_string(fit.simulation));
+        break;
+      }
   if (!message.empty()) out += ". " + message;
   return out + "\n";
 }
@@ -49,11 +54,18 @@ std::string IdentifySummary::FullReport() const {
     out += format("%-24s %-11s %12.5g %12.5g %12.3g %12.5g %12.5g  %-10s %9.3g %9.3g\n", e.name.c_str(), e.unit.c_str(),
                   e.start, e.estimate, e.std_error, e.ci_low, e.ci_high, flags_of(e).c_str(), e.std_error_model,
                   e.std_error_robust);
-  out += "\nFit % = 100*(1 - |y - yhat|/|y - mean y|), free run driven by the logged commands\n";
-  out += format("%-10s %-28s %9s %9s %9s %9s\n", "role", "log", "f", "p1", "p2", "x");
+  out += "\nFit % = 100*(1 - |y - yhat|/|y - mean y|) of a free run (- : the channel does not move)\n";
+  if (!fit_meaning.empty()) out += fit_meaning + "\n";
+  out += format("%-10s %-28s %-10s %9s %9s %9s %9s\n", "role", "log", "simulation", "f", "p1", "p2", "x");
   for (const auto& fit : fits) {
-    out += format("%-10s %-28s", fit.role.c_str(), fit.name.c_str());
-    for (const auto& c : fit.channels) out += format(" %9.2f", c.fit_percent);
+    out += format("%-10s %-28s %-10s", fit.role.c_str(), fit.name.c_str(), to_string(fit.simulation));
+    for (const char* name : {"f", "p1", "p2", "x"}) {
+      const ChannelFit* found = nullptr;
+      for (const auto& c : fit.channels)
+        if (c.channel == name) found = &c;
+      out += !found ? format(" %9s", "") : std::isfinite(found->fit_percent) ? format(" %9.2f", found->fit_percent)
+                                                                             : format(" %9s", "-");
+    }
     out += fit.simulated_ok ? "\n" : "  (diverged)\n";
   }
   out += "\nNoise sigma estimated per log (f N, p1 Pa, p2 Pa, x m):\n";
@@ -62,13 +74,14 @@ std::string IdentifySummary::FullReport() const {
     for (const auto& c : fit.channels) out += format(" %10.3g", c.noise_sigma);
     out += "\n";
   }
-  out += format("\nResiduals in noise sigmas (multiple shooting, final estimate); variance factor %.4g, "
-                "correlation time %.1f samples (both scale the covariance)\n",
+  out += format("\nResiduals in noise sigmas at the estimate (the covariance's problem); pooled variance factor %.4g, "
+                "largest correlation time %.1f samples. Each channel is weighted by its own pair.\n",
                 residual_variance, residual_correlation_samples);
-  out += format("%-8s %10s %10s %10s %12s\n", "channel", "mean", "std", "max |r|", "|r| > 5");
+  out += format("%-18s %9s %10s %10s %10s %12s %10s %10s\n", "channel", "count", "mean", "std", "max |r|", "|r| > 5",
+                "variance", "corr time");
   for (const auto& r : residuals)
-    out += format("%-8s %10.3f %10.3f %10.2f %11.3f%%\n", r.channel.c_str(), r.mean, r.std_dev, r.max_abs,
-                  100.0 * r.outlier_fraction);
+    out += format("%-18s %9d %10.3f %10.3f %10.2f %11.3f%% %10.4g %10.1f\n", r.channel.c_str(), r.count, r.mean,
+                  r.std_dev, r.max_abs, 100.0 * r.outlier_fraction, r.variance_factor, r.correlation_samples);
   if (!undetermined.empty()) {
     out += "\nNot determined by the data (rank-deficient Jacobian):";
     for (const auto& n : undetermined) out += " " + n;
@@ -86,7 +99,8 @@ std::string IdentifySummary::FullReport() const {
     }
   }
   for (const auto& st : stages) {
-    out += format("\n---- stage %s: %s (%.2f s)\n", to_string(st.stage), st.termination.c_str(), st.time_s);
+    out += format("\n---- stage %s (%s): %s, %d iterations, %s (%.2f s)\n", to_string(st.stage), st.method.c_str(),
+                  to_string(st.termination_type), st.iterations, st.termination.c_str(), st.time_s);
     out += st.full_report;
   }
   return out;

@@ -152,3 +152,26 @@ TEST(IdentifyReports, WhatTheDataCannotDetermine) {
 
 }  // namespace
 }  // namespace pneuforce::identify
+
+namespace pneuforce::identify {
+namespace {
+TEST(GaussianFilter, DerivativesAreThoseOfTheFilteredSignal) {
+  // On a sine the filter is a gain exp(-(w sigma)^2 / 2) on the value and on every derivative.
+  const double dt = 1e-3, w = 2.0 * 3.14159265358979 * 7.0, sigma_s = 4.0;
+  std::vector<double> y(2000);
+  for (std::size_t k = 0; k < y.size(); ++k) y[k] = std::sin(w * k * dt);
+  std::vector<double> f0, f1, f2;
+  int m = 0;
+  detail::gaussian_filter(y, dt, sigma_s, 0, &f0, &m);
+  detail::gaussian_filter(y, dt, sigma_s, 1, &f1, &m);
+  detail::gaussian_filter(y, dt, sigma_s, 2, &f2, &m);
+  const double gain = std::exp(-0.5 * std::pow(w * sigma_s * dt, 2));
+  for (std::size_t k : {100u, 777u, 1500u}) {
+    const double t = k * dt;
+    EXPECT_NEAR(f0[k], gain * std::sin(w * t), 1e-4);
+    EXPECT_NEAR(f1[k], gain * w * std::cos(w * t), 1e-3 * w);
+    EXPECT_NEAR(f2[k], -gain * w * w * std::sin(w * t), 1e-3 * w * w);
+  }
+}
+}  // namespace
+}  // namespace pneuforce::identify

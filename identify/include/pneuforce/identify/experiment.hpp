@@ -37,4 +37,25 @@ std::vector<std::string> experiment_designs();
 std::string describe_design(const std::string& design);
 ExperimentResult run_experiment(const ExperimentOptions& options);
 
+// A linear slide that is not a pneumatic cylinder: a mass on friction (viscous, Coulomb,
+// static/Stribeck) moved by a known drive force, no valves, no contact. It is logged as a rig
+// log the way a user would bring such data: the drive force as the pressure difference across
+// the piston (p2 held at p2_pa, p1 = pa + (F + A2 (p2 - pa)) / A1), constant valve commands, a
+// force channel that reads 0 (no sensor), a position encoder (quantized, no white noise) and
+// pressure sensors with the rig's noise. The drive is a position servo on the true state plus a
+// multisine, so that the slide sweeps the stroke at varied speeds and reverses often.
+struct SlideOptions {
+  double duration_s = 20.0;
+  std::uint64_t seed = 1;
+  plant::Params truth = default_truth();      // mass, friction, geometry (contact beyond the travel)
+  double encoder_resolution_m = 1.0e-6;
+  double pressure_noise_pa = 300.0;           // then 12-bit quantization over 0..1 MPa
+  double p2_pa = 3.0e5;
+  bool IsValid(std::string* error) const;
+  // A 12 kg slide, B = 60 N s/m, Fc = 18 N, Fs = 22 N, vs = 0.01 m/s on a 0.4 m stroke with a
+  // 40 mm bore and no rod (equal areas, a through-rod drive).
+  static plant::Params default_truth();
+};
+db::RigLog simulated_slide_log(const SlideOptions& options);
+
 }  // namespace pneuforce::identify

@@ -28,7 +28,17 @@ namespace pneuforce::identify {
 enum class Scale { linear, log };
 enum class Stage { mechanics, valves, joint };
 enum class Loss { none, huber, cauchy };
+// How a stage's solver ended: converged on its own test (Ceres' tolerances, or the statistical
+// stopping rule: the last step moved no parameter by more than stop_fraction_of_std_error of
+// its standard error), stopped by its iteration cap, or failed.
+enum class Termination { converged, iteration_cap, failed };
+// What a free run simulates (the fit % and traces of a log): the whole plant from the commands
+// (when the joint stage ran), the motion from the measured pressures (mechanics), or the
+// pressures from the commands and the measured motion (valves).
+enum class Simulation { plant, mechanics, valves };
 const char* to_string(Stage stage);
+const char* to_string(Termination termination);
+const char* to_string(Simulation simulation);
 const char* to_string(Scale scale);
 const char* to_string(Loss loss);
 
@@ -55,6 +65,10 @@ struct IdentifyOptions {
   std::vector<Stage> stages{Stage::mechanics, Stage::valves, Stage::joint};
   int max_iterations = 50;                  // per stage
   double function_tolerance = 1e-8;
+  // The statistical stopping rule: a stage also stops when an accepted step moved no parameter
+  // by more than this fraction of its (model-based) standard error: further iterations change
+  // the estimate by less than its uncertainty can resolve. 0 switches the rule off.
+  double stop_fraction_of_std_error = 0.0;
   double segment_s = 0.25;                  // multiple-shooting segment length
   double continuity_weight = 10.0;          // continuity residual weight, in 1/sigma of the state
   Loss loss = Loss::none;                   // robust loss for logs with outliers
@@ -107,27 +121,46 @@ struct ChannelFit {
   double noise_sigma = 0.0;                 // estimated from the log
 };
 
+// One channel of a free run at full resolution: what was measured, what the identified model
+// simulated, and the difference (measured - simulated), all in the channel's SI unit.
+struct ChannelTrace {
+  std::string channel;                      // f, p1, p2, x (N, Pa, Pa, m)
+  std::vector<double> measured, simulated, residual;
+};
+
 struct LogFit {
   std::string name;                         // from the log's metadata (design/run) or index
   std::string role;                         // "estimation" or "validation"
-  std::vector<ChannelFit> channels;         // f, p1, p2, x
+  Simulation simulation = Simulation::plant;  // what was simulated: which channels, from what
+  std::vector<ChannelFit> channels;         // plant: f, p1, p2, x; mechanics: f, x; valves: p1, p2
   bool simulated_ok = true;                 // the free run stayed finite and inside the stroke
+  std::vector<double> t;                    // s, the log's time column
+  std::vector<ChannelTrace> traces;         // one per entry of `channels`, same order
 };
 
 struct StageSummary {
   Stage stage{};
+  // "equation error" (mechanics: the filtered force balance) or "output error" (simulated
+  // channels). Without a joint stage the mechanics stage runs both, in that order.
+  std::string method;
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;
   double time_s = 0.0;
-  bool converged = false;
-  std::string termination;                  // Ceres' message
+  bool converged = false;                   // termination_type == converged
+  Termination termination_type = Termination::failed;
+  std::string termination;                  // Ceres' message (or the statistical rule's)
   std::string full_report;                  // ceres::Solver::Summary::FullReport()
 };
 
 struct ResidualStats {
-  std::string channel;
+  std::string channel;                      // stage/channel: mechanics f, mechanics motion, valves p1, joint x ...
   double mean = 0.0, std_dev = 0.0, max_abs = 0.0;  // of the normalised residual (in sigmas)
   double outlier_fraction = 0.0;            // |r| > 5 sigma
+  // This channel's own scale of the covariance: its residual variance (in noise sigmas^2, dof
+  // corrected) and integrated autocorrelation time (samples, Sokal's window). 0 variance: the
+  // channel's residuals are exactly 0 (a constant channel the model matches): no information.
+  double variance_factor = 0.0, correlation_samples = 1.0;
+  int count = 0;
 };
 
 struct IdentifySummary {
@@ -135,13 +168,18 @@ struct IdentifySummary {
   std::string message;                      // why not, one line (or warnings when ok)
   std::vector<StageSummary> stages;
   std::vector<LogFit> fits;                 // estimation logs then validation logs (free run)
-  std::vector<ResidualStats> residuals;     // estimation residuals of the last stage
+  // The residuals the covariance is computed from (the joint stage's, or those of the stages
+  // that ran when there is no joint stage), per stage and channel.
+  std::vector<ResidualStats> residuals;
   std::vector<std::string> undetermined;    // parameter names the data cannot determine
-  double residual_variance = 0.0;           // cost*2/(m - n): the covariance's scale
-  // Integrated autocorrelation time of the residuals, in samples (largest over the channels):
-  // the covariance is scaled by it too, because m correlated residuals carry the information of
-  // about m / tau independent ones.
+  // Pooled over the channels: cost*2/(m - n), and the largest integrated autocorrelation time
+  // (samples). The covariance weights each channel by its own pair (ResidualStats): m
+  // correlated residuals carry the information of about m / tau independent ones.
+  double residual_variance = 0.0;
   double residual_correlation_samples = 1.0;
+  // What ran and what its fit means, one sentence (e.g. "mechanics only: fit % of x and f
+  // simulated from the measured pressures").
+  std::string fit_meaning;
   int residual_count = 0, free_parameter_count = 0;
   double total_time_s = 0.0;
   // Copies for the reports: the parameter table and the correlation of the free parameters.
