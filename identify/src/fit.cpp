@@ -331,6 +331,7 @@ struct SegmentResidual {
 struct MechanicsEquationResidual {
   const Context* c;
   int begin, end;
+  bool parallel;  // parallel-filtered regressors (no joint stage follows), else Savitzky-Golay
   // Scratch for the friction series (Jets are trivially destructible; one block is evaluated by
   // one thread at a time).
   mutable std::vector<unsigned char> friction_;
@@ -355,6 +356,18 @@ struct MechanicsEquationResidual {
     T* friction = reinterpret_cast<T*>(friction_.data());
     for (int k = begin - hw; k < end + hw; ++k) new (friction + (k - begin + hw)) T(m.friction_force(T(log.vf[k])));
     T* out = r;
+    if (!parallel) {
+      // Followed by a joint stage, which removes the equation error's bias: the Savitzky-Golay
+      // motion against the raw pressures (the start the joint stage's evidence was measured from).
+      for (int k = begin; k < end; ++k) {
+        const T x(log.x_smooth[k]), v(log.v_smooth[k]);
+        *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / log.sigma.f), loss, ls);
+        const T drive = m.area1 * (log.p1[k] - pa) - m.area2 * (log.p2[k] - pa);
+        const T rhs = drive - m.p[ParamId::viscous_nspm] * v - m.friction_force(v) - log.f[k] + m.end_stop_force(x, v);
+        *out++ = robust(T((total_mass * log.a_smooth[k] - rhs) / sigma_motion), loss, ls);
+      }
+      return std::isfinite(value_of(r[0]));
+    }
     for (int k = begin; k < end; ++k) {
       const T x(log.xf[k]), v(log.vf[k]);
       *out++ = robust(T((m.contact_force(x, v) - log.ff[k]) / log.sigma.f), loss, ls);
@@ -521,6 +534,7 @@ class Fitter {
     int first_row = 0, samples = 0, channels = 0, continuity = 0;
     Stage stage{};
     bool output_error = true;  // false: the mechanics' equation error
+    int log = 0;
   };
   // mechanics f, motion (equation error); valves p1, p2; joint f, p1, p2, x; continuity;
   // mechanics f, x (output error)
@@ -616,11 +630,11 @@ class Fitter {
         const int first = 2 * c->log->filter_half_width, n = static_cast<int>(c->log->rows()) - first;
         for (int begin = first; begin < n; begin += kChunk) {
           const int end = std::min(n, begin + kChunk);
-          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, {}};
+          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, !has_stage(options_.stages, Stage::joint), {}};
           problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
               nullptr, z_.data());
-          layout->push_back({*row, end - begin, 2, 0, stage, false});
+          layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
           *row += 2 * (end - begin);
         }
       }
@@ -638,7 +652,8 @@ class Fitter {
         double* own = state_block(segs[j], stage);
         const int nr = functor->num_residuals();
         const int channels = stage == Stage::joint ? 4 : 2;
-        layout->push_back({*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true});
+        layout->push_back({*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true,
+                           static_cast<int>(l)});
         *row += nr;
         if (segs[j].has_next) {
           ceres::CostFunction* cost = ss == 4 ? static_cast<ceres::CostFunction*>(new ContinuedSegmentCost<4>(functor))
@@ -792,6 +807,7 @@ class Fitter {
     const double dof_share = std::max(0.05, 1.0 - static_cast<double>(n) / std::max<long long>(1, data_rows));
     const double pooled = data_sum2 / std::max(1.0, static_cast<double>(data_rows) * dof_share);
     std::vector<double> weight(kChannelClasses, 0.0);
+    const bool pooled_joint = has_stage(options_.stages, Stage::joint);
     for (int c = 0; c < kChannelClasses; ++c) {
       const ClassStats& a = acc[c];
       if (a.n == 0) continue;
@@ -812,6 +828,9 @@ class Fitter {
         rs.correlation_samples = a.correlation_time();
       }
       if (rs.variance_factor > 0.0) weight[c] = 1.0 / (rs.variance_factor * rs.correlation_samples);
+      // The joint stage keeps the pooled scale for every channel (what its accuracy and coverage
+      // evidence was measured with); its channels share one simulation and one noise model.
+      if (pooled_joint && a.sum2 > 0.0) weight[c] = 1.0 / (pooled * tau_max);
       out->residuals.push_back(rs);
     }
     out->residual_count = static_cast<int>(data_rows);
@@ -901,12 +920,29 @@ class Fitter {
                                    int* clusters) const {
     const int state_cols = static_cast<int>(w.rows());
     Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(nf, nf);
-    Eigen::VectorXd g_theta(nf), g_state(state_cols);
+    Eigen::VectorXd g_theta = Eigen::VectorXd::Zero(nf), g_state = Eigen::VectorXd::Zero(state_cols);
+    // Clusters of consecutive blocks of one log, about kClusterS long: neighbouring segments
+    // share a state through their continuity residuals and a coloured residual runs across the
+    // boundary, so single segments would be correlated clusters (too narrow a sandwich). Shorter
+    // clusters when the data are too few for 3 per free parameter.
+    constexpr double kClusterS = 2.0;
+    long long total = 0;
+    for (const BlockRows& b : layout) total += b.samples;
+    const double period = contexts_.empty() ? 1e-3 : contexts_.front()->log->period_s;
+    const long long target = std::max<long long>(1, std::min<long long>(std::llround(kClusterS / period), total / std::max(1, 3 * nf)));
     int count = 0;
-    for (const BlockRows& b : layout) {
-      const int rows = b.samples * b.channels + b.continuity;
+    long long in_cluster = 0;
+    auto close = [&]() {
+      const Eigen::VectorXd u = s_inv * (g_theta - w.transpose() * g_state);
+      meat += u * u.transpose();
+      ++count;
       g_theta.setZero();
       g_state.setZero();
+      in_cluster = 0;
+    };
+    for (std::size_t bi = 0; bi < layout.size(); ++bi) {
+      const BlockRows& b = layout[bi];
+      const int rows = b.samples * b.channels + b.continuity;
       for (int k = b.first_row; k < b.first_row + rows; ++k)
         for (int i = jac.rows[k]; i < jac.rows[k + 1]; ++i) {
           const int col = jac.cols[i];
@@ -917,10 +953,10 @@ class Fitter {
             g_state(col - z_cols) += v;
           }
         }
+      in_cluster += b.samples;
       // The parameters' rows of H^-1 applied to the score: S^-1 (g_theta - W^T g_state).
-      const Eigen::VectorXd u = s_inv * (g_theta - w.transpose() * g_state);
-      meat += u * u.transpose();
-      ++count;
+      const bool log_ends = bi + 1 == layout.size() || layout[bi + 1].log != b.log || layout[bi + 1].stage != b.stage;
+      if (in_cluster >= target || log_ends) close();
     }
     *clusters = count;
     return count > 1 ? Eigen::MatrixXd(meat * (static_cast<double>(count) / (count - 1))) : meat;

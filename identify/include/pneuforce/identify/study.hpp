@@ -1,0 +1,55 @@
+#pragma once
+// Monte Carlo calibration of the identification's intervals (issue 14): the same experiment
+// repeated with independent noise seeds, and per free parameter the spread of the estimates
+// against the standard errors the identification reported for them.
+//   mechanics  a simulated slide (simulated_slide_log), stages = mechanics, mass, viscous and
+//              Coulomb free; with a plain linear least-squares cross-check (IDIM-LS) per seed
+//   joint      the default three-stage fit of three simulated-rig logs (multisine,
+//              random-steps with 3 kg, chirp) from a truth 30 % away from the start values
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pneuforce/identify/identify.hpp"
+
+namespace pneuforce::identify {
+
+enum class StudyCase { mechanics, joint };
+
+struct StudyOptions {
+  StudyCase study = StudyCase::mechanics;
+  int seeds = 30;
+  double duration_s = 20.0;      // per log
+  std::uint64_t first_seed = 1;
+  int num_threads = 2;
+  double stop_fraction_of_std_error = 0.0;  // passed to IdentifyOptions (joint)
+  bool IsValid(std::string* error) const;
+};
+
+struct CoverageRow {
+  std::string name;
+  double truth = 0.0;
+  double mean_estimate = 0.0;
+  double empirical_std = 0.0;       // of the estimates over the seeds
+  double mean_std_error = 0.0;      // the reported standard error, averaged over the seeds
+  double ratio = 0.0;               // mean_std_error / empirical_std: 1 when the errors mean what they say
+  double coverage = 0.0;            // fraction of the seeds whose 95 % interval holds the truth
+  // The IDIM-LS cross-check (mechanics only; 0 otherwise): plain least squares on the filtered
+  // force balance, its mean estimate and mean (textbook) standard error.
+  double ls_mean_estimate = 0.0, ls_mean_std_error = 0.0, ls_empirical_std = 0.0;
+  // Seeds whose identification and LS estimates differ by less than 2 combined standard errors.
+  double agreement = 0.0;
+};
+
+struct StudyResult {
+  std::vector<CoverageRow> rows;
+  int runs = 0, failed = 0;          // identifications run, and those that did not succeed
+  double mean_time_s = 0.0;          // per identification
+  std::string failure_messages;      // the first few
+  // The table in Markdown, with the command line that made it.
+  std::string markdown(const std::string& command) const;
+};
+
+StudyResult run_study(const StudyOptions& options);
+
+}  // namespace pneuforce::identify

@@ -1,0 +1,220 @@
+// Monte Carlo calibration of the identification's intervals (study.hpp).
+#include "pneuforce/identify/study.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Dense>
+
+#include "internal.hpp"
+#include "pneuforce/core/error.hpp"
+#include "pneuforce/identify/experiment.hpp"
+#include "pneuforce/plant/model.hpp"
+
+namespace pneuforce::identify {
+
+namespace {
+using plant::ParamId;
+
+struct Samples {
+  std::vector<double> est, se, ls, ls_se;
+  int covered = 0, agree = 0;
+};
+
+// The mechanics-only configuration of the slide: its geometry, mass, viscous and Coulomb free
+// and 30 % off, everything else fixed at the truth.
+IdentifyOptions slide_configuration(const plant::Params& truth) {
+  IdentifyOptions o;
+  for (auto& c : o.parameters) c.free = false;
+  for (const auto& row : plant::param_table()) o.parameters[static_cast<int>(row.id)].start = truth[row.id];
+  o.parameters[static_cast<int>(ParamId::contact_m)].upper = truth[ParamId::stroke_m];
+  const std::pair<ParamId, double> free[] = {{ParamId::mass_kg, 0.7}, {ParamId::viscous_nspm, 1.3}, {ParamId::coulomb_n, 0.7}};
+  for (const auto& [id, factor] : free) {
+    o.parameters[static_cast<int>(id)].free = true;
+    o.parameters[static_cast<int>(id)].start = factor * truth[id];
+  }
+  o.stages = {Stage::mechanics};
+  return o;
+}
+
+// IDIM-LS: the force balance M a + B v + Fc t(v) (1 - e(v)) = F - Fs e(v) t(v) on the parallel-
+// filtered signals (the same Gaussian as the identification), with t = tanh(v / smoothing) and
+// e = exp(-(v / vs)^2) at the known Fs, vs; ordinary least squares and its textbook errors
+// s^2 (X^T X)^-1, which assume white equation errors.
+void idim_ls(const db::RigLog& rig_log, const plant::Params& truth, double est[3], double se[3]) {
+  const detail::LogData log = detail::log_data_from_rig_log(rig_log, "slide", truth, 0.01);
+  const plant::Model<double> m(truth);
+  const int hw = log.filter_half_width, n = static_cast<int>(log.rows());
+  const int rows = n - 2 * hw;
+  Eigen::MatrixXd x(rows, 3);
+  Eigen::VectorXd y(rows);
+  const double pa = truth[ParamId::ambient_pa], fs = truth[ParamId::static_n];
+  for (int k = hw; k < n - hw; ++k) {
+    const double v = log.vf[k];
+    const double t = std::tanh(v / truth[ParamId::friction_smoothing_mps]);
+    const double e = std::exp(-std::pow(v / truth[ParamId::stribeck_mps], 2));
+    const double drive = m.area1 * (log.p1f[k] - pa) - m.area2 * (log.p2f[k] - pa);
+    x.row(k - hw) << log.af[k], v, t * (1.0 - e);
+    y(k - hw) = drive - fs * e * t;
+  }
+  const Eigen::MatrixXd xtx = x.transpose() * x;
+  const Eigen::Vector3d beta = xtx.ldlt().solve(x.transpose() * y);
+  const double s2 = (y - x * beta).squaredNorm() / (rows - 3);
+  const Eigen::Matrix3d cov = s2 * xtx.inverse();
+  for (int i = 0; i < 3; ++i) est[i] = beta(i), se[i] = std::sqrt(cov(i, i));
+}
+
+plant::Params far_truth() {
+  plant::Params t = plant::simulated_rig_params();
+  for (ParamId p : {ParamId::stiffness_npm, ParamId::contact_m, ParamId::mass_kg, ParamId::coulomb_n, ParamId::static_n,
+                    ParamId::stribeck_mps, ParamId::c_fill1, ParamId::c_exh2})
+    t[p] *= 1.3;
+  for (ParamId p : {ParamId::viscous_nspm, ParamId::c_exh1, ParamId::c_fill2}) t[p] *= 0.7;
+  t[ParamId::critical_ratio] = 0.39;
+  t[ParamId::polytropic_n] = 1.36;
+  return t;
+}
+
+std::vector<db::RigLog> joint_logs(const plant::Params& truth, double duration_s, std::uint64_t seed) {
+  std::vector<db::RigLog> out;
+  const char* designs[3] = {"multisine", "random-steps", "chirp"};
+  for (int i = 0; i < 3; ++i) {
+    ExperimentOptions o;
+    o.design = designs[i];
+    o.duration_s = duration_s;
+    o.payload_kg = i == 1 ? 3.0 : 0.0;
+    o.seed = 1000 * seed + static_cast<std::uint64_t>(i);
+    o.truth = truth;
+    ExperimentResult r = run_experiment(o);
+    if (!r.ok) throw InputError(std::string("study: experiment ") + designs[i] + " failed: " + r.failure);
+    r.log.set_meta("source", std::string(designs[i]) + "-" + std::to_string(o.seed));
+    out.push_back(std::move(r.log));
+  }
+  return out;
+}
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+double std_of(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  const double m = mean_of(v);
+  double s = 0.0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / static_cast<double>(v.size() - 1));
+}
+}  // namespace
+
+bool StudyOptions::IsValid(std::string* error) const {
+  if (seeds < 2) {
+    if (error) *error = "study: seeds must be >= 2";
+    return false;
+  }
+  if (!(duration_s >= 1.0 && duration_s <= 600.0)) {
+    if (error) *error = "study: duration_s must be in [1, 600] s";
+    return false;
+  }
+  return true;
+}
+
+StudyResult run_study(const StudyOptions& so) {
+  std::string why;
+  if (!so.IsValid(&why)) throw InputError(why);
+  StudyResult out;
+  const bool mech = so.study == StudyCase::mechanics;
+  const plant::Params truth = mech ? SlideOptions::default_truth() : far_truth();
+  IdentifyOptions options = mech ? slide_configuration(truth) : IdentifyOptions{};
+  if (!mech) options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
+  options.num_threads = so.num_threads;
+  options.stop_fraction_of_std_error = so.stop_fraction_of_std_error;
+  std::vector<ParamId> ids;
+  for (const auto& row : plant::param_table())
+    if (options.parameters[static_cast<int>(row.id)].free) ids.push_back(row.id);
+  std::vector<Samples> samples(ids.size());
+  double time_s = 0.0;
+  for (int i = 0; i < so.seeds; ++i) {
+    const std::uint64_t seed = so.first_seed + static_cast<std::uint64_t>(i);
+    std::vector<db::RigLog> logs;
+    if (mech) {
+      SlideOptions slide;
+      slide.duration_s = so.duration_s;
+      slide.seed = seed;
+      logs.push_back(simulated_slide_log(slide));
+    } else {
+      logs = joint_logs(truth, so.duration_s, seed);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const IdentifyResult r = identify(logs, {}, options);
+    time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++out.runs;
+    if (!r.summary.ok) {
+      ++out.failed;
+      if (out.failure_messages.size() < 600) out.failure_messages += "seed " + std::to_string(seed) + ": " + r.summary.message + "\n";
+      continue;
+    }
+    double ls[3] = {0, 0, 0}, ls_se[3] = {0, 0, 0};
+    if (mech) idim_ls(logs.front(), truth, ls, ls_se);
+    for (std::size_t j = 0; j < ids.size(); ++j) {
+      const ParameterEstimate* e = nullptr;
+      for (const auto& row : r.estimates)
+        if (row.id == ids[j]) e = &row;
+      Samples& s = samples[j];
+      s.est.push_back(e->estimate);
+      s.se.push_back(e->std_error);
+      s.covered += truth[ids[j]] >= e->ci_low && truth[ids[j]] <= e->ci_high ? 1 : 0;
+      if (mech) {
+        s.ls.push_back(ls[j]);
+        s.ls_se.push_back(ls_se[j]);
+        s.agree += std::abs(ls[j] - e->estimate) < 2.0 * std::hypot(ls_se[j], e->std_error) ? 1 : 0;
+      }
+    }
+  }
+  out.mean_time_s = out.runs ? time_s / out.runs : 0.0;
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    const Samples& s = samples[j];
+    CoverageRow row;
+    row.name = plant::param_info(ids[j]).name;
+    row.truth = truth[ids[j]];
+    row.mean_estimate = mean_of(s.est);
+    row.empirical_std = std_of(s.est);
+    row.mean_std_error = mean_of(s.se);
+    row.ratio = row.empirical_std > 0.0 ? row.mean_std_error / row.empirical_std : 0.0;
+    const double ok = static_cast<double>(s.est.size());
+    row.coverage = ok > 0 ? s.covered / ok : 0.0;
+    row.ls_mean_estimate = mean_of(s.ls);
+    row.ls_mean_std_error = mean_of(s.ls_se);
+    row.ls_empirical_std = std_of(s.ls);
+    row.agreement = ok > 0 && mech ? s.agree / ok : 0.0;
+    out.rows.push_back(row);
+  }
+  return out;
+}
+
+std::string StudyResult::markdown(const std::string& command) const {
+  char buf[512];
+  std::string out = "`" + command + "`: " + std::to_string(runs) + " identifications, " + std::to_string(failed) +
+                    " failed, " + std::to_string(mean_time_s).substr(0, 5) + " s each\n\n";
+  const bool ls = !rows.empty() && rows.front().ls_mean_std_error > 0.0;
+  out += "| parameter | truth | mean estimate | bias / std | empirical std | mean std error | ratio | 95 % coverage |";
+  out += ls ? " LS mean | LS mean se | LS empirical std | agree (2 se) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            : "\n|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : rows) {
+    std::snprintf(buf, sizeof buf, "| %s | %.6g | %.6g | %+.2f | %.3g | %.3g | %.2f | %.0f %% |", r.name.c_str(), r.truth,
+                  r.mean_estimate, r.empirical_std > 0 ? (r.mean_estimate - r.truth) / r.empirical_std : 0.0,
+                  r.empirical_std, r.mean_std_error, r.ratio, 100.0 * r.coverage);
+    out += buf;
+    if (ls) {
+      std::snprintf(buf, sizeof buf, " %.6g | %.3g | %.3g | %.0f %% |", r.ls_mean_estimate, r.ls_mean_std_error,
+                    r.ls_empirical_std, 100.0 * r.agreement);
+      out += buf;
+    }
+    out += "\n";
+  }
+  if (!failure_messages.empty()) out += "\nFailures:\n" + failure_messages;
+  return out;
+}
+
+}  // namespace pneuforce::identify
