@@ -56,6 +56,7 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   }
   o->max_iterations = whole_number(s, "max_iterations", o->max_iterations);
   o->function_tolerance = s.number("function_tolerance", o->function_tolerance);
+  o->stop_fraction_of_std_error = s.number("stop_fraction_of_std_error", o->stop_fraction_of_std_error);
   o->segment_s = s.number("segment_s", o->segment_s);
   o->continuity_weight = s.number("continuity_weight", o->continuity_weight);
   const std::string loss = s.string("loss", to_string(o->loss));
@@ -123,6 +124,7 @@ std::string identify_config_to_toml(const IdentifyOptions& o) {
   out << "[solver]\nstages = \"";
   for (std::size_t i = 0; i < o.stages.size(); ++i) out << (i ? ", " : "") << to_string(o.stages[i]);
   out << "\"\nmax_iterations = " << o.max_iterations << "\nfunction_tolerance = " << number_text(o.function_tolerance)
+      << "\nstop_fraction_of_std_error = " << number_text(o.stop_fraction_of_std_error)
       << "\nsegment_s = " << number_text(o.segment_s) << "\ncontinuity_weight = " << number_text(o.continuity_weight)
       << "\nloss = \"" << to_string(o.loss) << "\"\nloss_scale = " << number_text(o.loss_scale)
       << "\nnum_threads = " << o.num_threads

@@ -1,0 +1,32 @@
+// The small version of the Monte Carlo study of docs/identification.md (identify_study): the
+// mechanics-only identification of a simulated slide over independent noise seeds. The full
+// study (30 seeds of 20 s) holds the bars; with 12 seeds of 8 s the sampling error of
+// an empirical standard deviation is about 20 %, hence the wider bars here.
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "pneuforce/identify/study.hpp"
+
+namespace pneuforce::identify {
+namespace {
+
+TEST(IdentifyCoverage, MechanicsIntervalsMeanWhatTheySay) {
+  StudyOptions o;
+  o.study = StudyCase::mechanics;
+  o.seeds = 12;
+  o.duration_s = 8.0;
+  const StudyResult r = run_study(o);
+  std::cout << r.markdown("identify_study mechanics 12 8") << "\n";
+  EXPECT_EQ(r.failed, 0) << r.failure_messages;
+  ASSERT_EQ(r.rows.size(), 3u);
+  for (const auto& row : r.rows) {
+    EXPECT_GT(row.ratio, 0.5) << row.name << ": standard errors too small for the spread of the estimates";
+    EXPECT_LT(row.ratio, 2.0) << row.name << ": standard errors too large for the spread of the estimates";
+    EXPECT_GE(row.coverage, 0.75) << row.name;
+    EXPECT_LT(std::abs(row.mean_estimate - row.truth), 3.0 * row.empirical_std) << row.name << ": biased";
+  }
+}
+
+}  // namespace
+}  // namespace pneuforce::identify
