@@ -352,9 +352,6 @@ struct MechanicsEquationResidual {
     // Ff of the filtered velocity is filtered once more, with the same kernel.
     const int hw = log.filter_half_width;
     const std::vector<double>& g = log.filter_kernel;
-    friction_.resize(static_cast<std::size_t>(end - begin + 2 * hw) * sizeof(T));
-    T* friction = reinterpret_cast<T*>(friction_.data());
-    for (int k = begin - hw; k < end + hw; ++k) new (friction + (k - begin + hw)) T(m.friction_force(T(log.vf[k])));
     T* out = r;
     if (!parallel) {
       // Followed by a joint stage, which removes the equation error's bias: the Savitzky-Golay
@@ -368,6 +365,9 @@ struct MechanicsEquationResidual {
       }
       return std::isfinite(value_of(r[0]));
     }
+    friction_.resize(static_cast<std::size_t>(end - begin + 2 * hw) * sizeof(T));
+    T* friction = reinterpret_cast<T*>(friction_.data());
+    for (int k = begin - hw; k < end + hw; ++k) new (friction + (k - begin + hw)) T(m.friction_force(T(log.vf[k])));
     for (int k = begin; k < end; ++k) {
       const T x(log.xf[k]), v(log.vf[k]);
       *out++ = robust(T((m.contact_force(x, v) - log.ff[k]) / log.sigma.f), loss, ls);
@@ -627,10 +627,12 @@ class Fitter {
       for (const auto& c : contexts_) {
         // The filtered signals are valid away from the ends, the filtered friction one kernel
         // width further in.
-        const int first = 2 * c->log->filter_half_width, n = static_cast<int>(c->log->rows()) - first;
+        const bool parallel = !has_stage(options_.stages, Stage::joint);
+        const int first = parallel ? 2 * c->log->filter_half_width : 0;
+        const int n = static_cast<int>(c->log->rows()) - first;
         for (int begin = first; begin < n; begin += kChunk) {
           const int end = std::min(n, begin + kChunk);
-          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, !has_stage(options_.stages, Stage::joint), {}};
+          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel, {}};
           problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
               nullptr, z_.data());
