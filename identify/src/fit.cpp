@@ -332,9 +332,6 @@ struct MechanicsEquationResidual {
   const Context* c;
   int begin, end;
   bool parallel;  // parallel-filtered regressors (no joint stage follows), else Savitzky-Golay
-  // Scratch for the friction series (Jets are trivially destructible; one block is evaluated by
-  // one thread at a time).
-  mutable std::vector<unsigned char> friction_;
 
   template <class T>
   bool operator()(const T* z, T* r) const {
@@ -365,9 +362,8 @@ struct MechanicsEquationResidual {
       }
       return std::isfinite(value_of(r[0]));
     }
-    friction_.resize(static_cast<std::size_t>(end - begin + 2 * hw) * sizeof(T));
-    T* friction = reinterpret_cast<T*>(friction_.data());
-    for (int k = begin - hw; k < end + hw; ++k) new (friction + (k - begin + hw)) T(m.friction_force(T(log.vf[k])));
+    std::vector<T> friction(static_cast<std::size_t>(end - begin + 2 * hw));
+    for (int k = begin - hw; k < end + hw; ++k) friction[k - begin + hw] = m.friction_force(T(log.vf[k]));
     for (int k = begin; k < end; ++k) {
       const T x(log.xf[k]), v(log.vf[k]);
       *out++ = robust(T((m.contact_force(x, v) - log.ff[k]) / log.sigma.f), loss, ls);
@@ -632,7 +628,7 @@ class Fitter {
         const int n = static_cast<int>(c->log->rows()) - first;
         for (int begin = first; begin < n; begin += kChunk) {
           const int end = std::min(n, begin + kChunk);
-          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel, {}};
+          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel};
           problem->AddResidualBlock(
               new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
               nullptr, z_.data());
