@@ -29,6 +29,8 @@ find_package(tomlplusplus REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(COMEDI REQUIRED IMPORTED_TARGET comedilib)
+# MATLAB .mat files (v5, and v7.3 through HDF5) for log import and export.
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 include(cmake/PneuforceWarnings.cmake)
 

@@ -21,7 +21,7 @@ struct RunsOptions {
   int limit = 100;
   std::vector<std::string> ids;
   bool only_diff = false, force = false;
-  std::string out;
+  std::string out, format = "csv";
 };
 
 nlohmann::json run_json(const db::RunInfo& r) {
@@ -164,7 +164,9 @@ void compare(const RunsOptions& o) {
 void export_csv(const RunsOptions& o) {
   auto store = db::Store::open(o.db_path);
   const auto r = require_run(*store, o.ids.front());
-  db::export_run(*store, r.id, o.out);
+  const auto format = db::export_format_from_string(o.format);
+  if (!format) throw InputError("--format: unknown format '" + o.format + "' (expected csv, mat or mat73)");
+  db::export_run(*store, r.id, o.out, *format);
   if (!o.quiet) std::fprintf(stderr, "runs export: run %s -> %s (%lld rows)\n", r.id.c_str(), o.out.c_str(),
                              static_cast<long long>(store->sample_count(r.id)));
 }
@@ -215,9 +217,10 @@ void setup(CLI::App& root) {
   CLI::App* c = sub(runs, "compare", "Configuration, parameters and metrics side by side", o, compare);
   c->add_option("ids", o->ids, "Two or more run ids")->required();
   c->add_flag("--only-diff", o->only_diff, "Only the rows that differ between the runs");
-  CLI::App* e = sub(runs, "export", "Write a run's samples as a rig log (CSV)", o, export_csv);
+  CLI::App* e = sub(runs, "export", "Write a run's samples as a rig log (CSV) or a MATLAB .mat file", o, export_csv);
   e->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
-  e->add_option("--out", o->out, "Output CSV file")->required();
+  e->add_option("--out", o->out, "Output file")->required();
+  e->add_option("--format", o->format, "csv (rig-log.md), mat (MATLAB v5) or mat73 (MATLAB v7.3)")->capture_default_str();
   sub(runs, "lineage", "The chain from a run back to its experiments", o, show_lineage)
       ->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
   CLI::App* d = sub(runs, "delete", "Delete a run and what it owns (refused while runs derive from it)", o, remove);

@@ -10,6 +10,7 @@
 
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/rig_log.hpp"
+#include "profiled_table.hpp"
 
 namespace pneuforce::db {
 namespace {
@@ -100,7 +101,8 @@ std::optional<double> parse_number(std::string_view text) {
 
 class Reader {
  public:
-  Reader(std::string_view text, const std::string& source) : source_(source), lines_(split_lines(text)) {}
+  Reader(std::string_view text, const std::string& source)
+      : source_(source), had_bom_(detail::strip_bom(text)), lines_(split_lines(text)) {}
 
   RigLog read() {
     std::size_t next = read_metadata();
@@ -130,7 +132,9 @@ class Reader {
     const std::string_view prefix = "# pneuforce rig log ";
     const std::string_view text = trim(line.text);
     if (text.substr(0, prefix.size()) != prefix)
-      fail(line.number, 1, std::string("expected '# ") + kRigLogFormatLine + "' as the first line (the format and its version), found '" + std::string(text.substr(0, 40)) + "'");
+      fail(line.number, 1, std::string("expected '# ") + kRigLogFormatLine + "' as the first line (the format and its version), found '" +
+                               detail::visible(text, 40) + "'" + (had_bom_ ? " after a U+FEFF byte-order mark (accepted)" : "") +
+                               "; a plain CSV without this block is read through a log profile (import --profile, docs/log-profiles.md)");
     const std::string_view version = text.substr(prefix.size());
     if (version != "1")
       fail(line.number, static_cast<int>(prefix.size()) + 1,
@@ -247,6 +251,7 @@ class Reader {
   enum class Check { finite, pressure, command };
 
   const std::string& source_;
+  bool had_bom_ = false;  // a UTF-8 byte-order mark (Excel and many Windows tools write one) is skipped
   std::vector<Line> lines_;
   RigLog log_;
   std::optional<double> period_s_;
