@@ -40,6 +40,20 @@ double median_step(const std::vector<double>& t) {
   return *mid;
 }
 
+// Without a nominal period: the mean of the steps within the tolerance of the median (the
+// median of jittered steps is itself jittered; the mean over a long log is not, and the steps
+// across gaps are left out of it).
+double estimated_period(const std::vector<double>& t, double tolerance) {
+  const double median = median_step(t);
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    const double step = t[k] - t[k - 1];
+    if (std::abs(step - median) <= tolerance * median) sum += step, ++n;
+  }
+  return n ? sum / static_cast<double>(n) : median;
+}
+
 struct Range {
   std::size_t begin = 0, end = 0;  // rows [begin, end)
 };
@@ -209,7 +223,7 @@ ProfiledLog segment_and_resample(ProfiledTable table, const LogProfile& profile)
   double period = profile.sample_period_s.value_or(0.0);
   if (period <= 0.0) {
     if (rows < 2) throw InputError(table.source + ": one row and no [metadata] sample_period_s: the period cannot be known");
-    period = median_step(table.si[kT]);
+    period = estimated_period(table.si[kT], profile.jitter_tolerance);
     if (!(period > 0.0)) throw InputError(table.source + ": " + table.label[kT] + ": the median step is " + ms_text(period) + "; expected time to increase");
   }
   const std::vector<Range> ranges = check_steps(table, profile, period);
@@ -233,8 +247,9 @@ std::string TimingReport::BriefReport() const {
   if (!resampled) return out + "; uniform, not resampled";
   out += "; resampled onto the uniform grid (linear; commands time-averaged per period)";
   for (const auto& c : changes) {
-    std::snprintf(buf, sizeof buf, "; %s moved by at most %.3g (rms %.3g), interpolation error <= %.3g", c.channel.c_str(), c.change_max,
-                  c.change_rms, c.interp_error_bound);
+    const char* unit = c.channel == "x" ? "m" : c.channel.front() == 'f' ? "N" : "Pa";
+    std::snprintf(buf, sizeof buf, "; %s moved by at most %.3g %s (rms %.3g), interpolation error <= %.3g %s", c.channel.c_str(), c.change_max,
+                  unit, c.change_rms, c.interp_error_bound, unit);
     out += buf;
   }
   return out;
