@@ -105,7 +105,7 @@ TEST(PlainCsv, JitterIsMeasuredAndResampledOntoTheGrid) {
   for (std::size_t j = 0; j < grid.size(); ++j) EXPECT_NEAR(log.column("x")[j], 0.010 + 2.0 * grid[j], 1e-9) << j;
   for (double u : log.column("u1")) EXPECT_NEAR(u, 0.2, 1e-12);  // a held constant stays itself
   EXPECT_EQ(seg.raw_t.size(), t.size());
-  EXPECT_NEAR(seg.raw_t[5], t[5] * 1e-3, 1e-10);  // as printed, to 0.1 us
+  EXPECT_NEAR(seg.raw_t[5], t[5] * 1e-3, 0.5e-7);  // as printed, to 0.1 us
   ASSERT_EQ(seg.timing.changes.size(), 4u);
   EXPECT_EQ(seg.timing.changes[2].channel, "x");
   EXPECT_GT(seg.timing.changes[2].change_max, 0.0);
