@@ -74,6 +74,7 @@ ChannelMap read_channel(TableReader& t, Channel c, LogFormat format) {
   ChannelMap m;
   m.mapped = true;
   m.line = line_of(t.raw());
+  if (const toml::node* n = t.raw().get(format == LogFormat::mat ? "variable" : "column")) m.line = line_of(*n);
   const Quantity q = quantity_of(c);
   if (format == LogFormat::csv && t.has("variable"))
     t.fail("variable", "a CSV profile maps columns: use column = \"header name\" or column = 1-based index");

@@ -41,7 +41,7 @@ void append_as_double(const void* data, std::size_t n, std::vector<double>& out)
 // The numbers of a real numeric variable, in MATLAB's column-major order; false when the
 // variable holds something else.
 bool numbers_of(const matvar_t& v, std::vector<double>& out) {
-  if (v.isComplex || !v.data) return false;
+  if (v.isComplex || !v.data || v.class_type < MAT_C_DOUBLE || v.class_type > MAT_C_UINT64) return false;
   std::size_t n = 1;
   for (int d = 0; d < v.rank; ++d) n *= v.dims[d];
   out.clear();
