@@ -4,7 +4,7 @@ add_library(pneuforce_test_support STATIC support/alloc_counter.cpp support/brow
 target_include_directories(pneuforce_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(pneuforce_test_support PUBLIC GTest::gtest)
 
-set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app property)
+set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app property ingest)
 foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT test_sources)
@@ -14,6 +14,9 @@ foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
   if(module STREQUAL "property")
     # Property tests cut across stages: random plants, random controllers.
     target_link_libraries(test_${module} PRIVATE pneuforce::sim pneuforce::db)
+  elseif(module STREQUAL "ingest")
+    # Logs from other tools through db/ into identify/ (issue 18's bars).
+    target_link_libraries(test_${module} PRIVATE pneuforce::identify)
   elseif(module STREQUAL "app")
     target_link_libraries(test_${module} PRIVATE pneuforce::db pneuforce::sim)
     add_dependencies(test_${module} pneuforce)
@@ -25,5 +28,11 @@ foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
   target_compile_definitions(test_${module} PRIVATE
     PNEUFORCE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PNEUFORCE_SPEC_DIR="${CMAKE_SOURCE_DIR}/../shared/spec")
   pneuforce_warnings(test_${module})
-  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS ${module})
+  set(labels ${module})
+  if(module STREQUAL "ingest")
+    # Three identifications: minutes under ASan, so the sanitizer suite leaves these out (the
+    # db code they run is in test_db, which it runs).
+    list(APPEND labels long no_asan)
+  endif()
+  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${labels}")
 endforeach()

@@ -163,6 +163,10 @@ void read_timing_table(TableReader& t, LogProfile& p) {
   if (gaps == "refuse") p.gaps = GapPolicy::refuse;
   else if (gaps == "split") p.gaps = GapPolicy::split;
   else t.fail("gaps", "expected \"refuse\" or \"split\", found '" + gaps + "'");
+  const std::string commands = t.string("commands", "per_row");
+  if (commands == "per_row") p.commands = HeldResample::per_row;
+  else if (commands == "average") p.commands = HeldResample::average;
+  else t.fail("commands", "expected \"per_row\" or \"average\", found '" + commands + "'");
   t.finish();
 }
 

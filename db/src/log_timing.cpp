@@ -19,8 +19,8 @@ namespace {
 constexpr std::size_t kT = static_cast<std::size_t>(Channel::t);
 
 // Commands and the force reference are held for a whole period by the controller that wrote
-// them: a grid row gets their time average over its period. Measured channels are sampled:
-// linear interpolation at the grid time.
+// them: a grid row gets row k's value or the time average (HeldResample). Measured channels
+// are sampled: linear interpolation at the grid time.
 bool is_held(std::size_t c) {
   const auto ch = static_cast<Channel>(c);
   return ch == Channel::u1 || ch == Channel::u2 || ch == Channel::f_ref;
@@ -104,7 +104,8 @@ TimingReport step_statistics(const ProfiledTable& table, const std::vector<doubl
   return r;
 }
 
-// y at the grid times by linear interpolation between the rows around each one.
+// y at the grid times by linear interpolation between the rows around each one (the first and
+// last interval extended for a grid time just outside the rows).
 void interpolate(const std::vector<double>& t, const double* y, const std::vector<double>& grid, std::vector<double>& out) {
   out.resize(grid.size());
   std::size_t k = 0;
@@ -168,11 +169,20 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
   for (std::size_t k = 1; k < t.size(); ++k) worst = std::max(worst, std::abs(t[k] - t[k - 1] - period));
   // Timestamps uniform to the precision a file prints them with are kept as they are.
   seg.timing.resampled = t.size() > 1 && worst > 1e-6 * period;
+  seg.timing.commands_averaged = profile.commands == HeldResample::average;
   std::vector<double> grid = t;
   if (seg.timing.resampled) {
-    const auto steps = static_cast<std::size_t>(std::floor((t.back() - t.front()) / period + 1e-6));
-    grid.resize(steps + 1);
-    for (std::size_t j = 0; j <= steps; ++j) grid[j] = t.front() + static_cast<double>(j) * period;
+    // The grid's origin is fitted to the first second of timestamps (their mean offset from
+    // k * period), not the first timestamp alone, which is itself off by up to the jitter. It
+    // runs to the grid time nearest the last timestamp; the ends are extrapolated by at most
+    // about the jitter.
+    const std::size_t fit = std::min<std::size_t>(t.size(), static_cast<std::size_t>(std::ceil(1.0 / period)) + 1);
+    double origin = 0.0;
+    for (std::size_t k = 0; k < fit; ++k) origin += t[k] - static_cast<double>(k) * period;
+    origin /= static_cast<double>(fit);
+    const auto last = static_cast<std::size_t>(std::max(0.0, std::round((t.back() - origin) / period)));
+    grid.resize(last + 1);
+    for (std::size_t j = 0; j <= last; ++j) grid[j] = origin + static_cast<double>(j) * period;
   }
   RigLog& log = seg.log;
   for (std::size_t c = 0; c < kChannelCount; ++c) {
@@ -185,8 +195,11 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
     const double* raw = table.si[c].data() + range.begin;
     if (!seg.timing.resampled) {
       column.assign(raw, raw + t.size());
-    } else if (is_held(c)) {
+    } else if (is_held(c) && profile.commands == HeldResample::average) {
       hold_average(t, raw, grid, period, column);
+    } else if (is_held(c)) {
+      column.resize(grid.size());
+      for (std::size_t j = 0; j < grid.size(); ++j) column[j] = raw[std::min(j, t.size() - 1)];
     } else {
       interpolate(t, raw, grid, column);
       measure_change(to_string(static_cast<Channel>(c)), t, raw, column, period, seg.timing);
@@ -245,7 +258,8 @@ std::string TimingReport::BriefReport() const {
                 mean_step_s * 1e3, std_step_s * 1e6, worst_step_s * 1e3, worst_step_at.empty() ? "-" : worst_step_at.c_str());
   std::string out = buf;
   if (!resampled) return out + "; uniform, not resampled";
-  out += "; resampled onto the uniform grid (linear; commands time-averaged per period)";
+  out += "; resampled onto the uniform grid (measured channels linear";
+  out += commands_averaged ? ", commands time-averaged per period)" : ", commands per row)";
   for (const auto& c : changes) {
     const char* unit = c.channel == "x" ? "m" : c.channel.front() == 'f' ? "N" : "Pa";
     std::snprintf(buf, sizeof buf, "; %s moved by at most %.3g %s (rms %.3g), interpolation error <= %.3g %s", c.channel.c_str(), c.change_max,

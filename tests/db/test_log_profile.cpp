@@ -37,7 +37,7 @@ std::string refusal(const std::string& text) {
 TEST(LogProfile, ReadsEveryKindOfKey) {
   const LogProfile p = log_profile_from_string(
       "[file]\ndelimiter = \";\"\ndecimal = \",\"\nskip_lines = 3\ncomment = \"%\"\n"
-      "[timing]\njitter_tolerance = 0.1\ngaps = \"split\"\n"
+      "[timing]\njitter_tolerance = 0.1\ngaps = \"split\"\ncommands = \"average\"\n"
       "[metadata]\nrig = \"bench-2\"\npayload_kg = 2.5\nsupply_pa = 6e5\nambient_pa = 99000\n"
       "[channels.t]\ncolumn = 1\nunit = \"ms\"\n"
       "[channels.u1]\ncolumn = \"A\"\nunit = \"V\"\ngain = 0.1\noffset = -0.5\n[channels.u2]\ncolumn = \"B\"\nunit = \"%\"\n"
@@ -50,6 +50,7 @@ TEST(LogProfile, ReadsEveryKindOfKey) {
   EXPECT_EQ(p.comment, "%");
   EXPECT_DOUBLE_EQ(p.jitter_tolerance, 0.1);
   EXPECT_EQ(p.gaps, GapPolicy::split);
+  EXPECT_EQ(p.commands, HeldResample::average);
   EXPECT_DOUBLE_EQ(p.ambient_pa, 99000.0);
   EXPECT_EQ(p.channel(Channel::t).index, 1);
   EXPECT_EQ(p.channel(Channel::t).unit, Unit::ms);
@@ -107,6 +108,7 @@ TEST(LogProfile, EveryFaultIsRefusedAtItsKey) {
       {"CSV key in a MAT profile", "[file]\nformat = \"mat\"\nskip_lines = 2\n", "lab.toml:3:14", "applies to CSV files only"},
       {"tolerance 1.5", "[timing]\njitter_tolerance = 1.5\n" + ok, "lab.toml:2:20", "expected a fraction of the period in (0, 1)"},
       {"unknown gap policy", "[timing]\ngaps = \"fill\"\n" + ok, "lab.toml:2:8", "expected \"refuse\" or \"split\""},
+      {"unknown command resampling", "[timing]\ncommands = \"cubic\"\n" + ok, "lab.toml:2:12", "expected \"per_row\" or \"average\""},
       {"negative payload", "[metadata]\npayload_kg = -1\n" + ok, "lab.toml:2:14", "expected a mass >= 0 kg"},
       {"unknown metadata key", "[metadata]\noperator = \"me\"\n" + ok, "lab.toml:2:12", "key 'metadata.operator': unknown key"},
       {"a required channel missing", ok.substr(0, ok.find("[channels.f]")), "lab.toml", "expected a [channels.f] table"},

@@ -109,21 +109,25 @@ TEST(PlainCsv, JitterIsMeasuredAndResampledOntoTheGrid) {
   ASSERT_EQ(seg.timing.changes.size(), 4u);
   EXPECT_EQ(seg.timing.changes[2].channel, "x");
   EXPECT_GT(seg.timing.changes[2].change_max, 0.0);
-  EXPECT_LE(seg.timing.changes[2].change_max, 2.0 * 0.05e-3 + 1e-9);  // slope 2 m/s times the jitter
+  EXPECT_LE(seg.timing.changes[2].change_max, 2.0 * (0.05e-3 + 5e-6));  // slope 2 m/s times the jitter and the origin fit
   EXPECT_THAT(log.meta("timing").value(), HasSubstr("resampled"));
 }
 
-TEST(PlainCsv, AHeldCommandIsTimeAveragedOverEachPeriod) {
-  const LogProfile q = log_profile_from_string(
-      "[metadata]\nsample_period_s = 1\n[channels.t]\ncolumn = \"t\"\n[channels.u1]\ncolumn = \"u\"\n[channels.u2]\ncolumn = \"u\"\n"
-      "[channels.p1]\ncolumn = \"p\"\n[channels.p2]\ncolumn = \"p\"\n[channels.x]\ncolumn = \"x\"\n[channels.f]\ncolumn = \"x\"\n",
-      "q.toml");
-  // The command 0 holds until t = 2.2, then 1: the grid period [2, 3) averages 0.8.
+TEST(PlainCsv, AHeldCommandIsKeptPerRowOrTimeAveraged) {
+  const std::string channels =
+      "[channels.t]\ncolumn = \"t\"\n[channels.u1]\ncolumn = \"u\"\n[channels.u2]\ncolumn = \"u\"\n"
+      "[channels.p1]\ncolumn = \"p\"\n[channels.p2]\ncolumn = \"p\"\n[channels.x]\ncolumn = \"x\"\n[channels.f]\ncolumn = \"x\"\n";
+  // The command 0 holds until t = 2.2, then 1 (a step sent late by 0.2 periods).
   const std::string text = "t,u,p,x\n0,0,1e5,0\n1,0,1e5,0\n2.2,1,1e5,0\n3,1,1e5,0\n4,1,1e5,0\n";
-  const RigLog log = profiled_log_from_string(text, "q.csv", q).segments.at(0).log;
+  const LogProfile per_row = log_profile_from_string("[metadata]\nsample_period_s = 1\n" + channels, "q.toml");
+  RigLog log = profiled_log_from_string(text, "q.csv", per_row).segments.at(0).log;
+  ASSERT_EQ(log.rows(), 5u);
+  EXPECT_EQ(log.column("u1"), (std::vector<double>{0, 0, 1, 1, 1}));  // row k's command is period k's
+  const LogProfile average = log_profile_from_string("[timing]\ncommands = \"average\"\n[metadata]\nsample_period_s = 1\n" + channels, "q.toml");
+  log = profiled_log_from_string(text, "q.csv", average).segments.at(0).log;
   ASSERT_EQ(log.rows(), 5u);
   EXPECT_NEAR(log.column("u1")[1], 0.0, 1e-12);
-  EXPECT_NEAR(log.column("u1")[2], 0.8, 1e-12);
+  EXPECT_NEAR(log.column("u1")[2], 0.8, 1e-12);  // [2, 3) holds 0 for 0.2 and 1 for 0.8
   EXPECT_NEAR(log.column("u1")[3], 1.0, 1e-12);
 }
 

@@ -44,6 +44,13 @@ struct ChannelMap {
 };
 
 enum class GapPolicy { refuse, split };
+// How a held channel (u1, u2, f_ref: one value per control period) goes onto the grid when the
+// rows are resampled. per_row: grid row k gets row k's value, the command of control period k
+// as the controller sent it (the switching time is off by at most the jitter; no value is
+// invented). average: the time average over the grid period of the value held from each row's
+// timestamp to the next (for a loop that wrote its outputs at the jittered times; it blends
+// neighbouring commands, which a valve's deadband does not).
+enum class HeldResample { per_row, average };
 
 struct LogProfile {
   std::string source;            // the profile's file name, for messages
@@ -56,6 +63,7 @@ struct LogProfile {
   double ambient_pa = 101325.0;  // added to gauge pressures
   double jitter_tolerance = 0.25;  // a step may differ from the period by this fraction
   GapPolicy gaps = GapPolicy::refuse;
+  HeldResample commands = HeldResample::per_row;
   std::array<ChannelMap, kChannelCount> channels{};
   // Metadata the logs lack, in the rig log's keys (rig, name, payload_kg, supply_pa, bore_m,
   // rod_m, stroke_m, sample_period_s), in the profile's order.
@@ -83,6 +91,7 @@ struct TimingReport {
   double worst_step_s = 0.0;      // the step farthest from the period
   std::string worst_step_at;      // "line 123" or "element 123"
   bool resampled = false;         // false when the timestamps were already uniform
+  bool commands_averaged = false; // HeldResample::average
   // Per measured channel (p1, p2, x, f when mapped): how far resampling moved a value from the
   // raw value of the same row, and a bound on linear interpolation's own error
   // (T^2/8 * max |y''|, with y'' from the data's second differences, so noise included).
