@@ -1,15 +1,18 @@
 // The run database: how fast 1 kHz rig samples stream in through the writer, what one push
-// costs the rig loop, how long comparing 100 runs takes, and importing a one-minute log.
+// costs the rig loop, how long comparing 100 runs takes, importing a one-minute log, and
+// reading and importing a one-hour log through a log profile.
 #include <time.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <thread>
 
 #include <benchmark/benchmark.h>
 
+#include "pneuforce/db/log_profile.hpp"
 #include "pneuforce/db/run_io.hpp"
 #include "pneuforce/db/store.hpp"
 
@@ -159,6 +162,87 @@ void BM_ImportOneMinuteLog(benchmark::State& state) {
   std::filesystem::remove(log_path);
 }
 BENCHMARK(BM_ImportOneMinuteLog)->Unit(benchmark::kMillisecond);
+
+// A one-hour 1 kHz log as a LabVIEW-style program writes it (';', decimal commas, ms, bar
+// gauge, mm, volts, +-50 us of jitter on every timestamp), read through a profile.
+const char* const kHourProfile =
+    "[file]\ndelimiter = \";\"\ndecimal = \",\"\nskip_lines = 1\n[metadata]\npayload_kg = 0\nsample_period_s = 0.001\n"
+    "[channels.t]\ncolumn = \"Time (ms)\"\nunit = \"ms\"\n"
+    "[channels.u1]\ncolumn = \"A (V)\"\nunit = \"V\"\ngain = 0.2\noffset = -1\n"
+    "[channels.u2]\ncolumn = \"B (V)\"\nunit = \"V\"\ngain = 0.2\noffset = -1\n"
+    "[channels.p1]\ncolumn = \"P1 (bar)\"\nunit = \"bar\"\ngauge = true\n"
+    "[channels.p2]\ncolumn = \"P2 (bar)\"\nunit = \"bar\"\ngauge = true\n"
+    "[channels.x]\ncolumn = \"X (mm)\"\nunit = \"mm\"\n"
+    "[channels.f]\ncolumn = \"F (V)\"\nunit = \"V\"\ngain = 100\nsign = -1\n"
+    "[channels.f_ref]\ncolumn = \"F ref (N)\"\n";
+
+constexpr std::int64_t kHourRows = 3600 * 1000;
+
+// Written once per process and removed at its end (283 MB).
+struct HourFile {
+  std::string path;
+  ~HourFile() { std::filesystem::remove(path); }
+};
+
+std::string hour_log_file() {
+  static const HourFile file{[] {
+    const std::string p = fresh_db("hour") + ".csv";
+    std::string text = "\xEF\xBB\xBFLabVIEW Measurement\r\nTime (ms);A (V);B (V);P1 (bar);P2 (bar);X (mm);F (V);F ref (N);Note\r\n";
+    text.reserve(static_cast<std::size_t>(kHourRows) * 80);
+    std::uint64_t lcg = 18;
+    double row[8];
+    char line[256];
+    for (std::int64_t k = 0; k < kHourRows; ++k) {
+      rig_row(row, k);
+      lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
+      const double jitter_ms = (static_cast<double>(lcg >> 11) / 9007199254740992.0 - 0.5) * 0.1;
+      const int n = std::snprintf(line, sizeof line, "%.4f;%.6f;%.6f;%.6f;%.6f;%.5f;%.6f;%.3f;ok\r\n", row[0] * 1e3 + jitter_ms,
+                                  5.0 * row[1] + 5.0, 5.0 * row[2] + 5.0, (row[3] - 101325.0) / 1e5, (row[4] - 101325.0) / 1e5,
+                                  row[5] * 1e3, -row[6] / 100.0, row[7]);
+      for (int i = 0; i < n; ++i) line[i] = line[i] == '.' ? ',' : line[i];
+      text.append(line, static_cast<std::size_t>(n));
+    }
+    std::FILE* f = std::fopen(p.c_str(), "wb");
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+    return p;
+  }()};
+  return file.path;
+}
+
+// Reading alone: parse, convert to SI, check and resample (what identify --profile would do).
+void BM_ReadOneHourLogThroughProfile(benchmark::State& state) {
+  const LogProfile profile = log_profile_from_string(kHourProfile, "hour.toml");
+  const std::string path = hour_log_file();
+  for (auto _ : state) {
+    const ProfiledLog read = read_profiled_log(path, profile);
+    if (read.segments.size() != 1 || read.segments[0].log.rows() != static_cast<std::size_t>(kHourRows)) state.SkipWithError("rows lost");
+    benchmark::DoNotOptimize(read.segments.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kHourRows);
+}
+BENCHMARK(BM_ReadOneHourLogThroughProfile)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(3);
+
+// `pneuforce import --profile` of the same file: reading plus storing the run (samples in one
+// transaction, the metrics, the raw timestamps as an artifact) in a fresh database.
+void BM_ImportOneHourLogThroughProfile(benchmark::State& state) {
+  const LogProfile profile = log_profile_from_string(kHourProfile, "hour.toml");
+  const std::string log_path = hour_log_file();
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::string path = fresh_db("hour-import");
+    auto store = Store::open(path);
+    state.ResumeTiming();
+    const auto runs = import_log_file(*store, log_path, &profile);
+    state.PauseTiming();
+    if (runs.size() != 1 || runs[0].rows != static_cast<std::size_t>(kHourRows)) state.SkipWithError("rows lost");
+    store.reset();
+    remove_db(path);
+    state.ResumeTiming();
+  }
+  state.SetItemsProcessed(state.iterations() * kHourRows);
+}
+BENCHMARK(BM_ImportOneHourLogThroughProfile)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(3);
 
 }  // namespace
 

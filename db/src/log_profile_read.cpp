@@ -1,8 +1,7 @@
 // Reading a log through a profile: units to SI, value checks, and the entry points.
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
+#include <filesystem>
 
 #include "pneuforce/core/error.hpp"
 #include "profiled_table.hpp"
@@ -89,13 +88,28 @@ std::string visible(std::string_view text, std::size_t max_bytes) {
 }  // namespace detail
 
 namespace {
+// The whole file in one read into a buffer of its size (a stream into a growing buffer copies
+// a one-hour log several times over).
 std::string read_whole(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open the log for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw InputError(path + ": read failed");
-  return buffer.str();
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw InputError(path + ": cannot open the log for reading");
+  std::string text;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  text.resize(ec ? 0 : static_cast<std::size_t>(size));
+  const std::size_t got = text.empty() ? 0 : std::fread(text.data(), 1, text.size(), f);
+  const bool failed = std::ferror(f) != 0;
+  text.resize(got);
+  // A file still growing (a logger writing it) is read to its end as it is now.
+  char buf[65536];
+  while (!failed && !std::feof(f)) {
+    const std::size_t n = std::fread(buf, 1, sizeof buf, f);
+    if (n == 0) break;
+    text.append(buf, n);
+  }
+  std::fclose(f);
+  if (failed) throw InputError(path + ": read failed");
+  return text;
 }
 }  // namespace
 

@@ -151,9 +151,14 @@ class CsvReader {
       }
       field_of_[c] = field;
       mapped_.push_back(c);
+      table_.si[c].reserve(expected_rows(line));
       table_.label[c] = profile_.header ? "column '" + std::string(unquote(fields_[field])) + "'" : "column " + std::to_string(field + 1);
     }
   }
+
+  // Rows to reserve for: the file's size over this line's (a row is about as long as the
+  // header), so that a one-hour log does not grow its columns by copying.
+  std::size_t expected_rows(const Line& line) const { return text_.size() / (line.text.size() + 2) + 16; }
 
   std::string bom_note(const Line& line) const {
     return had_bom_ && line.number == 1 ? " (after the U+FEFF byte-order mark, which is accepted)" : "";
@@ -196,6 +201,7 @@ class CsvReader {
         fail(line.number, starts_[f], table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " + why + ", found " + describe_raw(map, raw));
       table_.si[c].push_back(si);
     }
+    if (table_.row_line.empty()) table_.row_line.reserve(expected_rows(line));
     table_.row_line.push_back(line.number);
   }
 

@@ -58,7 +58,12 @@ std::vector<MetricRecord> timing_metrics(const TimingReport& r) {
 std::string raw_times_csv(const std::vector<double>& t) {
   std::string out = "t_s\n";
   out.reserve(t.size() * 12);
-  for (double v : t) (out += format_number(v)) += '\n';
+  char buf[32];
+  for (double v : t) {
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round trip
+    out.append(buf, r.ptr);
+    out += '\n';
+  }
   return out;
 }
 
