@@ -36,6 +36,7 @@ function(pneuforce_fuzz_target name)
 endfunction()
 
 pneuforce_fuzz_target(rig_log DEPS pneuforce::db)
+pneuforce_fuzz_target(log_profile DEPS pneuforce::db)
 pneuforce_fuzz_target(plant_params DEPS pneuforce::plant)
 pneuforce_fuzz_target(controller_config DEPS pneuforce::controller)
 pneuforce_fuzz_target(rig_config DEPS pneuforce::rig)

@@ -170,9 +170,18 @@ void read_timing_table(TableReader& t, LogProfile& p) {
   t.finish();
 }
 
+// A metadata text as a rig log can carry it: printable, no spaces at its ends (the rig log's
+// "# key: value" lines are trimmed when read).
+std::string metadata_text(TableReader& t, const char* key, const std::string& s) {
+  for (const char c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) t.fail(key, "expected printable text without control characters");
+  const std::size_t a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
+  return a == std::string::npos ? "" : s.substr(a, b - a + 1);
+}
+
 void read_metadata_table(TableReader& t, LogProfile& p) {
   for (const char* key : {"rig", "name"})
-    if (auto s = t.optional_string(key)) p.metadata.emplace_back(key, *s);
+    if (auto s = t.optional_string(key)) p.metadata.emplace_back(key, metadata_text(t, key, *s));
   struct Bound {
     const char* key;
     double lo;

@@ -1,7 +1,12 @@
 // Reading a log through a profile: units to SI, value checks, and the entry points.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
+#include <string>
 
 #include "pneuforce/core/error.hpp"
 #include "profiled_table.hpp"
@@ -88,29 +93,43 @@ std::string visible(std::string_view text, std::size_t max_bytes) {
 }  // namespace detail
 
 namespace {
-// The whole file in one read into a buffer of its size (a stream into a growing buffer copies
-// a one-hour log several times over).
-std::string read_whole(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw InputError(path + ": cannot open the log for reading");
-  std::string text;
-  std::error_code ec;
-  const auto size = std::filesystem::file_size(path, ec);
-  text.resize(ec ? 0 : static_cast<std::size_t>(size));
-  const std::size_t got = text.empty() ? 0 : std::fread(text.data(), 1, text.size(), f);
-  const bool failed = std::ferror(f) != 0;
-  text.resize(got);
-  // A file still growing (a logger writing it) is read to its end as it is now.
-  char buf[65536];
-  while (!failed && !std::feof(f)) {
-    const std::size_t n = std::fread(buf, 1, sizeof buf, f);
-    if (n == 0) break;
-    text.append(buf, n);
+// The file mapped into memory, read in place: a one-hour log is 300 MB, and copying it into a
+// buffer costs more than parsing it.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(path + ": cannot open the log for reading");
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      size_ = static_cast<std::size_t>(st.st_size);
+      void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+      if (p != MAP_FAILED) data_ = static_cast<const char*>(p);
+    }
+    if (!data_) {  // not a regular file, empty, or not mappable: read it
+      size_ = 0;
+      char buf[65536];
+      ssize_t n = 0;
+      while ((n = ::read(fd, buf, sizeof buf)) > 0) copy_.append(buf, static_cast<std::size_t>(n));
+      if (n < 0) {
+        ::close(fd);
+        throw InputError(path + ": read failed");
+      }
+    }
+    ::close(fd);
   }
-  std::fclose(f);
-  if (failed) throw InputError(path + ": read failed");
-  return text;
-}
+  ~MappedFile() {
+    if (data_) ::munmap(const_cast<char*>(data_), size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  std::string_view text() const { return data_ ? std::string_view(data_, size_) : std::string_view(copy_); }
+
+ private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::string copy_;
+};
 }  // namespace
 
 ProfiledLog profiled_log_from_string(std::string_view text, const std::string& source_name, const LogProfile& profile) {
@@ -120,8 +139,8 @@ ProfiledLog profiled_log_from_string(std::string_view text, const std::string& s
 
 ProfiledLog read_profiled_log(const std::string& path, const LogProfile& profile) {
   if (profile.format == LogFormat::mat) return detail::segment_and_resample(detail::read_mat_table(path, profile), profile);
-  const std::string text = read_whole(path);
-  return profiled_log_from_string(text, path, profile);
+  const MappedFile file(path);
+  return profiled_log_from_string(file.text(), path, profile);
 }
 
 std::vector<RigLog> read_rig_log(const std::string& path, const LogProfile& profile) {

@@ -198,7 +198,7 @@ class CsvReader {
       const ChannelMap& map = profile_.channels[c];
       const double si = to_si(map, raw, profile_.ambient_pa, period);
       if (const std::string why = value_problem(static_cast<Channel>(c), si); !why.empty())
-        fail(line.number, starts_[f], table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " + why + ", found " + describe_raw(map, raw));
+        fail(line.number, starts_[f], table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " + why + " (the file has " + describe_raw(map, raw) + ")");
       table_.si[c].push_back(si);
     }
     if (table_.row_line.empty()) table_.row_line.reserve(expected_rows(line));

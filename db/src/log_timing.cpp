@@ -65,10 +65,10 @@ std::vector<Range> check_steps(const ProfiledTable& table, const LogProfile& pro
   std::vector<Range> ranges{{0, t.size()}};
   for (std::size_t k = 1; k < t.size(); ++k) {
     const double step = t[k] - t[k - 1];
+    if (step > 0.0 && std::abs(step - period) <= tol * period) continue;
     const std::string where = table.source + ":" + std::to_string(table.line(k)) + ": " + table.label[kT] + " (channel 't'): ";
     if (!(step > 0.0))
       throw InputError(where + "expected time to increase, found a step of " + ms_text(step) + " from the row before");
-    if (std::abs(step - period) <= tol * period) continue;
     if (step > period && profile.gaps == GapPolicy::split) {
       ranges.back().end = k;
       ranges.push_back({k, t.size()});
@@ -162,8 +162,8 @@ void measure_change(const char* name, const std::vector<double>& t, const double
 ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profile, Range range, double period) {
   ProfiledSegment seg;
   seg.first_line = table.line(range.begin);
-  const std::vector<double> t(table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.begin),
-                              table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.end));
+  std::vector<double> t(table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.begin),
+                        table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.end));
   seg.timing = step_statistics(table, t, range.begin, period);
   double worst = 0.0;
   for (std::size_t k = 1; k < t.size(); ++k) worst = std::max(worst, std::abs(t[k] - t[k - 1] - period));
@@ -188,10 +188,7 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
   for (std::size_t c = 0; c < kChannelCount; ++c) {
     if (c != kT && table.si[c].empty()) continue;
     auto& column = log.add_column(to_string(static_cast<Channel>(c)));
-    if (c == kT) {
-      column = grid;
-      continue;
-    }
+    if (c == kT) continue;  // filled last, from the grid
     const double* raw = table.si[c].data() + range.begin;
     if (!seg.timing.resampled) {
       column.assign(raw, raw + t.size());
@@ -205,7 +202,8 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
       measure_change(to_string(static_cast<Channel>(c)), t, raw, column, period, seg.timing);
     }
   }
-  seg.raw_t = t;
+  log.add_column("t") = std::move(grid);
+  seg.raw_t = std::move(t);
   return seg;
 }
 
@@ -239,6 +237,12 @@ ProfiledLog segment_and_resample(ProfiledTable table, const LogProfile& profile)
     period = estimated_period(table.si[kT], profile.jitter_tolerance);
     if (!(period > 0.0)) throw InputError(table.source + ": " + table.label[kT] + ": the median step is " + ms_text(period) + "; expected time to increase");
   }
+  // Times so large that a double cannot resolve a small part of the period (a clock in ms
+  // since 1970 read as s, say) would make a grid the strict reader refuses.
+  for (std::size_t k = 0; k < rows; ++k)
+    if (std::abs(table.si[kT][k]) * 2.3e-16 > 1e-6 * period)
+      throw InputError(table.source + ":" + std::to_string(table.line(k)) + ": " + table.label[kT] +
+                       " (channel 't'): a time too large to resolve the " + ms_text(period) + " period in double precision; expected a clock from the log's start");
   const std::vector<Range> ranges = check_steps(table, profile, period);
   ProfiledLog out;
   for (std::size_t i = 0; i < ranges.size(); ++i) {

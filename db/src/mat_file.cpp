@@ -181,7 +181,7 @@ ProfiledTable read_mat_table(const std::string& path, const LogProfile& profile)
       si[k] = to_si(map, raw[k], profile.ambient_pa, period);
       if (const std::string why = value_problem(ch, si[k]); !why.empty())
         throw InputError(path + ": " + table.label[c] + " element " + std::to_string(k + 1) + " (channel '" + to_string(ch) + "'): " + why +
-                         ", found " + describe_raw(map, raw[k]));
+                         " (the file has " + describe_raw(map, raw[k]) + ")");
     }
   }
   if (!profile.metadata_struct.empty()) read_metadata_struct(mat.get(), path, profile, table);

@@ -189,7 +189,7 @@ TEST(PlainCsv, ValueFaultsNameLineAndColumn) {
   bad = text;
   bad.replace(bad.find("2,5", bad.find("\n2,0000")), 3, "-1,5");
   EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:6:16: column 'P1 (bar)' (channel 'p1'): expected an absolute pressure above 0 Pa"));
-  EXPECT_THAT(refusal(bad, labview()), HasSubstr("found -1.5 bar gauge"));
+  EXPECT_THAT(refusal(bad, labview()), HasSubstr("(the file has -1.5 bar gauge)"));
   bad = text;
   bad.replace(bad.find("6,0", bad.find("\n1,0000")), 3, "12,0");
   EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:5:8: column 'A (V)' (channel 'u1'): expected a command in [-1.05, 1.05]"));
