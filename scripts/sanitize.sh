@@ -29,8 +29,10 @@ status=0
 #   IdentifyAccuracy.*: one full three-stage Ceres fit of long simulated logs; over 15 minutes
 #     under ASan. The same fit code runs here in the other identify tests, and this test runs
 #     in scripts/test.sh.
+#   tests labelled no_asan (test_ingest): four identifications through db/ into identify/,
+#     minutes under ASan; the db code they exercise runs in test_db, which this suite runs.
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 \
-  -E '^(Demo|IdentifyAccuracy)\.' "$@" || status=$?
+  -E '^(Demo|IdentifyAccuracy)\.' -LE no_asan "$@" || status=$?
 end=$(date +%s)
 echo "sanitize: build $((built - start)) s, tests $((end - built)) s, exit $status" >&2
 exit "$status"
