@@ -14,14 +14,21 @@ bool PiConfig::IsValid(std::string* error) const {
   if (!(std::isfinite(ki) && ki >= 0.0)) return refuse("pi.ki: must be a finite number >= 0");
   if (!(std::isfinite(filter_hz) && filter_hz > 0.0)) return refuse("filter_hz: must be > 0");
   if (!is_valid_period_s(period_s)) return refuse(std::string("period_s: ") + kPeriodExpectation);
+  if (!equivalent.IsValid(error)) {
+    if (error) *error = "equivalent." + *error;
+    return false;
+  }
   return true;
 }
 
 PiController::PiController(const PiConfig& config)
-    : config_(config), signals_(config.filter_hz, config.period_s) {}
+    : config_(config),
+      signals_(config.filter_hz, config.period_s),
+      equivalent_(config.equivalent, config.filter_hz, config.period_s) {}
 
 void PiController::reset(const Measurement& initial, const Reference& reference) {
   signals_.reset(initial.f, reference.f);
+  equivalent_.reset(initial, reference);
   internals_ = Internals{};
   internals_.f_filt = initial.f;
 }
@@ -31,8 +38,11 @@ Command PiController::step(const Measurement& measurement, const Reference& refe
   internals_.f_filt = signals_.filtered();
   internals_.df = signals_.error();
   internals_.idf = signals_.integral_error();
-  const double u = std::clamp(config_.kp * internals_.df + config_.ki * internals_.idf, -1.0, 1.0);
-  return Command{u, -u};
+  const double u = config_.kp * internals_.df + config_.ki * internals_.idf;
+  const Command eq = equivalent_.step(measurement, reference);
+  internals_.u_eq[0] = eq.u1;
+  internals_.u_eq[1] = eq.u2;
+  return Command{std::clamp(eq.u1 + u, -1.0, 1.0), std::clamp(eq.u2 - u, -1.0, 1.0)};
 }
 
 std::unique_ptr<Controller> PiController::clone() const {

@@ -26,7 +26,8 @@ void fill_signals(const ForceSignals& signals, Internals& in) {
 SmcController::SmcController(const SmcConfig& config)
     : config_(checked(config, "smc")),
       signals_(config.filter_hz, config.period_s),
-      friction_(config.friction, config.period_s) {
+      friction_(config.friction, config.period_s),
+      equivalent_(config.equivalent, config.filter_hz, config.period_s) {
   gains_.alpha1 = config.alpha1;
   gains_.alpha2 = config.alpha2;
   gains_.lambda = config.lambda;
@@ -36,6 +37,7 @@ SmcController::SmcController(const SmcConfig& config)
 void SmcController::reset(const Measurement& initial, const Reference& reference) {
   signals_.reset(initial.f, reference.f);
   friction_.reset(initial, reference);
+  equivalent_.reset(initial, reference);
   internals_ = Internals{};
   internals_.f_filt = initial.f;
   internals_.c1 = config_.c1;
@@ -47,14 +49,17 @@ Command SmcController::step(const Measurement& measurement, const Reference& ref
   const double idf = internals_.idf, df = internals_.df;
   const double s = config_.c1 * idf + df;
   internals_.s = s;
-  const double u = sliding_law(gains_, idf, df, s, config_.eps) + friction_.step(measurement, reference);
+  const double u = sliding_law(gains_, idf, df, s, config_.eps, config_.switching) +
+                   friction_.step(measurement, reference);
+  const Command eq = equivalent_.step(measurement, reference);
   for (int i = 0; i < 2; ++i) {
     internals_.alpha1[i] = gains_.alpha1;
     internals_.alpha2[i] = gains_.alpha2;
     internals_.lambda[i] = gains_.lambda;
   }
-  const double u1 = std::clamp(kSigma[0] * u, -1.0, 1.0);
-  return Command{u1, -u1};
+  internals_.u_eq[0] = eq.u1;
+  internals_.u_eq[1] = eq.u2;
+  return Command{std::clamp(eq.u1 + kSigma[0] * u, -1.0, 1.0), std::clamp(eq.u2 + kSigma[1] * u, -1.0, 1.0)};
 }
 
 std::unique_ptr<Controller> SmcController::clone() const { return std::make_unique<SmcController>(*this); }
@@ -63,7 +68,8 @@ SmfcController::SmfcController(const SmfcConfig& config)
     : config_(checked(config, "smfc")),
       c1_(config.c1),
       signals_(config.filter_hz, config.period_s),
-      friction_(config.friction, config.period_s) {
+      friction_(config.friction, config.period_s),
+      equivalent_(config.equivalent, config.filter_hz, config.period_s) {
   const int valves = config.share_valve_tuners ? 1 : 2;
   for (int i = 0; i < valves; ++i) {
     const ValveTunerConfig& v = config.valve[i];
@@ -78,6 +84,7 @@ SmfcController::SmfcController(const SmfcConfig& config)
 void SmfcController::reset(const Measurement& initial, const Reference& reference) {
   signals_.reset(initial.f, reference.f);
   friction_.reset(initial, reference);
+  equivalent_.reset(initial, reference);
   internals_ = Internals{};
   internals_.f_filt = initial.f;
 }
@@ -101,6 +108,9 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
   internals_.c1 = c1;
   internals_.s = s;
   const double u_fc = friction_.step(measurement, reference);
+  const Command eq = equivalent_.step(measurement, reference);
+  internals_.u_eq[0] = eq.u1;
+  internals_.u_eq[1] = eq.u2;
   double u[2];
   ValveGains g = tuned_gains(0, idf, df, s);
   for (int i = 0; i < 2; ++i) {
@@ -108,7 +118,8 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
     internals_.alpha1[i] = g.alpha1;
     internals_.alpha2[i] = g.alpha2;
     internals_.lambda[i] = g.lambda;
-    u[i] = std::clamp(kSigma[i] * (sliding_law(g, idf, df, s, config_.eps) + u_fc), -1.0, 1.0);
+    u[i] = std::clamp(internals_.u_eq[i] + kSigma[i] * (sliding_law(g, idf, df, s, config_.eps, config_.switching) + u_fc),
+                      -1.0, 1.0);
   }
   return Command{u[0], u[1]};
 }

@@ -102,7 +102,7 @@ bool SmcConfig::IsValid(std::string* error) const {
     return false;
   if (!nested(beta.IsValid(error), "beta", error)) return false;
   if (!positive(filter_hz, "filter_hz", error) || !valid_period(period_s, error)) return false;
-  return nested(friction.IsValid(error), "friction", error);
+  return nested(friction.IsValid(error), "friction", error) && nested(equivalent.IsValid(error), "equivalent", error);
 }
 
 bool SmfcConfig::IsValid(std::string* error) const {
@@ -112,7 +112,7 @@ bool SmfcConfig::IsValid(std::string* error) const {
     if (!nested(valve[i].IsValid(error), "valve" + std::to_string(i + 1), error)) return false;
   if (!non_negative(eps, "eps", error)) return false;
   if (!positive(filter_hz, "filter_hz", error) || !valid_period(period_s, error)) return false;
-  return nested(friction.IsValid(error), "friction", error);
+  return nested(friction.IsValid(error), "friction", error) && nested(equivalent.IsValid(error), "equivalent", error);
 }
 
 }  // namespace pneuforce::controller

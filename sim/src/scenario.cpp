@@ -65,6 +65,7 @@ controller::Reference Scenario::at(double t) const {
         r.f = low_n + range * (tau - std::sin(2.0 * kPi * tau) / (2.0 * kPi));
         r.df = range / rise_s * (1.0 - std::cos(2.0 * kPi * tau));
         r.ddf = range / (rise_s * rise_s) * 2.0 * kPi * std::sin(2.0 * kPi * tau);
+        r.dddf = range / (rise_s * rise_s * rise_s) * 4.0 * kPi * kPi * std::cos(2.0 * kPi * tau);
       }
       break;
     }
@@ -73,6 +74,7 @@ controller::Reference Scenario::at(double t) const {
       r.f = mean_n - amplitude_n * std::cos(w * t);
       r.df = amplitude_n * w * std::sin(w * t);
       r.ddf = amplitude_n * w * w * std::cos(w * t);
+      r.dddf = -amplitude_n * w * w * w * std::sin(w * t);
       break;
     }
     case ReferenceShape::multisine: {
@@ -82,6 +84,7 @@ controller::Reference Scenario::at(double t) const {
         r.f += c.amplitude_n * std::sin(w * t + c.phase_rad);
         r.df += c.amplitude_n * w * std::cos(w * t + c.phase_rad);
         r.ddf -= c.amplitude_n * w * w * std::sin(w * t + c.phase_rad);
+        r.dddf -= c.amplitude_n * w * w * w * std::cos(w * t + c.phase_rad);
       }
       break;
     }

@@ -30,6 +30,7 @@ struct Reference {
   double f = 0.0;        // Fr, N
   double df = 0.0;       // dFr/dt, N/s (when known)
   double ddf = 0.0;      // d2Fr/dt2, N/s^2 (when known)
+  double dddf = 0.0;     // d3Fr/dt3, N/s^3 (when known)
   bool has_derivatives = false;
 };
 
@@ -47,6 +48,7 @@ struct Internals {
   double alpha1[2] = {0.0, 0.0};  // alpha_i1 per valve
   double alpha2[2] = {0.0, 0.0};  // alpha_i2 per valve
   double lambda[2] = {0.0, 0.0};  // relay gain per valve
+  double u_eq[2] = {0.0, 0.0};    // equivalent-control command per valve (0 when off)
 };
 
 class Controller {

@@ -1,8 +1,10 @@
 #pragma once
-// The PI baseline of smfc.md: u1 = kp*dF + ki*IdF, u2 = -u1, clamped, on the shared filter.
+// The PI baseline of smfc.md: u1 = kp*dF + ki*IdF, u2 = -u1, on the shared filter, plus the
+// equivalent control when enabled (u_i = u_eq,i + u_pi,i), clamped.
 #include <string>
 
 #include "pneuforce/controller/controller.hpp"
+#include "pneuforce/controller/equivalent_control.hpp"
 #include "pneuforce/controller/force_filter.hpp"
 
 namespace pneuforce::controller {
@@ -12,6 +14,7 @@ struct PiConfig {
   double ki = 0.05;         // 1/(N s)
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
+  EquivalentControlConfig equivalent;  // u = u_eq + u_pi (off by default)
   bool IsValid(std::string* error) const;
   friend bool operator==(const PiConfig&, const PiConfig&) = default;
 };
@@ -30,6 +33,7 @@ class PiController final : public Controller {
  private:
   PiConfig config_;
   ForceSignals signals_;
+  EquivalentControl equivalent_;
   Internals internals_;
 };
 

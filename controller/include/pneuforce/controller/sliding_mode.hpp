@@ -3,8 +3,10 @@
 // SMFC (eq. 9 with c1, alpha_i1, alpha_i2 and Lambda_i from fuzzy tuners, eqs. 10-12). Both use
 // the shared force filter and integral (ForceSignals) and the same law, below.
 #include <algorithm>
+#include <cmath>
 
 #include "pneuforce/controller/controller.hpp"
+#include "pneuforce/controller/equivalent_control.hpp"
 #include "pneuforce/controller/force_filter.hpp"
 #include "pneuforce/controller/friction_compensation.hpp"
 #include "pneuforce/controller/fuzzy_tuner.hpp"
@@ -23,11 +25,20 @@ inline double relay(double s, double eps) {
   return static_cast<double>((s > 0.0) - (s < 0.0));
 }
 
+// One switching term phi*x of eq. 9 (phi = alpha if s*x > 0 else beta). In the boundary layer
+// mode with eps > 0 it is ((alpha + beta)/2)*x + ((alpha - beta)/2)*|x|*sat(s/eps): continuous in
+// s, and equal to the paper's term for |s| >= eps.
+inline double switching_term(double alpha, double beta, double x, double s, double eps, SwitchingMode mode) {
+  if (mode == SwitchingMode::boundary_layer && eps > 0.0)
+    return 0.5 * (alpha + beta) * x + 0.5 * (alpha - beta) * std::fabs(x) * relay(s, eps);
+  return (s * x > 0.0 ? alpha : beta) * x;
+}
+
 // phi_i1*IdF + phi_i2*dF + Lambda_i*sw(s), before sigma_i and the clamp.
-inline double sliding_law(const ValveGains& g, double idf, double df, double s, double eps) {
-  const double phi1 = s * idf > 0.0 ? g.alpha1 : g.beta1;
-  const double phi2 = s * df > 0.0 ? g.alpha2 : g.beta2;
-  return phi1 * idf + phi2 * df + g.lambda * relay(s, eps);
+inline double sliding_law(const ValveGains& g, double idf, double df, double s, double eps,
+                          SwitchingMode mode = SwitchingMode::boundary_layer) {
+  return switching_term(g.alpha1, g.beta1, idf, s, eps, mode) + switching_term(g.alpha2, g.beta2, df, s, eps, mode) +
+         g.lambda * relay(s, eps);
 }
 
 inline void apply_beta(const BetaConfig& beta, ValveGains& g) {
@@ -56,6 +67,7 @@ class SmcController final : public Controller {
   ValveGains gains_;
   ForceSignals signals_;
   FrictionCompensator friction_;
+  EquivalentControl equivalent_;
   Internals internals_;
 };
 
@@ -89,6 +101,7 @@ class SmfcController final : public Controller {
   ValveTuners valves_[2];
   ForceSignals signals_;
   FrictionCompensator friction_;
+  EquivalentControl equivalent_;
   Internals internals_;
 };
 

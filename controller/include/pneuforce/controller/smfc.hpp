@@ -14,6 +14,7 @@
 #include <string>
 
 #include "pneuforce/controller/controller.hpp"
+#include "pneuforce/controller/equivalent_control.hpp"
 
 namespace pneuforce::controller {
 
@@ -56,6 +57,17 @@ struct ValveTunerConfig {
   friend bool operator==(const ValveTunerConfig&, const ValveTunerConfig&) = default;
 };
 
+// How eq. 9's switching terms behave near s = 0.
+enum class SwitchingMode {
+  // Every switching term smoothed over |s| < eps: phi*x = ((alpha + beta)/2)*x +
+  // ((alpha - beta)/2)*|x|*sat(s/eps) and Lambda*sat(s/eps); continuous in s, equal to the
+  // paper's law for |s| >= eps. eps = 0 is the paper's sgn. The default.
+  boundary_layer,
+  // The paper's form: phi = alpha if s*x > 0 else beta (a jump at s = 0 whatever eps is), and
+  // Lambda*sat(s/eps) (sgn for eps = 0).
+  sign,
+};
+
 // Where the friction compensation takes the piston velocity from.
 enum class VelocitySource {
   reference,  // v = dFr/dt / stiffness (predictive: needs no measurement, no lag)
@@ -93,9 +105,11 @@ struct SmcConfig {
   BetaConfig beta;         // ratio: beta = ratio*alpha; fixed: beta = value
   double lambda = 0.1;     // relay gain (dimensionless)
   double eps = 50.0;       // boundary layer on s (unit of s, N); 0 = sgn
+  SwitchingMode switching = SwitchingMode::boundary_layer;
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
+  EquivalentControlConfig equivalent;  // u = u_eq + u_smc (off by default)
   bool IsValid(std::string* error) const;
   friend bool operator==(const SmcConfig&, const SmcConfig&) = default;
 };
@@ -116,9 +130,11 @@ struct SmfcConfig {
   ValveTunerConfig valve[2] = {kPaperDefaultValve, kPaperDefaultValve};
   bool share_valve_tuners = true;
   double eps = 50.0;             // boundary layer on s; 0 = sgn (the paper)
+  SwitchingMode switching = SwitchingMode::boundary_layer;
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
+  EquivalentControlConfig equivalent;  // u = u_eq + u_fuzzy (off by default)
   bool IsValid(std::string* error) const;
   friend bool operator==(const SmfcConfig&, const SmfcConfig&) = default;
 };

@@ -1,0 +1,131 @@
+// The equivalent control: the plant model of plant/model.hpp inverted from the force the
+// reference asks for back to the two valve commands (equivalent_control.hpp).
+#include "pneuforce/controller/equivalent_control.hpp"
+
+#include <cmath>
+
+#include "pneuforce/core/error.hpp"
+
+namespace pneuforce::controller {
+
+namespace {
+
+using plant::ParamId;
+
+bool refuse(std::string* error, const std::string& why) {
+  if (error) *error = why;
+  return false;
+}
+
+bool in_range(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+
+// Stribeck/Coulomb friction of the model (Model::friction_force) and its slope by velocity.
+double friction_with_slope(const plant::Params& p, double v, double* slope) {
+  const double fc = p[ParamId::coulomb_n];
+  const double vs = p[ParamId::stribeck_mps];
+  const double veps = p[ParamId::friction_smoothing_mps];
+  const double ratio = v / vs;
+  const double stribeck = (p[ParamId::static_n] - fc) * std::exp(-(ratio * ratio));
+  const double th = std::tanh(v / veps);
+  *slope = (fc + stribeck) * (1.0 - th * th) / veps - 2.0 * stribeck * ratio / vs * th;
+  return (fc + stribeck) * th;
+}
+
+double held(double sample, double& last) {
+  if (std::isfinite(sample)) last = sample;
+  return last;
+}
+
+}  // namespace
+
+bool EquivalentControlConfig::IsValid(std::string* error) const {
+  std::string why;
+  if (!plant::is_valid(plant, &why)) {
+    // "key 'name': reason" -> "plant.name: reason"
+    const auto open = why.find('\'');
+    const auto close = why.find('\'', open + 1);
+    return refuse(error, "plant." + why.substr(open + 1, close - open - 1) + why.substr(close + 1));
+  }
+  for (ParamId id : {ParamId::c_fill1, ParamId::c_exh1, ParamId::c_fill2, ParamId::c_exh2})
+    if (!(plant[id] > 0.0))
+      return refuse(error, "plant." + std::string(plant::param_info(id).name) +
+                               ": must be > 0 (the flow law has no inverse at a zero conductance)");
+  if (!in_range(gain, 0.0, kMaxEquivalentGain)) return refuse(error, "gain: must lie in [0, 1.5]");
+  if (!in_range(preview_s, 0.0, kMaxPreviewS)) return refuse(error, "preview_s: must lie in [0, 0.05] s");
+  if (!in_range(friction_share, 0.0, kMaxShare)) return refuse(error, "friction_share: must lie in [0, 1.5]");
+  if (!in_range(deadband_share, 0.0, kMaxShare)) return refuse(error, "deadband_share: must lie in [0, 1.5]");
+  if (!(deadband_share * plant[ParamId::valve_deadband] < 1.0))
+    return refuse(error, "deadband_share: times plant.valve_deadband must stay below 1");
+  return true;
+}
+
+EquivalentControl::EquivalentControl(const EquivalentControlConfig& config, double filter_hz, double period_s)
+    : config_(config), model_(config.plant), period_s_(period_s) {
+  std::string why;
+  if (!config.IsValid(&why)) throw InputError("equivalent." + why);
+  constexpr double kTwoPi = 6.283185307179586;
+  // The feedback acts on the filtered force, which lags the contact force by about
+  // 1/(2 pi filter_hz): previewing that lag too makes the filtered force follow the reference.
+  const double filter_lag_s = filter_hz > 0.0 ? 1.0 / (kTwoPi * filter_hz) : 0.0;
+  horizon_s_ = config.plant[ParamId::valve_lag_s] + filter_lag_s + config.preview_s;
+  deadband_ = config.deadband_share * config.plant[ParamId::valve_deadband];
+}
+
+void EquivalentControl::reset(const Measurement& initial, const Reference& reference) {
+  last_f_ = reference.f;
+  last_p1_ = initial.p1;
+  last_p2_ = initial.p2;
+  last_x_ = initial.x;
+  terms_ = EquivalentControlTerms{};
+  terms_.horizon_s = horizon_s_;
+}
+
+Command EquivalentControl::step(const Measurement& m, const Reference& r) {
+  if (!config_.enabled) return Command{};
+  const plant::Params& p = model_.p;
+  EquivalentControlTerms& t = terms_;
+  // A reference without derivatives (a table) gives its rate by difference; its curvature is
+  // not known (a piecewise linear reference has none between its points).
+  const double df = r.has_derivatives ? r.df : (r.f - last_f_) / period_s_;
+  last_f_ = r.f;
+  t.reference = r.has_derivatives ? preview_reference(r.f, r.df, r.ddf, r.dddf, horizon_s_)
+                                  : preview_reference(r.f, df, 0.0, 0.0, horizon_s_);
+  const PreviewedReference& fr = t.reference;
+
+  // Contact F = K (x - xe) + Be v: the motion whose force has the reference's derivatives
+  // (exact for Be = 0; with Be > 0 the series truncated after the jerk).
+  const double k = p[ParamId::stiffness_npm], be = p[ParamId::env_damping_nspm];
+  t.jerk_mps3 = fr.dddf / k;
+  t.acceleration_mps2 = (fr.ddf - be * t.jerk_mps3) / k;
+  t.velocity_mps = (fr.df - be * t.acceleration_mps2) / k;
+
+  // Force balance (M + payload) a = Fp - B v - Ff - Fe solved for the pressure force Fp.
+  double friction_slope = 0.0;
+  const double friction = config_.friction_share * friction_with_slope(p, t.velocity_mps, &friction_slope);
+  friction_slope *= config_.friction_share;
+  const double mass = 1.0 / model_.inv_total_mass;
+  const double viscous = p[ParamId::viscous_nspm];
+  t.pressure_force_n = mass * t.acceleration_mps2 + viscous * t.velocity_mps + friction + fr.f;
+  t.pressure_force_rate_nps =
+      mass * t.jerk_mps3 + (viscous + friction_slope) * t.acceleration_mps2 + fr.df;
+
+  // dFp = A1 dp1 - A2 dp2, half from each chamber (both valves work alike, as the feedback's
+  // u2 = -u1 does).
+  t.dp1_paps = 0.5 * t.pressure_force_rate_nps / model_.area1;
+  t.dp2_paps = -0.5 * t.pressure_force_rate_nps / model_.area2;
+
+  // Chamber equations solved for the mass flows, at the measured pressures and volumes.
+  const double p1 = held(m.p1, last_p1_), p2 = held(m.p2, last_p2_), x = held(m.x, last_x_);
+  const double n = p[ParamId::polytropic_n];
+  const double v = t.velocity_mps;
+  t.mdot1_kgps = config_.gain * (model_.volume1(x) * t.dp1_paps + n * p1 * model_.area1 * v) / model_.gas_gain;
+  t.mdot2_kgps = config_.gain * (model_.volume2(x) * t.dp2_paps - n * p2 * model_.area2 * v) / model_.gas_gain;
+
+  t.xi1 = spool_for_mass_flow(model_, t.mdot1_kgps, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);
+  t.xi2 = spool_for_mass_flow(model_, t.mdot2_kgps, p2, p[ParamId::c_fill2], p[ParamId::c_exh2]);
+  t.u1 = deadband_inverse(t.xi1, deadband_);
+  t.u2 = deadband_inverse(t.xi2, deadband_);
+  return Command{t.u1, t.u2};
+}
+
+}  // namespace pneuforce::controller
