@@ -3,6 +3,7 @@
 #include <charconv>
 #include <sstream>
 
+#include "equivalent_toml.hpp"
 #include "pneuforce/controller/sliding_mode.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/core/toml_reader.hpp"
@@ -32,6 +33,14 @@ template <class Config>
 void validate(TableReader& reader, const Config& c) {
   std::string why;
   check(reader, c.IsValid(&why), why);
+}
+
+void read_switching(TableReader& t, SwitchingMode& mode) {
+  if (auto text = t.optional_string("switching")) {
+    if (*text == "boundary_layer") mode = SwitchingMode::boundary_layer;
+    else if (*text == "sign") mode = SwitchingMode::sign;
+    else t.fail("switching", "expected \"boundary_layer\" or \"sign\", got \"" + *text + "\"");
+  }
 }
 
 void read_fuzzy(TableReader& r, FuzzySystemConfig& f) {
@@ -108,6 +117,7 @@ void read_smc(TableReader& root, SmcConfig& c) {
     c.alpha2 = t->number("alpha2", c.alpha2);
     c.lambda = t->number("lambda", c.lambda);
     c.eps = t->number("eps", c.eps);
+    read_switching(*t, c.switching);
     if (auto b = t->table("beta")) read_beta(*b, c.beta);
     t->finish();
     validate(*t, c);
@@ -118,6 +128,7 @@ void read_smc(TableReader& root, SmcConfig& c) {
 void read_smfc(TableReader& root, SmfcConfig& c) {
   if (auto t = root.table("smfc")) {
     c.eps = t->number("eps", c.eps);
+    read_switching(*t, c.switching);
     c.share_valve_tuners = t->boolean("share_valve_tuners", c.share_valve_tuners);
     if (auto f = t->table("c1")) read_fuzzy(*f, c.c1);
     if (auto v = t->table("valve1")) read_valve(*v, c.valve[0]);
@@ -147,6 +158,10 @@ ControllerConfig read_document(const toml::table& doc, const std::string& source
   if (c.kind == ControllerKind::pi) read_pi(root, c.pi);
   if (c.kind == ControllerKind::smc) read_smc(root, c.smc);
   if (c.kind == ControllerKind::smfc) read_smfc(root, c.smfc);
+  EquivalentControlConfig& equivalent = c.kind == ControllerKind::pi    ? c.pi.equivalent
+                                        : c.kind == ControllerKind::smc ? c.smc.equivalent
+                                                                        : c.smfc.equivalent;
+  detail::read_equivalent(root, equivalent);
   root.finish();
   return c;
 }

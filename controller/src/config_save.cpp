@@ -2,6 +2,7 @@
 // decimal, so that loading the text gives back the same struct.
 #include <sstream>
 
+#include "equivalent_toml.hpp"
 #include "pneuforce/controller/config.hpp"
 
 namespace pneuforce::controller {
@@ -19,11 +20,16 @@ class Writer {
   }
   void boolean(const char* key, bool v) { out_ << key << " = " << (v ? "true" : "false") << "\n"; }
   void string(const char* key, const char* v) { out_ << key << " = \"" << v << "\"\n"; }
+  void raw(const std::string& text) { out_ << text; }
   std::string text() const { return out_.str(); }
 
  private:
   std::ostringstream out_;
 };
+
+const char* switching_name(SwitchingMode mode) {
+  return mode == SwitchingMode::boundary_layer ? "boundary_layer" : "sign";
+}
 
 void write_fuzzy(Writer& w, const std::string& name, const FuzzySystemConfig& f, const char* input_unit,
                  const char* gain_unit) {
@@ -81,6 +87,7 @@ std::string controller_config_to_toml(const ControllerConfig& c) {
       w.section("pi");
       w.number("kp", c.pi.kp, "1/N");
       w.number("ki", c.pi.ki, "1/(N s)");
+      w.raw(detail::equivalent_to_toml(c.pi.equivalent));
       break;
     case ControllerKind::smc:
       w.number("period_s", c.smc.period_s, "s");
@@ -91,19 +98,23 @@ std::string controller_config_to_toml(const ControllerConfig& c) {
       w.number("alpha2", c.smc.alpha2, "1/N");
       w.number("lambda", c.smc.lambda, "-");
       w.number("eps", c.smc.eps, "N (boundary layer on s; 0 = sgn)");
+      w.string("switching", switching_name(c.smc.switching));
       write_beta(w, "smc.beta", c.smc.beta);
       write_friction(w, c.smc.friction);
+      w.raw(detail::equivalent_to_toml(c.smc.equivalent));
       break;
     case ControllerKind::smfc:
       w.number("period_s", c.smfc.period_s, "s");
       w.number("filter_hz", c.smfc.filter_hz, "Hz");
       w.section("smfc");
       w.number("eps", c.smfc.eps, "N (boundary layer on s; 0 = sgn)");
+      w.string("switching", switching_name(c.smfc.switching));
       w.boolean("share_valve_tuners", c.smfc.share_valve_tuners);
       write_fuzzy(w, "smfc.c1", c.smfc.c1, "N s (|IdF|)", "1/s");
       write_valve(w, "smfc.valve1", c.smfc.valve[0]);
       if (!c.smfc.share_valve_tuners) write_valve(w, "smfc.valve2", c.smfc.valve[1]);
       write_friction(w, c.smfc.friction);
+      w.raw(detail::equivalent_to_toml(c.smfc.equivalent));
       break;
   }
   return w.text();

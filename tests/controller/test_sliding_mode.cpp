@@ -43,17 +43,27 @@ void drive(Controller& c, int steps, Fn&& on_step) {
   }
 }
 
-// Eq. 9 written out once more, independently of sliding_law().
+// Eq. 9 written out once more, independently of sliding_law(). The boundary layer (eps > 0)
+// blends alpha and beta by sat(s/eps): phi*x = alpha*x where s*x >= eps*|x|, beta*x where
+// s*x <= -eps*|x|, linear in s in between.
 double expected_law(double idf, double df, double s, double a1, double a2, double b1, double b2,
-                    double lambda, double eps) {
+                    double lambda, double eps, SwitchingMode mode = SwitchingMode::boundary_layer) {
+  const double sw = eps > 0.0 ? std::max(-1.0, std::min(1.0, s / eps)) : (s > 0 ? 1.0 : s < 0 ? -1.0 : 0.0);
+  if (mode == SwitchingMode::boundary_layer && eps > 0.0) {
+    const double w = 0.5 * (1.0 + sw);  // weight of alpha where x > 0
+    auto term = [&](double a, double b, double x) { return x >= 0.0 ? (w * a + (1 - w) * b) * x : (w * b + (1 - w) * a) * x; };
+    return term(a1, b1, idf) + term(a2, b2, df) + lambda * sw;
+  }
   const double phi1 = (s * idf > 0.0) ? a1 : b1;
   const double phi2 = (s * df > 0.0) ? a2 : b2;
-  const double sw = eps > 0.0 ? std::max(-1.0, std::min(1.0, s / eps)) : (s > 0 ? 1.0 : s < 0 ? -1.0 : 0.0);
   return phi1 * idf + phi2 * df + lambda * sw;
 }
 
-TEST(Smfc, StepFollowsEquationNineWithTheTunedGains) {
+class SmfcLaw : public ::testing::TestWithParam<SwitchingMode> {};
+
+TEST_P(SmfcLaw, StepFollowsEquationNineWithTheTunedGains) {
   SmfcConfig config;
+  config.switching = GetParam();
   config.share_valve_tuners = false;
   config.valve[1].alpha2.gain_max = 0.003;
   config.valve[1].lambda.in_b1 = 0.1;
@@ -70,7 +80,7 @@ TEST(Smfc, StepFollowsEquationNineWithTheTunedGains) {
       EXPECT_EQ(in.lambda[i], c.lambda_tuner(i).gain(in.s));
       const BetaConfig& b = config.valve[i].beta;
       const double law = expected_law(in.idf, in.df, in.s, in.alpha1[i], in.alpha2[i], b.ratio1 * in.alpha1[i],
-                                      b.ratio2 * in.alpha2[i], in.lambda[i], config.eps);
+                                      b.ratio2 * in.alpha2[i], in.lambda[i], config.eps, config.switching);
       const double sigma = i == 0 ? 1.0 : -1.0;
       const double expected = std::max(-1.0, std::min(1.0, sigma * law));
       EXPECT_NEAR(i == 0 ? u.u1 : u.u2, expected, 1e-15);
@@ -80,6 +90,32 @@ TEST(Smfc, StepFollowsEquationNineWithTheTunedGains) {
   });
   EXPECT_EQ(checked, 6000);
   EXPECT_LT(clamped, checked);  // the law, not only the clamp, was exercised
+}
+
+INSTANTIATE_TEST_SUITE_P(BothSwitchingModes, SmfcLaw,
+                         ::testing::Values(SwitchingMode::boundary_layer, SwitchingMode::sign));
+
+TEST(Switching, BoundaryLayerIsContinuousAtZeroAndTheSignModeJumps) {
+  ValveGains g{0.04, 0.0005, -0.02, -0.0005, 0.1};
+  const double idf = 3.0, df = -12.0, eps = 50.0;
+  const double tiny = 1e-9;
+  const double smooth_gap = std::fabs(sliding_law(g, idf, df, tiny, eps) - sliding_law(g, idf, df, -tiny, eps));
+  EXPECT_LT(smooth_gap, 1e-10);
+  EXPECT_NEAR(sliding_law(g, idf, df, 0.0, eps), 0.5 * (0.04 - 0.02) * idf + 0.0 * df, 1e-15);
+  // The paper's form jumps by (alpha - beta)*|x| summed over both terms at s = 0.
+  const double jump = std::fabs(sliding_law(g, idf, df, tiny, eps, SwitchingMode::sign) -
+                                sliding_law(g, idf, df, -tiny, eps, SwitchingMode::sign));
+  EXPECT_NEAR(jump, (0.04 + 0.02) * idf + (0.0005 + 0.0005) * 12.0, 1e-9);
+  // Outside the layer both modes are the paper's law.
+  for (double s : {-80.0, -50.0, 50.0, 200.0})
+    EXPECT_DOUBLE_EQ(sliding_law(g, idf, df, s, eps), sliding_law(g, idf, df, s, eps, SwitchingMode::sign)) << s;
+  // A Lipschitz bound across the layer: no step anywhere in s.
+  double worst = 0.0;
+  for (double s = -60.0; s < 60.0; s += 0.01)
+    worst = std::max(worst, std::fabs(sliding_law(g, idf, df, s + 0.01, eps) - sliding_law(g, idf, df, s, eps)));
+  EXPECT_LT(worst, 0.01 * ((0.04 + 0.02) * idf + 0.001 * 12.0 + 0.1) / (2.0 * eps) * 2.0 + 1e-12);
+  // eps = 0 is sgn in both modes.
+  EXPECT_EQ(sliding_law(g, idf, df, 1.0, 0.0), sliding_law(g, idf, df, 1.0, 0.0, SwitchingMode::sign));
 }
 
 TEST(Smfc, SharedTunersGiveMirroredCommands) {
