@@ -44,6 +44,28 @@ Scenario multisine() {
   return s;
 }
 
+// Validation steps between force levels with smooth (septic) transitions.
+Scenario smooth_steps() {
+  Scenario s;
+  s.name = "smooth-steps";
+  s.shape = ReferenceShape::smooth_steps;
+  s.step_levels_n = {50.0, 150.0, 90.0, 210.0, 120.0, 60.0};
+  s.hold_s = 1.0;
+  s.transition_s = 0.3;
+  s.duration_s = 6.0;
+  s.f0_n = 50.0;
+  return s;
+}
+
+// The septic smoothstep and its first three derivatives in u.
+void septic(double u, double out[4]) {
+  const double u2 = u * u, u3 = u2 * u, u4 = u3 * u;
+  out[0] = u4 * (35.0 - 84.0 * u + 70.0 * u2 - 20.0 * u3);
+  out[1] = u3 * (140.0 - 420.0 * u + 420.0 * u2 - 140.0 * u3);
+  out[2] = u2 * (420.0 - 1680.0 * u + 2100.0 * u2 - 840.0 * u3);
+  out[3] = u * (840.0 - 5040.0 * u + 8400.0 * u2 - 4200.0 * u3);
+}
+
 std::optional<double> parse_number(std::string_view text) {
   double value = 0.0;
   auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
@@ -88,6 +110,23 @@ controller::Reference Scenario::at(double t) const {
       }
       break;
     }
+    case ReferenceShape::smooth_steps: {
+      if (step_levels_n.empty()) break;
+      const auto last = static_cast<long long>(step_levels_n.size()) - 1;
+      const long long k = std::clamp(static_cast<long long>(std::floor(std::max(t, 0.0) / hold_s)), 0LL, last);
+      r.f = step_levels_n[static_cast<std::size_t>(k)];
+      const double into = t - static_cast<double>(k) * hold_s;  // time since this level began
+      if (k > 0 && into < transition_s) {
+        const double from = step_levels_n[static_cast<std::size_t>(k - 1)], jump = r.f - from, T = transition_s;
+        double sp[4];
+        septic(into / T, sp);
+        r.f = from + jump * sp[0];
+        r.df = jump * sp[1] / T;
+        r.ddf = jump * sp[2] / (T * T);
+        r.dddf = jump * sp[3] / (T * T * T);
+      }
+      break;
+    }
     case ReferenceShape::table: {
       r.has_derivatives = false;
       if (table_t.empty()) break;
@@ -120,6 +159,7 @@ std::vector<std::string> scenario_names() {
   std::vector<std::string> names;
   for (const auto& s : reference_scenarios()) names.push_back(s.name);
   names.emplace_back("multisine");
+  names.emplace_back("smooth-steps");
   names.emplace_back("sine-<F>hz");
   return names;
 }
@@ -138,6 +178,7 @@ std::optional<Scenario> find_scenario(const std::string& name) {
   else if (base == "sine-low") found = sine("sine-low", 0.5, 10.0);
   else if (base == "sine-high") found = sine("sine-high", 2.0, 5.0);
   else if (base == "multisine") found = multisine();
+  else if (base == "smooth-steps") found = smooth_steps();
   else if (base.starts_with("sine-") && base.ends_with("hz")) {
     auto f = parse_number(std::string_view(base).substr(5, base.size() - 7));
     if (f && *f > 0.0 && *f <= 50.0) found = sine(base, *f, std::clamp(10.0 / *f, 2.0, 10.0));

@@ -10,7 +10,7 @@
 
 namespace pneuforce::sim {
 
-enum class ReferenceShape { cycloid, sine, multisine, table };
+enum class ReferenceShape { cycloid, sine, multisine, table, smooth_steps };
 
 struct SineComponent {
   double amplitude_n, frequency_hz, phase_rad;
@@ -29,15 +29,22 @@ struct Scenario {
   std::vector<SineComponent> components;
   // table: linear interpolation between (t, f_ref) points, held beyond the ends.
   std::vector<double> table_t, table_f;
+  // smooth_steps: step_levels_n[0] until hold_s, then every hold_s a move to the next level
+  // over transition_s along the septic smoothstep 35u^4 - 84u^5 + 70u^6 - 20u^7 (u in [0, 1]),
+  // whose first three derivatives vanish at both ends: force rate, its rate and the jerk are
+  // continuous, as a feedforward that uses them needs. The last level is held.
+  std::vector<double> step_levels_n;
+  double hold_s = 1.0, transition_s = 0.3;
 
-  // The reference and its first two derivatives at time t (table: slope, no second derivative).
+  // The reference and its first three derivatives at time t (table: slope only).
   controller::Reference at(double t) const;
 };
 
 // The six reference cases in the spec's order: cycloid, sine-low, sine-high, then the -p3 ones.
 std::vector<Scenario> reference_scenarios();
 // A named scenario: the six above, plus "sine-<f>hz" (any frequency, 150 -/+ 100 N, 10 periods
-// or 5 s) and "multisine" (validation shapes not in the tuning set); "-p<kg>" sets the payload
+// or 5 s), "multisine" and "smooth-steps" (validation shapes not in the tuning set: steps
+// 50 -> 150 -> 90 -> 210 -> 120 -> 60 N every second, 0.3 s transitions, 6 s); "-p<kg>" sets the payload
 // (e.g. "sine-low-p1.5"). nullopt for an unknown name.
 std::optional<Scenario> find_scenario(const std::string& name);
 std::vector<std::string> scenario_names();
