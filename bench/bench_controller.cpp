@@ -1,5 +1,5 @@
 // One Mamdani evaluation and one controller step (SMFC with shared and with separate valve
-// tuners, SMC, PI), in ns. The inputs cycle through a precomputed noisy sequence so that every
+// tuners, with and without the equivalent control, SMC, PI), in ns. The inputs cycle through a precomputed noisy sequence so that every
 // branch of the centroid and of the law is taken, as in a run.
 #include <cmath>
 #include <random>
@@ -55,12 +55,18 @@ Run sine_run(std::size_t n) {
     const double t = k * 1e-3;
     Reference r;
     r.f = 150.0 - 100.0 * std::cos(2.0 * M_PI * 2.0 * t);
-    r.df = 400.0 * M_PI * std::sin(2.0 * M_PI * 2.0 * t);
+    const double w = 2.0 * M_PI * 2.0;
+    r.df = 100.0 * w * std::sin(w * t);
+    r.ddf = 100.0 * w * w * std::cos(w * t);
+    r.dddf = -100.0 * w * w * w * std::sin(w * t);
     r.has_derivatives = true;
     Measurement m;
     m.t = t;
     m.f = r.f - 20.0 * std::sin(2.0 * M_PI * 2.0 * t - 0.3) + noise(rng);
     m.x = 0.04 + m.f / 1e4;
+    // Chamber pressures near the static balance (the equivalent control reads them).
+    m.p2 = 3.0e5 + 300.0 * noise(rng);
+    m.p1 = 101325.0 + (m.f + 6.28e-4 * (m.p2 - 101325.0)) / 8.04e-4;
     run.m.push_back(m);
     run.r.push_back(r);
   }
@@ -96,6 +102,27 @@ void BM_SmfcStepSeparate(benchmark::State& state) {
   state.SetLabel(config.friction.enabled ? "7 tuners, friction compensation on" : "7 tuners (c1 + 3 per valve)");
 }
 BENCHMARK(BM_SmfcStepSeparate)->Arg(0)->Arg(1);
+
+// u = u_eq + u_fuzzy: the plant inverse (preview, motion, friction, chamber flows, two flow-law
+// and deadband inverses) on top of the fuzzy law.
+void BM_SmfcStepEquivalent(benchmark::State& state) {
+  SmfcConfig config;
+  config.share_valve_tuners = state.range(0) == 0;
+  config.equivalent.enabled = true;
+  SmfcController c(config);
+  bench_step(state, c);
+  state.SetLabel(config.share_valve_tuners ? "4 tuners + equivalent control" : "7 tuners + equivalent control");
+}
+BENCHMARK(BM_SmfcStepEquivalent)->Arg(0)->Arg(1);
+
+void BM_PiStepEquivalent(benchmark::State& state) {
+  PiConfig config;
+  config.equivalent.enabled = true;
+  PiController c(config);
+  bench_step(state, c);
+  state.SetLabel("PI + equivalent control");
+}
+BENCHMARK(BM_PiStepEquivalent);
 
 void BM_SmcStep(benchmark::State& state) {
   SmcController c(SmcConfig{});

@@ -36,7 +36,7 @@ TEST(ControllerConfig, BuiltinsRoundTripExactly) {
   }
 }
 
-TEST(ControllerConfig, PaperDefaultSmfcIsUniform) {
+TEST(ControllerConfig, HandSetDefaultSmfcIsUniform) {
   const SmfcConfig c = builtin_controller_config("smfc").smfc;
   EXPECT_EQ(c, default_smfc_config());
   for (const FuzzySystemConfig* f : {&c.c1, &c.valve[0].alpha1, &c.valve[0].alpha2, &c.valve[0].lambda}) {
@@ -195,8 +195,8 @@ TEST(ControllerConfig, ExactDoubleIsShortestAndExact) {
 namespace pneuforce::controller {
 namespace {
 
-// The commented example of docs/controller.md is a valid document and is the paper default.
-TEST(ControllerConfig, DocumentedExampleIsThePaperDefault) {
+// The commented example of docs/controller.md is a valid document and is the hand-set default.
+TEST(ControllerConfig, DocumentedExampleIsTheHandSetDefault) {
   std::ifstream doc(std::string(PNEUFORCE_SOURCE_DIR) + "/docs/controller.md");
   ASSERT_TRUE(doc) << "docs/controller.md not found";
   std::stringstream text;

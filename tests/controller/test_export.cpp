@@ -86,7 +86,7 @@ TEST(FuzzyliteExport, FuzzyliteIsInstalled) {
          "README's test command does) to check the FLL/FIS exports";
 }
 
-TEST(FuzzyliteExport, PaperDefaultSmfcAgreesWithFuzzylite) {
+TEST(FuzzyliteExport, HandSetDefaultSmfcAgreesWithFuzzylite) {
   ASSERT_TRUE(fuzzylite_installed()) << "fuzzylite missing (apt-get install fuzzylite)";
   const auto systems = fuzzy_systems(builtin_controller_config("smfc"));
   ASSERT_EQ(systems.size(), 4u);

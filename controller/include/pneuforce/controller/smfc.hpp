@@ -114,20 +114,21 @@ struct SmcConfig {
   friend bool operator==(const SmcConfig&, const SmcConfig&) = default;
 };
 
-// The paper-default tuners of one valve (docs/controller.md, "Defaults"): uniform partitions,
-// gain ranges centred on the SMC's fixed gains.
-inline constexpr ValveTunerConfig kPaperDefaultValve{
+// The hand-set default tuners of one valve (docs/controller.md, "Defaults"; the paper gives no
+// gains): uniform partitions, gain ranges centred on the SMC's fixed gains.
+inline constexpr ValveTunerConfig kHandSetDefaultValve{
     .alpha1 = {.input_scale = 5.0, .gain_min = 0.02, .gain_max = 0.06},
     .alpha2 = {.input_scale = 10.0, .gain_min = 0.0, .gain_max = 0.001},
     .lambda = {.input_scale = 150.0, .gain_min = 0.05, .gain_max = 0.15},
     .beta = {}};
 
-// The sliding mode fuzzy controller; its defaults are the paper-default SMFC. When share_valve_tuners is true valve 2 uses valve[0]'s
+// The sliding mode fuzzy controller; its defaults are the hand-set default SMFC. When
+// share_valve_tuners is true valve 2 uses valve[0]'s
 // tuners (and the loaders copy valve[0] into valve[1] so that the struct reads consistently);
 // otherwise valve[1] carries its own.
 struct SmfcConfig {
   FuzzySystemConfig c1{.input_scale = 5.0, .gain_min = 15.0, .gain_max = 25.0};  // 1/s, from |IdF|
-  ValveTunerConfig valve[2] = {kPaperDefaultValve, kPaperDefaultValve};
+  ValveTunerConfig valve[2] = {kHandSetDefaultValve, kHandSetDefaultValve};
   bool share_valve_tuners = true;
   double eps = 50.0;             // boundary layer on s; 0 = sgn (the paper)
   SwitchingMode switching = SwitchingMode::boundary_layer;
@@ -139,8 +140,9 @@ struct SmfcConfig {
   friend bool operator==(const SmfcConfig&, const SmfcConfig&) = default;
 };
 
-// The documented defaults, equal to SmcConfig{} and SmfcConfig{} (docs/controller.md): the
-// paper-default SMFC has every partition uniform (b1 = 1/3, b2 = 2/3); tuning starts from it.
+// The documented defaults, equal to SmcConfig{} and SmfcConfig{} (docs/controller.md): hand-set
+// from the plant's force rate per unit command, then grid-checked on the six reference cases. The
+// hand-set default SMFC has every partition uniform (b1 = 1/3, b2 = 2/3); tuning starts from it.
 SmcConfig default_smc_config();
 SmfcConfig default_smfc_config();
 
