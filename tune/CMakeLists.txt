@@ -1,7 +1,7 @@
 # Tuning: the controller's unit-box parameterisation, the closed-loop objective on the
 # identified model (parallel, deterministic), robust plant variants and the NLopt search.
 pneuforce_library(tune
-  SOURCES src/parameterisation.cpp src/worker_pool.cpp src/objective.cpp src/robust.cpp src/tune.cpp
+  SOURCES src/parameterisation.cpp src/worker_pool.cpp src/objective.cpp src/robust.cpp src/tune.cpp src/presets.cpp
           src/report.cpp src/config.cpp
   DEPS pneuforce::controller pneuforce::sim pneuforce::identify pneuforce::db NLopt::nlopt_cxx Threads::Threads
        Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -128,3 +128,50 @@ TEST(TuneConfig, JsonRecordsTheOptions) {
 
 }  // namespace
 }  // namespace pneuforce::tune
+
+namespace pneuforce::tune {
+namespace {
+
+TEST(TuneConfig, ReadsTheSearchObjectiveAndHoldoutKeysOfTheNewSearch) {
+  const TuneOptions o = parse_tune_options(R"([search]
+starts = 5
+design_points = 12
+design_radius = 0.2
+staged = false
+[objective]
+case_aggregate = "soft_max"
+soft_max_temperature = 0.1
+regret_weight = 2.0
+[parameters]
+equivalent = false
+fixed_gains = true
+[holdout]
+scenarios = ["sine-1hz", "smooth-steps-p1.5"]
+)", "t.toml", TuneOptions{});
+  EXPECT_EQ(o.starts, 5);
+  EXPECT_EQ(o.design_points, 12);
+  EXPECT_DOUBLE_EQ(o.design_radius, 0.2);
+  EXPECT_FALSE(o.staged);
+  EXPECT_EQ(o.objective.case_aggregate, CaseAggregate::soft_max);
+  EXPECT_DOUBLE_EQ(o.objective.soft_max_temperature, 0.1);
+  EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
+  EXPECT_FALSE(o.parameters.equivalent);
+  EXPECT_TRUE(o.parameters.fixed_gains);
+  ASSERT_EQ(o.holdout.size(), 2u);
+  EXPECT_EQ(o.holdout[1].name, "smooth-steps-p1.5");
+  EXPECT_TRUE(parse_tune_options("[holdout]\nscenarios = []\n", "t.toml", TuneOptions{}).holdout.empty());
+  auto error_of = [](const char* text) {
+    try {
+      parse_tune_options(text, "t.toml", TuneOptions{});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of("[objective]\ncase_aggregate = \"max\"\n").find("objective.case_aggregate"), std::string::npos);
+  EXPECT_NE(error_of("[search]\nstarts = 0\n").find("search.starts"), std::string::npos);
+  EXPECT_NE(error_of("[holdout]\nscenarios = [\"sine-lo\"]\n").find("holdout.scenarios"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pneuforce::tune

@@ -1,11 +1,13 @@
-// The search: a short tuning improves on its start, the stop flag keeps the best so far, the
-// options validate themselves, the reports say what happened.
+// The search: a short tuning improves on its start, the stop flag keeps the best so far, an
+// optimiser that throws gives a failed status with its message, warm starts are scored as
+// themselves, the held-out set is reported, the options validate themselves.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <atomic>
 
 #include "pneuforce/core/error.hpp"
+#include "pneuforce/tune/presets.hpp"
 #include "pneuforce/tune/tune.hpp"
 #include "tune_test_support.hpp"
 
@@ -19,6 +21,7 @@ TuneOptions short_pi_tuning(long long budget) {
   o.start.pi.kp *= 0.1;
   o.start.pi.ki *= 0.1;
   o.objective = testing::short_objective();
+  o.holdout.clear();
   o.budget = budget;
   return o;
 }
@@ -27,11 +30,15 @@ TEST(Tune, ShortTuningImprovesOnItsStart) {
   const TuneResult r = tune(plant::simulated_rig_params(), short_pi_tuning(40));
   const TuneSummary& s = r.summary;
   EXPECT_TRUE(s.ok);
-  EXPECT_EQ(s.evaluations, 40);
-  EXPECT_EQ(s.termination, "budget");
+  EXPECT_LE(s.evaluations, 40);
+  // It either used its budget or every local search converged before it.
+  EXPECT_EQ(s.status, s.evaluations == 40 ? Termination::budget : Termination::converged) << s.FullReport();
+  EXPECT_EQ(s.termination, to_string(s.status));
+  // The start is every case's baseline: it scores 1 exactly, and a poor PI is far from it.
+  EXPECT_EQ(s.start_cost, 1.0);
   EXPECT_LT(s.best_cost, 0.8 * s.start_cost) << s.FullReport();
   // The history is the record of the search: best is the running minimum of the costs.
-  ASSERT_EQ(r.cost_history.size(), 40u);
+  ASSERT_EQ(r.cost_history.size(), static_cast<std::size_t>(s.evaluations));
   double running = r.cost_history[0];
   for (std::size_t i = 0; i < r.cost_history.size(); ++i) {
     running = std::min(running, r.cost_history[i]);
@@ -43,7 +50,36 @@ TEST(Tune, ShortTuningImprovesOnItsStart) {
   EXPECT_EQ(s.parameters.size(), 2u);
   EXPECT_EQ(s.tuned_episodes.size(), 3u);
   EXPECT_NE(s.FullReport().find("kp"), std::string::npos);
-  EXPECT_NE(s.BriefReport().find("40 evaluations"), std::string::npos);
+  EXPECT_NE(s.BriefReport().find(std::to_string(s.evaluations) + " evaluations"), std::string::npos);
+}
+
+// A progress callback that throws inside NLopt's optimize(): NLopt catches it, stops and
+// rethrows its own failure; the run must say "failed" with that message and keep its best.
+TEST(Tune, OptimiserThatThrowsIsReportedAsFailedWithItsMessage) {
+  auto o = short_pi_tuning(200);
+  o.progress = [](const TuneProgress& p) {
+    if (p.evaluations == 15) throw std::runtime_error("disk full");
+  };
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const TuneSummary& s = r.summary;
+  EXPECT_FALSE(s.ok);
+  EXPECT_EQ(s.status, Termination::failed);
+  EXPECT_EQ(s.termination, "failed");
+  EXPECT_NE(s.message.find("nlopt failure"), std::string::npos) << s.message;
+  EXPECT_NE(s.message.find("disk full"), std::string::npos) << s.message;
+  ASSERT_FALSE(s.stages.empty());
+  EXPECT_EQ(s.stages.back().status, Termination::failed);
+  EXPECT_EQ(s.evaluations, 15);  // nothing ran after the failure
+  EXPECT_EQ(s.best_cost, *std::min_element(r.cost_history.begin(), r.cost_history.end()));
+  EXPECT_NE(s.BriefReport().find("failed"), std::string::npos);
+}
+
+TEST(Tune, TerminationNamesRoundTrip) {
+  for (Termination t : {Termination::converged, Termination::budget, Termination::time_limit, Termination::interrupted,
+                        Termination::failed})
+    EXPECT_EQ(parse_termination(to_string(t)), t);
+  EXPECT_EQ(parse_termination("time limit"), Termination::time_limit);
+  EXPECT_FALSE(parse_termination("done").has_value());
 }
 
 TEST(Tune, SameSeedSameResult) {
@@ -65,7 +101,8 @@ TEST(Tune, StopFlagEndsTheSearchAndKeepsTheBest) {
     if (p.evaluations == 12) stop = true;  // what the SIGINT handler does
   };
   const TuneResult r = tune(plant::simulated_rig_params(), o);
-  EXPECT_EQ(r.summary.termination, "interrupted");
+  EXPECT_EQ(r.summary.status, Termination::interrupted);
+  EXPECT_TRUE(r.summary.ok);
   EXPECT_EQ(r.summary.evaluations, 12);
   EXPECT_EQ(seen, 12);
   const double best = *std::min_element(r.cost_history.begin(), r.cost_history.end());
@@ -85,13 +122,14 @@ TEST(Tune, EveryAlgorithmPairRunsWithinItsBudget) {
       const TuneResult r = tune(plant::simulated_rig_params(), o);
       EXPECT_LE(r.summary.evaluations, 12) << g << " + " << l;
       EXPECT_GE(r.summary.evaluations, 2) << g << " + " << l;
-      EXPECT_LE(r.summary.best_cost, r.summary.start_cost) << g << " + " << l;
+      EXPECT_TRUE(r.summary.ok) << g << " + " << l << ": " << r.summary.message;
     }
 }
 
 TEST(Tune, WithoutImprovementTheStartIsReturnedExactly) {
   TuneOptions o;  // the paper-default SMFC: a switching controller that sees round-off
   o.objective = testing::short_objective();
+  o.holdout.clear();
   o.budget = 1;
   const TuneResult r = tune(plant::simulated_rig_params(), o);
   EXPECT_EQ(r.best, r.start);
@@ -99,18 +137,71 @@ TEST(Tune, WithoutImprovementTheStartIsReturnedExactly) {
   EXPECT_EQ(r.cost_history.front(), r.summary.start_cost);
 }
 
-TEST(Tune, ConvergedLocalSearchIsRestartedFromItsResult) {
+TEST(Tune, StagesRunInOrderAndTheBestNeverGetsWorse) {
   auto o = short_pi_tuning(300);
   o.objective.scenarios.resize(1);
-  o.global_algorithm = "none";
   const TuneResult r = tune(plant::simulated_rig_params(), o);
   const auto& st = r.summary.stages;
-  ASSERT_GE(st.size(), 3u) << r.summary.FullReport();
-  EXPECT_EQ(st[1].stage, "local");
-  EXPECT_EQ(st[2].stage, "local-1");
+  ASSERT_GE(st.size(), 2u) << r.summary.FullReport();
+  EXPECT_EQ(st[0].stage, "start-1");
+  EXPECT_EQ(st[0].dimension, 2);
+  std::size_t polish = 0;
+  while (polish < st.size() && st[polish].stage.rfind("polish", 0) != 0) ++polish;
+  ASSERT_LT(polish, st.size()) << r.summary.FullReport();
   EXPECT_LE(r.summary.evaluations, 300);
-  // Each restart starts from the best so far, so the best never gets worse across stages.
-  for (std::size_t i = 2; i < st.size(); ++i) EXPECT_LE(st[i].best_cost, st[i - 1].best_cost);
+  // Each stage starts from the best so far, so the best never gets worse across stages.
+  for (std::size_t i = 1; i < st.size(); ++i) EXPECT_LE(st[i].best_cost, st[i - 1].best_cost);
+  // The local searches from different starts are independent: each reports its own best.
+  for (const auto& stage : st) EXPECT_GE(stage.stage_cost, r.summary.best_cost);
+  if (r.summary.status == Termination::converged) EXPECT_LT(r.summary.evaluations, 300);
+}
+
+TEST(Tune, EmbeddedSmcIsScoredExactlyAsAWarmStart) {
+  TuneOptions o;
+  o.objective = testing::short_objective();
+  o.holdout.clear();
+  o.budget = 2;  // the start and the warm start, nothing else
+  controller::ControllerConfig smc = controller::builtin_controller_config("smc");
+  smc.smc.c1 = 30.0;
+  smc.smc.lambda = 0.2;
+  o.warm_starts = {smc};
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  ASSERT_EQ(r.cost_history.size(), 2u);
+  // gain_min = gain_max in every system reproduces the SMC: the same cost as the SMC itself.
+  Objective objective(testing::nominal_plant(), o.objective);
+  objective.set_baselines(objective.evaluate(r.start));
+  EXPECT_NEAR(r.cost_history[1], objective.cost(smc), 1e-12);
+  if (r.cost_history[1] < r.cost_history[0]) {
+    EXPECT_EQ(r.best.kind, controller::ControllerKind::smfc);
+    EXPECT_EQ(r.best.smfc.c1.gain_min, 30.0);
+    EXPECT_EQ(r.best.smfc.c1.gain_max, 30.0);
+  }
+}
+
+TEST(Tune, HeldOutSetIsScoredAndExposedAsMetrics) {
+  auto o = short_pi_tuning(20);
+  o.holdout = default_holdout_scenarios();
+  ASSERT_EQ(o.holdout.size(), 4u);
+  for (auto& h : o.holdout) h.duration_s = 1.5;  // smooth-steps' first move is at 1 s
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const TuneSummary& s = r.summary;
+  ASSERT_EQ(s.tuned_holdout.size(), 4u);
+  EXPECT_EQ(s.tuned_holdout[3].scenario, "smooth-steps-p1.5");
+  EXPECT_EQ(s.start_holdout_cost, 1.0) << s.FullReport();  // the start is the held-out baseline too
+  EXPECT_EQ(s.holdout_cost, r.best_holdout.cost);
+  EXPECT_NEAR(s.generalisation_gap_pct(), s.improvement_pct() - s.holdout_improvement_pct(), 1e-12);
+  const auto metrics = summary_metrics(s);
+  auto find = [&](const std::string& scenario, const std::string& name) {
+    for (const auto& m : metrics)
+      if (m.scenario == scenario && m.name == name) return m.value;
+    return std::nan("");
+  };
+  EXPECT_EQ(find("", "cost.holdout.tuned"), s.holdout_cost);
+  EXPECT_EQ(find("", "generalisation_gap_pct"), s.generalisation_gap_pct());
+  EXPECT_EQ(find("sine-3hz-p1.5", "holdout.iae_ns"), s.tuned_holdout[1].metrics.iae_ns);
+  EXPECT_EQ(find("cycloid", "in_sample.rmse_n"), s.tuned_episodes[0].metrics.rmse_n);
+  EXPECT_EQ(find("cycloid", "start.in_sample.iae_ns"), s.start_episodes[0].metrics.iae_ns);
+  EXPECT_NE(s.FullReport().find("held out"), std::string::npos);
 }
 
 TEST(Tune, RobustTuningUsesTheVariants) {

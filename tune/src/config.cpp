@@ -69,6 +69,11 @@ void read_search(TableReader r, TuneOptions& o) {
   o.global_fraction = r.number("global_fraction", o.global_fraction);
   o.time_limit_s = r.number("time_limit_s", o.time_limit_s);
   o.seed = r.whole_number<std::uint64_t>("seed", o.seed, 0.0, kTwoTo64, "expected a whole number in [0, 2^64)");
+  o.starts = r.whole_number<int>("starts", o.starts, 1.0, kTwoTo31, "expected a whole number in [1, 2^31)");
+  o.design_points = r.whole_number<int>("design_points", o.design_points, 0.0, kTwoTo31,
+                                        "expected a whole number in [0, 2^31) (0: 2*(core dimension + 1))");
+  o.design_radius = r.number("design_radius", o.design_radius);
+  o.staged = r.boolean("staged", o.staged);
   r.finish();
   std::string why;
   if (!o.IsValid(&why)) {
@@ -90,7 +95,7 @@ controller::ControllerConfig reference_controller(TableReader& r, const std::str
 void read_objective(TableReader r, ObjectiveOptions& o, const std::string& config_dir) {
   refuse_unknown(r, {"scenarios", "error_metric", "normalisation", "reference", "error_weight", "chattering_weight",
                      "air_weight", "chattering_scale_per_s", "air_scale_g_per_s", "rig", "seed", "failure_cost",
-                     "max_error_n", "threads"});
+                     "max_error_n", "threads", "case_aggregate", "regret_weight", "soft_max_temperature"});
   if (r.has("scenarios")) {
     try {
       o.scenarios = scenarios_by_name(string_array(r, "scenarios"));
@@ -125,6 +130,12 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
   o.failure_cost = r.number("failure_cost", o.failure_cost);
   o.max_error_n = r.number("max_error_n", o.max_error_n);
   o.threads = r.whole_number<int>("threads", o.threads, 0.0, kTwoTo31, "expected a whole number in [0, 2^31) (0: every core)");
+  if (auto a = r.optional_string("case_aggregate")) {
+    if (auto parsed = parse_case_aggregate(*a)) o.case_aggregate = *parsed;
+    else r.fail("case_aggregate", "expected \"mean\", \"regret\" or \"soft_max\", got \"" + *a + "\"");
+  }
+  o.regret_weight = r.number("regret_weight", o.regret_weight);
+  o.soft_max_temperature = r.number("soft_max_temperature", o.soft_max_temperature);
   validate(r, o, "scenarios");
 }
 
@@ -142,6 +153,9 @@ void read_parameters(TableReader r, ParameterSelection& p) {
   p.eps = r.boolean("eps", p.eps);
   p.filter_hz = r.boolean("filter_hz", p.filter_hz);
   p.beta = r.boolean("beta", p.beta);
+  p.equivalent = r.boolean("equivalent", p.equivalent);
+  p.smc_alpha = r.boolean("smc_alpha", p.smc_alpha);
+  p.fixed_gains = r.boolean("fixed_gains", p.fixed_gains);
   p.min_gap = r.number("min_gap", p.min_gap);
   for (auto [key, sel] : {std::pair{"c1", &p.c1}, std::pair{"alpha1", &p.alpha1}, std::pair{"alpha2", &p.alpha2},
                           std::pair{"lambda", &p.lambda}})
@@ -178,6 +192,17 @@ TuneOptions read(const toml::table& root, const std::string& source, const std::
   TuneOptions o = base;
   TableReader r(root, source);
   if (auto t = r.table("search")) read_search(*t, o);
+  if (auto t = r.table("holdout")) {
+    refuse_unknown(*t, {"scenarios"});
+    if (t->has("scenarios")) {
+      const auto names = string_array(*t, "scenarios");
+      try {
+        o.holdout = names.empty() ? std::vector<sim::Scenario>{} : scenarios_by_name(names);  // []: no held-out set
+      } catch (const InputError& e) {
+        t->fail("scenarios", e.what());
+      }
+    }
+  }
   if (auto t = r.table("objective")) read_objective(*t, o.objective, config_dir);
   if (auto t = r.table("parameters")) read_parameters(*t, o.parameters);
   if (auto t = r.table("robust")) read_robust(*t, o.robust);
@@ -196,7 +221,7 @@ std::vector<sim::Scenario> scenarios_by_name(const std::vector<std::string>& nam
     }
     auto s = sim::find_scenario(name);
     if (!s)
-      throw InputError("unknown scenario '" + name + "' (expected all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, optionally with -p<kg>)");
+      throw InputError("unknown scenario '" + name + "' (expected all, cycloid, sine-low, sine-high, multisine, smooth-steps, sine-<F>hz, optionally with -p<kg>)");
     out.push_back(*s);
   }
   if (out.empty()) throw InputError("expected at least one scenario");
@@ -217,7 +242,12 @@ std::string tune_options_to_json(const TuneOptions& o) {
   nlohmann::ordered_json j;
   j["controller"] = controller::kind_name(o.start.kind);
   j["search"] = {{"global", o.global_algorithm}, {"local", o.local_algorithm}, {"budget", o.budget},
-                 {"global_fraction", o.global_fraction}, {"time_limit_s", o.time_limit_s}, {"seed", o.seed}};
+                 {"global_fraction", o.global_fraction}, {"time_limit_s", o.time_limit_s}, {"seed", o.seed},
+                 {"starts", o.starts}, {"design_points", o.design_points}, {"design_radius", o.design_radius},
+                 {"staged", o.staged}, {"warm_starts", o.warm_starts.size()}};
+  nlohmann::ordered_json holdout = nlohmann::ordered_json::array();
+  for (const auto& s : o.holdout) holdout.push_back(s.name);
+  j["holdout"] = holdout;
   const ObjectiveOptions& b = o.objective;
   nlohmann::ordered_json scen = nlohmann::ordered_json::array();
   for (const auto& s : b.scenarios) scen.push_back(s.name);
@@ -226,7 +256,9 @@ std::string tune_options_to_json(const TuneOptions& o) {
                     {"error_weight", b.error_weight}, {"chattering_weight", b.chattering_weight},
                     {"air_weight", b.air_weight}, {"chattering_scale_per_s", b.chattering_scale_per_s},
                     {"air_scale_g_per_s", b.air_scale_g_per_s}, {"rig", to_string(b.rig)}, {"seed", b.seed},
-                    {"failure_cost", b.failure_cost}, {"max_error_n", b.max_error_n}, {"threads", b.threads}};
+                    {"failure_cost", b.failure_cost}, {"max_error_n", b.max_error_n}, {"threads", b.threads},
+                    {"case_aggregate", to_string(b.case_aggregate)}, {"regret_weight", b.regret_weight},
+                    {"soft_max_temperature", b.soft_max_temperature}};
   const ParameterSelection& p = o.parameters;
   auto system = [](const SystemSelection& s) {
     return nlohmann::ordered_json{{"input_scale", s.input_scale}, {"in_breakpoints", s.in_breakpoints},
@@ -235,6 +267,7 @@ std::string tune_options_to_json(const TuneOptions& o) {
   nlohmann::ordered_json bounds = nlohmann::ordered_json::object();
   for (const auto& [name, lu] : p.bounds) bounds[name] = {lu.first, lu.second};
   j["parameters"] = {{"share_valves", p.share_valves}, {"eps", p.eps}, {"filter_hz", p.filter_hz}, {"beta", p.beta},
+                     {"equivalent", p.equivalent}, {"smc_alpha", p.smc_alpha}, {"fixed_gains", p.fixed_gains},
                      {"min_gap", p.min_gap}, {"c1", system(p.c1)}, {"alpha1", system(p.alpha1)},
                      {"alpha2", system(p.alpha2)}, {"lambda", system(p.lambda)}, {"bounds", bounds}};
   const RobustOptions& r = o.robust;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 #include <thread>
 
 #include "pneuforce/core/error.hpp"
@@ -43,6 +44,45 @@ const char* to_string(RigMode mode) {
   return "?";
 }
 
+const char* to_string(CaseAggregate aggregate) {
+  switch (aggregate) {
+    case CaseAggregate::mean: return "mean";
+    case CaseAggregate::regret: return "regret";
+    case CaseAggregate::soft_max: return "soft_max";
+  }
+  return "?";
+}
+
+std::optional<CaseAggregate> parse_case_aggregate(std::string_view name) {
+  for (CaseAggregate a : {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max})
+    if (name == to_string(a)) return a;
+  return std::nullopt;
+}
+
+double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, double regret_weight,
+                       double soft_max_temperature) {
+  if (ratios.empty()) return 0.0;
+  const double n = static_cast<double>(ratios.size());
+  double mean = 0.0, regret = 0.0, top = ratios[0];
+  for (double r : ratios) {
+    mean += r / n;
+    regret += std::max(r - 1.0, 0.0) / n;
+    top = std::max(top, r);
+  }
+  switch (aggregate) {
+    case CaseAggregate::mean: return mean;
+    case CaseAggregate::regret: return mean + regret_weight * regret;
+    case CaseAggregate::soft_max: {
+      // Shifted by the maximum so that exp never overflows (ratios of failed cases reach 1e2+).
+      const double t = soft_max_temperature;
+      double sum = 0.0;
+      for (double r : ratios) sum += std::exp((r - top) / t) / n;
+      return top + t * std::log(sum);
+    }
+  }
+  return mean;
+}
+
 double error_of(const sim::Metrics& m, ErrorMetric metric) {
   switch (metric) {
     case ErrorMetric::iae: return m.iae_ns;
@@ -71,6 +111,9 @@ bool ObjectiveOptions::IsValid(std::string* error) const {
     if (!(std::isfinite(v) && v > 0.0)) return refuse(std::string(key) + ": must be a finite number > 0");
   if (threads < 0) return refuse("threads: must be >= 0 (0: every core)");
   if (!(std::isfinite(k_std) && k_std >= 0.0)) return refuse("k_std: must be a finite number >= 0");
+  if (!(std::isfinite(regret_weight) && regret_weight >= 0.0)) return refuse("regret_weight: must be a finite number >= 0");
+  if (!(std::isfinite(soft_max_temperature) && soft_max_temperature >= 1e-4))
+    return refuse("soft_max_temperature: must be a finite number >= 1e-4");
   std::string why;
   if (normalisation == Normalisation::reference_controller && !reference.IsValid(&why))
     return refuse("reference: " + why);
@@ -223,11 +266,35 @@ Evaluation Objective::evaluate(const controller::ControllerConfig& config) {
   Evaluation ev;
   run_episodes(config, ev.episodes);
   ++evaluations_;
+  aggregate(ev);
+  return ev;
+}
+
+void Objective::set_baselines(const Evaluation& baseline) {
+  if (baseline.episodes.size() != variants_.size() * options_.scenarios.size())
+    throw std::invalid_argument("Objective::set_baselines: the evaluation has another shape");
+  baselines_.clear();
+  for (const auto& e : baseline.episodes) baselines_.push_back(e.cost);
+}
+
+void Objective::aggregate(Evaluation& ev) const {
   const std::size_t n_scen = options_.scenarios.size();
   ev.variant_costs.assign(variants_.size(), 0.0);
-  for (std::size_t j = 0; j < ev.episodes.size(); ++j) {
-    ev.variant_costs[j / n_scen] += ev.episodes[j].cost / static_cast<double>(n_scen);
-    if (!ev.episodes[j].ok) ++ev.failures;
+  ev.failures = 0;
+  std::vector<double> ratios(n_scen);
+  for (std::size_t v = 0; v < variants_.size(); ++v) {
+    for (std::size_t s = 0; s < n_scen; ++s) {
+      const std::size_t j = v * n_scen + s;
+      // kRatioFloor keeps a case the baseline does perfectly (cost 0: a reference that never
+      // moves) at ratio 1 for a candidate that is as perfect, instead of 0/0.
+      constexpr double kRatioFloor = 1e-6;
+      ratios[s] = baselines_.empty() ? ev.episodes[j].cost
+                                     : (ev.episodes[j].cost + kRatioFloor) / (baselines_[j] + kRatioFloor);
+      if (!ev.episodes[j].ok) ++ev.failures;
+    }
+    // Without baselines there is no "worse than the start" to penalise: the plain mean.
+    ev.variant_costs[v] = aggregate_cases(ratios, baselines_.empty() ? CaseAggregate::mean : options_.case_aggregate,
+                                          options_.regret_weight, options_.soft_max_temperature);
   }
   // Reductions in a fixed order: the result does not depend on which thread ran what.
   const double n = static_cast<double>(ev.variant_costs.size());
@@ -240,7 +307,6 @@ Evaluation Objective::evaluate(const controller::ControllerConfig& config) {
     case Aggregate::mean_plus_k_std: ev.cost = mean + options_.k_std * std_dev; break;
     case Aggregate::worst: ev.cost = *std::max_element(ev.variant_costs.begin(), ev.variant_costs.end()); break;
   }
-  return ev;
 }
 
 }  // namespace pneuforce::tune

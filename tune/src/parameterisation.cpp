@@ -25,6 +25,15 @@ const char* to_string(CoordinateScale scale) {
   return "?";
 }
 
+const char* to_string(CoordinateGroup group) {
+  switch (group) {
+    case CoordinateGroup::core: return "core";
+    case CoordinateGroup::scales: return "scales";
+    case CoordinateGroup::breakpoints: return "breakpoints";
+  }
+  return "?";
+}
+
 namespace {
 
 double unit_clamp(double t) { return std::isfinite(t) ? std::clamp(t, 0.0, 1.0) : 0.0; }
@@ -49,6 +58,19 @@ constexpr double kFilterBounds[2] = {5.0, 300.0};      // Hz
 constexpr double kPiKp[2] = {1.0e-5, 0.1};            // 1/N
 constexpr double kPiKi[2] = {1.0e-4, 5.0};            // 1/(N s)
 constexpr double kSmcC1[2] = {0.1, 500.0};            // 1/s
+// Equivalent control: gain and shares up to 1.5 (controller's kMaxEquivalentGain, kMaxShare);
+// the extra preview up to 20 ms, several valve lags (the controller accepts up to 50 ms).
+constexpr double kEqShare[2] = {0.0, 1.5};
+constexpr double kEqPreviewS[2] = {0.0, 0.02};
+
+controller::EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
+  switch (c.kind) {
+    case ControllerKind::pi: return c.pi.equivalent;
+    case ControllerKind::smc: return c.smc.equivalent;
+    case ControllerKind::smfc: break;
+  }
+  return c.smfc.equivalent;
+}
 
 FuzzySystemConfig& system_of(ControllerConfig& c, int valve, int system) {
   switch (system) {
@@ -117,15 +139,17 @@ Parameterisation::Parameterisation(const ControllerConfig& start, const Paramete
                  field([](ControllerConfig& c) -> double& { return c.pi.ki; }));
       if (selection.filter_hz)
         add_scalar("filter_hz", "Hz", CoordinateScale::log, kFilterBounds[0], kFilterBounds[1],
-                   field([](ControllerConfig& c) -> double& { return c.pi.filter_hz; }));
+                   field([](ControllerConfig& c) -> double& { return c.pi.filter_hz; }), CoordinateGroup::scales);
       break;
     case ControllerKind::smc: {
       add_scalar("c1", "1/s", CoordinateScale::log, kSmcC1[0], kSmcC1[1],
                  field([](ControllerConfig& c) -> double& { return c.smc.c1; }));
-      add_scalar("alpha1", "1/(N s)", CoordinateScale::log, kSystems[1].gain_lower, kSystems[1].gain_upper,
-                 field([](ControllerConfig& c) -> double& { return c.smc.alpha1; }));
-      add_scalar("alpha2", "1/N", CoordinateScale::log, kSystems[2].gain_lower, kSystems[2].gain_upper,
-                 field([](ControllerConfig& c) -> double& { return c.smc.alpha2; }));
+      if (selection.smc_alpha) {
+        add_scalar("alpha1", "1/(N s)", CoordinateScale::log, kSystems[1].gain_lower, kSystems[1].gain_upper,
+                   field([](ControllerConfig& c) -> double& { return c.smc.alpha1; }));
+        add_scalar("alpha2", "1/N", CoordinateScale::log, kSystems[2].gain_lower, kSystems[2].gain_upper,
+                   field([](ControllerConfig& c) -> double& { return c.smc.alpha2; }));
+      }
       add_scalar("lambda", "-", CoordinateScale::log, kSystems[3].gain_lower, kSystems[3].gain_upper,
                  field([](ControllerConfig& c) -> double& { return c.smc.lambda; }));
       if (selection.eps)
@@ -133,13 +157,22 @@ Parameterisation::Parameterisation(const ControllerConfig& start, const Paramete
                    field([](ControllerConfig& c) -> double& { return c.smc.eps; }));
       if (selection.filter_hz)
         add_scalar("filter_hz", "Hz", CoordinateScale::log, kFilterBounds[0], kFilterBounds[1],
-                   field([](ControllerConfig& c) -> double& { return c.smc.filter_hz; }));
-      if (selection.beta) add_beta("beta", -1);
+                   field([](ControllerConfig& c) -> double& { return c.smc.filter_hz; }), CoordinateGroup::scales);
+      if (selection.beta && selection.smc_alpha) add_beta("beta", -1);
       break;
     }
     case ControllerKind::smfc: {
       start_.smfc.share_valve_tuners = selection.share_valves;
       if (selection.share_valves) start_.smfc.valve[1] = start_.smfc.valve[0];
+      fixed_gains_ = selection.fixed_gains;
+      if (fixed_gains_) {
+        // The start itself becomes fixed-gain: gain_min = gain_max in every system.
+        for (int v = 0; v < 2; ++v)
+          for (int sys = 0; sys < 4; ++sys) {
+            FuzzySystemConfig& f = system_of(start_, v, sys);
+            f.gain_min = f.gain_max;
+          }
+      }
       add_system("c1", selection.c1, 0, 0);
       const int valves = selection.share_valves ? 1 : 2;
       for (int v = 0; v < valves; ++v) {
@@ -154,17 +187,31 @@ Parameterisation::Parameterisation(const ControllerConfig& start, const Paramete
                    field([](ControllerConfig& c) -> double& { return c.smfc.eps; }));
       if (selection.filter_hz)
         add_scalar("filter_hz", "Hz", CoordinateScale::log, kFilterBounds[0], kFilterBounds[1],
-                   field([](ControllerConfig& c) -> double& { return c.smfc.filter_hz; }));
+                   field([](ControllerConfig& c) -> double& { return c.smfc.filter_hz; }), CoordinateGroup::scales);
       break;
     }
   }
+  if (selection.equivalent && equivalent_of(start_).enabled) add_equivalent();
   apply_bound_overrides(selection);
 }
 
+void Parameterisation::add_equivalent() {
+  using EC = controller::EquivalentControlConfig;
+  auto member = [](double EC::*m) -> Field {
+    return [m](ControllerConfig& c) -> double& { return equivalent_of(c).*m; };
+  };
+  add_scalar("equivalent.gain", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1], member(&EC::gain));
+  add_scalar("equivalent.preview_s", "s", CoordinateScale::linear, kEqPreviewS[0], kEqPreviewS[1], member(&EC::preview_s));
+  add_scalar("equivalent.friction_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
+             member(&EC::friction_share));
+  add_scalar("equivalent.deadband_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
+             member(&EC::deadband_share));
+}
+
 void Parameterisation::add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale,
-                                  double lower, double upper, Field field) {
+                                  double lower, double upper, Field field, CoordinateGroup group) {
   items_.push_back(Item{Item::Kind::scalar, dimension(), std::move(field), {}});
-  coordinates_.push_back(Coordinate{name, unit, scale, lower, upper});
+  coordinates_.push_back(Coordinate{name, unit, scale, lower, upper, group});
 }
 
 void Parameterisation::add_system(const std::string& prefix, const SystemSelection& sel, int valve, int system) {
@@ -172,13 +219,24 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
   auto member = [valve, system](double FuzzySystemConfig::*m) -> Field {
     return [valve, system, m](ControllerConfig& c) -> double& { return system_of(c, valve, system).*m; };
   };
+  if (fixed_gains_) {
+    // Ablation: one gain per system, gain_min tied to it; the memberships have no effect.
+    if (!sel.gain_max) return;
+    items_.push_back(Item{Item::Kind::tied, dimension(), member(&FuzzySystemConfig::gain_max),
+                          member(&FuzzySystemConfig::gain_min)});
+    coordinates_.push_back(Coordinate{prefix + ".gain", b.gain_unit, CoordinateScale::log, b.gain_lower, b.gain_upper,
+                                      CoordinateGroup::core});
+    return;
+  }
   if (sel.input_scale)
     add_scalar(prefix + ".input_scale", b.input_unit, CoordinateScale::log, b.scale_lower, b.scale_upper,
-               member(&FuzzySystemConfig::input_scale));
+               member(&FuzzySystemConfig::input_scale), CoordinateGroup::scales);
   auto add_pair = [&](const char* k1, const char* k2, double FuzzySystemConfig::*m1, double FuzzySystemConfig::*m2) {
     items_.push_back(Item{Item::Kind::breakpoints, dimension(), member(m1), member(m2)});
-    coordinates_.push_back(Coordinate{prefix + "." + k1, "-", CoordinateScale::breakpoint_first, 0.0, 1.0});
-    coordinates_.push_back(Coordinate{prefix + "." + k2, "-", CoordinateScale::breakpoint_second, 0.0, 1.0});
+    coordinates_.push_back(Coordinate{prefix + "." + k1, "-", CoordinateScale::breakpoint_first, 0.0, 1.0,
+                                      CoordinateGroup::breakpoints});
+    coordinates_.push_back(Coordinate{prefix + "." + k2, "-", CoordinateScale::breakpoint_second, 0.0, 1.0,
+                                      CoordinateGroup::breakpoints});
   };
   if (sel.in_breakpoints) add_pair("in_b1", "in_b2", &FuzzySystemConfig::in_b1, &FuzzySystemConfig::in_b2);
   if (sel.out_breakpoints) add_pair("out_b1", "out_b2", &FuzzySystemConfig::out_b1, &FuzzySystemConfig::out_b2);
@@ -196,7 +254,8 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
   if (sel.gain_min) {
     items_.push_back(Item{Item::Kind::fraction, dimension(), member(&FuzzySystemConfig::gain_min),
                           member(&FuzzySystemConfig::gain_max)});
-    coordinates_.push_back(Coordinate{prefix + ".gain_min", b.gain_unit, CoordinateScale::fraction, 0.0, 1.0});
+    coordinates_.push_back(Coordinate{prefix + ".gain_min", b.gain_unit, CoordinateScale::fraction, 0.0, 1.0,
+                                      CoordinateGroup::scales});
   }
 }
 
@@ -207,14 +266,14 @@ void Parameterisation::add_beta(const std::string& prefix, int valve) {
   const controller::BetaConfig start_beta = beta_of(start_);
   if (start_beta.mode == controller::BetaMode::ratio) {
     add_scalar(prefix + ".ratio1", "-", CoordinateScale::linear, -1.0, 1.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio1; });
+               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio1; }, CoordinateGroup::scales);
     add_scalar(prefix + ".ratio2", "-", CoordinateScale::linear, -1.0, 1.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio2; });
+               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio2; }, CoordinateGroup::scales);
   } else {
     add_scalar(prefix + ".value1", "1/(N s)", CoordinateScale::linear, -kSystems[1].gain_upper, 0.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value1; });
+               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value1; }, CoordinateGroup::scales);
     add_scalar(prefix + ".value2", "1/N", CoordinateScale::linear, -kSystems[2].gain_upper, 0.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value2; });
+               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value2; }, CoordinateGroup::scales);
   }
 }
 
@@ -255,6 +314,7 @@ void Parameterisation::write(const Item& item, std::span<const double> t, Contro
       break;
     }
     case Item::Kind::fraction: item.a(c) = forward(k, t0) * item.b(c); break;
+    case Item::Kind::tied: item.a(c) = item.b(c) = forward(k, t0); break;
   }
 }
 
@@ -274,7 +334,8 @@ std::vector<double> Parameterisation::to_vector(const ControllerConfig& config) 
     const auto i = static_cast<std::size_t>(item.first);
     const Coordinate& k = coordinates_[i];
     switch (item.kind) {
-      case Item::Kind::scalar: t[i] = inverse(k, item.a(c)); break;
+      case Item::Kind::scalar:
+      case Item::Kind::tied: t[i] = inverse(k, item.a(c)); break;
       case Item::Kind::breakpoints: {
         const auto [t1, t2] = box_from_breakpoints(item.a(c), item.b(c), min_gap_);
         t[i] = t1;
@@ -315,6 +376,10 @@ bool Parameterisation::contains(const ControllerConfig& config, std::string* why
     double t[2] = {0.5, 0.5};
     switch (item.kind) {
       case Item::Kind::scalar: t[0] = inverse(coordinates_[i], item.a(c)); break;
+      case Item::Kind::tied:
+        t[0] = inverse(coordinates_[i], item.a(c));
+        if (item.a(c) != item.b(c)) t[0] = -1.0;  // not a fixed-gain system
+        break;
       case Item::Kind::breakpoints: std::tie(t[0], t[1]) = box_from_breakpoints(item.a(c), item.b(c), min_gap_); break;
       case Item::Kind::fraction: {
         const double gain_max = item.b(c);

@@ -14,6 +14,7 @@ std::string format(const char* fmt, auto... args) {
 }
 
 void episode_table(std::string& out, const char* title, const std::vector<EpisodeScore>& episodes) {
+  if (episodes.empty()) return;
   out += format("\n%s (nominal plant)\n", title);
   out += format("  %-16s %9s %9s %9s %9s %9s %9s  %s\n", "scenario", "cost", "iae_ns", "rmse_n", "max_abs_n",
                 "tv_per_s", "air_g", "status");
@@ -25,25 +26,36 @@ void episode_table(std::string& out, const char* title, const std::vector<Episod
 }  // namespace
 
 std::string TuneSummary::BriefReport() const {
-  return format("tune %s: cost %.6g -> %.6g (%.1f %% lower) in %lld evaluations, %.1f s, %d parameters, %s",
-                controller_kind.c_str(), start_cost, best_cost, improvement_pct(), evaluations, time_s, dimension,
-                termination.c_str());
+  std::string out = format("tune %s: cost %.6g -> %.6g (%.1f %% lower) in %lld evaluations, %.1f s, %d parameters, %s",
+                           controller_kind.c_str(), start_cost, best_cost, improvement_pct(), evaluations, time_s,
+                           dimension, to_string(status));
+  if (!tuned_holdout.empty())
+    out += format("; held out %.6g -> %.6g (%.1f %% lower, gap %.1f points)", start_holdout_cost, holdout_cost,
+                  holdout_improvement_pct(), generalisation_gap_pct());
+  if (status == Termination::failed) out += ": " + message;
+  return out;
 }
 
 std::string TuneSummary::FullReport() const {
   std::string out = "Tuning report\n=============\n";
   out += format("controller        %s (%d tuned coordinates)\n", controller_kind.c_str(), dimension);
-  out += format("objective         %s error, %s normalisation, %d scenarios x %d plants, %s over plants\n",
-                error_metric.c_str(), normalisation.c_str(), scenarios, variants, aggregate.c_str());
+  out += format("start terms       %s\ntuned terms       %s\n", start_terms.c_str(), tuned_terms.c_str());
+  out += format("objective         %s error, %s normalisation, %d scenarios x %d plants, %s over cases "
+                "(ratios to the start), %s over plants\n",
+                error_metric.c_str(), normalisation.c_str(), scenarios, variants, case_aggregate.c_str(), aggregate.c_str());
   out += format("threads           %d\n", threads);
   out += format("evaluations       %lld\n", evaluations);
   out += format("time              %.2f s\n", time_s);
-  out += format("termination       %s%s%s\n", termination.c_str(), message.empty() ? "" : ": ", message.c_str());
+  out += format("termination       %s%s%s\n", to_string(status), message.empty() ? "" : ": ", message.c_str());
   out += format("start cost        %.6g\nbest cost         %.6g (%.1f %% lower)\n", start_cost, best_cost, improvement_pct());
+  if (!tuned_holdout.empty())
+    out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n", start_holdout_cost,
+                  holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());
   out += "\nStages\n";
   for (const auto& st : stages)
-    out += format("  %-7s %-14s %7lld evaluations %8.2f s  best %.6g  (%s)\n", st.stage.c_str(), st.algorithm.c_str(),
-                  st.evaluations, st.time_s, st.best_cost, st.result.c_str());
+    out += format("  %-12s %-14s %3d coordinates %6lld evaluations %8.2f s  own best %-10.6g best %.6g  %s (%s)\n",
+                  st.stage.c_str(), st.algorithm.c_str(), st.dimension, st.evaluations, st.time_s, st.stage_cost,
+                  st.best_cost, to_string(st.status), st.result.c_str());
   out += "\nParameters\n";
   out += format("  %-28s %-9s %-20s %12s %12s %12s %12s\n", "name", "unit", "scale", "lower", "upper", "start", "tuned");
   for (const auto& p : parameters) {
@@ -53,8 +65,10 @@ std::string TuneSummary::FullReport() const {
                   to_string(p.coordinate.scale), bounded ? format("%.4g", p.coordinate.lower).c_str() : "min_gap",
                   bounded ? format("%.4g", p.coordinate.upper).c_str() : "min_gap", p.start, p.tuned);
   }
-  episode_table(out, "Start controller", start_episodes);
-  episode_table(out, "Tuned controller", tuned_episodes);
+  episode_table(out, "Start controller, in sample", start_episodes);
+  episode_table(out, "Tuned controller, in sample", tuned_episodes);
+  episode_table(out, "Start controller, held out", start_holdout);
+  episode_table(out, "Tuned controller, held out", tuned_holdout);
   return out;
 }
 

@@ -1,6 +1,9 @@
-// The search: start point, global NLopt stage, local polish, each bounded by the budget, the
-// time limit and the stop flag; the best point seen by the objective wrapper is the result,
-// so a stage that ends by exception or forced stop loses nothing.
+// The search (docs/tuning.md, "Search"): the start and the warm starts scored exactly, an
+// optional NLopt global stage, a low-discrepancy design around the best, multi-start local
+// searches on the core coordinates, then the scales, the breakpoints and a polish of all with
+// restarts. Every stage is bounded by the budget, the time limit and the stop flag; the best
+// point seen by the objective wrapper is the result, so a stage that ends by exception or
+// forced stop loses nothing, and the stage's status says what ended it.
 #include "pneuforce/tune/tune.hpp"
 
 #include <algorithm>
@@ -8,10 +11,12 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include <nlopt.hpp>
 
 #include "pneuforce/core/error.hpp"
+#include "pneuforce/tune/presets.hpp"
 
 namespace pneuforce::tune {
 
@@ -59,7 +64,8 @@ std::string result_name(nlopt::result r) {
 
 using Clock = std::chrono::steady_clock;
 
-// Everything the NLopt callback needs; it owns the history and the best point.
+// Everything the NLopt callback needs; it owns the history and the best point. A stage moves
+// the coordinates in `free` only; the others stay at `base`.
 struct Search {
   Search(const TuneOptions& o, const Parameterisation& p, Objective& obj)
       : options(o), parameterisation(p), objective(obj) {}
@@ -71,37 +77,33 @@ struct Search {
   std::string stage = "start";
   std::vector<double> cost_history, best_history;
   std::vector<double> best_x;
+  std::optional<controller::ControllerConfig> best_exact;  // when the best is a start scored as itself
   double best_cost = std::numeric_limits<double>::infinity();
+  double stage_best = std::numeric_limits<double>::infinity();
+  std::vector<int> free;
+  std::vector<double> base;
   bool interrupted = false, out_of_time = false;
-  bool best_is_start = false;
+  std::string callback_error;  // what a progress callback threw (it fails the stage)
 
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - started).count(); }
   long long evaluations() const { return static_cast<long long>(cost_history.size()); }
+  long long left() const { return std::max<long long>(options.budget - evaluations(), 0); }
   bool must_stop() {
     if (options.stop && options.stop->load()) interrupted = true;
     if (options.time_limit_s > 0.0 && elapsed() >= options.time_limit_s) out_of_time = true;
     return interrupted || out_of_time || evaluations() >= options.budget;
   }
 
-  // `exact` is the configuration itself when the caller has it (the start: its box point maps
-  // back to it only up to round-off, and a switching controller can tell the difference).
-  double evaluate(const double* x, unsigned n, const controller::ControllerConfig* exact = nullptr) {
-    if (must_stop()) {
-      if (current) current->force_stop();
-      return best_cost;  // not an evaluation: nothing recorded
-    }
-    const std::vector<double> t(x, x + n);
-    double cost;
-    try {
-      cost = objective.cost(exact ? *exact : parameterisation.to_config(t));
-    } catch (const std::exception&) {
-      cost = 2.0 * options.objective.failure_cost;  // never a crash, never NaN for the optimiser
-    }
+  // Records one evaluation; `exact` is the configuration itself when the caller has it (a
+  // start: its box point maps back to it only up to round-off, which a switching controller
+  // can tell).
+  void record(const std::vector<double>& t, double cost, const controller::ControllerConfig* exact) {
     cost_history.push_back(cost);
+    stage_best = std::min(stage_best, cost);
     if (cost < best_cost) {
       best_cost = cost;
       best_x = t;
-      best_is_start = exact != nullptr;
+      best_exact = exact ? std::optional(*exact) : std::nullopt;
     }
     best_history.push_back(best_cost);
     if (options.progress) {
@@ -109,59 +111,133 @@ struct Search {
       const long long done = evaluations();
       double eta = el / static_cast<double>(done) * static_cast<double>(options.budget - done);
       if (options.time_limit_s > 0.0) eta = std::min(eta, options.time_limit_s - el);
-      options.progress(TuneProgress{stage, done, options.budget, cost, best_cost, el, std::max(eta, 0.0)});
+      try {
+        options.progress(TuneProgress{stage, done, options.budget, cost, best_cost, el, std::max(eta, 0.0)});
+      } catch (const std::exception& e) {
+        callback_error = std::string("progress callback threw: ") + e.what();
+        throw;
+      }
     }
+  }
+
+  double evaluate(const std::vector<double>& t, const controller::ControllerConfig* exact = nullptr) {
+    double cost;
+    try {
+      cost = objective.cost(exact ? *exact : parameterisation.to_config(t));
+    } catch (const std::exception&) {
+      cost = 2.0 * options.objective.failure_cost;  // never a crash, never NaN for the optimiser
+    }
+    record(t, cost, exact);
     return cost;
+  }
+
+  // The NLopt callback's view: y holds the free coordinates.
+  double evaluate_free(const double* y, unsigned m) {
+    if (must_stop()) {
+      if (current) current->force_stop();
+      return best_cost;  // not an evaluation: nothing recorded
+    }
+    std::vector<double> t = base;
+    for (unsigned i = 0; i < m; ++i) t[static_cast<std::size_t>(free[i])] = y[i];
+    return evaluate(t);
   }
 };
 
 double nlopt_callback(unsigned n, const double* x, double* grad, void* data) {
   (void)grad;  // derivative-free algorithms only
-  return static_cast<Search*>(data)->evaluate(x, n);
+  return static_cast<Search*>(data)->evaluate_free(x, n);
 }
 
-StageReport run_stage(Search& search, const std::string& stage, const std::string& name, bool global,
-                      long long stage_budget) {
-  StageReport report{stage, name, 0, search.best_cost, 0.0, "skipped"};
-  if (name == "none" || stage_budget <= 0 || search.must_stop()) return report;
-  const auto& table = global ? global_algorithms() : local_algorithms();
-  const unsigned n = static_cast<unsigned>(search.parameterisation.dimension());
-  nlopt::opt opt(table.at(name), n);
-  opt.set_lower_bounds(std::vector<double>(n, 0.0));
-  opt.set_upper_bounds(std::vector<double>(n, 1.0));
+Termination stop_reason(const Search& search) {
+  if (search.interrupted) return Termination::interrupted;
+  if (search.out_of_time) return Termination::time_limit;
+  return Termination::budget;
+}
+
+Termination status_of(nlopt::result r, const Search& search) {
+  switch (r) {
+    case nlopt::MAXEVAL_REACHED: return Termination::budget;
+    case nlopt::MAXTIME_REACHED: return Termination::time_limit;
+    case nlopt::FORCED_STOP: return stop_reason(search);
+    default: return Termination::converged;
+  }
+}
+
+struct StageSpec {
+  std::string stage;
+  std::string algorithm;  // a name of the global or the local table
+  bool global = false;
+  std::vector<int> free;  // coordinates moved
+  std::vector<double> x0; // full point it starts from
+  long long budget = 0;
+  double initial_step = 0.05;
+};
+
+StageReport run_stage(Search& search, const StageSpec& spec) {
+  StageReport report;
+  report.stage = spec.stage;
+  report.algorithm = spec.algorithm;
+  report.dimension = static_cast<int>(spec.free.size());
+  report.best_cost = report.stage_cost = search.best_cost;
+  report.result = "skipped";
+  if (spec.algorithm == "none" || spec.free.empty() || spec.budget <= 0 || search.must_stop()) {
+    if (search.must_stop()) report.status = stop_reason(search);
+    return report;
+  }
+  const unsigned m = static_cast<unsigned>(spec.free.size());
+  // BOBYQA's quadratic model needs two coordinates; a single one is searched by subplex.
+  std::string name = spec.algorithm;
+  if (!spec.global && m < 2 && local_algorithms().at(name) == nlopt::LN_BOBYQA) name = "LN_SBPLX";
+  const auto& table = spec.global ? global_algorithms() : local_algorithms();
+  nlopt::opt opt(table.at(name), m);
+  opt.set_lower_bounds(std::vector<double>(m, 0.0));
+  opt.set_upper_bounds(std::vector<double>(m, 1.0));
   opt.set_min_objective(nlopt_callback, &search);
-  opt.set_maxeval(static_cast<int>(std::min<long long>(stage_budget, std::numeric_limits<int>::max())));
-  if (search.options.time_limit_s > 0.0) opt.set_maxtime(std::max(search.options.time_limit_s - search.elapsed(), 1e-3));
+  opt.set_maxeval(static_cast<int>(std::min<long long>(spec.budget, std::numeric_limits<int>::max())));
+  if (search.options.time_limit_s > 0.0)
+    opt.set_maxtime(std::max(search.options.time_limit_s - search.elapsed(), 1e-3));
   nlopt::opt local;  // MLSL's local searches
-  if (global && table.at(name) == nlopt::G_MLSL_LDS) {
+  if (spec.global && table.at(name) == nlopt::G_MLSL_LDS) {
     const std::string local_name = search.options.local_algorithm == "none" ? "LN_BOBYQA" : search.options.local_algorithm;
-    local = nlopt::opt(local_algorithms().at(local_name), n);
+    local = nlopt::opt(local_algorithms().at(local_name), m);
     local.set_xtol_rel(1e-3);
-    local.set_maxeval(std::max<int>(20, static_cast<int>(stage_budget / 10)));
+    local.set_maxeval(std::max<int>(20, static_cast<int>(spec.budget / 10)));
     opt.set_local_optimizer(local);
   }
-  if (!global) {
+  if (!spec.global) {
     opt.set_xtol_rel(1e-4);
-    opt.set_initial_step(0.05);  // the polish starts from a good point: small moves in the box
+    opt.set_initial_step(spec.initial_step);
   }
-  std::vector<double> x = search.best_x;
-  double f = search.best_cost;
+  search.base = spec.x0;
+  search.free = spec.free;
+  std::vector<double> y(m);
+  for (unsigned i = 0; i < m; ++i) y[i] = std::clamp(spec.x0[static_cast<std::size_t>(spec.free[i])], 0.0, 1.0);
+  double f = 0.0;
   const long long before = search.evaluations();
   const double t0 = search.elapsed();
   search.current = &opt;
-  search.stage = stage;
+  search.stage = spec.stage;
+  search.stage_best = std::numeric_limits<double>::infinity();
   try {
-    report.result = result_name(opt.optimize(x, f));
+    const nlopt::result r = opt.optimize(y, f);
+    report.result = result_name(r);
+    report.status = status_of(r, search);
   } catch (const nlopt::forced_stop&) {
     report.result = "forced stop";
+    report.status = stop_reason(search);
   } catch (const nlopt::roundoff_limited&) {
-    report.result = "roundoff limited";
+    report.result = "roundoff limited";  // it cannot improve further: converged as far as it goes
+    report.status = Termination::converged;
   } catch (const std::exception& e) {
-    report.result = std::string("stopped: ") + e.what();
+    report.result = search.callback_error.empty() ? std::string(e.what())
+                                                  : std::string(e.what()) + " (" + search.callback_error + ")";
+    report.status = Termination::failed;
   }
   search.current = nullptr;
+  if (name != spec.algorithm) report.algorithm = name;
   report.evaluations = search.evaluations() - before;
   report.best_cost = search.best_cost;
+  report.stage_cost = search.stage_best;
   report.time_s = search.elapsed() - t0;
   return report;
 }
@@ -173,10 +249,73 @@ std::vector<EpisodeScore> nominal_episodes(const Evaluation& ev) {
   return out;
 }
 
+std::vector<int> group_indices(const Parameterisation& p, std::initializer_list<CoordinateGroup> groups) {
+  std::vector<int> out;
+  for (int i = 0; i < p.dimension(); ++i)
+    if (std::find(groups.begin(), groups.end(), p.coordinates()[static_cast<std::size_t>(i)].group) != groups.end())
+      out.push_back(i);
+  return out;
+}
+
+// A Kronecker (additive recurrence) low-discrepancy sequence in m dimensions: point k is
+// frac(0.5 + k*a) with a_j = phi^-(j+1), phi the root of x^(m+1) = x + 1 (Roberts' R_m).
+std::vector<std::vector<double>> kronecker_points(int m, int count) {
+  double phi = 2.0;
+  for (int i = 0; i < 50; ++i) phi = std::pow(1.0 + phi, 1.0 / (m + 1.0));
+  std::vector<double> a(static_cast<std::size_t>(m));
+  for (int j = 0; j < m; ++j) a[static_cast<std::size_t>(j)] = std::fmod(std::pow(1.0 / phi, j + 1.0), 1.0);
+  std::vector<std::vector<double>> out;
+  for (int k = 1; k <= count; ++k) {
+    std::vector<double> u(static_cast<std::size_t>(m));
+    for (int j = 0; j < m; ++j) u[static_cast<std::size_t>(j)] = std::fmod(0.5 + k * a[static_cast<std::size_t>(j)], 1.0);
+    out.push_back(std::move(u));
+  }
+  return out;
+}
+
+double box_distance(const std::vector<double>& a, const std::vector<double>& b, const std::vector<int>& idx) {
+  double d = 0.0;
+  for (int i : idx) d = std::max(d, std::abs(a[static_cast<std::size_t>(i)] - b[static_cast<std::size_t>(i)]));
+  return d;
+}
+
+void set_equivalent_plant(controller::ControllerConfig& c, const plant::Params& plant) {
+  controller::EquivalentControlConfig& eq = c.kind == controller::ControllerKind::pi    ? c.pi.equivalent
+                                            : c.kind == controller::ControllerKind::smc ? c.smc.equivalent
+                                                                                         : c.smfc.equivalent;
+  if (eq.enabled) eq.plant = plant;
+}
+
 }  // namespace
+
+const char* to_string(Termination termination) {
+  switch (termination) {
+    case Termination::converged: return "converged";
+    case Termination::budget: return "budget";
+    case Termination::time_limit: return "time_limit";
+    case Termination::interrupted: return "interrupted";
+    case Termination::failed: return "failed";
+  }
+  return "?";
+}
+
+std::optional<Termination> parse_termination(std::string_view name) {
+  if (name == "time limit") return Termination::time_limit;
+  for (Termination t : {Termination::converged, Termination::budget, Termination::time_limit, Termination::interrupted,
+                        Termination::failed})
+    if (name == to_string(t)) return t;
+  return std::nullopt;
+}
 
 std::vector<std::string> global_algorithm_names() { return names_of(global_algorithms()); }
 std::vector<std::string> local_algorithm_names() { return names_of(local_algorithms()); }
+
+std::vector<sim::Scenario> default_holdout_scenarios() {
+  std::vector<sim::Scenario> out;
+  for (const char* name : {"sine-1hz-p1.5", "sine-3hz-p1.5", "multisine-p1.5", "smooth-steps-p1.5"})
+    if (auto s = sim::find_scenario(name)) out.push_back(*s);
+  return out;
+}
 
 bool TuneOptions::IsValid(std::string* error) const {
   auto refuse = [&](const std::string& why) {
@@ -195,14 +334,122 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (budget < 1) return refuse("budget: must be >= 1 evaluation");
   if (!(global_fraction >= 0.0 && global_fraction <= 1.0)) return refuse("global_fraction: must lie in [0, 1]");
   if (!(std::isfinite(time_limit_s) && time_limit_s >= 0.0)) return refuse("time_limit_s: must be >= 0 (0: none)");
+  if (starts < 1) return refuse("starts: must be >= 1");
+  if (design_points < 0) return refuse("design_points: must be >= 0 (0: 2*(core dimension + 1))");
+  if (!(design_radius > 0.0 && design_radius <= 0.5)) return refuse("design_radius: must lie in (0, 0.5]");
+  for (std::size_t i = 0; i < warm_starts.size(); ++i)
+    if (!warm_starts[i].IsValid(&why)) return refuse("warm_starts[" + std::to_string(i) + "]: " + why);
+  for (const auto& s : holdout)
+    if (!(s.duration_s > 0.0 && std::isfinite(s.duration_s)))
+      return refuse("holdout: '" + s.name + "' has no positive duration");
   return true;
 }
+
+namespace {
+
+// The local stages after the start points: multi-start on the core coordinates, then scales,
+// breakpoints and a polish of everything, restarted while it pays.
+void local_stages(Search& search, std::vector<StageReport>& stages, const std::vector<std::vector<double>>& starts) {
+  const TuneOptions& o = search.options;
+  const Parameterisation& p = search.parameterisation;
+  std::vector<int> all(static_cast<std::size_t>(p.dimension()));
+  for (int i = 0; i < p.dimension(); ++i) all[static_cast<std::size_t>(i)] = i;
+  const std::vector<int> core = o.staged ? group_indices(p, {CoordinateGroup::core}) : all;
+  const std::vector<int> scales = o.staged ? group_indices(p, {CoordinateGroup::scales}) : std::vector<int>{};
+  const std::vector<int> breaks = o.staged ? group_indices(p, {CoordinateGroup::breakpoints}) : std::vector<int>{};
+  auto failed = [&] { return !stages.empty() && stages.back().status == Termination::failed; };
+  const auto remaining = static_cast<double>(search.left());
+  const bool more_stages = core.size() < all.size();
+  // Shares of what is left: 40 % to the multi-start (35 % when more stages follow), 15 % each
+  // to scales and breakpoints, the rest (at least 30 %) to the polish.
+  const double multi_share = more_stages ? 0.35 : 0.5;
+  const auto per_start = static_cast<long long>(multi_share * remaining / static_cast<double>(starts.size()));
+  for (std::size_t k = 0; k < starts.size() && !failed(); ++k)
+    stages.push_back(run_stage(search, {"start-" + std::to_string(k + 1), o.local_algorithm, false, core, starts[k],
+                                        std::max<long long>(per_start, 2LL * static_cast<long long>(core.size()) + 2), 0.1}));
+  for (auto [name, idx] : {std::pair{"scales", &scales}, std::pair{"breakpoints", &breaks}}) {
+    if (failed() || idx->empty()) continue;
+    stages.push_back(run_stage(search, {name, o.local_algorithm, false, *idx, search.best_x,
+                                        static_cast<long long>(0.15 * remaining), 0.1}));
+  }
+  // The polish: everything from the best, restarted (a fresh trust region often goes further)
+  // for as long as a restart improves the best by more than 1e-4 relative.
+  for (int round = 0; !failed() && !search.must_stop(); ++round) {
+    const double before = search.best_cost;
+    stages.push_back(run_stage(search, {round == 0 ? "polish" : "polish-" + std::to_string(round), o.local_algorithm,
+                                        false, all, search.best_x, search.left(), 0.05}));
+    if (stages.back().status != Termination::converged || !(search.best_cost < before * (1.0 - 1e-4))) break;
+  }
+}
+
+// Scores the warm starts exactly and a design around the best, and returns the distinct best
+// `options.starts` points for the local searches.
+std::vector<std::vector<double>> start_points(Search& search, const std::vector<controller::ControllerConfig>& warm) {
+  const TuneOptions& o = search.options;
+  const Parameterisation& p = search.parameterisation;
+  std::vector<std::pair<double, std::vector<double>>> scored = {{search.best_cost, search.best_x}};
+  search.stage = "warm-start";
+  for (const auto& w : warm) {
+    if (search.must_stop()) break;
+    const std::vector<double> t = p.to_vector(w);
+    scored.emplace_back(search.evaluate(t, &w), t);
+  }
+  std::vector<int> idx = o.staged ? group_indices(p, {CoordinateGroup::core}) : std::vector<int>{};
+  if (idx.empty())
+    for (int i = 0; i < p.dimension(); ++i) idx.push_back(i);
+  const int m = static_cast<int>(idx.size());
+  const long long wanted = o.design_points > 0 ? o.design_points : 2LL * (m + 1);
+  const long long count = std::min<long long>(wanted, static_cast<long long>(0.15 * static_cast<double>(search.left())));
+  search.stage = "design";
+  const std::vector<double> centre = search.best_x;
+  for (const auto& u : kronecker_points(m, static_cast<int>(std::max<long long>(count, 0)))) {
+    if (search.must_stop()) break;
+    std::vector<double> t = centre;
+    for (int j = 0; j < m; ++j) {
+      double& v = t[static_cast<std::size_t>(idx[static_cast<std::size_t>(j)])];
+      v = std::clamp(v + o.design_radius * (2.0 * u[static_cast<std::size_t>(j)] - 1.0), 0.0, 1.0);
+    }
+    scored.emplace_back(search.evaluate(t), t);
+  }
+  std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::vector<double>> out;
+  for (const auto& [cost, t] : scored) {
+    if (static_cast<int>(out.size()) >= o.starts) break;
+    const bool distinct = std::all_of(out.begin(), out.end(), [&](const auto& q) {
+      return box_distance(q, t, idx) > 0.25 * o.design_radius;
+    });
+    if (distinct) out.push_back(t);
+  }
+  return out;
+}
+
+Termination run_status(const Search& search, const std::vector<StageReport>& stages, std::string* message) {
+  for (const auto& st : stages)
+    if (st.status == Termination::failed) {
+      *message = "stage " + st.stage + " (" + st.algorithm + ") failed: " + st.result + "; the best point so far is kept";
+      return Termination::failed;
+    }
+  if (search.interrupted) {
+    *message = "stopped by request; the best point so far is kept";
+    return Termination::interrupted;
+  }
+  if (search.out_of_time) {
+    *message = "time limit reached; the best point so far is kept";
+    return Termination::time_limit;
+  }
+  if (search.evaluations() >= search.options.budget) return Termination::budget;
+  return Termination::converged;
+}
+
+}  // namespace
 
 TuneResult tune(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("tune: " + why);
   if (!plant::is_valid(plant, &why)) throw InputError("tune: plant: " + why);
-  const Parameterisation parameterisation(options.start, options.parameters);
+  controller::ControllerConfig start = options.start;
+  set_equivalent_plant(start, plant);  // the model-based term is built from the plant tuned on
+  const Parameterisation parameterisation(start, options.parameters);
 
   TuneResult result;
   PlantUncertainty fallback;
@@ -218,42 +465,73 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
 
   nlopt::srand(static_cast<unsigned long>(options.seed));
   Search search(options, parameterisation, objective);
-  // The start is the first evaluation, so the result is never worse than it.
-  const std::vector<double> x0 = parameterisation.to_vector(parameterisation.start());
-  search.evaluate(x0.data(), static_cast<unsigned>(x0.size()), &parameterisation.start());
-  if (search.best_x.empty()) search.best_x = x0, search.best_is_start = true;
-
   TuneSummary& s = result.summary;
-  const long long remaining = options.budget - search.evaluations();
-  const long long global_budget = options.local_algorithm == "none"
-                                      ? remaining
-                                      : static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(remaining)));
-  s.stages.push_back(run_stage(search, "global", options.global_algorithm, true, global_budget));
-  s.stages.push_back(run_stage(search, "local", options.local_algorithm, false, options.budget - search.evaluations()));
-  // A local method that converged before its budget is restarted from its result: a fresh
-  // trust region (or simplex) often goes further (docs/tuning.md, "Search"), until a restart
-  // no longer improves by more than 1e-4 relative.
-  for (int restart = 1; options.local_algorithm != "none" && !search.must_stop(); ++restart) {
-    const double before = search.best_cost;
-    const StageReport& last = s.stages.back();
-    if (last.result.find("xtol") == std::string::npos && last.result.find("ftol") == std::string::npos &&
-        last.result != "success")
-      break;
-    s.stages.push_back(run_stage(search, "local-" + std::to_string(restart), options.local_algorithm, false,
-                                 options.budget - search.evaluations()));
-    if (!(search.best_cost < before * (1.0 - 1e-4))) break;
+  result.start = parameterisation.start();
+  // The start is scored first and becomes every case's baseline: a cost of 1 is the start, and
+  // a case made worse than the start is what the case aggregate penalises.
+  const std::vector<double> x0 = parameterisation.to_vector(result.start);
+  result.start_evaluation = objective.evaluate(result.start);
+  objective.set_baselines(result.start_evaluation);
+  objective.aggregate(result.start_evaluation);
+  try {
+    search.record(x0, result.start_evaluation.cost, &result.start);
+  } catch (const std::exception& e) {
+    s.stages.push_back(StageReport{"start", "-", 0, 1, search.best_cost, search.best_cost, 0.0, Termination::failed,
+                                   search.callback_error});
   }
 
-  result.start = parameterisation.start();
+  std::vector<controller::ControllerConfig> warm;
+  for (const auto& w : options.warm_starts)
+    if (auto e = embed_controller(w, result.start)) {
+      set_equivalent_plant(*e, plant);
+      if (e->IsValid(&why)) warm.push_back(*e);
+    }
+  std::vector<std::vector<double>> starts;
+  if (s.stages.empty()) {
+    try {
+      if (options.global_algorithm != "none") {
+        std::vector<int> all(static_cast<std::size_t>(parameterisation.dimension()));
+        for (int i = 0; i < parameterisation.dimension(); ++i) all[static_cast<std::size_t>(i)] = i;
+        const auto budget = static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(search.left())));
+        s.stages.push_back(run_stage(search, {"global", options.global_algorithm, true, all, search.best_x,
+                                              options.local_algorithm == "none" ? search.left() : budget, 0.0}));
+      }
+      if (s.stages.empty() || s.stages.back().status != Termination::failed) starts = start_points(search, warm);
+    } catch (const std::exception& e) {  // a progress callback outside NLopt
+      s.stages.push_back(StageReport{search.stage, "-", 0, 0, search.best_cost, search.best_cost, 0.0,
+                                     Termination::failed, search.callback_error.empty() ? e.what() : search.callback_error});
+    }
+  }
+  if (options.local_algorithm != "none" && !starts.empty() &&
+      (s.stages.empty() || s.stages.back().status != Termination::failed))
+    local_stages(search, s.stages, starts);
+
+  s.status = run_status(search, s.stages, &s.message);
   result.best_vector = search.best_x;
-  result.best = search.best_is_start ? result.start : parameterisation.to_config(search.best_x);
+  result.best = search.best_exact ? *search.best_exact : parameterisation.to_config(search.best_x);
   result.cost_history = std::move(search.cost_history);
   result.best_history = std::move(search.best_history);
-  result.start_evaluation = objective.evaluate(result.start);
   result.best_evaluation = objective.evaluate(result.best);
 
-  s.ok = true;
+  if (!options.holdout.empty()) {
+    ObjectiveOptions holdout_options = objective_options;
+    holdout_options.scenarios = options.holdout;
+    Objective holdout(result.variants, holdout_options);
+    result.start_holdout = holdout.evaluate(result.start);
+    holdout.set_baselines(result.start_holdout);
+    holdout.aggregate(result.start_holdout);
+    result.best_holdout = holdout.evaluate(result.best);
+    s.start_holdout_cost = result.start_holdout.cost;
+    s.holdout_cost = result.best_holdout.cost;
+    s.start_holdout = nominal_episodes(result.start_holdout);
+    s.tuned_holdout = nominal_episodes(result.best_holdout);
+  }
+
+  s.termination = to_string(s.status);
+  s.ok = s.status != Termination::failed;
   s.controller_kind = controller::kind_name(options.start.kind);
+  s.start_terms = controller_terms(result.start);
+  s.tuned_terms = controller_terms(result.best);
   s.dimension = parameterisation.dimension();
   s.evaluations = static_cast<long long>(result.cost_history.size());
   s.start_cost = result.start_evaluation.cost;
@@ -263,11 +541,9 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   s.scenarios = static_cast<int>(objective_options.scenarios.size());
   s.threads = objective.threads();
   s.aggregate = to_string(objective_options.aggregate);
+  s.case_aggregate = to_string(objective_options.case_aggregate);
   s.error_metric = to_string(objective_options.error_metric);
   s.normalisation = to_string(objective_options.normalisation);
-  s.termination = search.interrupted ? "interrupted" : search.out_of_time ? "time limit"
-                  : s.evaluations >= options.budget ? "budget" : "converged";
-  s.message = s.termination == "interrupted" ? "stopped by request; the best point so far is kept" : "";
   const auto start_values = parameterisation.physical_values(result.start);
   const auto tuned_values = parameterisation.physical_values(result.best);
   for (int i = 0; i < s.dimension; ++i) {
@@ -277,6 +553,33 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   s.start_episodes = nominal_episodes(result.start_evaluation);
   s.tuned_episodes = nominal_episodes(result.best_evaluation);
   return result;
+}
+
+std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
+  std::vector<SummaryMetric> out = {
+      {"", "cost.start", s.start_cost},
+      {"", "cost.tuned", s.best_cost},
+      {"", "cost.holdout.start", s.start_holdout_cost},
+      {"", "cost.holdout.tuned", s.holdout_cost},
+      {"", "improvement_pct", s.improvement_pct()},
+      {"", "holdout_improvement_pct", s.holdout_improvement_pct()},
+      {"", "generalisation_gap_pct", s.generalisation_gap_pct()},
+      {"", "evaluations", static_cast<double>(s.evaluations)},
+      {"", "time_s", s.time_s},
+  };
+  auto add = [&out](const std::string& prefix, const std::vector<EpisodeScore>& episodes) {
+    for (const auto& e : episodes)
+      for (auto [name, value] : {std::pair{"cost", e.cost}, std::pair{"iae_ns", e.metrics.iae_ns},
+                                 std::pair{"rmse_n", e.metrics.rmse_n}, std::pair{"max_abs_n", e.metrics.max_abs_n},
+                                 std::pair{"tv_per_s", e.metrics.tv_per_s}, std::pair{"air_g", e.metrics.air_g},
+                                 std::pair{"ok", e.ok ? 1.0 : 0.0}})
+        out.push_back(SummaryMetric{e.scenario, prefix + name, value});
+  };
+  add("in_sample.", s.tuned_episodes);
+  add("holdout.", s.tuned_holdout);
+  add("start.in_sample.", s.start_episodes);
+  add("start.holdout.", s.start_holdout);
+  return out;
 }
 
 }  // namespace pneuforce::tune

@@ -10,6 +10,9 @@
 // timing, and the noise seed of each episode depends only on the seed and the job.
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
 #include <string>
 #include <vector>
 
@@ -23,6 +26,15 @@ namespace pneuforce::tune {
 enum class ErrorMetric { iae, ise, itae };
 enum class Normalisation { reference_controller, range_duration };
 enum class Aggregate { mean, mean_plus_k_std, worst };
+// How the per-case costs of one plant become one number (docs/tuning.md, "Objective: cases").
+// With baselines set (Objective::set_baselines, tune() sets them to the start controller's
+// costs) every case enters as its ratio r = c / c_start, so that 1 means "as good as the start"
+// on that case whatever its difficulty:
+//   mean      mean(r)                                   (trades: +20 % on one case is paid for by -4 % on five)
+//   regret    mean(r) + regret_weight*mean(max(r - 1, 0))   (a case made worse costs (1 + w) times its loss)
+//   soft_max  T*log(mean(exp(r/T))), T = soft_max_temperature   (-> max(r) as T -> 0, mean(r) as T -> inf)
+// Without baselines the per-case costs are averaged (mean) whatever is chosen.
+enum class CaseAggregate { mean, regret, soft_max };
 // How the plant is simulated:
 //   ideal  the rig's ideal mode: the plant alone (valve deadband and lag dropped, exact sensors);
 //   model  the plant as its parameters say, valve deadband and lag included, exact sensors
@@ -33,6 +45,12 @@ const char* to_string(ErrorMetric metric);
 const char* to_string(Normalisation normalisation);
 const char* to_string(Aggregate aggregate);
 const char* to_string(RigMode mode);
+const char* to_string(CaseAggregate aggregate);
+std::optional<CaseAggregate> parse_case_aggregate(std::string_view name);
+
+// The case aggregate of `ratios` (see CaseAggregate); exposed for tests and the documentation.
+double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, double regret_weight,
+                       double soft_max_temperature);
 
 struct ObjectiveOptions {
   std::vector<sim::Scenario> scenarios = sim::reference_scenarios();
@@ -61,6 +79,9 @@ struct ObjectiveOptions {
   int threads = 0;  // 0: every core
   Aggregate aggregate = Aggregate::mean;
   double k_std = 1.0;  // mean_plus_k_std
+  CaseAggregate case_aggregate = CaseAggregate::regret;
+  double regret_weight = 4.0;          // regret: weight of the loss on a case made worse
+  double soft_max_temperature = 0.05;  // soft_max: T, in units of the ratio
 
   bool IsValid(std::string* error) const;
 };
@@ -84,7 +105,7 @@ struct EpisodeScore {
 
 struct Evaluation {
   double cost = 0.0;                    // the aggregate over variants
-  std::vector<double> variant_costs;    // mean over scenarios, per variant
+  std::vector<double> variant_costs;    // the case aggregate over scenarios, per variant
   std::vector<EpisodeScore> episodes;   // variant-major, scenario order
   int failures = 0;
 };
@@ -100,6 +121,13 @@ class Objective {
 
   Evaluation evaluate(const controller::ControllerConfig& config);
   double cost(const controller::ControllerConfig& config) { return evaluate(config).cost; }
+  // Per-episode baselines (usually the start controller's evaluation): from now on each case
+  // enters the aggregate as its ratio (c + 1e-6)/(c_baseline + 1e-6) (so 0/0 is 1). Throws
+  // std::invalid_argument when the shape does not match.
+  void set_baselines(const Evaluation& baseline);
+  const std::vector<double>& baselines() const { return baselines_; }
+  // Recomputes ev.cost and ev.variant_costs from its episodes (after set_baselines).
+  void aggregate(Evaluation& ev) const;
 
   const ObjectiveOptions& options() const { return options_; }
   const std::vector<PlantVariant>& variants() const { return variants_; }
@@ -119,6 +147,7 @@ class Objective {
   std::vector<PlantVariant> variants_;
   std::vector<Scale> scales_;  // per scenario
   std::vector<EpisodeScore> reference_scores_;
+  std::vector<double> baselines_;  // per episode (variant-major), empty: raw costs
   struct Pool;
   std::unique_ptr<Pool> pool_;
   long long evaluations_ = 0;

@@ -27,11 +27,20 @@ namespace pneuforce::tune {
 enum class CoordinateScale { linear, log, breakpoint_first, breakpoint_second, fraction };
 const char* to_string(CoordinateScale scale);
 
+// The stages of the search move coordinates group by group (docs/tuning.md, "Search"):
+//   core         the gains of the law (PI kp, ki; SMC c1, alpha, lambda; the SMFC's gain_max),
+//                the boundary layer and the equivalent control's gain, preview and shares
+//   scales       input scales, gain_min fractions, filter, beta: the ranges around the core
+//   breakpoints  the membership functions' breakpoints
+enum class CoordinateGroup { core, scales, breakpoints };
+const char* to_string(CoordinateGroup group);
+
 struct Coordinate {
   std::string name;   // e.g. "valve1.alpha2.gain_max", "c1.in_b1", "kp"
   std::string unit;   // of the physical value
   CoordinateScale scale = CoordinateScale::linear;
   double lower = 0.0, upper = 1.0;  // physical bounds (linear, log); fraction: of gain_max
+  CoordinateGroup group = CoordinateGroup::core;
 };
 
 // What is tuned in one fuzzy system of the SMFC.
@@ -54,6 +63,15 @@ struct ParameterSelection {
   bool eps = true;
   bool filter_hz = false;
   bool beta = false;
+  // The equivalent control's gain, preview_s, friction_share and deadband_share, when the start
+  // has it enabled (otherwise there is nothing to tune).
+  bool equivalent = true;
+  // SMC: alpha1 and alpha2 tuned. false keeps the start's values (the model-based SMC preset:
+  // alpha = 0, equivalent control plus lambda*sat(s/eps) only).
+  bool smc_alpha = true;
+  // SMFC ablation: gain_min = gain_max in every system (fixed gains, one coordinate per system;
+  // input scales and breakpoints then change nothing and are not tuned).
+  bool fixed_gains = false;
   // Smallest gap between breakpoints (and to 0 and 1), in (0, 0.25).
   double min_gap = 0.02;
   // Bounds by coordinate name, replacing the documented defaults (fraction: of gain_max).
@@ -88,13 +106,14 @@ class Parameterisation {
   // fraction (one, applied after gain_max). Accessors return the field inside a config.
   using Field = std::function<double&(controller::ControllerConfig&)>;
   struct Item {
-    enum class Kind { scalar, breakpoints, fraction } kind = Kind::scalar;
+    enum class Kind { scalar, breakpoints, fraction, tied } kind = Kind::scalar;
     int first = 0;  // index of its first coordinate
-    Field a, b;     // scalar: a; breakpoints: b1, b2; fraction: gain_min, gain_max
+    Field a, b;     // scalar: a; breakpoints: b1, b2; fraction: gain_min, gain_max; tied: gain_max, gain_min
   };
 
   void add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale,
-                  double lower, double upper, Field field);
+                  double lower, double upper, Field field, CoordinateGroup group = CoordinateGroup::core);
+  void add_equivalent();
   void add_system(const std::string& prefix, const SystemSelection& sel, int valve, int system);
   void add_beta(const std::string& prefix, int valve);
   void apply_bound_overrides(const ParameterSelection& selection);
@@ -104,6 +123,7 @@ class Parameterisation {
   std::vector<Coordinate> coordinates_;
   std::vector<Item> items_;
   double min_gap_ = 0.02;
+  bool fixed_gains_ = false;
 };
 
 // Stick breaking (see the file comment), exposed for the tests and the documentation.

@@ -1,12 +1,17 @@
 #pragma once
 // Tuning a controller on a plant model (docs/tuning.md): the controller's unit-box
 // parameterisation, the closed-loop objective over scenarios (and plant variants for robust
-// tuning), a global NLopt search followed by a local polish. The best point seen is kept
-// whatever stops the search (budget, time limit, the stop flag set by Ctrl-C).
+// tuning), and a search: the start and the warm starts, a low-discrepancy design around the
+// best of them, multi-start local searches on the core coordinates, then the scales and ranges,
+// the breakpoints and a polish of everything (an optional NLopt global stage first). The best
+// point seen is kept whatever stops the search (budget, time limit, the stop flag, a failure).
+// A held-out scenario set the objective never sees is scored at the start and at the end.
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pneuforce/controller/config.hpp"
@@ -17,8 +22,19 @@
 
 namespace pneuforce::tune {
 
+// What ended a stage or a tuning run.
+enum class Termination {
+  converged,    // the local method met its tolerance (or could not improve further)
+  budget,       // the evaluation budget was used up
+  time_limit,   // time_limit_s was reached
+  interrupted,  // the stop flag was set (Ctrl-C); the best so far is kept
+  failed,       // the optimiser threw (NLopt's message in `result` / `message`)
+};
+const char* to_string(Termination termination);  // "converged", "budget", "time_limit", ...
+std::optional<Termination> parse_termination(std::string_view name);  // also "time limit"
+
 struct TuneProgress {
-  std::string stage;        // "start", "global", "local"
+  std::string stage;        // "start", "design", "start-1", "scales", "breakpoints", "polish", ...
   long long evaluations = 0;
   long long budget = 0;
   double cost = 0.0;        // of this evaluation
@@ -32,15 +48,36 @@ struct TuneProgress {
 std::vector<std::string> global_algorithm_names();
 std::vector<std::string> local_algorithm_names();
 
+// The default held-out set: sine-1hz, sine-3hz, multisine and smooth-steps at 1.5 kg, a
+// payload the six reference cases (0 and 3 kg) do not have.
+std::vector<sim::Scenario> default_holdout_scenarios();
+
 struct TuneOptions {
   controller::ControllerConfig start = controller::builtin_controller_config("smfc");
   ParameterSelection parameters;
   ObjectiveOptions objective;
   RobustOptions robust;
-  std::string global_algorithm = "GN_CRS2_LM";
+  // An optional NLopt global stage before the local searches ("none": skipped, the default:
+  // in 30 dimensions CRS2's population of 10(n+1) uniform points wastes the budget).
+  std::string global_algorithm = "none";
   std::string local_algorithm = "LN_BOBYQA";
   long long budget = 2000;         // objective evaluations in all (the start's included)
-  double global_fraction = 0.75;   // of the budget for the global stage
+  double global_fraction = 0.25;   // of the budget for the global stage, when there is one
+  // Warm starts: tuned baselines (PI, SMC, another SMFC) embedded in the start's kind (see
+  // embed_controller); each is scored exactly, like the start, before the search.
+  std::vector<controller::ControllerConfig> warm_starts;
+  // Multi-start: design_points low-discrepancy points (0: 2*(core dimension + 1)) within
+  // design_radius (box units) of the best warm start are scored; local searches on the core
+  // coordinates then run from the `starts` best distinct points (starts >= 1).
+  int starts = 3;
+  int design_points = 0;
+  double design_radius = 0.15;
+  // Staged coordinates: core gains first, then scales and ranges, then breakpoints, then all.
+  // false: the local searches move every coordinate at once.
+  bool staged = true;
+  // Scored at the start and at the end, never by the search: generalisation (docs/tuning.md,
+  // "Held out"). Empty: none. The same plant variants, normalisation and case aggregate.
+  std::vector<sim::Scenario> holdout = default_holdout_scenarios();
   double time_limit_s = 0.0;       // 0: none
   std::uint64_t seed = 1;          // nlopt::srand; the robust draws and the noise have their own
   std::function<void(const TuneProgress&)> progress;  // after every evaluation (optional)
@@ -50,12 +87,15 @@ struct TuneOptions {
 };
 
 struct StageReport {
-  std::string stage;        // "global", "local"
+  std::string stage;        // "design", "start-1", "core", "scales", "breakpoints", "polish", ...
   std::string algorithm;
+  int dimension = 0;        // coordinates moved in this stage
   long long evaluations = 0;
-  double best_cost = 0.0;   // after the stage
+  double best_cost = 0.0;   // after the stage (the best over the whole search)
+  double stage_cost = 0.0;  // the best this stage found itself
   double time_s = 0.0;
-  std::string result;       // NLopt's result or the exception that ended the stage
+  Termination status = Termination::converged;
+  std::string result;       // NLopt's result ("xtol reached", ...) or, when failed, its message
 };
 
 struct ParameterReport {
@@ -64,10 +104,12 @@ struct ParameterReport {
 };
 
 struct TuneSummary {
-  bool ok = false;
-  std::string message;             // why not ok, or the termination
-  std::string termination;         // "budget", "time limit", "interrupted", "converged"
+  bool ok = false;                 // false when the optimiser failed (the best so far is kept)
+  std::string message;             // why not ok, or what the termination means
+  Termination status = Termination::converged;
+  std::string termination;         // to_string(status), for the JSON record
   std::string controller_kind;
+  std::string start_terms, tuned_terms;  // which terms the controller has (controller_terms)
   int dimension = 0;
   long long evaluations = 0;
   double start_cost = 0.0, best_cost = 0.0;
@@ -76,9 +118,20 @@ struct TuneSummary {
   std::string aggregate, error_metric, normalisation;
   std::vector<StageReport> stages;
   std::vector<ParameterReport> parameters;
+  std::string case_aggregate;
   std::vector<EpisodeScore> start_episodes, tuned_episodes;  // on the nominal plant
+  // Held out (never seen by the search), same plants and case aggregate; costs relative to the
+  // start's held-out episodes, so the start scores 1 there as in sample.
+  std::vector<EpisodeScore> start_holdout, tuned_holdout;    // on the nominal plant
+  double start_holdout_cost = 0.0, holdout_cost = 0.0;
 
   double improvement_pct() const { return start_cost > 0.0 ? 100.0 * (1.0 - best_cost / start_cost) : 0.0; }
+  double holdout_improvement_pct() const {
+    return start_holdout_cost > 0.0 ? 100.0 * (1.0 - holdout_cost / start_holdout_cost) : 0.0;
+  }
+  // In-sample improvement minus held-out improvement, percentage points (> 0: the tuning
+  // generalises less well than the objective says).
+  double generalisation_gap_pct() const { return improvement_pct() - holdout_improvement_pct(); }
   std::string BriefReport() const;
   std::string FullReport() const;
 };
@@ -90,12 +143,29 @@ struct TuneResult {
   std::vector<double> best_history;       // best cost after each evaluation
   std::vector<PlantVariant> variants;     // the plants the objective used (nominal first)
   Evaluation start_evaluation, best_evaluation;
+  Evaluation start_holdout, best_holdout;  // empty when options.holdout is
   TuneSummary summary;
 };
 
 // Tunes options.start on `plant` (the identified model). `uncertainty` feeds robust draws
-// (options.robust.variants > 0); without it, options.robust.relative_std is used. Bad options
-// throw InputError; an interrupted or time-limited search returns its best so far.
+// (options.robust.variants > 0); without it, options.robust.relative_std is used. When the
+// start (or a warm start) has equivalent control enabled, its embedded plant is set to `plant`:
+// the model-based term is built from the plant being tuned on. Bad options throw InputError;
+// an interrupted, time-limited or failed search returns its best so far (summary.status says
+// which).
 TuneResult tune(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty = nullptr);
+
+// The figures of a summary as (scenario, name, value) rows for the run database: scenario ""
+// for run-level figures. Names: "cost.start", "cost.tuned", "cost.holdout.start",
+// "cost.holdout.tuned", "improvement_pct", "holdout_improvement_pct", "generalisation_gap_pct",
+// "evaluations", "time_s"; per case "in_sample.<metric>" / "holdout.<metric>" for the tuned
+// controller and "start.in_sample.<metric>" / "start.holdout.<metric>" for the start, metric in
+// cost, iae_ns, rmse_n, max_abs_n, tv_per_s, air_g, ok.
+struct SummaryMetric {
+  std::string scenario;
+  std::string name;
+  double value = 0.0;
+};
+std::vector<SummaryMetric> summary_metrics(const TuneSummary& summary);
 
 }  // namespace pneuforce::tune

@@ -1,0 +1,79 @@
+// The case aggregate does not trade cases away (docs/tuning.md, "Objective: cases"): a candidate
+// that improves five cases and worsens one costs more than the start unless the five gains are
+// (1 + regret_weight) times the loss; the plain mean takes the trade much earlier. And with the
+// start as baseline the start scores exactly 1 in the real objective.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+
+#include "pneuforce/tune/objective.hpp"
+#include "tune_test_support.hpp"
+
+namespace pneuforce::tune {
+namespace {
+
+// Five cases better by `gain` (ratio 1 - gain), one worse by `loss` (ratio 1 + loss).
+double trade(CaseAggregate a, double gain, double loss, double w = 4.0, double t = 0.05) {
+  const std::array<double, 6> r = {1 - gain, 1 - gain, 1 - gain, 1 - gain, 1 - gain, 1 + loss};
+  return aggregate_cases(r, a, w, t);
+}
+
+TEST(CaseAggregate, RegretRefusesToTradeOneCaseForFive) {
+  // 10 % better on five cases, 20 % worse on one: the mean calls it a 5 % improvement.
+  EXPECT_LT(trade(CaseAggregate::mean, 0.10, 0.20), 1.0);
+  EXPECT_GT(trade(CaseAggregate::regret, 0.10, 0.20), 1.0);
+  EXPECT_GT(trade(CaseAggregate::soft_max, 0.10, 0.20), 1.0);
+  // The exact boundary of the regret aggregate: 5 gain = (1 + w) loss.
+  for (double w : {1.0, 4.0, 9.0})
+    for (double gain : {0.02, 0.1, 0.3}) {
+      const double boundary = 5.0 * gain / (1.0 + w);
+      EXPECT_GT(trade(CaseAggregate::regret, gain, 1.01 * boundary, w), 1.0) << w << " " << gain;
+      EXPECT_LT(trade(CaseAggregate::regret, gain, 0.99 * boundary, w), 1.0) << w << " " << gain;
+    }
+  // Nothing worse than the start: regret is the mean, and a uniform improvement is preferred.
+  EXPECT_DOUBLE_EQ(trade(CaseAggregate::regret, 0.1, -0.1), trade(CaseAggregate::mean, 0.1, -0.1));
+}
+
+TEST(CaseAggregate, SoftMaxIsBetweenTheMeanAndTheWorstCase) {
+  const std::array<double, 4> r = {0.5, 0.7, 0.9, 1.3};
+  const double mean = aggregate_cases(r, CaseAggregate::mean, 0, 1);
+  for (double t : {0.01, 0.05, 0.2, 1.0, 10.0}) {
+    const double s = aggregate_cases(r, CaseAggregate::soft_max, 0, t);
+    EXPECT_GE(s, mean);
+    EXPECT_LE(s, 1.3);
+  }
+  EXPECT_NEAR(aggregate_cases(r, CaseAggregate::soft_max, 0, 1e-3), 1.3 - 1e-3 * std::log(4.0), 1e-9);
+  // A failed case (ratio 1e3) does not overflow.
+  const std::array<double, 2> failed = {1.0, 1e3};
+  EXPECT_TRUE(std::isfinite(aggregate_cases(failed, CaseAggregate::soft_max, 0, 1e-4)));
+}
+
+TEST(CaseAggregate, WithTheStartAsBaselineTheStartScoresOne) {
+  for (CaseAggregate a : {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max}) {
+    ObjectiveOptions o = testing::short_objective();
+    o.case_aggregate = a;
+    Objective objective(testing::nominal_plant(), o);
+    const auto start = controller::builtin_controller_config("smc");
+    Evaluation ev = objective.evaluate(start);
+    const double raw = ev.cost;
+    objective.set_baselines(ev);
+    objective.aggregate(ev);
+    EXPECT_NEAR(ev.cost, 1.0, 1e-12) << to_string(a);
+    EXPECT_NEAR(objective.cost(start), 1.0, 1e-12) << to_string(a);
+    EXPECT_NE(raw, 1.0);
+    // A controller worse than the start on every case costs more than 1 whatever the aggregate.
+    auto worse = start;
+    worse.smc.alpha1 *= 0.1;
+    worse.smc.alpha2 *= 0.1;
+    const Evaluation w = objective.evaluate(worse);
+    bool all_worse = true;
+    for (std::size_t i = 0; i < w.episodes.size(); ++i) all_worse = all_worse && w.episodes[i].cost > ev.episodes[i].cost;
+    if (all_worse) EXPECT_GT(w.cost, 1.0) << to_string(a);
+  }
+  EXPECT_EQ(parse_case_aggregate("soft_max"), CaseAggregate::soft_max);
+  EXPECT_FALSE(parse_case_aggregate("max").has_value());
+}
+
+}  // namespace
+}  // namespace pneuforce::tune

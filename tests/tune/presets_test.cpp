@@ -1,0 +1,118 @@
+// Presets, warm-start embeddings and the new coordinates: the equivalent control's four, the
+// fixed-gain ablation (gain_min = gain_max at every box point), the model-based SMC (alpha = 0
+// stays 0), and the groups the staged search moves.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "pneuforce/tune/objective.hpp"
+#include "pneuforce/tune/parameterisation.hpp"
+#include "pneuforce/tune/presets.hpp"
+#include "tune_test_support.hpp"
+
+namespace pneuforce::tune {
+namespace {
+
+std::vector<double> random_point(int n, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> t(static_cast<std::size_t>(n));
+  for (double& v : t) v = u(rng);
+  return t;
+}
+
+TEST(Presets, EquivalentControlAddsItsFourCoordinatesOnThePlantTunedOn) {
+  plant::Params lab = plant::simulated_rig_params();
+  lab[plant::ParamId::coulomb_n] *= 1.5;
+  for (Preset p : {Preset::pi, Preset::smc, Preset::smfc}) {
+    const TunePreset off = make_preset(p, lab, false), on = make_preset(p, lab, true);
+    const Parameterisation a(off.start, off.parameters), b(on.start, on.parameters);
+    EXPECT_EQ(b.dimension(), a.dimension() + 4) << to_string(p);
+    const auto& last = b.coordinates().back();
+    EXPECT_EQ(last.name, "equivalent.deadband_share");
+    EXPECT_EQ(last.group, CoordinateGroup::core);
+    std::mt19937 rng(3);
+    for (int k = 0; k < 50; ++k) {
+      const auto c = b.to_config(random_point(b.dimension(), rng));
+      std::string why;
+      ASSERT_TRUE(c.IsValid(&why)) << why;
+      const auto& eq = p == Preset::pi ? c.pi.equivalent : p == Preset::smc ? c.smc.equivalent : c.smfc.equivalent;
+      EXPECT_TRUE(eq.enabled);
+      EXPECT_EQ(eq.plant.values, lab.values);  // the embedded plant is the one tuned on
+    }
+    EXPECT_NE(controller_terms(on.start).find("equivalent control"), std::string::npos);
+    EXPECT_NE(controller_terms(off.start).find("feedback only"), std::string::npos);
+  }
+}
+
+TEST(Presets, ModelBasedSmcIsPureSwitchingPlusEquivalentControl) {
+  const TunePreset mb = make_preset(Preset::model_based_smc, plant::simulated_rig_params(), false);
+  const Parameterisation p(mb.start, mb.parameters);
+  std::vector<std::string> names;
+  for (const auto& c : p.coordinates()) names.push_back(c.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"c1", "lambda", "eps", "equivalent.gain", "equivalent.preview_s",
+                                             "equivalent.friction_share", "equivalent.deadband_share"}));
+  std::mt19937 rng(5);
+  for (int k = 0; k < 20; ++k) {
+    const auto c = p.to_config(random_point(p.dimension(), rng));
+    EXPECT_EQ(c.smc.alpha1, 0.0);
+    EXPECT_EQ(c.smc.alpha2, 0.0);
+    EXPECT_TRUE(c.smc.equivalent.enabled);
+  }
+  EXPECT_NE(controller_terms(mb.start).find("pure switching"), std::string::npos);
+}
+
+TEST(Presets, FixedGainAblationKeepsGainMinEqualToGainMax) {
+  const TunePreset fx = make_preset(Preset::smfc_fixed_gains, plant::simulated_rig_params(), true);
+  const Parameterisation p(fx.start, fx.parameters);
+  EXPECT_EQ(p.dimension(), 4 + 1 + 4);  // c1, alpha1, alpha2, lambda; eps; equivalent
+  std::mt19937 rng(7);
+  for (int k = 0; k < 50; ++k) {
+    const auto t = random_point(p.dimension(), rng);
+    const auto c = p.to_config(t);
+    for (const auto* f : {&c.smfc.c1, &c.smfc.valve[0].alpha1, &c.smfc.valve[0].alpha2, &c.smfc.valve[0].lambda,
+                          &c.smfc.valve[1].lambda})
+      EXPECT_EQ(f->gain_min, f->gain_max);
+    const auto back = p.to_vector(c);
+    for (std::size_t i = 0; i < t.size(); ++i) EXPECT_NEAR(back[i], t[i], 1e-9);
+  }
+  EXPECT_NE(controller_terms(p.start()).find("fixed gains"), std::string::npos);
+}
+
+TEST(Presets, SmfcCoordinatesComeInThreeGroups) {
+  const TunePreset s = make_preset(Preset::smfc, plant::simulated_rig_params(), true);
+  const Parameterisation p(s.start, s.parameters);
+  int counts[3] = {0, 0, 0};
+  for (const auto& c : p.coordinates()) {
+    ++counts[static_cast<int>(c.group)];
+    if (c.name.ends_with("gain_max") || c.name == "eps") EXPECT_EQ(c.group, CoordinateGroup::core) << c.name;
+    if (c.name.find("_b") != std::string::npos) EXPECT_EQ(c.group, CoordinateGroup::breakpoints) << c.name;
+  }
+  EXPECT_EQ(counts[0], 4 + 1 + 4);   // gain_max x 4, eps, equivalent x 4
+  EXPECT_EQ(counts[1], 4 + 4);       // input_scale x 4, gain_min x 4
+  EXPECT_EQ(counts[2], 16);          // 4 breakpoints x 4 systems
+}
+
+TEST(Presets, EmbeddedSmcBehavesExactlyAsTheSmc) {
+  auto smc = controller::builtin_controller_config("smc");
+  smc.smc.c1 = 12.0;
+  smc.smc.alpha1 = 0.03;
+  smc.smc.alpha2 = 0.0008;
+  smc.smc.lambda = 0.2;
+  smc.smc.eps = 30.0;
+  const auto smfc = embed_controller(smc, controller::builtin_controller_config("smfc"));
+  ASSERT_TRUE(smfc.has_value());
+  EXPECT_EQ(smfc->kind, controller::ControllerKind::smfc);
+  Objective objective(testing::nominal_plant(), testing::short_objective());
+  const Evaluation a = objective.evaluate(smc), b = objective.evaluate(*smfc);
+  for (std::size_t i = 0; i < a.episodes.size(); ++i)
+    EXPECT_NEAR(a.episodes[i].metrics.iae_ns, b.episodes[i].metrics.iae_ns, 1e-9 * a.episodes[i].metrics.iae_ns);
+  // A PI embeds into the SMC and the SMFC; an SMFC into a PI does not exist.
+  const auto pi = controller::builtin_controller_config("pi");
+  EXPECT_TRUE(embed_controller(pi, controller::builtin_controller_config("smc")).has_value());
+  EXPECT_TRUE(embed_controller(pi, controller::builtin_controller_config("smfc")).has_value());
+  EXPECT_FALSE(embed_controller(*smfc, pi).has_value());
+  EXPECT_EQ(parse_preset("model-based-smc"), Preset::model_based_smc);
+}
+
+}  // namespace
+}  // namespace pneuforce::tune

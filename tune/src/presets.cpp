@@ -1,0 +1,150 @@
+// Presets for a fair comparison, warm-start embeddings, and the terms of a controller.
+#include "pneuforce/tune/presets.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace pneuforce::tune {
+
+using controller::ControllerConfig;
+using controller::ControllerKind;
+using controller::EquivalentControlConfig;
+using controller::FuzzySystemConfig;
+
+const char* to_string(Preset preset) {
+  switch (preset) {
+    case Preset::pi: return "pi";
+    case Preset::smc: return "smc";
+    case Preset::model_based_smc: return "model-based-smc";
+    case Preset::smfc: return "smfc";
+    case Preset::smfc_fixed_gains: return "smfc-fixed-gains";
+  }
+  return "?";
+}
+
+std::optional<Preset> parse_preset(std::string_view name) {
+  for (Preset p : {Preset::pi, Preset::smc, Preset::model_based_smc, Preset::smfc, Preset::smfc_fixed_gains})
+    if (name == to_string(p)) return p;
+  return std::nullopt;
+}
+
+namespace {
+
+EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
+  if (c.kind == ControllerKind::pi) return c.pi.equivalent;
+  if (c.kind == ControllerKind::smc) return c.smc.equivalent;
+  return c.smfc.equivalent;
+}
+const EquivalentControlConfig& equivalent_of(const ControllerConfig& c) {
+  return equivalent_of(const_cast<ControllerConfig&>(c));
+}
+
+void fix(FuzzySystemConfig& f, double gain) { f.gain_min = f.gain_max = gain; }
+
+std::string format(const char* fmt, auto... args) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof buffer, fmt, args...);
+  return buffer;
+}
+
+}  // namespace
+
+TunePreset make_preset(Preset preset, const plant::Params& plant, bool equivalent) {
+  TunePreset out;
+  out.preset = preset;
+  switch (preset) {
+    case Preset::pi: out.start = controller::builtin_controller_config("pi"); break;
+    case Preset::smc: out.start = controller::builtin_controller_config("smc"); break;
+    case Preset::model_based_smc:
+      out.start = controller::builtin_controller_config("smc");
+      out.start.smc.alpha1 = out.start.smc.alpha2 = 0.0;
+      out.parameters.smc_alpha = false;
+      equivalent = true;  // the model is what makes it model-based
+      break;
+    case Preset::smfc: out.start = controller::builtin_controller_config("smfc"); break;
+    case Preset::smfc_fixed_gains:
+      out.start = controller::builtin_controller_config("smfc");
+      out.parameters.fixed_gains = true;
+      break;
+  }
+  EquivalentControlConfig& eq = equivalent_of(out.start);
+  eq.enabled = equivalent;
+  eq.plant = plant;
+  out.parameters.equivalent = equivalent;
+  return out;
+}
+
+std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, const ControllerConfig& into) {
+  if (from.kind == into.kind) return from;
+  ControllerConfig out = into;
+  if (into.kind == ControllerKind::smfc && (from.kind == ControllerKind::smc || from.kind == ControllerKind::pi)) {
+    controller::SmfcConfig& f = out.smfc;
+    f.share_valve_tuners = true;
+    if (from.kind == ControllerKind::smc) {
+      const controller::SmcConfig& s = from.smc;
+      fix(f.c1, s.c1);
+      fix(f.valve[0].alpha1, s.alpha1);
+      fix(f.valve[0].alpha2, s.alpha2);
+      fix(f.valve[0].lambda, s.lambda);
+      f.valve[0].beta = s.beta;
+      f.eps = s.eps;
+      f.switching = s.switching;
+      f.filter_hz = s.filter_hz;
+      f.period_s = s.period_s;
+      f.friction = s.friction;
+    } else {
+      const controller::PiConfig& p = from.pi;
+      fix(f.c1, p.kp > 0.0 ? p.ki / p.kp : f.c1.gain_max);
+      fix(f.valve[0].alpha1, p.ki);
+      fix(f.valve[0].alpha2, p.kp);
+      fix(f.valve[0].lambda, 0.0);
+      f.filter_hz = p.filter_hz;
+      f.period_s = p.period_s;
+    }
+    f.valve[1] = f.valve[0];
+    f.equivalent = equivalent_of(from);
+    return out;
+  }
+  if (into.kind == ControllerKind::smc && from.kind == ControllerKind::pi) {
+    out.smc.alpha1 = from.pi.ki;
+    out.smc.alpha2 = from.pi.kp;
+    out.smc.c1 = from.pi.kp > 0.0 ? from.pi.ki / from.pi.kp : out.smc.c1;
+    out.smc.filter_hz = from.pi.filter_hz;
+    out.smc.period_s = from.pi.period_s;
+    out.smc.equivalent = from.pi.equivalent;
+    return out;
+  }
+  return std::nullopt;
+}
+
+std::string controller_terms(const ControllerConfig& c) {
+  std::string out;
+  switch (c.kind) {
+    case ControllerKind::pi: out = "PI"; break;
+    case ControllerKind::smc:
+      out = c.smc.alpha1 == 0.0 && c.smc.alpha2 == 0.0 ? "SMC (pure switching: lambda*sat(s/eps))"
+                                                       : "SMC (alpha, beta, lambda*sat(s/eps))";
+      break;
+    case ControllerKind::smfc: {
+      bool fixed = true;
+      const controller::SmfcConfig& f = c.smfc;
+      for (const FuzzySystemConfig* s : {&f.c1, &f.valve[0].alpha1, &f.valve[0].alpha2, &f.valve[0].lambda,
+                                         &f.valve[1].alpha1, &f.valve[1].alpha2, &f.valve[1].lambda})
+        fixed = fixed && s->gain_min == s->gain_max;
+      out = fixed ? "SMFC, fixed gains (no fuzzy adaptation)" : "SMFC (fuzzy c1, alpha, lambda)";
+      break;
+    }
+  }
+  const EquivalentControlConfig& eq = equivalent_of(c);
+  if (eq.enabled)
+    out += format(" + equivalent control (gain %.3g, preview %.3g ms, friction %.3g, deadband %.3g)", eq.gain,
+                  1e3 * eq.preview_s, eq.friction_share, eq.deadband_share);
+  else
+    out += ", feedback only";
+  const bool friction = (c.kind == ControllerKind::smc && c.smc.friction.enabled) ||
+                        (c.kind == ControllerKind::smfc && c.smfc.friction.enabled);
+  if (friction) out += " + friction compensation";
+  return out;
+}
+
+}  // namespace pneuforce::tune
