@@ -8,6 +8,7 @@
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/sim/episode.hpp"
 #include "pneuforce/tune/objective.hpp"
+#include "pneuforce/tune/presets.hpp"
 
 namespace {
 
@@ -20,16 +21,24 @@ std::vector<tune::PlantVariant> nominal() {
 }
 
 const char* kind_of(const benchmark::State& state) {
-  static const char* kinds[] = {"pi", "smc", "smfc"};
+  static const char* kinds[] = {"pi", "smc", "smfc", "smfc+eq"};
   return kinds[state.range(0)];
 }
 
-// One 10-second episode (sine-low) on one core.
+// 0-2: the built-in PI, SMC, SMFC; 3: the SMFC with equivalent control (what tuning now runs).
+pneuforce::controller::ControllerConfig config_of(const benchmark::State& state) {
+  if (state.range(0) == 3) return tune::make_preset(tune::Preset::smfc, pneuforce::plant::simulated_rig_params(), true).start;
+  return builtin_controller_config(kind_of(state));
+}
+
+// One 10-second episode (sine-low) on one core; second argument 1: exact sensors (the
+// objective's model mode since they exist), 0: 52-bit noise-free sensors read through the rig.
 void BM_Episode10s(benchmark::State& state) {
-  auto controller = pneuforce::controller::make_controller(builtin_controller_config(kind_of(state)));
+  auto controller = pneuforce::controller::make_controller(config_of(state));
   const sim::Scenario scenario = *sim::find_scenario("sine-low");
   sim::EpisodeOptions options;
   options.record = false;
+  options.exact_sensors = state.range(1) != 0;
   for (auto* ch : {&options.rig.sensors.force, &options.rig.sensors.pressure, &options.rig.sensors.position,
                    &options.rig.sensors.command}) {
     ch->noise_sigma = 0.0;  // as the objective's "model" mode
@@ -39,10 +48,10 @@ void BM_Episode10s(benchmark::State& state) {
     const auto r = sim::run_closed_loop(pneuforce::plant::simulated_rig_params(), *controller, scenario, options);
     benchmark::DoNotOptimize(r.metrics.iae_ns);
   }
-  state.SetLabel(kind_of(state));
+  state.SetLabel(std::string(kind_of(state)) + (options.exact_sensors ? ", exact sensors" : ", sensors read"));
   state.counters["episodes_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Episode10s)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Episode10s)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Eight 10-second episodes per evaluation through the objective's pool on two threads.
 void BM_ParallelEpisodes10s(benchmark::State& state) {
@@ -51,7 +60,7 @@ void BM_ParallelEpisodes10s(benchmark::State& state) {
   o.normalisation = tune::Normalisation::range_duration;
   o.threads = 2;
   tune::Objective objective(nominal(), o);
-  const auto config = builtin_controller_config(kind_of(state));
+  const auto config = config_of(state);
   for (auto _ : state) benchmark::DoNotOptimize(objective.cost(config));
   state.SetLabel(std::string(kind_of(state)) + ", 2 threads");
   state.counters["episodes_per_s"] =
@@ -64,14 +73,14 @@ void BM_SixCaseObjective(benchmark::State& state) {
   tune::ObjectiveOptions o;
   o.threads = 2;
   tune::Objective objective(nominal(), o);
-  const auto config = builtin_controller_config(kind_of(state));
+  const auto config = config_of(state);
   for (auto _ : state) benchmark::DoNotOptimize(objective.cost(config));
   state.SetLabel(std::string(kind_of(state)) + ", 2 threads");
   state.counters["evals_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["s_per_2000_evals"] = benchmark::Counter(static_cast<double>(state.iterations()) / 2000.0,
                                                           benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_SixCaseObjective)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SixCaseObjective)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -5,3 +5,10 @@ pneuforce_library(tune
           src/report.cpp src/config.cpp
   DEPS pneuforce::controller pneuforce::sim pneuforce::identify pneuforce::db NLopt::nlopt_cxx Threads::Threads
        Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+# The evidence program of docs/tuning.md: tunes every controller and prints the tables.
+if(PNEUFORCE_BUILD_BENCH)
+  add_executable(tune_evidence evidence/tune_evidence.cpp)
+  target_link_libraries(tune_evidence PRIVATE pneuforce::tune)
+  pneuforce_warnings(tune_evidence)
+endif()

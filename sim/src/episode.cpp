@@ -79,12 +79,17 @@ EpisodeResult run_closed_loop(const plant::Params& truth, controller::Controller
   if (options.record) result.trace.reserve(static_cast<std::size_t>(periods));
   MetricsAccumulator metrics(period);
 
-  plant::RigSample m = rig.read();
+  auto sample = [&rig, exact = options.exact_sensors] {
+    if (!exact) return rig.read();
+    const plant::State<double>& st = rig.true_state();
+    return plant::RigSample{rig.time_s(), st.p1, st.p2, st.x, rig.true_contact_force()};
+  };
+  plant::RigSample m = sample();
   controller::Reference ref = scenario.at(0.0);
   controller.reset(controller::Measurement{m.t, m.f, m.p1, m.p2, m.x}, ref);
   for (long long k = 0; k < periods; ++k) {
     if (k > 0) {
-      m = rig.read();
+      m = sample();
       ref = scenario.at(m.t);
     }
     const controller::Command cmd = controller.step(controller::Measurement{m.t, m.f, m.p1, m.p2, m.x}, ref);

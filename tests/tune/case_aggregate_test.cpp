@@ -63,13 +63,14 @@ TEST(CaseAggregate, WithTheStartAsBaselineTheStartScoresOne) {
     EXPECT_NEAR(objective.cost(start), 1.0, 1e-12) << to_string(a);
     EXPECT_NE(raw, 1.0);
     // A controller worse than the start on every case costs more than 1 whatever the aggregate.
-    auto worse = start;
-    worse.smc.alpha1 *= 0.1;
-    worse.smc.alpha2 *= 0.1;
+    auto worse = controller::builtin_controller_config("pi");  // a PI twenty times too slow
+    worse.pi.kp *= 0.05;
+    worse.pi.ki *= 0.05;
     const Evaluation w = objective.evaluate(worse);
     bool all_worse = true;
     for (std::size_t i = 0; i < w.episodes.size(); ++i) all_worse = all_worse && w.episodes[i].cost > ev.episodes[i].cost;
-    if (all_worse) EXPECT_GT(w.cost, 1.0) << to_string(a);
+    ASSERT_TRUE(all_worse) << "the slow PI was meant to be worse on every case";
+    EXPECT_GT(w.cost, 1.0) << to_string(a);
   }
   EXPECT_EQ(parse_case_aggregate("soft_max"), CaseAggregate::soft_max);
   EXPECT_FALSE(parse_case_aggregate("max").has_value());

@@ -84,8 +84,12 @@ TEST(Presets, SmfcCoordinatesComeInThreeGroups) {
   int counts[3] = {0, 0, 0};
   for (const auto& c : p.coordinates()) {
     ++counts[static_cast<int>(c.group)];
-    if (c.name.ends_with("gain_max") || c.name == "eps") EXPECT_EQ(c.group, CoordinateGroup::core) << c.name;
-    if (c.name.find("_b") != std::string::npos) EXPECT_EQ(c.group, CoordinateGroup::breakpoints) << c.name;
+    if (c.name.ends_with("gain_max") || c.name == "eps") {
+      EXPECT_EQ(c.group, CoordinateGroup::core) << c.name;
+    }
+    if (c.name.find("_b") != std::string::npos) {
+      EXPECT_EQ(c.group, CoordinateGroup::breakpoints) << c.name;
+    }
   }
   EXPECT_EQ(counts[0], 4 + 1 + 4);   // gain_max x 4, eps, equivalent x 4
   EXPECT_EQ(counts[1], 4 + 4);       // input_scale x 4, gain_min x 4

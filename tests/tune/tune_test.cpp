@@ -153,7 +153,9 @@ TEST(Tune, StagesRunInOrderAndTheBestNeverGetsWorse) {
   for (std::size_t i = 1; i < st.size(); ++i) EXPECT_LE(st[i].best_cost, st[i - 1].best_cost);
   // The local searches from different starts are independent: each reports its own best.
   for (const auto& stage : st) EXPECT_GE(stage.stage_cost, r.summary.best_cost);
-  if (r.summary.status == Termination::converged) EXPECT_LT(r.summary.evaluations, 300);
+  if (r.summary.status == Termination::converged) {
+    EXPECT_LT(r.summary.evaluations, 300);
+  }
 }
 
 TEST(Tune, EmbeddedSmcIsScoredExactlyAsAWarmStart) {

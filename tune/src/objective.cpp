@@ -222,7 +222,9 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     eo.record = false;
     eo.rig.ideal = options_.rig == RigMode::ideal;
     if (options_.rig == RigMode::model) {
-      // Exact sensors: no noise, and converters so fine that quantization is below round-off.
+      // Exact sensors: the controller reads the true state; the D/A so fine that its
+      // quantization is below round-off.
+      eo.exact_sensors = true;
       for (plant::Channel* ch : {&eo.rig.sensors.force, &eo.rig.sensors.pressure, &eo.rig.sensors.position,
                                  &eo.rig.sensors.command}) {
         ch->noise_sigma = 0.0;

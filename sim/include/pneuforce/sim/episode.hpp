@@ -29,6 +29,12 @@ struct EpisodeOptions {
   // An episode stops early (and fails) when the state goes non-finite or the piston hits an
   // end stop deeper than this.
   double end_stop_margin_m = 1.0e-3;
+  // The controller reads the true state (force, pressures, position) instead of the rig's
+  // sensors: what the tuning's "model" mode means (no noise, no quantization), without drawing
+  // four normals per period that a zero sigma then discards (a sixth of a period's cost). The
+  // plant, its valve deadband and lag are simulated as always; commands still go through the
+  // rig's D/A.
+  bool exact_sensors = false;
 };
 
 struct EpisodeResult {

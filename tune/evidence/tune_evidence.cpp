@@ -1,0 +1,239 @@
+// The tuning evidence of docs/tuning.md ("Evidence"), from one command:
+//   build-tune/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
+//                                 [--budget 2000] [--threads 2] [--compare-aggregates 1]
+// tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
+// control built on the model) on the model at the same budget and objective, the SMFC
+// warm-started from the tuned baselines, then runs every controller and the hand-set defaults
+// on the simulated rig (the truth: --plant, with sensor noise and converters) on the six
+// reference cases and the held-out set, and prints the tables and the bars as Markdown.
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pneuforce/plant/params.hpp"
+#include "pneuforce/tune/objective.hpp"
+#include "pneuforce/tune/presets.hpp"
+#include "pneuforce/tune/tune.hpp"
+
+namespace {
+
+using namespace pneuforce;
+using tune::Preset;
+
+struct Entry {
+  std::string name;
+  controller::ControllerConfig config;
+  std::vector<tune::EpisodeScore> in_sample, held_out;  // on the truth
+  const tune::TuneResult* tuning = nullptr;
+};
+
+std::vector<tune::EpisodeScore> on_truth(const plant::Params& truth, const controller::ControllerConfig& c,
+                                         const std::vector<sim::Scenario>& scenarios, int threads) {
+  tune::ObjectiveOptions o;
+  o.scenarios = scenarios;
+  o.rig = tune::RigMode::noisy;  // the simulated rig: noise, 12-bit converters, valve deadband and lag
+  o.seed = 1;
+  o.threads = threads;
+  o.normalisation = tune::Normalisation::range_duration;
+  tune::Objective objective({tune::PlantVariant{"truth", truth, 0.0}}, o);
+  return objective.evaluate(c).episodes;
+}
+
+double sum_iae(const std::vector<tune::EpisodeScore>& e) {
+  double s = 0.0;
+  for (const auto& x : e) s += x.metrics.iae_ns;
+  return s;
+}
+
+void table(const char* title, const std::vector<Entry>& entries, bool held_out) {
+  std::printf("\n#### %s: IAE (N s) on the simulated rig\n\n| controller |", title);
+  const auto& first = held_out ? entries[0].held_out : entries[0].in_sample;
+  for (const auto& e : first) std::printf(" %s |", e.scenario.c_str());
+  std::printf(" sum |\n|---|");
+  for (std::size_t i = 0; i <= first.size(); ++i) std::printf("---|");
+  std::printf("\n");
+  for (const auto& en : entries) {
+    const auto& ep = held_out ? en.held_out : en.in_sample;
+    std::printf("| %s |", en.name.c_str());
+    for (const auto& e : ep) std::printf(" %.2f%s |", e.metrics.iae_ns, e.ok ? "" : " (failed)");
+    std::printf(" %.1f |\n", sum_iae(ep));
+  }
+  std::printf("\nRMSE (N):\n\n| controller |");
+  for (const auto& e : first) std::printf(" %s |", e.scenario.c_str());
+  std::printf("\n|---|");
+  for (std::size_t i = 0; i < first.size(); ++i) std::printf("---|");
+  std::printf("\n");
+  for (const auto& en : entries) {
+    const auto& ep = held_out ? en.held_out : en.in_sample;
+    std::printf("| %s |", en.name.c_str());
+    for (const auto& e : ep) std::printf(" %.2f |", e.metrics.rmse_n);
+    std::printf("\n");
+  }
+}
+
+void memberships(const controller::ControllerConfig& before, const controller::ControllerConfig& after) {
+  std::printf("\n#### SMFC memberships before -> after (valve 1; input scale, breakpoints, gain range)\n\n");
+  std::printf("| system | input_scale | in_b1 | in_b2 | out_b1 | out_b2 | gain_min | gain_max |\n|---|---|---|---|---|---|---|---|\n");
+  const controller::FuzzySystemConfig* b[4] = {&before.smfc.c1, &before.smfc.valve[0].alpha1, &before.smfc.valve[0].alpha2,
+                                               &before.smfc.valve[0].lambda};
+  const controller::FuzzySystemConfig* a[4] = {&after.smfc.c1, &after.smfc.valve[0].alpha1, &after.smfc.valve[0].alpha2,
+                                               &after.smfc.valve[0].lambda};
+  const char* names[4] = {"c1", "alpha1", "alpha2", "lambda"};
+  for (int i = 0; i < 4; ++i)
+    std::printf("| %s | %.4g -> %.4g | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.4g -> %.4g | %.4g -> %.4g |\n",
+                names[i], b[i]->input_scale, a[i]->input_scale, b[i]->in_b1, a[i]->in_b1, b[i]->in_b2, a[i]->in_b2,
+                b[i]->out_b1, a[i]->out_b1, b[i]->out_b2, a[i]->out_b2, b[i]->gain_min, a[i]->gain_min, b[i]->gain_max,
+                a[i]->gain_max);
+  std::printf("\neps %.4g -> %.4g\n", before.smfc.eps, after.smfc.eps);
+}
+
+// The objective's case aggregates side by side: the SMFC with equivalent control tuned from the
+// hand-set start (no warm starts: the objective alone decides) at the same budget with mean,
+// regret and soft_max; per-case IAE on the truth, in sample and held out.
+int compare_aggregates(const plant::Params& truth, const plant::Params& model, long long budget, int threads) {
+  const auto in_sample = sim::reference_scenarios();
+  const auto held_out = tune::default_holdout_scenarios();
+  std::vector<Entry> entries;
+  const tune::TunePreset pr = tune::make_preset(Preset::smfc, model, true);
+  entries.push_back({"start (hand-set SMFC + eq)", pr.start, {}, {}, nullptr});
+  std::vector<tune::TuneResult> results;
+  results.reserve(3);
+  for (tune::CaseAggregate a : {tune::CaseAggregate::mean, tune::CaseAggregate::regret, tune::CaseAggregate::soft_max}) {
+    tune::TuneOptions o;
+    o.start = pr.start;
+    o.parameters = pr.parameters;
+    o.budget = budget;
+    o.objective.threads = threads;
+    o.objective.case_aggregate = a;
+    results.push_back(tune::tune(model, o));
+    std::fprintf(stderr, "%s: %s\n", tune::to_string(a), results.back().summary.BriefReport().c_str());
+    entries.push_back({std::string("tuned with ") + tune::to_string(a), results.back().best, {}, {}, &results.back()});
+  }
+  for (auto& e : entries) {
+    e.in_sample = on_truth(truth, e.config, in_sample, threads);
+    e.held_out = on_truth(truth, e.config, held_out, threads);
+  }
+  std::printf("### Case aggregates compared: SMFC + eq from the hand-set start, budget %lld\n", budget);
+  table("In sample", entries, false);
+  table("Held out", entries, true);
+  std::printf("\n| aggregate | in-sample cases worse than the start | held-out cases worse than the start |\n|---|---|---|\n");
+  for (std::size_t i = 1; i < entries.size(); ++i) {
+    int worse_in = 0, worse_out = 0;
+    for (std::size_t k = 0; k < entries[i].in_sample.size(); ++k)
+      worse_in += entries[i].in_sample[k].metrics.iae_ns > entries[0].in_sample[k].metrics.iae_ns;
+    for (std::size_t k = 0; k < entries[i].held_out.size(); ++k)
+      worse_out += entries[i].held_out[k].metrics.iae_ns > entries[0].held_out[k].metrics.iae_ns;
+    std::printf("| %s | %d of 6 | %d of 4 |\n", entries[i].name.c_str(), worse_in, worse_out);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string plant_file = "tests/data/lab_rig.toml", model_file;
+  long long budget = 2000;
+  int threads = 2;
+  bool aggregates = false;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--plant")) plant_file = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--model")) model_file = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--budget")) budget = std::stoll(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--threads")) threads = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--compare-aggregates")) aggregates = std::stoi(argv[i + 1]) != 0;
+    else {
+      std::fprintf(stderr, "unknown option %s\n", argv[i]);
+      return 2;
+    }
+  }
+  const plant::Params truth = plant::load_params_toml(plant_file, plant::simulated_rig_params());
+  // The model tuned on: the identified plant when given, else the truth (development runs).
+  const plant::Params model = model_file.empty() ? truth : plant::load_params_toml(model_file, plant::simulated_rig_params());
+  if (aggregates) return compare_aggregates(truth, model, budget, threads);
+  const auto in_sample = sim::reference_scenarios();
+  const auto held_out = tune::default_holdout_scenarios();
+
+  std::map<Preset, tune::TuneResult> tuned;
+  auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm) {
+    const tune::TunePreset pr = tune::make_preset(p, model, true);
+    tune::TuneOptions o;
+    o.start = pr.start;
+    o.parameters = pr.parameters;
+    o.budget = budget;
+    o.objective.threads = threads;
+    o.warm_starts = std::move(warm);
+    tuned[p] = tune::tune(model, o);
+    std::fprintf(stderr, "%s: %s\n", tune::to_string(p), tuned[p].summary.BriefReport().c_str());
+  };
+  run(Preset::pi, {});
+  run(Preset::smc, {tuned[Preset::pi].best});
+  run(Preset::model_based_smc, {});
+  run(Preset::smfc_fixed_gains, {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best});
+  run(Preset::smfc, {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best, tuned[Preset::pi].best,
+                     tuned[Preset::smfc_fixed_gains].best});
+
+  std::vector<Entry> entries;
+  const auto hand = controller::builtin_controller_config("smfc");
+  entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr});
+  entries.push_back({"hand-set SMFC + equivalent control", tune::make_preset(Preset::smfc, model, true).start, {}, {}, nullptr});
+  const std::pair<Preset, const char*> names[] = {{Preset::pi, "tuned PI + eq"},
+                                                  {Preset::smc, "tuned SMC + eq"},
+                                                  {Preset::model_based_smc, "tuned model-based SMC"},
+                                                  {Preset::smfc_fixed_gains, "tuned SMFC, fixed gains + eq (ablation)"},
+                                                  {Preset::smfc, "tuned SMFC + eq"}};
+  for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p]});
+  for (auto& e : entries) {
+    e.in_sample = on_truth(truth, e.config, in_sample, threads);
+    e.held_out = on_truth(truth, e.config, held_out, threads);
+  }
+
+  std::printf("### Evidence: plant %s, model %s, budget %lld\n\n", plant_file.c_str(),
+              model_file.empty() ? "(the truth)" : model_file.c_str(), budget);
+  std::printf("| controller | terms | evaluations | time (s) | status | cost in sample | cost held out |\n|---|---|---|---|---|---|---|\n");
+  for (const auto& e : entries) {
+    if (e.tuning) {
+      const auto& s = e.tuning->summary;
+      std::printf("| %s | %s | %lld | %.1f | %s | %.4f | %.4f |\n", e.name.c_str(), s.tuned_terms.c_str(), s.evaluations,
+                  s.time_s, tune::to_string(s.status), s.best_cost, s.holdout_cost);
+    } else {
+      std::printf("| %s | %s | - | - | - | - | - |\n", e.name.c_str(), tune::controller_terms(e.config).c_str());
+    }
+  }
+  table("In sample (the six reference cases)", entries, false);
+  table("Held out (never seen by the objective)", entries, true);
+  memberships(tuned[Preset::smfc].start, tuned[Preset::smfc].best);
+
+  // The bars (issue 13).
+  const Entry& smfc = entries.back();
+  const Entry& hand_entry = entries[0];
+  double best_baseline = 1e300;
+  for (std::size_t i = 2; i <= 4; ++i) best_baseline = std::min(best_baseline, sum_iae(entries[i].held_out));
+  const double h_smfc = sum_iae(smfc.held_out), h_hand = sum_iae(hand_entry.held_out);
+  std::printf("\n#### Bars\n\n");
+  std::printf("- held out, summed IAE: tuned SMFC %.1f N s vs hand-set %.1f (%.1f %% lower; bar >= 40 %%): %s\n", h_smfc,
+              h_hand, 100.0 * (1.0 - h_smfc / h_hand), h_smfc <= 0.6 * h_hand ? "met" : "NOT met");
+  std::printf("- held out, summed IAE below the best tuned baseline (%.1f N s): %s\n", best_baseline,
+              h_smfc < best_baseline ? "met" : "NOT met");
+  int no_worse = 0, within = 0;
+  for (std::size_t k = 0; k < smfc.held_out.size(); ++k) {
+    double best = 1e300;
+    for (std::size_t i = 2; i <= 4; ++i) best = std::min(best, entries[i].held_out[k].metrics.iae_ns);
+    no_worse += smfc.held_out[k].metrics.iae_ns <= hand_entry.held_out[k].metrics.iae_ns;
+    within += smfc.held_out[k].metrics.iae_ns <= 1.05 * best;
+  }
+  std::printf("- held out, per case no worse than hand-set: %d of %zu; within 5 %% of the best tuned baseline: %d of %zu\n",
+              no_worse, smfc.held_out.size(), within, smfc.held_out.size());
+  int wins = 0;
+  for (std::size_t k = 0; k < smfc.in_sample.size(); ++k) {
+    bool best = true;
+    for (std::size_t i = 0; i + 1 < entries.size(); ++i)
+      best = best && smfc.in_sample[k].metrics.iae_ns <= entries[i].in_sample[k].metrics.iae_ns;
+    wins += best;
+  }
+  std::printf("- in sample, tuned SMFC lowest IAE on %d of 6 cases (bar >= 5)\n", wins);
+  std::printf("- sine-high RMSE %.2f N (bar <= 6); sine-high-p3 RMSE %.2f N (bar <= 12)\n", smfc.in_sample[2].metrics.rmse_n,
+              smfc.in_sample[5].metrics.rmse_n);
+  return 0;
+}
