@@ -19,15 +19,16 @@ bool refuse(std::string* error, const std::string& why) {
 
 bool in_range(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
-// Stribeck/Coulomb friction of the model (Model::friction_force) and its slope by velocity.
-double friction_with_slope(const plant::Params& p, double v, double* slope) {
-  const double fc = p[ParamId::coulomb_n];
-  const double vs = p[ParamId::stribeck_mps];
-  const double veps = p[ParamId::friction_smoothing_mps];
-  const double ratio = v / vs;
-  const double stribeck = (p[ParamId::static_n] - fc) * std::exp(-(ratio * ratio));
-  const double th = std::tanh(v / veps);
-  *slope = (fc + stribeck) * (1.0 - th * th) / veps - 2.0 * stribeck * ratio / vs * th;
+// Stribeck/Coulomb friction of the model (Model::friction_force) and its slope by velocity,
+// computed as Model::rates() does: exp(-ratio^2) skipped beyond |ratio| = 6.1 (below 1e-16),
+// tanh through one exp.
+double friction_with_slope(const plant::Model<double>& m, double v, double* slope) {
+  const double fc = m.p[ParamId::coulomb_n];
+  const double ratio = v * m.inv_stribeck;
+  const double stribeck = ratio * ratio < 37.0 ? (m.p[ParamId::static_n] - fc) * std::exp(-(ratio * ratio)) : 0.0;
+  const double twice = 2.0 * v * m.inv_smoothing;
+  const double th = twice > 40.0 ? 1.0 : twice < -40.0 ? -1.0 : 1.0 - 2.0 / (std::exp(twice) + 1.0);
+  *slope = (fc + stribeck) * (1.0 - th * th) * m.inv_smoothing - 2.0 * stribeck * ratio * m.inv_stribeck * th;
   return (fc + stribeck) * th;
 }
 
@@ -69,6 +70,12 @@ EquivalentControl::EquivalentControl(const EquivalentControlConfig& config, doub
   const double filter_lag_s = filter_hz > 0.0 ? 1.0 / (kTwoPi * filter_hz) : 0.0;
   horizon_s_ = config.plant[ParamId::valve_lag_s] + filter_lag_s + config.preview_s;
   deadband_ = config.deadband_share * config.plant[ParamId::valve_deadband];
+  // Reciprocals the step would otherwise divide by every period.
+  inv_stiffness_ = 1.0 / config.plant[ParamId::stiffness_npm];
+  mass_kg_ = config.plant[ParamId::mass_kg] + config.plant[ParamId::payload_kg];
+  half_inv_area1_ = 0.5 / model_.area1;
+  half_inv_area2_ = 0.5 / model_.area2;
+  flow_scale_ = config.gain / model_.gas_gain;
 }
 
 void EquivalentControl::reset(const Measurement& initial, const Reference& reference) {
@@ -94,16 +101,16 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
 
   // Contact F = K (x - xe) + Be v: the motion whose force has the reference's derivatives
   // (exact for Be = 0; with Be > 0 the series truncated after the jerk).
-  const double k = p[ParamId::stiffness_npm], be = p[ParamId::env_damping_nspm];
-  t.jerk_mps3 = fr.dddf / k;
-  t.acceleration_mps2 = (fr.ddf - be * t.jerk_mps3) / k;
-  t.velocity_mps = (fr.df - be * t.acceleration_mps2) / k;
+  const double be = p[ParamId::env_damping_nspm];
+  t.jerk_mps3 = fr.dddf * inv_stiffness_;
+  t.acceleration_mps2 = (fr.ddf - be * t.jerk_mps3) * inv_stiffness_;
+  t.velocity_mps = (fr.df - be * t.acceleration_mps2) * inv_stiffness_;
 
   // Force balance (M + payload) a = Fp - B v - Ff - Fe solved for the pressure force Fp.
   double friction_slope = 0.0;
-  const double friction = config_.friction_share * friction_with_slope(p, t.velocity_mps, &friction_slope);
+  const double friction = config_.friction_share * friction_with_slope(model_, t.velocity_mps, &friction_slope);
   friction_slope *= config_.friction_share;
-  const double mass = 1.0 / model_.inv_total_mass;
+  const double mass = mass_kg_;
   const double viscous = p[ParamId::viscous_nspm];
   t.pressure_force_n = mass * t.acceleration_mps2 + viscous * t.velocity_mps + friction + fr.f;
   t.pressure_force_rate_nps =
@@ -111,15 +118,15 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
 
   // dFp = A1 dp1 - A2 dp2, half from each chamber (both valves work alike, as the feedback's
   // u2 = -u1 does).
-  t.dp1_paps = 0.5 * t.pressure_force_rate_nps / model_.area1;
-  t.dp2_paps = -0.5 * t.pressure_force_rate_nps / model_.area2;
+  t.dp1_paps = t.pressure_force_rate_nps * half_inv_area1_;
+  t.dp2_paps = -t.pressure_force_rate_nps * half_inv_area2_;
 
   // Chamber equations solved for the mass flows, at the measured pressures and volumes.
   const double p1 = held(m.p1, last_p1_), p2 = held(m.p2, last_p2_), x = held(m.x, last_x_);
   const double n = p[ParamId::polytropic_n];
   const double v = t.velocity_mps;
-  t.mdot1_kgps = config_.gain * (model_.volume1(x) * t.dp1_paps + n * p1 * model_.area1 * v) / model_.gas_gain;
-  t.mdot2_kgps = config_.gain * (model_.volume2(x) * t.dp2_paps - n * p2 * model_.area2 * v) / model_.gas_gain;
+  t.mdot1_kgps = flow_scale_ * (model_.volume1(x) * t.dp1_paps + n * p1 * model_.area1 * v);
+  t.mdot2_kgps = flow_scale_ * (model_.volume2(x) * t.dp2_paps - n * p2 * model_.area2 * v);
 
   t.xi1 = spool_for_mass_flow(model_, t.mdot1_kgps, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);
   t.xi2 = spool_for_mass_flow(model_, t.mdot2_kgps, p2, p[ParamId::c_fill2], p[ParamId::c_exh2]);

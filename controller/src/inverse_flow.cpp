@@ -15,8 +15,8 @@ double spool_for_mass_flow(const plant::Model<double>& model, double mass_flow_k
     const double ps = model.p[ParamId::supply_pa];
     // At supply pressure no opening fills; above it filling would empty the chamber.
     if (!(pressure_pa < ps)) return pressure_pa == ps ? 1.0 : 0.0;
-    // The same expression as Model::flow(ps, p, C) with C = c_fill (xi = 1).
-    const double full = model.flow(ps, pressure_pa, c_fill);
+    // Model::flow(ps, p, c_fill) (xi = 1) with the ratio p/ps by the model's 1/ps.
+    const double full = c_fill * model.flow_gain * ps * model.psi(pressure_pa * model.inv_supply);
     return std::min(mass_flow_kgps / full, 1.0);
   }
   if (mass_flow_kgps < 0.0) {

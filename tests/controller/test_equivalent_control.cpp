@@ -41,7 +41,7 @@ struct LoopResult {
 // The controller on the simulated rig (noise, 12-bit converters, deadband 0.02, lag 3 ms) for
 // `duration_s` of the sine, measured like sim::run_closed_loop: true contact force at the start
 // of each period against the reference.
-LoopResult run_sine(Controller& c, double hz, double duration_s, double payload_kg = 0.0, std::FILE* dump = nullptr) {
+LoopResult run_sine(Controller& c, double hz, double duration_s, double payload_kg = 0.0) {
   plant::Params truth = plant::simulated_rig_params();
   truth[ParamId::payload_kg] = payload_kg;
   plant::SimulatedRigOptions options;
@@ -58,7 +58,6 @@ LoopResult run_sine(Controller& c, double hz, double duration_s, double payload_
     const Reference r = sine_reference(m.t, hz);
     const Command u = c.step(Measurement{m.t, m.f, m.p1, m.p2, m.x}, r);
     const double e = r.f - rig.true_contact_force();
-    if (dump) std::fprintf(dump, "%g %g %g %g %g %g %g %g\n", m.t, r.f, rig.true_contact_force(), c.internals().u_eq[0], u.u1, u.u2, rig.true_state().v, c.internals().df);
     sum_sq += e * e;
     sum_abs += std::fabs(e);
     double a1, a2;

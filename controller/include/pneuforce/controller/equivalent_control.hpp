@@ -95,6 +95,7 @@ class EquivalentControl {
   EquivalentControlConfig config_{};
   plant::Model<double> model_{plant::simulated_rig_params()};
   double horizon_s_ = 0.0, period_s_ = 1.0e-3, deadband_ = 0.0;
+  double inv_stiffness_ = 1.0e-4, mass_kg_ = 0.6, half_inv_area1_ = 0.0, half_inv_area2_ = 0.0, flow_scale_ = 0.0;
   double last_f_ = 0.0;                            // references without derivatives
   double last_p1_ = 0.0, last_p2_ = 0.0, last_x_ = 0.0;  // held when a sample is not finite
   EquivalentControlTerms terms_{};
