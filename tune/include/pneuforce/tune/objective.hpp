@@ -31,6 +31,7 @@ enum class Aggregate { mean, mean_plus_k_std, worst };
 // costs) every case enters as its ratio r = c / c_start, so that 1 means "as good as the start"
 // on that case whatever its difficulty:
 //   mean      mean(r)                                   (trades: +20 % on one case is paid for by -4 % on five)
+//   (default: soft_max, chosen on the comparison in docs/tuning.md)
 //   regret    mean(r) + regret_weight*mean(max(r - 1, 0))   (a case made worse costs (1 + w) times its loss)
 //   soft_max  T*log(mean(exp(r/T))), T = soft_max_temperature   (-> max(r) as T -> 0, mean(r) as T -> inf)
 // Without baselines the per-case costs are averaged (mean) whatever is chosen.
@@ -79,7 +80,7 @@ struct ObjectiveOptions {
   int threads = 0;  // 0: every core
   Aggregate aggregate = Aggregate::mean;
   double k_std = 1.0;  // mean_plus_k_std
-  CaseAggregate case_aggregate = CaseAggregate::regret;
+  CaseAggregate case_aggregate = CaseAggregate::soft_max;  // chosen on measurements (docs/tuning.md)
   double regret_weight = 4.0;          // regret: weight of the loss on a case made worse
   double soft_max_temperature = 0.05;  // soft_max: T, in units of the ratio
 
