@@ -2,6 +2,7 @@
 // reference asks for back to the two valve commands (equivalent_control.hpp).
 #include "pneuforce/controller/equivalent_control.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "pneuforce/core/error.hpp"
@@ -57,6 +58,16 @@ bool EquivalentControlConfig::IsValid(std::string* error) const {
   if (!in_range(deadband_share, 0.0, kMaxShare)) return refuse(error, "deadband_share: must lie in [0, 1.5]");
   if (!(deadband_share * plant[ParamId::valve_deadband] < 1.0))
     return refuse(error, "deadband_share: times plant.valve_deadband must stay below 1");
+  return true;
+}
+
+bool same_geometry(const plant::Params& built_for, const plant::Params& rig, std::string* error) {
+  for (ParamId id : {ParamId::bore_m, ParamId::rod_m, ParamId::stroke_m}) {
+    const double a = built_for[id], b = rig[id];
+    if (std::fabs(a - b) <= 1e-6 * std::max(std::fabs(a), std::fabs(b))) continue;
+    return refuse(error, "plant." + std::string(plant::param_info(id).name) + ": the controller was built for " +
+                             std::to_string(a) + " m, the rig has " + std::to_string(b) + " m (another cylinder)");
+  }
   return true;
 }
 

@@ -28,11 +28,13 @@ plant::Params read_plant_table(TableReader& t, plant::Params p) {
 plant::Params read_plant_file(TableReader& t, const std::string& file) {
   std::filesystem::path path(file);
   if (path.is_relative()) path = std::filesystem::path(t.source()).parent_path() / path;
+  plant::Params p;
   try {
-    return plant::load_params_toml(path.string(), plant::simulated_rig_params());
+    p = plant::load_params_toml(path.string(), plant::simulated_rig_params());
   } catch (const InputError& e) {
     t.fail("plant", std::string("the plant file is refused: ") + e.what());
   }
+  return p;
 }
 
 }  // namespace

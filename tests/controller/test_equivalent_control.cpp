@@ -267,6 +267,20 @@ TEST(EquivalentControl, RefusesAPlantWithoutAnInverseAtConfigure) {
   EXPECT_THROW(SmfcController{smfc}, InputError);
 }
 
+TEST(EquivalentControl, GeometryOfAnotherCylinderIsNamed) {
+  const plant::Params built = plant::simulated_rig_params();
+  plant::Params rig = built;
+  rig[ParamId::mass_kg] *= 1.3;  // identified parameters may differ: that is the feedback's job
+  std::string why;
+  EXPECT_TRUE(same_geometry(built, rig, &why)) << why;
+  rig[ParamId::rod_m] = 0.016;
+  EXPECT_FALSE(same_geometry(built, rig, &why));
+  EXPECT_EQ(why.substr(0, 12), "plant.rod_m:") << why;
+  rig = built;
+  rig[ParamId::bore_m] *= 1.0 + 1e-9;  // rounding of a datasheet value: the same cylinder
+  EXPECT_TRUE(same_geometry(built, rig, &why));
+}
+
 // The equivalent control exists for the fast sine, where a feedback-only loop is all phase lag.
 TEST(EquivalentControl, AloneFollowsTheTwoHertzSineFarBetterThanFeedback) {
   PiController pi{PiConfig{}};

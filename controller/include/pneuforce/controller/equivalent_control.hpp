@@ -36,6 +36,12 @@ struct EquivalentControlConfig {
   }
 };
 
+// Whether a controller built for `built_for` may run on a plant with parameters `rig`: the
+// geometry (bore_m, rod_m, stroke_m; datasheet values, never identified) must agree to 1e-6
+// relative, else the inverse is of another cylinder. False with "plant.<name>: ..." naming the
+// first that differs. For the caller that knows the rig's parameters (simulate --params, deploy).
+bool same_geometry(const plant::Params& built_for, const plant::Params& rig, std::string* error);
+
 inline constexpr double kMaxEquivalentGain = 1.5;
 inline constexpr double kMaxPreviewS = 0.05;
 inline constexpr double kMaxShare = 1.5;
