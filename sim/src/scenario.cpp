@@ -200,3 +200,29 @@ Scenario scenario_from_csv(const std::string& path, double f0_n, double payload_
 }
 
 }  // namespace pneuforce::sim
+
+namespace pneuforce::sim {
+
+std::vector<Scenario> scenarios_by_name(const std::vector<std::string>& names) {
+  std::vector<Scenario> out;
+  for (const auto& entry : names) {
+    std::size_t start = 0;
+    do {
+      const std::size_t comma = std::min(entry.find(',', start), entry.size());
+      const std::string name = entry.substr(start, comma - start);
+      start = comma + 1;
+      if (name == "all") {
+        for (auto& s : reference_scenarios()) out.push_back(s);
+        continue;
+      }
+      auto s = find_scenario(name);
+      if (!s)
+        throw InputError("unknown scenario '" + name +
+                         "' (expected all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, optionally with -p<kg>)");
+      out.push_back(*s);
+    } while (start <= entry.size());
+  }
+  return out;
+}
+
+}  // namespace pneuforce::sim

@@ -47,3 +47,13 @@ std::vector<std::string> scenario_names();
 Scenario scenario_from_csv(const std::string& path, double f0_n, double payload_kg);
 
 }  // namespace pneuforce::sim
+
+namespace pneuforce::sim {
+
+// The scenario list every command and configuration takes: each entry is "all" (the six
+// reference cases), a name find_scenario knows, or several of them separated by commas
+// ("cycloid,sine-low-p3"). An unknown name is an InputError "unknown scenario 'x' (expected all,
+// cycloid, ...)" for the caller to prefix with its option or key. An empty list gives none.
+std::vector<Scenario> scenarios_by_name(const std::vector<std::string>& names);
+
+}  // namespace pneuforce::sim
