@@ -39,7 +39,8 @@ if(NOT PNEUFORCE_GIT_COMMIT)
   set(PNEUFORCE_GIT_COMMIT "unknown")
 endif()
 
-# Data flows one way: rig -> db -> identify -> tune -> rig (docs/architecture.md).
+# Libraries in include order (docs/architecture.md): each links only what it includes;
+# workflow/ holds the chain's contracts between the stages and app/.
 add_subdirectory(core)
 add_subdirectory(plant)
 add_subdirectory(controller)
@@ -49,6 +50,7 @@ add_subdirectory(identify)
 add_subdirectory(tune)
 add_subdirectory(rig)
 add_subdirectory(reports)
+add_subdirectory(workflow)
 add_subdirectory(app)
 
 if(PNEUFORCE_BUILD_TESTS)

@@ -29,7 +29,7 @@ nlohmann::json stats_json(const TimingStats& s) {
 std::string DeploySummary::BriefReport() const {
   std::string line = format("%s %s %s on %s (%s%s): %s", run_id.c_str(), scenario.c_str(), controller_kind.c_str(),
                             rig_name.c_str(), pace_name(pace), dry_run ? ", dry run" : "", db::to_string(status));
-  if (!reason.empty()) line += " (" + reason + ")";
+  if (!failure.empty()) line += " (" + failure + ")";
   if (!dry_run && !loop.aborted) {
     line += format(", rmse %.3g N", loop.metrics.rmse_n);
     for (const GapItem& g : gap)
@@ -47,7 +47,7 @@ std::string DeploySummary::FullReport() const {
   std::string r = format("Deployment %s: %s (%s) on rig %s [%s], scenario %s, pace %s%s\n", run_id.c_str(),
                          controller_kind.c_str(), controller_source.c_str(), rig_name.c_str(), backend.c_str(),
                          scenario.c_str(), pace_name(pace), dry_run ? ", dry run (valves held safe)" : "");
-  r += format("Status: %s%s%s\n", db::to_string(status), reason.empty() ? "" : ": ", reason.c_str());
+  r += format("Status: %s%s%s\n", db::to_string(status), failure.empty() ? "" : ": ", failure.c_str());
   r += format("Real time: SCHED_FIFO %s, memory locked %s\n", fifo ? "yes" : "no", memory_locked ? "yes" : "no");
   for (const auto& w : warnings) r += "  warning: " + w + "\n";
   const LoopTiming& t = loop.timing;
@@ -87,7 +87,8 @@ std::string DeploySummary::to_json() const {
                       {"pace", pace_name(pace)},
                       {"dry_run", dry_run},
                       {"status", db::to_string(status)},
-                      {"reason", reason},
+                      {"reason", failure},
+                      {"end", to_string(end)},
                       {"metrics", metrics},
                       {"predicted", predicted},
                       {"model", plant_source},

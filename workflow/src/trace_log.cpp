@@ -1,6 +1,6 @@
 #include "trace_log.hpp"
 
-namespace pneuforce::app {
+namespace pneuforce::workflow {
 
 namespace {
 std::string number_text(double v) { return db::format_number(v); }
@@ -46,4 +46,4 @@ db::RigLog trace_to_rig_log(const sim::Trace& tr, const plant::Params& truth, do
   return log;
 }
 
-}  // namespace pneuforce::app
+}  // namespace pneuforce::workflow

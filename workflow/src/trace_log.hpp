@@ -5,9 +5,9 @@
 #include "pneuforce/plant/params.hpp"
 #include "pneuforce/sim/episode.hpp"
 
-namespace pneuforce::app {
+namespace pneuforce::workflow {
 
 db::RigLog trace_to_rig_log(const sim::Trace& trace, const plant::Params& truth, double period_s,
                             const std::string& rig_name, bool with_internals, bool with_reference);
 
-}  // namespace pneuforce::app
+}  // namespace pneuforce::workflow

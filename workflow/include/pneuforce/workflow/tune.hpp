@@ -1,0 +1,43 @@
+#pragma once
+// A tuning as a run: the plant resolved (built-in, file or identification run, with the
+// identification's covariance for robust tuning), the controller tuned, the result stored,
+// the tuned controller written to files when asked. SIGINT/SIGTERM stop the search and keep
+// the best point so far.
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pneuforce/db/store.hpp"
+#include "pneuforce/tune/tune.hpp"
+#include "pneuforce/workflow/sources.hpp"
+#include "pneuforce/workflow/termination.hpp"
+
+namespace pneuforce::workflow {
+
+struct TuneRequest {
+  std::string plant;         // "NAME | FILE.toml | RUN_ID" (resolve_plant)
+  tune::TuneOptions options;  // progress and stop are set by run_tuning
+  std::string out_prefix;    // PREFIX.toml (+ PREFIX.<system>.fll/.fis); "" = no files
+  std::function<void(const tune::TuneProgress&)> progress;  // optional
+};
+
+struct TuneOutcome {
+  std::string run_id;
+  PlantSource plant;
+  tune::TuneResult result;
+  std::vector<std::string> written;  // files
+  Termination termination = Termination::completed;
+};
+
+// The stop request of a finished tuning (the one place the tune summary's text is read).
+Termination termination_of(const tune::TuneSummary& summary);
+
+// PREFIX.toml deploys; each fuzzy system also goes to PREFIX.<system>.fll and .fis (one SISO
+// engine per file, as fuzzylite and MATLAB hold one system per file). PI and SMC have none.
+std::vector<std::string> write_tuned_controller(const std::string& prefix, const controller::ControllerConfig& config);
+
+// `notes` (nullptr: none) gets the start line with the run id.
+TuneOutcome run_tuning(db::Store& store, TuneRequest request, std::FILE* notes);
+
+}  // namespace pneuforce::workflow
