@@ -10,8 +10,8 @@
 #include "command.hpp"
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/controller/export.hpp"
-#include "pneuforce/controller/factory.hpp"
 #include "pneuforce/core/error.hpp"
+#include "pneuforce/workflow/sources.hpp"
 
 namespace pneuforce::app {
 namespace {
@@ -23,8 +23,7 @@ struct ExportOptions {
 };
 
 controller::ControllerConfig config_of(const std::string& name_or_path) {
-  if (controller::is_builtin_controller(name_or_path)) return controller::builtin_controller_config(name_or_path);
-  return controller::load_controller_config(name_or_path);
+  return workflow::resolve_controller(name_or_path, nullptr, "controller").config;
 }
 
 void write_file(const std::string& path, const std::string& text, bool quiet) {

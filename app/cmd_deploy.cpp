@@ -1,6 +1,6 @@
 // pneuforce deploy: a controller on a rig (simulated or a Comedi card) at its control rate,
 // safely, one deployment run per scenario with its samples, metrics, timing and the
-// sim-to-real gap (rig/deploy.hpp).
+// sim-to-real gap (workflow/deploy.hpp).
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -8,14 +8,14 @@
 #include "command.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/store.hpp"
-#include "pneuforce/rig/deploy.hpp"
+#include "pneuforce/workflow/deploy.hpp"
 
 namespace pneuforce::app {
 namespace {
 
 struct DeployCli {
-  rig::DeployOptions options;
-  std::string pace = "realtime";
+  workflow::DeployRequest request;
+  std::string rig = "sim", pace = "realtime";
   std::string db_path;
   bool json = false, quiet = false, no_rt = false;
 };
@@ -23,12 +23,15 @@ struct DeployCli {
 void run(DeployCli& cli) {
   const auto pace = rig::pace_from_string(cli.pace);
   if (!pace) throw InputError("--pace: expected realtime or fast, got '" + cli.pace + "'");
-  cli.options.pace = *pace;
-  cli.options.realtime_scheduling = !cli.no_rt;
+  const auto backend = rig::parse_rig_backend(cli.rig);
+  if (!backend) throw InputError("--rig: expected sim or comedi, got '" + cli.rig + "'");
+  cli.request.rig.pace = *pace;
+  cli.request.rig.rig = *backend;
+  cli.request.rig.realtime_scheduling = !cli.no_rt;
   std::string why;
-  if (!cli.options.IsValid(&why)) throw InputError(why);
+  if (!cli.request.IsValid(&why)) throw InputError(why);
   auto store = db::Store::open(cli.db_path);
-  const auto summaries = rig::deploy(cli.options, *store, cli.quiet ? nullptr : stderr);
+  const auto summaries = workflow::deploy(cli.request, *store, cli.quiet ? nullptr : stderr);
   if (cli.json) {
     std::cout << "[";
     for (std::size_t i = 0; i < summaries.size(); ++i) std::cout << (i ? ",\n" : "\n") << summaries[i].to_json();
@@ -38,19 +41,21 @@ void run(DeployCli& cli) {
   }
   for (const auto& s : summaries)
     if (s.status != db::RunStatus::finished)
-      throw CommandFailed(s.reason.rfind("SIG", 0) == 0 ? 130 : 2, "deploy: run " + s.run_id + " " + db::to_string(s.status) + ": " + s.reason);
+      throw CommandFailed(s.end == rig::DeployEnd::interrupted ? 130 : 2,
+                          "deploy: run " + s.run_id + " " + db::to_string(s.status) + ": " + s.failure);
 }
 
 void setup(CLI::App& root) {
   auto cli = std::make_shared<DeployCli>();
-  rig::DeployOptions& o = cli->options;
+  workflow::DeployRequest& q = cli->request;
+  rig::DeployOptions& o = q.rig;
   CLI::App* cmd = root.add_subcommand("deploy", "Run a controller on a rig (simulated or Comedi) in real time, safely, and record it");
-  cmd->add_option("--controller", o.controller, "A tuning run id, a controller TOML file, or pi, smc, smfc")->required();
-  cmd->add_option("--rig", o.rig, "Rig backend: sim or comedi")->capture_default_str();
+  cmd->add_option("--controller", q.controller, "A tuning run id, a controller TOML file, or pi, smc, smfc")->required();
+  cmd->add_option("--rig", cli->rig, "Rig backend: sim or comedi")->capture_default_str();
   cmd->add_option("--rig-config", o.rig_config, "Rig TOML: period, valves' safe values, limits, Comedi channel map (docs/rig.md)");
-  cmd->add_option("--scenario", o.scenarios, "Scenario(s): all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, -p<kg> for a payload");
-  cmd->add_option("--reference", o.reference_csv, "Reference from a CSV file with columns t,f_ref");
-  cmd->add_option("--payload", o.payload_kg, "Payload, kg (default: the scenario's)");
+  cmd->add_option("--scenario", q.scenarios, "Scenario(s): all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, -p<kg> for a payload");
+  cmd->add_option("--reference", q.reference_csv, "Reference from a CSV file with columns t,f_ref");
+  cmd->add_option("--payload", q.payload_kg, "Payload, kg (default: the scenario's)");
   cmd->add_option("--pace", cli->pace, "realtime (1 period per period) or fast (no sleeping)")->capture_default_str();
   cmd->add_flag("--dry-run", o.dry_run, "Read and record the sensors with both valves held at their safe values");
   cmd->add_flag("--no-rt", cli->no_rt, "Do not ask for SCHED_FIFO and locked memory");

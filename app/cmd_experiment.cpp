@@ -1,17 +1,15 @@
 // pneuforce experiment: an identification experiment on the simulated rig under a safe closed
 // loop, stored as an experiment run (samples, configuration, the truth it was made from).
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "pneuforce/core/error.hpp"
 #include "pneuforce/db/store.hpp"
-#include "pneuforce/identify/experiment.hpp"
 #include "pneuforce/plant/params.hpp"
+#include "pneuforce/workflow/experiment.hpp"
 
 namespace pneuforce::app {
 namespace {
@@ -23,62 +21,30 @@ struct ExperimentCli {
   bool json = false, quiet = false;
 };
 
-nlohmann::json config_json(const ExperimentCli& c, const identify::ExperimentOptions& o) {
-  nlohmann::json truth = nlohmann::json::object();
-  for (const auto& row : plant::param_table()) truth[std::string(row.name)] = o.truth[row.id];
-  return {{"rig", c.rig}, {"design", o.design}, {"description", identify::describe_design(o.design)},
-          {"duration_s", o.duration_s}, {"payload_kg", o.payload_kg}, {"seed", o.seed},
-          {"noise_scale", o.noise_scale}, {"outlier_fraction", o.outlier_fraction},
-          {"truth_file", c.truth_path}, {"truth", truth}};
-}
-
 void run(const ExperimentCli& c) {
-  if (c.rig != "sim")
-    throw InputError("--rig: '" + c.rig + "' is not a rig this command drives (expected sim; logs from a real rig come in with `pneuforce import`)");
-  identify::ExperimentOptions o;
+  workflow::ExperimentRequest q;
+  identify::ExperimentOptions& o = q.options;
+  q.rig = c.rig;
+  q.truth_path = c.truth_path;
+  q.out_csv = c.out;
   o.design = c.design;
   o.duration_s = c.duration_s;
   o.payload_kg = c.payload_kg;
   o.seed = c.seed;
   o.noise_scale = c.noise_scale;
   o.outlier_fraction = c.outlier_fraction;
-  if (!c.truth_path.empty()) o.truth = plant::load_params_toml(c.truth_path, o.truth);
-  std::string why;
-  if (!o.IsValid(&why)) throw InputError(why);
-
+  if (c.rig == "sim" && !c.truth_path.empty()) o.truth = plant::load_params_toml(c.truth_path, o.truth);
   auto store = db::Store::open(c.db_path);
-  db::NewRun nr;
-  nr.kind = db::RunKind::experiment;
-  nr.name = "experiment " + o.design + (o.payload_kg > 0.0 ? " p" + std::to_string(o.payload_kg).substr(0, 4) : "");
-  nr.config_json = config_json(c, o).dump();
-  nr.seed = static_cast<std::int64_t>(o.seed);
-  nr.notes = identify::describe_design(o.design);
-  const std::string id = store->create_run(nr);
-  if (!c.quiet) std::fprintf(stderr, "experiment: run %s: %s, %.1f s, payload %.2f kg, seed %llu\n", id.c_str(),
-                             o.design.c_str(), o.duration_s, o.payload_kg, static_cast<unsigned long long>(o.seed));
-  identify::ExperimentResult r;
-  try {
-    r = identify::run_experiment(o);
-    r.log.set_meta("run_id", id);
-    store->add_samples(id, r.log);
-    std::vector<db::ParameterRecord> truth;
-    for (const auto& row : plant::param_table())
-      truth.push_back({std::string(row.name), o.truth[row.id], row.lower, row.upper, std::nullopt, true, std::string(row.unit)});
-    store->add_parameters(id, truth);
-    if (!c.out.empty()) db::write_rig_log(r.log, c.out);
-  } catch (const std::exception& e) {
-    store->finish_run(id, db::RunStatus::failed, e.what());
-    throw;
-  }
-  store->finish_run(id, r.ok ? db::RunStatus::finished : db::RunStatus::failed, r.failure);
+  const workflow::ExperimentOutcome out = workflow::run_experiment(*store, q, c.quiet ? nullptr : stderr);
+  const identify::ExperimentResult& r = out.result;
   if (c.json) {
-    std::cout << nlohmann::json{{"id", id}, {"ok", r.ok}, {"failure", r.failure}, {"rows", r.log.rows()},
+    std::cout << nlohmann::json{{"id", out.run_id}, {"ok", r.ok}, {"failure", r.failure}, {"rows", r.log.rows()},
                                 {"design", o.design}, {"out", c.out}}.dump(2) << "\n";
   } else {
-    std::printf("%s  experiment %s  %zu rows%s%s\n", id.c_str(), o.design.c_str(), r.log.rows(),
+    std::printf("%s  experiment %s  %zu rows%s%s\n", out.run_id.c_str(), o.design.c_str(), r.log.rows(),
                 c.out.empty() ? "" : ("  -> " + c.out).c_str(), r.ok ? "" : ("  FAILED: " + r.failure).c_str());
   }
-  if (!r.ok) throw CommandFailed(1, "experiment: " + r.failure + " (stored as failed run " + id + ")");
+  if (!r.ok) throw CommandFailed(1, "experiment: " + r.failure + " (stored as failed run " + out.run_id + ")");
 }
 
 void setup(CLI::App& root) {
