@@ -25,5 +25,5 @@ pneuforce_library(reports
           src/timeseries_section.cpp src/identification_section.cpp src/tuning_section.cpp
           src/fuzzy_systems.cpp src/comparison_section.cpp src/report.cpp src/store_reader.cpp
           ${embedded_cpp}
-  DEPS pneuforce::db nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+  DEPS pneuforce::db pneuforce::controller nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 target_include_directories(pneuforce_reports PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

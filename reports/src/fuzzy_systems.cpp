@@ -1,42 +1,17 @@
 #include "fuzzy_systems.hpp"
 
-#include <algorithm>
-
-#include <toml++/toml.h>
+#include "pneuforce/controller/config.hpp"
+#include "pneuforce/controller/export.hpp"
+#include "pneuforce/core/error.hpp"
 
 namespace pneuforce::reports {
 namespace {
 
-const char* const kSystemKeys[] = {"in_b1", "in_b2", "out_b1", "out_b2", "input_scale", "gain_min", "gain_max"};
-
-bool is_system(const toml::table& t) {
-  return std::any_of(std::begin(kSystemKeys), std::end(kSystemKeys), [&](const char* k) {
-    const auto* node = t.get(k);
-    return node && (node->is_floating_point() || node->is_integer());
-  });
-}
-
-void read_value(const toml::table& t, const char* key, double& out) {
-  if (auto v = t[key].value<double>()) out = *v;
-}
-
-void collect(const toml::table& table, const std::string& prefix, std::vector<FuzzySystemView>& out) {
-  if (is_system(table)) {
-    FuzzySystemView s;
-    s.name = prefix.empty() ? "(top level)" : prefix;
-    read_value(table, "input_scale", s.input_scale);
-    read_value(table, "in_b1", s.in_b1);
-    read_value(table, "in_b2", s.in_b2);
-    read_value(table, "out_b1", s.out_b1);
-    read_value(table, "out_b2", s.out_b2);
-    read_value(table, "gain_min", s.gain_min);
-    read_value(table, "gain_max", s.gain_max);
-    out.push_back(s);
-  }
-  for (const auto& [key, node] : table) {
-    const std::string path = prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
-    if (const auto* sub = node.as_table()) collect(*sub, path, out);
-  }
+// "alpha1_2" -> "smfc.valve2.alpha1", "c1" -> "smfc.c1": the system's table in the TOML.
+std::string table_of(const std::string& name) {
+  const auto underscore = name.rfind('_');
+  if (underscore == std::string::npos) return "smfc." + name;
+  return "smfc.valve" + name.substr(underscore + 1) + "." + name.substr(0, underscore);
 }
 
 // Rising from `foot` to `peak` then falling to `end`; a zero-width side is a vertical edge.
@@ -51,10 +26,14 @@ double triangle(double foot, double peak, double end, double z) {
 std::vector<FuzzySystemView> fuzzy_systems_from_toml(const std::string& text, std::string* error) {
   std::vector<FuzzySystemView> out;
   try {
-    const toml::table doc = toml::parse(text);
-    collect(doc, "", out);
-  } catch (const toml::parse_error& e) {
-    if (error) *error = std::string(e.description());
+    // The controller's own reader: its defaults, its validation, its layout.
+    const auto config = controller::parse_controller_config(text, "controller TOML");
+    for (const auto& system : controller::fuzzy_systems(config)) {
+      const controller::FuzzySystemConfig& c = system.config;
+      out.push_back({table_of(system.name), c.input_scale, c.in_b1, c.in_b2, c.out_b1, c.out_b2, c.gain_min, c.gain_max});
+    }
+  } catch (const InputError& e) {
+    if (error) *error = e.what();
   }
   return out;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The fuzzy gain tuners of a controller TOML as the report draws them (smfc.md, "Fuzzy gain
-// tuning"): any table holding a system's keys (in_b1, in_b2, out_b1, out_b2, input_scale,
-// gain_min, gain_max) is one system, named by its dotted path.
+// tuning"), read by the controller's own reader (controller::parse_controller_config): every
+// fuzzy system of the controller, named by its table ("smfc.c1", "smfc.valve1.alpha1").
 #include <array>
 #include <string>
 #include <vector>
@@ -16,7 +16,8 @@ struct FuzzySystemView {
   double gain_min = 0.0, gain_max = 1.0;
 };
 
-// Systems in file order; `error` gets the TOML parser's message when the text does not parse.
+// Systems in the controller's order (none for PI and SMC); `error` gets the reader's message
+// when the text is not a valid controller configuration.
 std::vector<FuzzySystemView> fuzzy_systems_from_toml(const std::string& text, std::string* error);
 
 // Membership of z in Zero, Small, Medium, Large for the partition (b1, b2):

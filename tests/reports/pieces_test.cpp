@@ -66,13 +66,19 @@ TEST(FuzzySystems, EveryTableWithSystemKeysIsOneSystem) {
   EXPECT_DOUBLE_EQ(systems[2].gain_max, 2.0);
 }
 
-TEST(FuzzySystems, MissingKeysTakeThePaperDefaultAndBadTomlIsReported) {
+TEST(FuzzySystems, MissingKeysTakeTheControllersDefaultsAndBadFilesAreReported) {
+  // Read through controller::parse_controller_config: its defaults, its validation.
   std::string error;
-  const auto systems = fuzzy_systems_from_toml("[c1]\ngain_max = 30\n", &error);
-  ASSERT_EQ(systems.size(), 1u);
-  EXPECT_DOUBLE_EQ(systems[0].in_b1, 1.0 / 3.0);
+  const auto systems = fuzzy_systems_from_toml("kind = \"smfc\"\n[smfc.c1]\ngain_max = 30.0\n", &error);
+  EXPECT_TRUE(error.empty()) << error;
+  ASSERT_EQ(systems.size(), 4u);
+  EXPECT_EQ(systems[0].name, "smfc.c1");
   EXPECT_DOUBLE_EQ(systems[0].gain_max, 30.0);
-  EXPECT_TRUE(fuzzy_systems_from_toml("[pi]\nkp = 0.01\n", &error).empty());
+  EXPECT_DOUBLE_EQ(systems[0].gain_min, 15.0);  // the SMFC's default for c1, not a generic one
+  EXPECT_TRUE(fuzzy_systems_from_toml("kind = \"pi\"\n[pi]\nkp = 0.01\n", &error).empty());
+  EXPECT_TRUE(error.empty()) << error;
+  EXPECT_TRUE(fuzzy_systems_from_toml("kind = \"smfc\"\n[smfc.c1]\nno_such_key = 1.0\n", &error).empty());
+  EXPECT_NE(error.find("no_such_key"), std::string::npos) << error;
   EXPECT_TRUE(fuzzy_systems_from_toml("[c1\n", &error).empty());
   EXPECT_FALSE(error.empty());
 }
