@@ -4,7 +4,7 @@ add_library(pneuforce_test_support STATIC support/alloc_counter.cpp support/brow
 target_include_directories(pneuforce_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(pneuforce_test_support PUBLIC GTest::gtest)
 
-set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app property)
+set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports workflow app property)
 foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT test_sources)

@@ -1,4 +1,4 @@
-// pneuforce deploy through the library, against a real run database: what a deployment run
+// pneuforce deploy through workflow/, against a real run database: what a deployment run
 // holds, where its controller and model come from, what is refused before the valves move.
 #include <gtest/gtest.h>
 
@@ -10,23 +10,24 @@
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/store.hpp"
 #include "pneuforce/plant/params.hpp"
-#include "pneuforce/rig/deploy.hpp"
-#include "deploy_test_util.hpp"
+#include "pneuforce/workflow/deploy.hpp"
+#include "../rig/deploy_test_util.hpp"
 
-namespace pneuforce::rig {
+namespace pneuforce::workflow {
 namespace {
 
-using testing::TempDir;
+using rig::DeploySummary;
+using rig::testing::TempDir;
 
 class Deploy : public ::testing::Test {
  protected:
   void SetUp() override { store_ = db::Store::open(dir_.path("runs.db")); }
-  DeployOptions fast(const std::string& controller, const std::string& scenario) {
-    DeployOptions o;
+  DeployRequest fast(const std::string& controller, const std::string& scenario) {
+    DeployRequest o;
     o.controller = controller;
     o.scenarios = {scenario};
-    o.pace = Pace::fast;
-    o.realtime_scheduling = false;
+    o.rig.pace = rig::Pace::fast;
+    o.rig.realtime_scheduling = false;
     return o;
   }
   std::optional<double> metric(const std::string& id, const std::string& key) {
@@ -42,7 +43,7 @@ TEST_F(Deploy, BuiltinControllerOnTheSimulatedRigIsRecordedWhole) {
   const auto out = deploy(fast("pi", "sine-high"), *store_, nullptr);
   ASSERT_EQ(out.size(), 1u);
   const DeploySummary& d = out[0];
-  ASSERT_EQ(d.status, db::RunStatus::finished) << d.reason;
+  ASSERT_EQ(d.status, db::RunStatus::finished) << d.failure;
   const auto run = store_->find_run(d.run_id);
   ASSERT_TRUE(run);
   EXPECT_EQ(run->kind, db::RunKind::deployment);
@@ -82,7 +83,7 @@ TEST_F(Deploy, ControllerFromATuningRunGetsLineageAndItsModel) {
   const auto out = deploy(fast(tune_id, "cycloid"), *store_, nullptr);
   ASSERT_EQ(out.size(), 1u);
   const DeploySummary& d = out[0];
-  ASSERT_EQ(d.status, db::RunStatus::finished) << d.reason;
+  ASSERT_EQ(d.status, db::RunStatus::finished) << d.failure;
   EXPECT_EQ(d.controller_kind, "smfc");
   EXPECT_EQ(d.tuning_run_id, tune_id);
   EXPECT_EQ(d.plant_source, "run " + ident_id + " plant.toml");
@@ -96,8 +97,8 @@ TEST_F(Deploy, ControllerFromATuningRunGetsLineageAndItsModel) {
 
 TEST_F(Deploy, ReferenceBeyondTheForceLimitIsRefusedBeforeAnyRun) {
   const std::string rig = dir_.write("tight.toml", "name = \"tight\"\n[limits]\nforce_max_n = 200.0\n");
-  DeployOptions o = fast("pi", "sine-low");  // reaches 250 N
-  o.rig_config = rig;
+  DeployRequest o = fast("pi", "sine-low");  // reaches 250 N
+  o.rig.rig_config = rig;
   try {
     deploy(o, *store_, nullptr);
     FAIL() << "expected a refusal";
@@ -112,8 +113,8 @@ TEST_F(Deploy, ARunTheModelPredictsOverALimitIsRefusedUnlessAskedFor) {
   // The reference (max 250 N) fits inside 256 - 5 N, but PI overshoots it to ~258.6 N.
   const std::string rig =
       dir_.write("close.toml", "name = \"close\"\n[limits]\nforce_max_n = 256.0\nreference_margin_n = 5.0\n");
-  DeployOptions o = fast("pi", "sine-low");
-  o.rig_config = rig;
+  DeployRequest o = fast("pi", "sine-low");
+  o.rig.rig_config = rig;
   try {
     deploy(o, *store_, nullptr);
     FAIL() << "expected a refusal";
@@ -124,18 +125,19 @@ TEST_F(Deploy, ARunTheModelPredictsOverALimitIsRefusedUnlessAskedFor) {
   }
   EXPECT_TRUE(store_->list_runs({}).empty());
   // Forced through, the supervisor stops it on the rig.
-  o.skip_prediction_check = true;
+  o.rig.skip_prediction_check = true;
   const auto out = deploy(o, *store_, nullptr);
   ASSERT_EQ(out.size(), 1u);
   EXPECT_EQ(out[0].status, db::RunStatus::aborted);
-  EXPECT_EQ(out[0].reason.rfind("force-high", 0), 0u) << out[0].reason;
+  EXPECT_EQ(out[0].failure.rfind("force-high", 0), 0u) << out[0].failure;
+  EXPECT_EQ(out[0].end, rig::DeployEnd::tripped);
   EXPECT_EQ(store_->find_run(out[0].run_id)->status, db::RunStatus::aborted);
 }
 
 TEST_F(Deploy, ControllerPeriodThatIsNotTheRigsIsRefused) {
   const std::string rig = dir_.write("slow.toml", "name = \"slow\"\nperiod_s = 0.002\n");
-  DeployOptions o = fast("pi", "cycloid");
-  o.rig_config = rig;
+  DeployRequest o = fast("pi", "cycloid");
+  o.rig.rig_config = rig;
   EXPECT_THROW(
       {
         try {
@@ -150,10 +152,10 @@ TEST_F(Deploy, ControllerPeriodThatIsNotTheRigsIsRefused) {
 }
 
 TEST_F(Deploy, ComediWithoutACardRefusesAtConfigureNamingTheDevice) {
-  const std::string rig = dir_.write("card.toml", testing::kComediRigToml);
-  DeployOptions o = fast("pi", "cycloid");
-  o.rig = "comedi";
-  o.rig_config = rig;
+  const std::string rig = dir_.write("card.toml", rig::testing::kComediRigToml);
+  DeployRequest o = fast("pi", "cycloid");
+  o.rig.rig = rig::RigBackendKind::comedi;
+  o.rig.rig_config = rig;
   try {
     deploy(o, *store_, nullptr);
     FAIL() << "expected a refusal";
@@ -166,11 +168,11 @@ TEST_F(Deploy, ComediWithoutACardRefusesAtConfigureNamingTheDevice) {
 
 TEST_F(Deploy, DryRunRecordsTheSensorsWithTheValvesSafe) {
   const std::string rig = dir_.write("safe.toml", "name = \"safe\"\n[valves]\nu1_safe = -0.01\nu2_safe = 0.01\n");
-  DeployOptions o = fast("pi", "sine-high");
-  o.rig_config = rig;
-  o.dry_run = true;
+  DeployRequest o = fast("pi", "sine-high");
+  o.rig.rig_config = rig;
+  o.rig.dry_run = true;
   const auto out = deploy(o, *store_, nullptr);
-  ASSERT_EQ(out[0].status, db::RunStatus::finished) << out[0].reason;
+  ASSERT_EQ(out[0].status, db::RunStatus::finished) << out[0].failure;
   const db::RigLog log = store_->samples(out[0].run_id);
   ASSERT_EQ(log.rows(), 6000u);
   for (std::size_t i = 0; i < log.rows(); ++i) {
@@ -182,7 +184,7 @@ TEST_F(Deploy, DryRunRecordsTheSensorsWithTheValvesSafe) {
 }
 
 TEST_F(Deploy, OptionsValidateThemselves) {
-  DeployOptions o;
+  DeployRequest o;
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("--controller"), std::string::npos);
@@ -191,13 +193,13 @@ TEST_F(Deploy, OptionsValidateThemselves) {
   EXPECT_NE(why.find("--scenario"), std::string::npos);
   o.scenarios = {"cycloid"};
   EXPECT_TRUE(o.IsValid(&why)) << why;
-  o.rig = "comedi";
+  o.rig.rig = rig::RigBackendKind::comedi;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("--rig-config"), std::string::npos);
-  o.rig = "sim";
+  o.rig.rig = rig::RigBackendKind::sim;
   EXPECT_THROW(deploy(fast("no-such-run", "cycloid"), *store_, nullptr), InputError);
   EXPECT_THROW(deploy(fast("pi", "no-such-scenario"), *store_, nullptr), InputError);
 }
 
 }  // namespace
-}  // namespace pneuforce::rig
+}  // namespace pneuforce::workflow

@@ -12,9 +12,9 @@
 #include <ctime>
 #include <thread>
 
-#include "deploy_test_util.hpp"
+#include "../rig/deploy_test_util.hpp"
 #include "pneuforce/db/store.hpp"
-#include "pneuforce/rig/deploy.hpp"
+#include "pneuforce/workflow/deploy.hpp"
 
 namespace pneuforce::rig {
 namespace {
@@ -41,15 +41,15 @@ pid_t start_deployment(const std::string& path, const std::string& rig_config) {
   int code = 4;
   try {
     auto store = db::Store::open(path);
-    DeployOptions o;
+    workflow::DeployRequest o;
     o.controller = "pi";
     o.scenarios = {"sine-high"};
-    o.pace = Pace::realtime;
-    o.realtime_scheduling = false;
-    o.rig_config = rig_config;
-    const auto out = deploy(o, *store, nullptr);
-    code = out.size() == 1 && out[0].status == db::RunStatus::aborted ? 0 : 3;
-    if (code) std::fprintf(stderr, "deployment in the child ended: %s\n", out[0].reason.c_str());
+    o.rig.pace = Pace::realtime;
+    o.rig.realtime_scheduling = false;
+    o.rig.rig_config = rig_config;
+    const auto out = workflow::deploy(o, *store, nullptr);
+    code = out.size() == 1 && out[0].status == db::RunStatus::aborted && out[0].end == DeployEnd::interrupted ? 0 : 3;
+    if (code) std::fprintf(stderr, "deployment in the child ended: %s\n", out[0].failure.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "deployment in the child failed: %s\n", e.what());
   }

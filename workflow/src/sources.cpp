@@ -43,9 +43,10 @@ std::optional<db::ArtifactRecord> plant_artifact(db::Store& store, const std::st
 }  // namespace
 
 std::optional<PlantSource> plant_of_run(db::Store& store, const std::string& run_id) {
-  PlantSource p{plant::reference_params(), SourceKind::run, "run " + run_id, run_id};
+  PlantSource p{plant::reference_params(), SourceKind::run, "run " + run_id, run_id, ""};
   std::string name;
   if (const auto a = plant_artifact(store, run_id, &name)) {
+    p.artifact = name;
     p.params = plant::params_from_toml_string(a->content, "run " + run_id + " " + name, plant::reference_params());
     return p;
   }
@@ -102,9 +103,9 @@ std::optional<ControllerSource> controller_of_run(db::Store& store, const std::s
 }
 
 PlantSource resolve_plant(const std::string& argument, db::Store* store, const std::string& option) {
-  if (auto p = builtin_plant(argument)) return {*p, SourceKind::builtin, argument, ""};
+  if (auto p = builtin_plant(argument)) return {*p, SourceKind::builtin, argument, "", ""};
   if (names_a_file(argument))
-    return {plant::load_params_toml(argument, plant::reference_params()), SourceKind::file, argument, ""};
+    return {plant::load_params_toml(argument, plant::reference_params()), SourceKind::file, argument, "", ""};
   if (!store)
     throw InputError(option + ": unknown plant '" + argument + "' (expected reference, simulated-rig or a parameter TOML file)");
   const auto run = store->find_run(argument);
@@ -135,13 +136,18 @@ ControllerSource resolve_controller(const std::string& argument, db::Store* stor
 }
 
 PlantSource model_of_controller(const ControllerSource& controller, db::Store& store) {
+  auto named = [](PlantSource p) {
+    p.source += p.artifact.empty() ? " parameters" : " " + p.artifact;
+    return p;
+  };
   if (!controller.run_id.empty()) {
+    // A tuning's own parameter records are the controller's, not a plant: only its artifact.
     if (store.artifact(controller.run_id, artifact::kPlant))
-      if (auto p = plant_of_run(store, controller.run_id)) return *p;
+      if (auto p = plant_of_run(store, controller.run_id)) return named(*p);
     for (const auto& parent : parents_in_role(store, controller.run_id, LineageRole::plant))
-      if (auto p = plant_of_run(store, parent)) return *p;
+      if (auto p = plant_of_run(store, parent)) return named(*p);
   }
-  return {plant::simulated_rig_params(), SourceKind::builtin, "the simulated rig's nominal parameters", ""};
+  return {plant::simulated_rig_params(), SourceKind::builtin, "the simulated rig's nominal parameters", "", ""};
 }
 
 }  // namespace pneuforce::workflow

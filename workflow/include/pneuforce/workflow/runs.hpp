@@ -19,7 +19,11 @@ nlohmann::json run_json(const db::RunInfo& run);
 // The run with its tags, parameters, metrics, artifacts (names and sizes), parents, children
 // and sample count.
 nlohmann::json run_details_json(db::Store& store, const db::RunInfo& run);
+// The details as the text `runs show` prints, one field per line.
+std::string run_report(const db::RunInfo& run, const nlohmann::json& details);
 nlohmann::json lineage_json(db::Store& store, const std::string& id);
 nlohmann::json compare_json(db::Store& store, const std::vector<std::string>& ids, bool only_diff);
+// The comparison as a table, numbers shortened for the eye ("*" marks the rows that differ).
+std::string compare_report(db::Store& store, const std::vector<std::string>& ids, bool only_diff);
 
 }  // namespace pneuforce::workflow

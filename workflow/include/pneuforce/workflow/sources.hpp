@@ -20,6 +20,7 @@ struct PlantSource {
   SourceKind kind = SourceKind::builtin;
   std::string source;   // "simulated-rig", "file.toml" or "run r7k2m9"
   std::string run_id;   // the run it came from ("" unless kind == run)
+  std::string artifact; // the run's artifact it was read from ("" for its parameter records)
 };
 
 struct ControllerSource {
