@@ -3,5 +3,5 @@
 pneuforce_library(tune
   SOURCES src/parameterisation.cpp src/worker_pool.cpp src/objective.cpp src/robust.cpp src/tune.cpp
           src/report.cpp src/config.cpp
-  DEPS pneuforce::controller pneuforce::sim pneuforce::identify pneuforce::db NLopt::nlopt_cxx Threads::Threads
+  DEPS pneuforce::controller pneuforce::sim NLopt::nlopt_cxx Threads::Threads
        Eigen3::Eigen nlohmann_json::nlohmann_json)
