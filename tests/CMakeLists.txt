@@ -12,7 +12,7 @@ target_include_directories(pneuforce_fake_comedi PUBLIC ${CMAKE_CURRENT_SOURCE_D
                            ${COMEDI_INCLUDE_DIRS})
 pneuforce_warnings(pneuforce_fake_comedi)
 
-set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app property ingest)
+set(PNEUFORCE_TEST_MODULES core plant controller sim db identify tune rig reports app property ingest workflow)
 foreach(module IN LISTS PNEUFORCE_TEST_MODULES)
   file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT test_sources)
