@@ -1,5 +1,6 @@
 // pneuforce identify: fit the plant to experiment runs or rig logs, print the parameter table
 // and the fits, store an identification run with lineage, write the parameters as TOML.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -15,7 +16,7 @@ namespace {
 
 struct IdentifyCli {
   std::vector<std::string> estimation, validation;
-  std::string config, out, db_path;
+  std::string config, out, db_path, profile;
   bool json = false, quiet = false;
 };
 
@@ -42,14 +43,20 @@ void print_table(const identify::IdentifyResult& r) {
   std::printf("\n%-11s %-24s %8s %8s %8s %8s   (fit %%, free run)\n", "role", "log", "f", "p1", "p2", "x");
   for (const auto& fit : r.summary.fits) {
     std::printf("%-11s %-24s", fit.role.c_str(), fit.name.c_str());
-    for (const auto& c : fit.channels) std::printf(" %8.2f", c.fit_percent);
+    for (const char* name : {"f", "p1", "p2", "x"}) {  // by name: a stage subset fits only some
+      const auto c = std::find_if(fit.channels.begin(), fit.channels.end(), [&](const auto& ch) { return ch.channel == name; });
+      if (c == fit.channels.end()) std::printf(" %8s", "-");
+      else std::printf(" %8.2f", c->fit_percent);
+    }
     std::printf("%s\n", fit.simulated_ok ? "" : "  diverged");
   }
+  if (!r.summary.fit_meaning.empty()) std::printf("%s\n", r.summary.fit_meaning.c_str());
   std::printf("\n%s", r.summary.BriefReport().c_str());
 }
 
 void run(const IdentifyCli& c) {
   workflow::IdentifyRequest q{c.estimation, c.validation, c.config, c.out, {}};
+  q.profile_path = c.profile;
   if (!c.config.empty()) q.options = identify::load_identify_config(c.config);
   if (!c.quiet)
     q.options.progress = [](const identify::ProgressEvent& e) {
@@ -73,6 +80,8 @@ void setup(CLI::App& root) {
   cmd->add_option("--validate", c->validation, "Validation data (free-run fit only): run ids or rig log files");
   cmd->add_option("--config", c->config, "Identification TOML (docs/identification.md)")->check(CLI::ExistingFile);
   cmd->add_option("--out", c->out, "Write the identified parameters as TOML (read by simulate --params and tune)");
+  cmd->add_option("--profile", c->profile, "Log profile TOML for log files in another lab's layout (docs/log-profiles.md)")
+      ->check(CLI::ExistingFile);
   add_db_option(cmd, &c->db_path);
   add_json_option(cmd, &c->json);
   add_quiet_option(cmd, &c->quiet);

@@ -5,15 +5,15 @@
 #include <iostream>
 #include <memory>
 
-#include <nlohmann/json.hpp>
-
 #include "command.hpp"
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/stop_signal.hpp"
 #include "pneuforce/db/store.hpp"
+#include "pneuforce/plant/params.hpp"
 #include "pneuforce/sim/scenario.hpp"
 #include "pneuforce/tune/config.hpp"
+#include "pneuforce/tune/presets.hpp"
 #include "pneuforce/workflow/tune.hpp"
 
 namespace pneuforce::app {
@@ -21,28 +21,37 @@ namespace {
 
 struct TuneCommandOptions {
   std::string plant, controller = "smfc", start, config, out, db_path, global, local;
-  std::vector<std::string> scenarios;
+  std::vector<std::string> scenarios, holdout;
   long long budget = -1;
   int robust = -1;
   double time_limit_s = -1.0;
   std::uint64_t seed = 0;
   bool seed_given = false, controller_given = false, noise = false, ideal = false, json = false, quiet = false;
+  bool no_equivalent = false;
 };
 
 tune::TuneOptions build_options(const TuneCommandOptions& o) {
   tune::TuneOptions t;
-  t.start = o.start.empty() ? controller::builtin_controller_config(o.controller) : controller::load_controller_config(o.start);
-  if (!o.start.empty() && o.controller_given && controller::kind_name(t.start.kind) != o.controller)
+  // The preset's start and coordinates; its equivalent control is rebuilt on the plant tuned on.
+  const tune::TunePreset preset = tune::make_preset(*tune::parse_preset(o.controller), plant::simulated_rig_params(),
+                                                    !o.no_equivalent);
+  t.start = o.start.empty() ? preset.start : controller::load_controller_config(o.start);
+  t.parameters = preset.parameters;
+  if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
     throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " + o.controller);
   if (!o.config.empty()) t = tune::load_tune_options(o.config, t);
-  if (!o.scenarios.empty()) {
+  auto scenarios = [](const std::vector<std::string>& names, const char* option) {
     try {
-      t.objective.scenarios = sim::scenarios_by_name(o.scenarios);
-      if (t.objective.scenarios.empty()) throw InputError("expected at least one scenario");
+      auto list = sim::scenarios_by_name(names);
+      if (list.empty()) throw InputError("expected at least one scenario");
+      return list;
     } catch (const InputError& e) {
-      throw InputError(std::string("--scenarios: ") + e.what());
+      throw InputError(std::string(option) + ": " + e.what());
     }
-  }
+  };
+  if (!o.scenarios.empty()) t.objective.scenarios = scenarios(o.scenarios, "--scenarios");
+  if (o.holdout == std::vector<std::string>{"none"}) t.holdout.clear();
+  else if (!o.holdout.empty()) t.holdout = scenarios(o.holdout, "--holdout");
   if (o.budget >= 0) t.budget = o.budget;
   if (o.robust >= 0) t.robust.variants = o.robust;
   if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
@@ -57,36 +66,9 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
   return t;
 }
 
-nlohmann::ordered_json metrics_json(const sim::Metrics& m) {
-  nlohmann::ordered_json j;
-  for (const auto& [key, value] : m.items()) j[key] = value;
-  return j;
-}
-
 void print_progress(const tune::TuneProgress& p) {
   std::fprintf(stderr, "tune: %-6s %6lld/%lld evaluations  best %.6g  elapsed %.1f s  ETA %.1f s\n", p.stage.c_str(),
                p.evaluations, p.budget, p.best_cost, p.elapsed_s, p.eta_s);
-}
-
-void print_json(const workflow::TuneOutcome& out) {
-  const tune::TuneSummary& s = out.result.summary;
-  nlohmann::ordered_json j;
-  j["run_id"] = out.run_id;
-  j["controller"] = s.controller_kind;
-  j["plant"] = out.plant.source;
-  j["start_cost"] = s.start_cost;
-  j["best_cost"] = s.best_cost;
-  j["improvement_pct"] = s.improvement_pct();
-  j["evaluations"] = s.evaluations;
-  j["time_s"] = s.time_s;
-  j["termination"] = s.termination;
-  j["outputs"] = out.written;
-  nlohmann::ordered_json scen = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < s.tuned_episodes.size(); ++i)
-    scen.push_back({{"scenario", s.tuned_episodes[i].scenario}, {"start", metrics_json(s.start_episodes[i].metrics)},
-                    {"tuned", metrics_json(s.tuned_episodes[i].metrics)}});
-  j["scenarios"] = scen;
-  std::cout << j.dump(2) << "\n";
 }
 
 void run(const TuneCommandOptions& o) {
@@ -99,7 +81,7 @@ void run(const TuneCommandOptions& o) {
       if (now - last > std::chrono::seconds(1) || p.evaluations == p.budget) print_progress(p), last = now;
     };
   const workflow::TuneOutcome out = workflow::run_tuning(*store, std::move(request), o.quiet ? nullptr : stderr);
-  if (o.json) print_json(out);
+  if (o.json) std::cout << workflow::outcome_json(out) << "\n";
   else std::cout << out.result.summary.FullReport();
   if (!o.quiet) {
     std::fprintf(stderr, "tune: %s\n", out.result.summary.BriefReport().c_str());
@@ -114,9 +96,15 @@ void setup(CLI::App& root) {
   auto o = std::make_shared<TuneCommandOptions>();
   CLI::App* cmd = root.add_subcommand("tune", "Tune a controller on an identified plant with NLopt and store the tuning run");
   cmd->add_option("--plant", o->plant, "Identification run id, a plant parameter TOML file, or reference, simulated-rig")->required();
-  cmd->add_option("--controller", o->controller, "Controller kind to tune: smfc, pi or smc")
-      ->check(CLI::IsMember({"smfc", "pi", "smc"}))->capture_default_str()
+  cmd->add_option("--controller", o->controller,
+                  "What to tune (docs/tuning.md, \"Presets\"): smfc, pi, smc, model-based-smc or smfc-fixed-gains")
+      ->check(CLI::IsMember({"smfc", "pi", "smc", "model-based-smc", "smfc-fixed-gains"}))->capture_default_str()
       ->each([o](const std::string&) { o->controller_given = true; });
+  cmd->add_flag("--no-equivalent", o->no_equivalent,
+                "Feedback only: no equivalent control from the plant (the model-based SMC always has it)");
+  cmd->add_option("--holdout", o->holdout, "Held-out scenarios scored at the start and the end, never searched "
+                  "(comma separated, or none; default sine-1hz, sine-3hz, multisine, smooth-steps at 1.5 kg)")
+      ->delimiter(',');
   cmd->add_option("--start", o->start, "Start from this controller TOML (default: the kind's built-in defaults)");
   cmd->add_option("--scenarios", o->scenarios, "Scenarios of the objective (comma separated; default the six reference cases)")
       ->delimiter(',');

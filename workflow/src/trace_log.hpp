@@ -1,5 +1,5 @@
 #pragma once
-// A simulated episode as a rig log (rig-log.md) with the true states and controller internals
+// A simulated episode as a rig log (docs/rig-log.md) with the true states and controller internals
 // as extra columns.
 #include "pneuforce/db/rig_log.hpp"
 #include "pneuforce/plant/params.hpp"

@@ -16,7 +16,7 @@
 namespace pneuforce::workflow {
 
 Termination termination_of(const tune::TuneSummary& summary) {
-  return summary.termination == "interrupted" ? Termination::interrupted : Termination::completed;
+  return summary.status == tune::Termination::interrupted ? Termination::interrupted : Termination::completed;
 }
 
 namespace {
@@ -28,7 +28,8 @@ std::string history_json(const tune::TuneResult& r) {
   nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (const auto& s : r.summary.stages)
     stages.push_back({{"stage", s.stage}, {"algorithm", s.algorithm}, {"evaluations", s.evaluations},
-                      {"best_cost", s.best_cost}, {"time_s", s.time_s}, {"result", s.result}});
+                      {"best_cost", s.best_cost}, {"time_s", s.time_s}, {"status", tune::to_string(s.status)},
+                      {"result", s.result}});
   j["stages"] = stages;
   return j.dump();
 }
@@ -46,11 +47,18 @@ void store_results(db::Store& store, const std::string& id, const tune::TuneResu
     params.push_back(rec);
   }
   store.add_parameters(id, params);
-  // Tuned metrics under the scenario's name, the start controller's under "start:<name>".
+  // Tuned metrics under the scenario's name, the start controller's under "start:<name>"; the
+  // held-out cases (never seen by the search) the same way, under their own scenario names, and
+  // the run-level held-out figures (cost.holdout.*, the generalisation gap) from
+  // tune::summary_metrics.
   std::vector<db::MetricRecord> metrics{{"", "cost", s.best_cost}, {"", "start_cost", s.start_cost},
                                         {"", "improvement_pct", s.improvement_pct()},
                                         {"", "evaluations", static_cast<double>(s.evaluations)}, {"", "time_s", s.time_s}};
-  for (auto [episodes, prefix] : {std::pair{&s.tuned_episodes, ""}, std::pair{&s.start_episodes, "start:"}})
+  for (const auto& m : tune::summary_metrics(s))
+    if (m.scenario.empty() && (m.name.find("holdout") != std::string::npos || m.name == "generalisation_gap_pct"))
+      metrics.push_back({"", m.name, m.value});
+  for (auto [episodes, prefix] : {std::pair{&s.tuned_episodes, ""}, std::pair{&s.start_episodes, "start:"},
+                                  std::pair{&s.tuned_holdout, ""}, std::pair{&s.start_holdout, "start:"}})
     for (const auto& e : *episodes) {
       const std::string scenario = prefix + e.scenario;
       for (const auto& [key, value] : e.metrics.items()) metrics.push_back({scenario, key, value});
@@ -78,6 +86,41 @@ db::NewRun new_run(const TuneRequest& q, const PlantSource& plant) {
 }
 
 }  // namespace
+
+namespace {
+
+nlohmann::ordered_json metrics_json(const sim::Metrics& m) {
+  nlohmann::ordered_json j;
+  for (const auto& [key, value] : m.items()) j[key] = value;
+  return j;
+}
+
+}  // namespace
+
+std::string outcome_json(const TuneOutcome& out) {
+  const tune::TuneSummary& s = out.result.summary;
+  nlohmann::ordered_json j;
+  j["run_id"] = out.run_id;
+  j["controller"] = s.controller_kind;
+  j["plant"] = out.plant.source;
+  j["start_cost"] = s.start_cost;
+  j["best_cost"] = s.best_cost;
+  j["improvement_pct"] = s.improvement_pct();
+  j["evaluations"] = s.evaluations;
+  j["time_s"] = s.time_s;
+  j["termination"] = tune::to_string(s.status);
+  j["terms"] = s.tuned_terms;
+  j["holdout_start_cost"] = s.start_holdout_cost;
+  j["holdout_cost"] = s.holdout_cost;
+  j["outputs"] = out.written;
+  nlohmann::ordered_json scen = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < s.tuned_episodes.size(); ++i)
+    scen.push_back({{"scenario", s.tuned_episodes[i].scenario}, {"start", metrics_json(s.start_episodes[i].metrics)},
+                    {"tuned", metrics_json(s.tuned_episodes[i].metrics)}});
+  j["scenarios"] = scen;
+  return j.dump(2);
+}
+
 
 std::vector<std::string> write_tuned_controller(const std::string& prefix, const controller::ControllerConfig& config) {
   std::vector<std::string> written;
@@ -117,7 +160,11 @@ TuneOutcome run_tuning(db::Store& store, TuneRequest q, std::FILE* notes) {
     if (!q.out_prefix.empty()) out.written = write_tuned_controller(q.out_prefix, out.result.best);
   });
   out.termination = termination_of(out.result.summary);
-  if (out.termination == Termination::interrupted)
+  if (out.result.summary.status == tune::Termination::failed)
+    scope.finish(db::RunStatus::failed, "the optimiser failed: " + out.result.summary.message +
+                                            "; the best of " + std::to_string(out.result.summary.evaluations) +
+                                            " evaluations is stored");
+  else if (out.termination == Termination::interrupted)
     scope.finish(db::RunStatus::aborted,
                  db::stop_reason() + "; best of " + std::to_string(out.result.summary.evaluations) + " evaluations kept");
   else

@@ -15,6 +15,7 @@ struct IdentifyRequest {
   std::string config_path;                          // identification TOML ("" = defaults)
   std::string out_path;                             // write the parameters here ("" = no file)
   identify::IdentifyOptions options;                // read from config_path by load_identify_request
+  std::string profile_path;  // log profile (docs/log-profiles.md) for the files; "" = pneuforce's format
 };
 
 struct IdentifyOutcome {

@@ -30,12 +30,16 @@ struct TuneOutcome {
   Termination termination = Termination::completed;
 };
 
-// The stop request of a finished tuning (the one place the tune summary's text is read).
+// The stop request of a finished tuning (interrupted or not; a failed search finishes the run failed).
 Termination termination_of(const tune::TuneSummary& summary);
 
 // PREFIX.toml deploys; each fuzzy system also goes to PREFIX.<system>.fll and .fis (one SISO
 // engine per file, as fuzzylite and MATLAB hold one system per file). PI and SMC have none.
 std::vector<std::string> write_tuned_controller(const std::string& prefix, const controller::ControllerConfig& config);
+
+// The outcome as the JSON `pneuforce tune --json` prints: run id, costs in sample and held out,
+// the termination, the controller's terms, per scenario the start and tuned metrics.
+std::string outcome_json(const TuneOutcome& out);
 
 // `notes` (nullptr: none) gets the start line with the run id.
 TuneOutcome run_tuning(db::Store& store, TuneRequest request, std::FILE* notes);
