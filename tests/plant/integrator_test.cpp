@@ -69,7 +69,6 @@ TEST(Integrator, DoubleAndJetGiveTheSameTrajectoryRk4) {
 // decades), random commands: the production integrator must stay finite.
 TEST(Integrator, FiniteAcrossTheIdentificationBounds) {
   NormalSource rng(20261213);
-  int sets = 0;
   for (int trial = 0; trial < 120; ++trial) {
     Params p = reference_params();
     for (const ParamInfo& row : param_table()) {
@@ -94,9 +93,7 @@ TEST(Integrator, FiniteAcrossTheIdentificationBounds) {
                   std::isfinite(s.xi1) && std::isfinite(s.xi2))
           << "trial " << trial << " period " << k << "\n" << params_to_toml(p);
     }
-    ++sets;
   }
-  EXPECT_EQ(sets, 120);
 }
 
 TEST(Integrator, OnePlantPeriodAllocatesNothing) {

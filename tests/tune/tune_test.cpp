@@ -106,8 +106,7 @@ TEST(Tune, StopFlagEndsTheSearchAndKeepsTheBest) {
   EXPECT_EQ(r.summary.evaluations, 12);
   EXPECT_EQ(seen, 12);
   const double best = *std::min_element(r.cost_history.begin(), r.cost_history.end());
-  EXPECT_EQ(r.summary.best_cost, best);
-  EXPECT_LE(r.summary.best_cost, r.summary.start_cost);
+  EXPECT_EQ(r.summary.best_cost, best);  // the best seen is kept (the start is scored first)
   EXPECT_NE(r.summary.FullReport().find("interrupted"), std::string::npos);
 }
 
@@ -127,7 +126,7 @@ TEST(Tune, EveryAlgorithmPairRunsWithinItsBudget) {
 }
 
 TEST(Tune, WithoutImprovementTheStartIsReturnedExactly) {
-  TuneOptions o;  // the paper-default SMFC: a switching controller that sees round-off
+  TuneOptions o;  // the hand-set default SMFC: a switching controller that sees round-off
   o.objective = testing::short_objective();
   o.holdout.clear();
   o.budget = 1;

@@ -56,13 +56,13 @@ pid_t start_deployment(const std::string& path, const std::string& rig_config) {
   _exit(code);
 }
 
-// Waits until the child's run has committed samples; returns its id.
-std::string wait_for_samples(const std::string& path) {
+// Waits until the child's run has committed more than `min_rows` samples; returns its id.
+std::string wait_for_samples(const std::string& path, std::size_t min_rows = 0) {
   const auto give_up = Clock::now() + std::chrono::seconds(20);
   while (Clock::now() < give_up) {
     auto store = db::Store::open(path);
     const auto runs = store->list_runs({});
-    if (!runs.empty() && store->samples(runs.front().id).rows() > 0) return runs.front().id;
+    if (!runs.empty() && store->samples(runs.front().id).rows() > min_rows) return runs.front().id;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return "";
@@ -74,9 +74,10 @@ TEST(DeploySignals, SigtermMidRunGoesSafeAndKeepsEverySample) {
   db::Store::open(path);  // schema first, so that parent and child never race to create it
   const pid_t child = start_deployment(path, dir.write("rig.toml", "[limits]\nmax_consecutive_overruns = 0\n"));
   ASSERT_GT(child, 0);
-  const std::string id = wait_for_samples(path);
+  // Mid-run: more than 100 periods stored (a loaded machine may take longer to get there, so the
+  // test waits for the samples rather than for a fixed time, which made it flaky at load 13).
+  const std::string id = wait_for_samples(path, 100);
   ASSERT_FALSE(id.empty());
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(kill(child, SIGTERM), 0);
   int status = 0;
   ASSERT_EQ(waitpid(child, &status, 0), child);
@@ -89,7 +90,7 @@ TEST(DeploySignals, SigtermMidRunGoesSafeAndKeepsEverySample) {
   EXPECT_EQ(run->status, db::RunStatus::aborted);
   EXPECT_EQ(run->status_reason.rfind("SIGTERM", 0), 0u) << run->status_reason;
   const db::RigLog log = store->samples(id);
-  ASSERT_GT(log.rows(), 100u);  // ~300 periods, fewer when a loaded machine makes the loop skip
+  ASSERT_GT(log.rows(), 100u);  // every period committed before SIGTERM, and those after it
   EXPECT_LT(log.rows(), 6000u);
   // Every period the loop ran is stored (none lost to SIGTERM), the last one with the valves safe.
   double periods = -1.0;
