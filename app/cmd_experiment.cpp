@@ -57,7 +57,7 @@ void setup(CLI::App& root) {
   cmd->add_option("--duration", c->duration_s, "Length, s")->capture_default_str();
   cmd->add_option("--payload", c->payload_kg, "Payload on the piston, kg")->capture_default_str();
   cmd->add_option("--seed", c->seed, "Noise and design seed")->capture_default_str();
-  cmd->add_option("--truth", c->truth_path, "Plant parameters TOML for the simulated rig (default: the spec's simulated rig)");
+  cmd->add_option("--truth", c->truth_path, "Plant parameters TOML for the simulated rig (default: the built-in simulated rig, docs/plant.md)");
   cmd->add_option("--noise-scale", c->noise_scale, "Multiplies the sensors' noise (robustness studies)")->capture_default_str();
   cmd->add_option("--outliers", c->outlier_fraction, "Fraction of rows with a corrupted channel (robustness studies)")->capture_default_str();
   cmd->add_option("--out", c->out, "Also write the rig log (rig-log.md) to this CSV file");

@@ -1,4 +1,4 @@
-// pneuforce import: rig logs (rig-log.md) into the run database, one experiment run per file.
+// pneuforce import: rig logs (docs/rig-log.md) into the run database, one experiment run per file.
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -47,7 +47,7 @@ void run(const ImportOptions& o) {
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<ImportOptions>();
-  CLI::App* cmd = root.add_subcommand("import", "Import rig logs (CSV, rig-log.md) as experiment runs; a bad file is refused whole");
+  CLI::App* cmd = root.add_subcommand("import", "Import rig logs (CSV, docs/rig-log.md) as experiment runs; a bad file is refused whole");
   cmd->add_option("logs", o->logs, "Rig log files (or plain CSV / .mat files with --profile)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--profile", o->profile, "Log profile (TOML, docs/log-profiles.md) mapping the files' columns and units")->check(CLI::ExistingFile);
   add_db_option(cmd, &o->db_path);

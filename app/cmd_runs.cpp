@@ -117,7 +117,7 @@ void setup(CLI::App& root) {
   CLI::App* e = sub(runs, "export", "Write a run's samples as a rig log (CSV) or a MATLAB .mat file", o, export_csv);
   e->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
   e->add_option("--out", o->out, "Output file")->required();
-  e->add_option("--format", o->format, "csv (rig-log.md), mat (MATLAB v5) or mat73 (MATLAB v7.3)")->capture_default_str();
+  e->add_option("--format", o->format, "csv (docs/rig-log.md), mat (MATLAB v5) or mat73 (MATLAB v7.3)")->capture_default_str();
   sub(runs, "lineage", "The chain from a run back to its experiments", o, show_lineage)
       ->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
   CLI::App* d = sub(runs, "delete", "Delete a run and what it owns (refused while runs derive from it)", o, remove);

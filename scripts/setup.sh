@@ -12,7 +12,7 @@ export CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=true
 BUILD_PACKAGES=(g++ cmake ninja-build ccache pkg-config git libeigen3-dev libceres-dev libnlopt-cxx-dev
   libsqlite3-dev sqlite3 libcli11-dev nlohmann-json3-dev libtomlplusplus-dev libcomedi-dev
   libmatio-dev)
-TEST_PACKAGES=(libgtest-dev libgmock-dev libbenchmark-dev fuzzylite chromium clang libclang-rt-14-dev)
+TEST_PACKAGES=(libgtest-dev libgmock-dev libbenchmark-dev fuzzylite chromium clang libclang-rt-14-dev clang-format)
 
 install_missing() {
   local missing=()

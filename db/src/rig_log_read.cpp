@@ -1,4 +1,4 @@
-// Strict reader of the rig log format (../shared/spec/rig-log.md). A log is either read whole
+// Strict reader of the rig log format (docs/rig-log.md). A log is either read whole
 // or refused at its first fault with "FILE:LINE:COLUMN: what was expected"; nothing half-read
 // ever leaves this file.
 #include <algorithm>

@@ -1,5 +1,5 @@
 #pragma once
-// Rig logs for the tests: one good log and every malformed case of rig-log.md, each with the
+// Rig logs for the tests: one good log and every malformed case of docs/rig-log.md, each with the
 // position ("bad.csv:LINE:COL") and a phrase the error must contain.
 #include <string>
 #include <vector>

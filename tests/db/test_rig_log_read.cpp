@@ -1,4 +1,4 @@
-// The strict rig-log reader: every malformed log of rig-log.md is refused at its position, and
+// The strict rig-log reader: every malformed log of docs/rig-log.md is refused at its position, and
 // a good log survives write -> read with every value and metadata key.
 #include <cmath>
 #include <string>

@@ -1,4 +1,4 @@
-// Physics of plant-model.md that can be checked by hand: rest, polytropic compression, the
+// Physics of docs/plant.md that can be checked by hand: rest, polytropic compression, the
 // ISO 6358 flow law at known points, contact, end stops, and the analytic Jacobian the
 // Rosenbrock integrator relies on (against finite differences).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The spec's numerical-accuracy bar (plant-model.md, "Numerical accuracy"): the production
+// The spec's numerical-accuracy bar (docs/plant.md, "Numerical accuracy"): the production
 // integrator stays within 0.1 N RMS of contact force and 200 Pa RMS of each pressure of the
 // 10-microsecond RK4 reference on every reference scenario, in open loop and in closed loop
 // under the PI baseline. The figures are printed so that docs/plant.md can quote them.

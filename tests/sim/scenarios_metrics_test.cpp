@@ -1,4 +1,4 @@
-// The scenarios and metrics of scenarios.md against values computed by hand.
+// The scenarios and metrics of docs/scenarios.md against values computed by hand.
 #include <gtest/gtest.h>
 
 #include <cmath>

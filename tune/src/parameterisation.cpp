@@ -1,5 +1,5 @@
 // The unit-box parameterisation of PI, SMC and SMFC controllers. The default bounds below are
-// the table of docs/tuning.md ("Bounds"); each contains the paper-default value with at least a
+// the table of docs/tuning.md ("Bounds"); each contains the hand-set default value with at least a
 // decade of room where the quantity is log-scaled.
 #include "pneuforce/tune/parameterisation.hpp"
 

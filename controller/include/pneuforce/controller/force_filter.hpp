@@ -1,6 +1,6 @@
 #pragma once
 // First-order low-pass on the measured force and the trapezoidal force-error integral kept as
-// the difference of the integrated reference and the integrated filtered force (smfc.md,
+// the difference of the integrated reference and the integrated filtered force (docs/controller.md,
 // "Signals"). Shared by every controller so that all of them see the same signals.
 #include <cmath>
 

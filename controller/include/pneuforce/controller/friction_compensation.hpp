@@ -1,5 +1,5 @@
 #pragma once
-// Friction compensation (smfc.md, the paper's future work): the identified friction model
+// Friction compensation (docs/controller.md, the paper's future work): the identified friction model
 // predicts the friction force at the piston velocity, and the command adds the valve opening
 // that changes the pressure force by the predicted change of friction within one period,
 // u_fc = gain*(Ff(v_k) - Ff(v_{k-1}))/(b*T). It adds the pressure-force step a motion reversal

@@ -1,5 +1,5 @@
 #pragma once
-// One gain tuner of the SMFC (smfc.md, "Fuzzy gain tuning"): normalize the input,
+// One gain tuner of the SMFC (docs/controller.md, "Fuzzy gain tuning"): normalize the input,
 // z = min(|input|/input_scale, 1), run the four-set identity-rule Mamdani system on [0, 1] and
 // denormalize, gain = gain_min + Y*(gain_max - gain_min). Built once from its configuration;
 // gain() allocates nothing.

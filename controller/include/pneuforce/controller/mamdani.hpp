@@ -106,7 +106,7 @@ class MamdaniSiso {
   Range in_range_{}, out_range_{};
 };
 
-// The four sets Zero, Small, Medium, Large of smfc.md on [0, 1] from breakpoints 0 < b1 < b2 < 1:
+// The four sets Zero, Small, Medium, Large of docs/controller.md on [0, 1] from breakpoints 0 < b1 < b2 < 1:
 // Zero = (0, 0, b1), Small = (0, b1, b2), Medium = (b1, b2, 1), Large = (b2, 1, 1).
 std::array<Trapezoid, 4> four_set_partition(double b1, double b2);
 inline constexpr std::array<const char*, 4> kFourSetNames = {"Zero", "Small", "Medium", "Large"};

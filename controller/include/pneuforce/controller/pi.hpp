@@ -1,5 +1,5 @@
 #pragma once
-// The PI baseline of smfc.md: u1 = kp*dF + ki*IdF, u2 = -u1, on the shared filter, plus the
+// The PI baseline of docs/controller.md: u1 = kp*dF + ki*IdF, u2 = -u1, on the shared filter, plus the
 // equivalent control when enabled (u_i = u_eq,i + u_pi,i), clamped.
 #include <string>
 

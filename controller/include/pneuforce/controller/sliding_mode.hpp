@@ -1,5 +1,5 @@
 #pragma once
-// The sliding-mode controllers of smfc.md: the conventional SMC (eq. 9, fixed gains) and the
+// The sliding-mode controllers of docs/controller.md: the conventional SMC (eq. 9, fixed gains) and the
 // SMFC (eq. 9 with c1, alpha_i1, alpha_i2 and Lambda_i from fuzzy tuners, eqs. 10-12). Both use
 // the shared force filter and integral (ForceSignals) and the same law, below.
 #include <algorithm>

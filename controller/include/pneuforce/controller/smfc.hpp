@@ -1,5 +1,5 @@
 #pragma once
-// Configuration of the sliding-mode controllers of ../shared/spec/smfc.md: the conventional
+// Configuration of the sliding-mode controllers of docs/controller.md: the conventional
 // fixed-gain SMC (eq. 9) and the sliding mode fuzzy controller (eqs. 7-12), as plain structs
 // that the tuning stage builds from a parameter vector. These structs are a stable contract.
 //
@@ -18,7 +18,7 @@
 
 namespace pneuforce::controller {
 
-// One single-input single-output Mamdani gain tuner (smfc.md, "Fuzzy gain tuning"):
+// One single-input single-output Mamdani gain tuner (docs/controller.md, "Fuzzy gain tuning"):
 // z = min(|input|/input_scale, 1); four triangular sets Zero/Small/Medium/Large on [0, 1] from
 // the breakpoints (b1, b2) for z and for y; identity rules; centroid Y in [0, 1];
 // gain = gain_min + Y*(gain_max - gain_min).
@@ -74,7 +74,7 @@ enum class VelocitySource {
   position,   // filtered difference of the measured position
 };
 
-// Friction compensation (the paper's future work, smfc.md): the identified friction model
+// Friction compensation (the paper's future work, docs/controller.md): the identified friction model
 // Ff(v) = (Fc + (Fs - Fc)*exp(-(v/vs)^2))*tanh(v/v_smooth) + B*v predicts how the friction
 // force changes from one period to the next; the command adds sigma_i*gain*dFf/(b*T), the
 // valve opening that changes the pressure force by that amount in one period (b = force rate

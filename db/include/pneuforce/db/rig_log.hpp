@@ -1,5 +1,5 @@
 #pragma once
-// The rig log of ../shared/spec/rig-log.md: metadata lines "# key: value", one header row,
+// The rig log of docs/rig-log.md: metadata lines "# key: value", one header row,
 // then one row per control period. Columns are kept by name; required ones are t, u1, u2,
 // p1, p2, x, f; optional f_ref and ps; anything else is carried along as an extra.
 #include <cstddef>
@@ -28,7 +28,7 @@ struct RigLog {
   void set_meta(const std::string& key, const std::string& value);
 };
 
-// Reads a log strictly per rig-log.md: the first fault (missing required column, a field that
+// Reads a log strictly per docs/rig-log.md: the first fault (missing required column, a field that
 // is not a finite number, time going back or jumping, a pressure at or below 0, a command
 // outside [-1.05, 1.05], a wrong field count, a truncated last line, a bad format line) is
 // refused with an InputError "FILE:LINE:COLUMN: what was expected"; nothing half-read escapes.

@@ -11,7 +11,7 @@
 
 namespace pneuforce::db {
 
-// Reads a log strictly (rig-log.md) and stores it as one finished experiment run in one
+// Reads a log strictly (docs/rig-log.md) and stores it as one finished experiment run in one
 // transaction: a bad file raises InputError with its position and leaves the database as it
 // was. The run is named after the file (or its "name" metadata key); its configuration JSON
 // holds the source path, the metadata and the columns.
@@ -25,7 +25,7 @@ struct ImportedRun {
 };
 
 // Imports one file: through `profile` when given (plain CSV or .mat, docs/log-profiles.md),
-// else a rig log (rig-log.md) or, for a name ending in .mat, pneuforce's own .mat layout.
+// else a rig log (docs/rig-log.md) or, for a name ending in .mat, pneuforce's own .mat layout.
 // Each run stores the profile's metadata, the timing report as metrics of the scenario
 // "import" (jitter_mean_step_s, jitter_std_s, jitter_worst_step_s, resampled, and per measured
 // channel change_max_CH, change_rms_CH, interp_error_bound_CH) and, when the rows were

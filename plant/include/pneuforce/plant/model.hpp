@@ -1,5 +1,5 @@
 #pragma once
-// The nonlinear pneumatic plant of ../shared/spec/plant-model.md, templated on the scalar so
+// The nonlinear pneumatic plant of docs/plant.md, templated on the scalar so
 // that the same code runs with double (simulation, tuning) and ceres::Jet (identification).
 // Model<T> is immutable once made (parameters and the constants derived from them); the state
 // is a plain value; nothing here allocates.

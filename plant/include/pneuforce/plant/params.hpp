@@ -1,5 +1,5 @@
 #pragma once
-// The plant's parameters, addressed by the names of ../shared/spec/plant-model.md. A parameter
+// The plant's parameters, addressed by the names of docs/plant.md. A parameter
 // set is a fixed array indexed by ParamId, templated on the scalar so that identification can
 // hold ceres::Jet values in the same layout.
 #include <array>

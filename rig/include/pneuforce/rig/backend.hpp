@@ -36,7 +36,7 @@ struct RigSample {
   unsigned saturated = 0;            // SensorBit set when that converter sat at a rail
 };
 
-// Normalized valve commands in [-1, 1], as rig-log.md's u1, u2.
+// Normalized valve commands in [-1, 1], as docs/rig-log.md's u1, u2.
 struct RigCommand {
   double u1 = 0.0, u2 = 0.0;
 };

@@ -37,7 +37,7 @@ struct LoopOptions {
   bool IsValid(std::string* error) const;
 };
 
-// The recorded columns in push order: rig-log.md's t,u1,u2,p1,p2,x,f,f_ref (+ ps when
+// The recorded columns in push order: docs/rig-log.md's t,u1,u2,p1,p2,x,f,f_ref (+ ps when
 // measured), then phase and the controller internals.
 std::vector<std::string> sample_columns(bool with_supply);
 

@@ -1,5 +1,5 @@
 #pragma once
-// The metrics of scenarios.md, accumulated sample by sample without allocating. The error is
+// The metrics of docs/scenarios.md, accumulated sample by sample without allocating. The error is
 // e_k = Fr(t_k) - F(t_k) at the start of each control period k; integrals are sums e_k*T.
 #include <string>
 #include <utility>

@@ -1,5 +1,5 @@
 #pragma once
-// The reference scenarios of ../shared/spec/scenarios.md (cycloid, sine-low, sine-high, each
+// The reference scenarios of docs/scenarios.md (cycloid, sine-low, sine-high, each
 // with payload 0 or 3 kg, "-p3"), references read from CSV (t,f_ref), and the other shapes the
 // workbench uses for validation (sine at any frequency, multisine, steps).
 #include <optional>
