@@ -7,8 +7,8 @@
 namespace pneuforce::app {
 
 struct ChildResult {
-  int exit_code = -1;     // the child's exit status, or 128 + signal
-  std::string out;        // everything it wrote on stdout
+  int exit_code = -1;  // the child's exit status, or 128 + signal
+  std::string out;     // everything it wrote on stdout
 };
 
 // argv[0] is this executable (/proc/self/exe); the child's stderr is ours.

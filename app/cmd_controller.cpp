@@ -38,7 +38,8 @@ void write_file(const std::string& path, const std::string& text, bool quiet) {
 std::string system_path(const std::string& out, const std::string& name, const std::string& ext) {
   const auto slash = out.find_last_of('/');
   const auto dot = out.find_last_of('.');
-  const std::string stem = dot != std::string::npos && (slash == std::string::npos || dot > slash) ? out.substr(0, dot) : out;
+  const std::string stem =
+      dot != std::string::npos && (slash == std::string::npos || dot > slash) ? out.substr(0, dot) : out;
   return stem + "_" + name + "." + ext;
 }
 
@@ -46,8 +47,10 @@ void run_export(const ExportOptions& o) {
   const auto config = config_of(o.controller);
   if (o.format == "toml") {
     const std::string text = controller::controller_config_to_toml(config);
-    if (o.out.empty()) std::cout << text;
-    else write_file(o.out, text, o.quiet);
+    if (o.out.empty())
+      std::cout << text;
+    else
+      write_file(o.out, text, o.quiet);
     return;
   }
   if (o.resolution < 1) throw InputError("--resolution: must be >= 1");
@@ -71,8 +74,8 @@ void run_check(const std::string& path, bool json) {
   const auto systems = controller::fuzzy_systems(config);
   const bool shared = config.kind == controller::ControllerKind::smfc && config.smfc.share_valve_tuners;
   if (json) {
-    nlohmann::json doc{{"file", path}, {"ok", true}, {"kind", controller::kind_name(config.kind)},
-                       {"fuzzy_systems", systems.size()}};
+    nlohmann::json doc{
+        {"file", path}, {"ok", true}, {"kind", controller::kind_name(config.kind)}, {"fuzzy_systems", systems.size()}};
     if (config.kind == controller::ControllerKind::smfc) doc["share_valve_tuners"] = shared;
     std::cout << doc.dump(2) << "\n";
     return;

@@ -41,7 +41,8 @@ void run(const DemoOptions& o) {
     nlohmann::ordered_json deps = nlohmann::ordered_json::array();
     for (const auto& d : r.deployments) {
       nlohmann::ordered_json per = nlohmann::ordered_json::object();
-      for (const auto& [s, summary] : d.by_scenario) per[s] = {{"run_id", summary["run_id"]}, {"metrics", summary["metrics"]}};
+      for (const auto& [s, summary] : d.by_scenario)
+        per[s] = {{"run_id", summary["run_id"]}, {"metrics", summary["metrics"]}};
       deps.push_back({{"controller", d.label}, {"source", d.source}, {"scenarios", per}});
     }
     j["deployments"] = deps;
@@ -53,20 +54,23 @@ void run(const DemoOptions& o) {
   }
   std::printf("pneuforce demo: identified plant %s from %zu experiments (validated on %s)\n", r.identification.c_str(),
               r.estimation.size(), r.validation.c_str());
-  for (const auto& d : r.deployments)
-    std::printf("  %-11s controller from %s\n", d.label.c_str(), d.source.c_str());
+  for (const auto& d : r.deployments) std::printf("  %-11s controller from %s\n", d.label.c_str(), d.source.c_str());
   print_summary(r.deployments, r.scenarios);
-  std::printf("\nreport:   %s\ndatabase: %s (pneuforce runs list --db %s)\ntime:     %.1f s\n", r.report_path.c_str(), o.db.c_str(),
-              o.db.c_str(), r.elapsed_s);
+  std::printf("\nreport:   %s\ndatabase: %s (pneuforce runs list --db %s)\ntime:     %.1f s\n", r.report_path.c_str(),
+              o.db.c_str(), o.db.c_str(), r.elapsed_s);
 }
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<DemoOptions>();
-  CLI::App* cmd = root.add_subcommand("demo", "The whole chain on the simulated rig: experiments, identify, tune, deploy, compare, report");
-  cmd->add_option("--out-dir", o->out_dir, "Folder for the report and the identified/tuned files")->capture_default_str();
+  CLI::App* cmd = root.add_subcommand(
+      "demo", "The whole chain on the simulated rig: experiments, identify, tune, deploy, compare, report");
+  cmd->add_option("--out-dir", o->out_dir, "Folder for the report and the identified/tuned files")
+      ->capture_default_str();
   cmd->add_option("--budget", o->budget, "Objective evaluations per tuning")->capture_default_str();
-  cmd->add_option("--global", o->global_algorithm, "Global search of each tuning (none: local polish only)")->capture_default_str();
-  cmd->add_option("--experiment-s", o->experiment_s, "Length of each identification experiment, s")->capture_default_str();
+  cmd->add_option("--global", o->global_algorithm, "Global search of each tuning (none: local polish only)")
+      ->capture_default_str();
+  cmd->add_option("--experiment-s", o->experiment_s, "Length of each identification experiment, s")
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of the experiments and the searches")->capture_default_str();
   add_db_option(cmd, &o->db);
   add_json_option(cmd, &o->json);

@@ -49,11 +49,15 @@ void setup(CLI::App& root) {
   auto cli = std::make_shared<DeployCli>();
   workflow::DeployRequest& q = cli->request;
   rig::DeployOptions& o = q.rig;
-  CLI::App* cmd = root.add_subcommand("deploy", "Run a controller on a rig (simulated or Comedi) in real time, safely, and record it");
-  cmd->add_option("--controller", q.controller, "A tuning run id, a controller TOML file, or pi, smc, smfc")->required();
+  CLI::App* cmd = root.add_subcommand(
+      "deploy", "Run a controller on a rig (simulated or Comedi) in real time, safely, and record it");
+  cmd->add_option("--controller", q.controller, "A tuning run id, a controller TOML file, or pi, smc, smfc")
+      ->required();
   cmd->add_option("--rig", cli->rig, "Rig backend: sim or comedi")->capture_default_str();
-  cmd->add_option("--rig-config", o.rig_config, "Rig TOML: period, valves' safe values, limits, Comedi channel map (docs/rig.md)");
-  cmd->add_option("--scenario", q.scenarios, "Scenario(s): all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, -p<kg> for a payload");
+  cmd->add_option("--rig-config", o.rig_config,
+                  "Rig TOML: period, valves' safe values, limits, Comedi channel map (docs/rig.md)");
+  cmd->add_option("--scenario", q.scenarios,
+                  "Scenario(s): all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, -p<kg> for a payload");
   cmd->add_option("--reference", q.reference_csv, "Reference from a CSV file with columns t,f_ref");
   cmd->add_option("--payload", q.payload_kg, "Payload, kg (default: the scenario's)");
   cmd->add_option("--pace", cli->pace, "realtime (1 period per period) or fast (no sleeping)")->capture_default_str();

@@ -38,8 +38,10 @@ void run(const ExperimentCli& c) {
   const workflow::ExperimentOutcome out = workflow::run_experiment(*store, q, c.quiet ? nullptr : stderr);
   const identify::ExperimentResult& r = out.result;
   if (c.json) {
-    std::cout << nlohmann::json{{"id", out.run_id}, {"ok", r.ok}, {"failure", r.failure}, {"rows", r.log.rows()},
-                                {"design", o.design}, {"out", c.out}}.dump(2) << "\n";
+    std::cout << nlohmann::json{{"id", out.run_id},     {"ok", r.ok},         {"failure", r.failure},
+                                {"rows", r.log.rows()}, {"design", o.design}, {"out", c.out}}
+                     .dump(2)
+              << "\n";
   } else {
     std::printf("%s  experiment %s  %zu rows%s%s\n", out.run_id.c_str(), o.design.c_str(), r.log.rows(),
                 c.out.empty() ? "" : ("  -> " + c.out).c_str(), r.ok ? "" : ("  FAILED: " + r.failure).c_str());
@@ -49,7 +51,8 @@ void run(const ExperimentCli& c) {
 
 void setup(CLI::App& root) {
   auto c = std::make_shared<ExperimentCli>();
-  CLI::App* cmd = root.add_subcommand("experiment", "Run an identification experiment on the simulated rig and store it as an experiment run");
+  CLI::App* cmd = root.add_subcommand(
+      "experiment", "Run an identification experiment on the simulated rig and store it as an experiment run");
   cmd->add_option("--rig", c->rig, "Rig to drive (sim: the simulated rig of plant-model.md)")->capture_default_str();
   std::string designs;
   for (const auto& d : identify::experiment_designs()) designs += (designs.empty() ? "" : ", ") + d;
@@ -57,9 +60,12 @@ void setup(CLI::App& root) {
   cmd->add_option("--duration", c->duration_s, "Length, s")->capture_default_str();
   cmd->add_option("--payload", c->payload_kg, "Payload on the piston, kg")->capture_default_str();
   cmd->add_option("--seed", c->seed, "Noise and design seed")->capture_default_str();
-  cmd->add_option("--truth", c->truth_path, "Plant parameters TOML for the simulated rig (default: the built-in simulated rig, docs/plant.md)");
-  cmd->add_option("--noise-scale", c->noise_scale, "Multiplies the sensors' noise (robustness studies)")->capture_default_str();
-  cmd->add_option("--outliers", c->outlier_fraction, "Fraction of rows with a corrupted channel (robustness studies)")->capture_default_str();
+  cmd->add_option("--truth", c->truth_path,
+                  "Plant parameters TOML for the simulated rig (default: the built-in simulated rig, docs/plant.md)");
+  cmd->add_option("--noise-scale", c->noise_scale, "Multiplies the sensors' noise (robustness studies)")
+      ->capture_default_str();
+  cmd->add_option("--outliers", c->outlier_fraction, "Fraction of rows with a corrupted channel (robustness studies)")
+      ->capture_default_str();
   cmd->add_option("--out", c->out, "Also write the rig log (rig-log.md) to this CSV file");
   add_db_option(cmd, &c->db_path);
   add_json_option(cmd, &c->json);

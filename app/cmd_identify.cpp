@@ -44,9 +44,12 @@ void print_table(const identify::IdentifyResult& r) {
   for (const auto& fit : r.summary.fits) {
     std::printf("%-11s %-24s", fit.role.c_str(), fit.name.c_str());
     for (const char* name : {"f", "p1", "p2", "x"}) {  // by name: a stage subset fits only some
-      const auto c = std::find_if(fit.channels.begin(), fit.channels.end(), [&](const auto& ch) { return ch.channel == name; });
-      if (c == fit.channels.end()) std::printf(" %8s", "-");
-      else std::printf(" %8.2f", c->fit_percent);
+      const auto c =
+          std::find_if(fit.channels.begin(), fit.channels.end(), [&](const auto& ch) { return ch.channel == name; });
+      if (c == fit.channels.end())
+        std::printf(" %8s", "-");
+      else
+        std::printf(" %8.2f", c->fit_percent);
     }
     std::printf("%s\n", fit.simulated_ok ? "" : "  diverged");
   }
@@ -66,21 +69,27 @@ void run(const IdentifyCli& c) {
   auto store = db::Store::open(c.db_path);
   const workflow::IdentifyOutcome out = workflow::run_identification(*store, q, c.quiet ? nullptr : stderr);
   const identify::IdentifyResult& r = out.result;
-  if (c.json) std::cout << workflow::to_json(workflow::identification_record(r, out.run_id)) << "\n";
-  else print_table(r);
-  if (!r.summary.ok) throw CommandFailed(2, "identify: " + r.summary.message + " (stored as failed run " + out.run_id + ")");
+  if (c.json)
+    std::cout << workflow::to_json(workflow::identification_record(r, out.run_id)) << "\n";
+  else
+    print_table(r);
+  if (!r.summary.ok)
+    throw CommandFailed(2, "identify: " + r.summary.message + " (stored as failed run " + out.run_id + ")");
   if (!c.quiet)
-    std::fprintf(stderr, "identify: run %s finished%s\n", out.run_id.c_str(), c.out.empty() ? "" : ("; parameters in " + c.out).c_str());
+    std::fprintf(stderr, "identify: run %s finished%s\n", out.run_id.c_str(),
+                 c.out.empty() ? "" : ("; parameters in " + c.out).c_str());
 }
 
 void setup(CLI::App& root) {
   auto c = std::make_shared<IdentifyCli>();
-  CLI::App* cmd = root.add_subcommand("identify", "Fit the plant model to experiment runs or rig logs (Ceres output-error, multiple shooting)");
+  CLI::App* cmd = root.add_subcommand(
+      "identify", "Fit the plant model to experiment runs or rig logs (Ceres output-error, multiple shooting)");
   cmd->add_option("logs", c->estimation, "Estimation data: experiment run ids or rig log CSV files")->required();
   cmd->add_option("--validate", c->validation, "Validation data (free-run fit only): run ids or rig log files");
   cmd->add_option("--config", c->config, "Identification TOML (docs/identification.md)")->check(CLI::ExistingFile);
   cmd->add_option("--out", c->out, "Write the identified parameters as TOML (read by simulate --params and tune)");
-  cmd->add_option("--profile", c->profile, "Log profile TOML for log files in another lab's layout (docs/log-profiles.md)")
+  cmd->add_option("--profile", c->profile,
+                  "Log profile TOML for log files in another lab's layout (docs/log-profiles.md)")
       ->check(CLI::ExistingFile);
   add_db_option(cmd, &c->db_path);
   add_json_option(cmd, &c->json);

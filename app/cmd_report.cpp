@@ -62,8 +62,12 @@ void run(const ReportCommandOptions& o) {
   if (o.json) {
     nlohmann::json ids = nlohmann::json::array();
     for (const auto& r : runs) ids.push_back(r.info.id);
-    std::cout << nlohmann::json{{"out", o.out}, {"runs", ids}, {"charts", summary.charts},
-                                {"heat_maps", summary.heat_maps}, {"bytes", summary.bytes}, {"missing", summary.notes}}
+    std::cout << nlohmann::json{{"out", o.out},
+                                {"runs", ids},
+                                {"charts", summary.charts},
+                                {"heat_maps", summary.heat_maps},
+                                {"bytes", summary.bytes},
+                                {"missing", summary.notes}}
                      .dump(2)
               << "\n";
   } else {

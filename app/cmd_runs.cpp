@@ -69,8 +69,9 @@ void export_csv(const RunsOptions& o) {
   const auto format = db::export_format_from_string(o.format);
   if (!format) throw InputError("--format: unknown format '" + o.format + "' (expected csv, mat or mat73)");
   db::export_run(*store, r.id, o.out, *format);
-  if (!o.quiet) std::fprintf(stderr, "runs export: run %s -> %s (%lld rows)\n", r.id.c_str(), o.out.c_str(),
-                             static_cast<long long>(store->sample_count(r.id)));
+  if (!o.quiet)
+    std::fprintf(stderr, "runs export: run %s -> %s (%lld rows)\n", r.id.c_str(), o.out.c_str(),
+                 static_cast<long long>(store->sample_count(r.id)));
 }
 
 void show_lineage(const RunsOptions& o) {
@@ -80,19 +81,22 @@ void show_lineage(const RunsOptions& o) {
     return;
   }
   for (const auto& s : db::lineage(*store, o.ids.front()))
-    std::printf("%*s%s  %-14s %s%s%s\n", 2 * s.depth, "", s.run.id.c_str(), db::to_string(s.run.kind), s.run.name.c_str(),
-                s.role.empty() ? "" : "  as ", s.role.c_str());
+    std::printf("%*s%s  %-14s %s%s%s\n", 2 * s.depth, "", s.run.id.c_str(), db::to_string(s.run.kind),
+                s.run.name.c_str(), s.role.empty() ? "" : "  as ", s.role.c_str());
 }
 
 void remove(const RunsOptions& o) {
   auto store = db::Store::open(o.db_path);
   const auto r = require_run(*store, o.ids.front());
   store->delete_run(r.id, o.force);
-  if (o.json) std::cout << nlohmann::json{{"deleted", r.id}}.dump() << "\n";
-  else std::printf("deleted %s\n", r.id.c_str());
+  if (o.json)
+    std::cout << nlohmann::json{{"deleted", r.id}}.dump() << "\n";
+  else
+    std::printf("deleted %s\n", r.id.c_str());
 }
 
-CLI::App* sub(CLI::App* runs, const char* name, const char* help, const std::shared_ptr<RunsOptions>& o, void (*fn)(const RunsOptions&)) {
+CLI::App* sub(CLI::App* runs, const char* name, const char* help, const std::shared_ptr<RunsOptions>& o,
+              void (*fn)(const RunsOptions&)) {
   CLI::App* cmd = runs->add_subcommand(name, help);
   add_db_option(cmd, &o->db_path);
   add_json_option(cmd, &o->json);
@@ -110,16 +114,22 @@ void setup(CLI::App& root) {
   l->add_option("--status", o->status, "running, finished, aborted or failed");
   l->add_option("--name", o->name, "Only runs whose name contains this text");
   l->add_option("--limit", o->limit, "At most this many runs (0: all)")->capture_default_str();
-  sub(runs, "show", "Everything about one run", o, show)->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
+  sub(runs, "show", "Everything about one run", o, show)
+      ->add_option("id", o->ids, "Run id or unique prefix")
+      ->required()
+      ->expected(1);
   CLI::App* c = sub(runs, "compare", "Configuration, parameters and metrics side by side", o, compare);
   c->add_option("ids", o->ids, "Two or more run ids")->required();
   c->add_flag("--only-diff", o->only_diff, "Only the rows that differ between the runs");
   CLI::App* e = sub(runs, "export", "Write a run's samples as a rig log (CSV) or a MATLAB .mat file", o, export_csv);
   e->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
   e->add_option("--out", o->out, "Output file")->required();
-  e->add_option("--format", o->format, "csv (docs/rig-log.md), mat (MATLAB v5) or mat73 (MATLAB v7.3)")->capture_default_str();
+  e->add_option("--format", o->format, "csv (docs/rig-log.md), mat (MATLAB v5) or mat73 (MATLAB v7.3)")
+      ->capture_default_str();
   sub(runs, "lineage", "The chain from a run back to its experiments", o, show_lineage)
-      ->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
+      ->add_option("id", o->ids, "Run id or unique prefix")
+      ->required()
+      ->expected(1);
   CLI::App* d = sub(runs, "delete", "Delete a run and what it owns (refused while runs derive from it)", o, remove);
   d->add_option("id", o->ids, "Run id or unique prefix")->required()->expected(1);
   d->add_flag("--force", o->force, "Delete even if runs derive from it (their link is dropped) or it is running");

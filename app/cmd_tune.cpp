@@ -33,12 +33,13 @@ struct TuneCommandOptions {
 tune::TuneOptions build_options(const TuneCommandOptions& o) {
   tune::TuneOptions t;
   // The preset's start and coordinates; its equivalent control is rebuilt on the plant tuned on.
-  const tune::TunePreset preset = tune::make_preset(*tune::parse_preset(o.controller), plant::simulated_rig_params(),
-                                                    !o.no_equivalent);
+  const tune::TunePreset preset =
+      tune::make_preset(*tune::parse_preset(o.controller), plant::simulated_rig_params(), !o.no_equivalent);
   t.start = o.start.empty() ? preset.start : controller::load_controller_config(o.start);
   t.parameters = preset.parameters;
   if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
-    throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " + o.controller);
+    throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " +
+                     o.controller);
   if (!o.config.empty()) t = tune::load_tune_options(o.config, t);
   auto scenarios = [](const std::vector<std::string>& names, const char* option) {
     try {
@@ -50,8 +51,10 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
     }
   };
   if (!o.scenarios.empty()) t.objective.scenarios = scenarios(o.scenarios, "--scenarios");
-  if (o.holdout == std::vector<std::string>{"none"}) t.holdout.clear();
-  else if (!o.holdout.empty()) t.holdout = scenarios(o.holdout, "--holdout");
+  if (o.holdout == std::vector<std::string>{"none"})
+    t.holdout.clear();
+  else if (!o.holdout.empty())
+    t.holdout = scenarios(o.holdout, "--holdout");
   if (o.budget >= 0) t.budget = o.budget;
   if (o.robust >= 0) t.robust.variants = o.robust;
   if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
@@ -81,8 +84,10 @@ void run(const TuneCommandOptions& o) {
       if (now - last > std::chrono::seconds(1) || p.evaluations == p.budget) print_progress(p), last = now;
     };
   const workflow::TuneOutcome out = workflow::run_tuning(*store, std::move(request), o.quiet ? nullptr : stderr);
-  if (o.json) std::cout << workflow::outcome_json(out) << "\n";
-  else std::cout << out.result.summary.FullReport();
+  if (o.json)
+    std::cout << workflow::outcome_json(out) << "\n";
+  else
+    std::cout << out.result.summary.FullReport();
   if (!o.quiet) {
     std::fprintf(stderr, "tune: %s\n", out.result.summary.BriefReport().c_str());
     for (const auto& w : out.written) std::fprintf(stderr, "tune: wrote %s\n", w.c_str());
@@ -94,19 +99,25 @@ void run(const TuneCommandOptions& o) {
 
 void setup(CLI::App& root) {
   auto o = std::make_shared<TuneCommandOptions>();
-  CLI::App* cmd = root.add_subcommand("tune", "Tune a controller on an identified plant with NLopt and store the tuning run");
-  cmd->add_option("--plant", o->plant, "Identification run id, a plant parameter TOML file, or reference, simulated-rig")->required();
+  CLI::App* cmd =
+      root.add_subcommand("tune", "Tune a controller on an identified plant with NLopt and store the tuning run");
+  cmd->add_option("--plant", o->plant,
+                  "Identification run id, a plant parameter TOML file, or reference, simulated-rig")
+      ->required();
   cmd->add_option("--controller", o->controller,
                   "What to tune (docs/tuning.md, \"Presets\"): smfc, pi, smc, model-based-smc or smfc-fixed-gains")
-      ->check(CLI::IsMember({"smfc", "pi", "smc", "model-based-smc", "smfc-fixed-gains"}))->capture_default_str()
+      ->check(CLI::IsMember({"smfc", "pi", "smc", "model-based-smc", "smfc-fixed-gains"}))
+      ->capture_default_str()
       ->each([o](const std::string&) { o->controller_given = true; });
   cmd->add_flag("--no-equivalent", o->no_equivalent,
                 "Feedback only: no equivalent control from the plant (the model-based SMC always has it)");
-  cmd->add_option("--holdout", o->holdout, "Held-out scenarios scored at the start and the end, never searched "
+  cmd->add_option("--holdout", o->holdout,
+                  "Held-out scenarios scored at the start and the end, never searched "
                   "(comma separated, or none; default sine-1hz, sine-3hz, multisine, smooth-steps at 1.5 kg)")
       ->delimiter(',');
   cmd->add_option("--start", o->start, "Start from this controller TOML (default: the kind's built-in defaults)");
-  cmd->add_option("--scenarios", o->scenarios, "Scenarios of the objective (comma separated; default the six reference cases)")
+  cmd->add_option("--scenarios", o->scenarios,
+                  "Scenarios of the objective (comma separated; default the six reference cases)")
       ->delimiter(',');
   cmd->add_option("--budget", o->budget, "Objective evaluations in all (default 2000)");
   cmd->add_option("--robust", o->robust, "Plant variants drawn from the identification covariance (0: nominal only)");
@@ -116,7 +127,8 @@ void setup(CLI::App& root) {
   cmd->add_flag("--noise", o->noise, "Simulate with the rig's sensor noise and 12-bit converters (seeded)");
   cmd->add_flag("--ideal", o->ideal, "Simulate the plant alone: no valve deadband or lag, exact sensors");
   cmd->add_option("--config", o->config, "Tuning configuration TOML ([search], [objective], [parameters], [robust])");
-  cmd->add_option("--out", o->out, "Write the tuned controller to PREFIX.toml (and each fuzzy system to PREFIX.<system>.fll/.fis)");
+  cmd->add_option("--out", o->out,
+                  "Write the tuned controller to PREFIX.toml (and each fuzzy system to PREFIX.<system>.fll/.fis)");
   cmd->add_option("--seed", o->seed, "Seed of the search, the noise and the robust draws")
       ->each([o](const std::string&) { o->seed_given = true; });
   add_db_option(cmd, &o->db_path);

@@ -20,8 +20,7 @@ std::vector<std::pair<std::string, SetupFn>> registered_commands();
 
 class CommandFailed : public std::runtime_error {
  public:
-  CommandFailed(int exit_code, const std::string& message)
-      : std::runtime_error(message), exit_code_(exit_code) {}
+  CommandFailed(int exit_code, const std::string& message) : std::runtime_error(message), exit_code_(exit_code) {}
   int exit_code() const { return exit_code_; }
 
  private:

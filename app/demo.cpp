@@ -14,7 +14,9 @@ namespace {
 
 nlohmann::json run_stage(const std::vector<std::string>& args, const std::string& what) {
   const ChildResult r = run_self(args);
-  if (r.exit_code != 0) throw CommandFailed(r.exit_code, "demo: " + what + " failed (exit " + std::to_string(r.exit_code) + "); the runs made so far stay in the database");
+  if (r.exit_code != 0)
+    throw CommandFailed(r.exit_code, "demo: " + what + " failed (exit " + std::to_string(r.exit_code) +
+                                         "); the runs made so far stay in the database");
   auto doc = nlohmann::json::parse(r.out, nullptr, false);
   if (doc.is_discarded()) throw CommandFailed(1, "demo: " + what + " printed no JSON result");
   return doc;
@@ -51,13 +53,13 @@ DemoResult run_demo(const DemoOptions& o) {
   std::uint64_t seed = o.seed;
   auto experiment = [&](const std::pair<std::string, double>& design) {
     char detail[128];
-    std::snprintf(detail, sizeof detail, "%s, %g s, payload %g kg on the simulated rig", design.first.c_str(), o.experiment_s,
-                  design.second);
+    std::snprintf(detail, sizeof detail, "%s, %g s, payload %g kg on the simulated rig", design.first.c_str(),
+                  o.experiment_s, design.second);
     progress.begin(stage, detail);
-    const auto doc = run_stage(with({"experiment", "--rig", "sim", "--design", design.first, "--duration",
-                                     std::to_string(o.experiment_s), "--payload", std::to_string(design.second), "--seed",
-                                     std::to_string(seed++)}),
-                               "experiment " + design.first);
+    const auto doc = run_stage(
+        with({"experiment", "--rig", "sim", "--design", design.first, "--duration", std::to_string(o.experiment_s),
+              "--payload", std::to_string(design.second), "--seed", std::to_string(seed++)}),
+        "experiment " + design.first);
     progress.end("run " + id_of(doc));
     ++stage;
     return id_of(doc);
@@ -79,13 +81,14 @@ DemoResult run_demo(const DemoOptions& o) {
   std::vector<Deployment>& deployments = result.deployments;
   for (const auto& kind : tuned_kinds) {
     progress.begin(stage, "budget " + std::to_string(o.budget) + " on the identified model");
-    const auto doc = run_stage(with({"tune", "--plant", plant_id, "--controller", kind, "--budget", std::to_string(o.budget), "--global", o.global_algorithm,
-                                     "--seed", std::to_string(o.seed), "--out", o.out_dir + "/tuned-" + kind}),
-                               "tune " + kind);
+    const auto doc = run_stage(
+        with({"tune", "--plant", plant_id, "--controller", kind, "--budget", std::to_string(o.budget), "--global",
+              o.global_algorithm, "--seed", std::to_string(o.seed), "--out", o.out_dir + "/tuned-" + kind}),
+        "tune " + kind);
     deployments.push_back({"tuned " + kind, id_of(doc), {}});
     char outcome[160];
-    std::snprintf(outcome, sizeof outcome, "run %s, cost %.4g -> %.4g", id_of(doc).c_str(), doc.value("start_cost", 0.0),
-                  doc.value("best_cost", 0.0));
+    std::snprintf(outcome, sizeof outcome, "run %s, cost %.4g -> %.4g", id_of(doc).c_str(),
+                  doc.value("start_cost", 0.0), doc.value("best_cost", 0.0));
     progress.end(outcome);
     ++stage;
   }
@@ -95,15 +98,17 @@ DemoResult run_demo(const DemoOptions& o) {
   std::vector<std::string> deployment_ids;
   std::vector<std::string>& scenarios = result.scenarios;
   for (auto& d : deployments) {
-    const auto doc = run_stage(with({"deploy", "--controller", d.source, "--rig", "sim", "--scenario", "all", "--pace", "fast"}),
-                               "deploy " + d.label);
+    const auto doc =
+        run_stage(with({"deploy", "--controller", d.source, "--rig", "sim", "--scenario", "all", "--pace", "fast"}),
+                  "deploy " + d.label);
     for (const auto& summary : doc) {
       const std::string scenario = summary.value("scenario", "");
       if (std::find(scenarios.begin(), scenarios.end(), scenario) == scenarios.end()) scenarios.push_back(scenario);
       d.by_scenario[scenario] = summary;
       deployment_ids.push_back(summary.value("run_id", ""));
       if (summary.value("status", "") != "finished")
-        throw CommandFailed(1, "demo: deployment of " + d.label + " on " + scenario + " ended " + summary.value("status", "") + ": " + summary.value("reason", ""));
+        throw CommandFailed(1, "demo: deployment of " + d.label + " on " + scenario + " ended " +
+                                   summary.value("status", "") + ": " + summary.value("reason", ""));
     }
   }
   progress.end(std::to_string(deployment_ids.size()) + " deployment runs");

@@ -38,7 +38,7 @@ struct DemoResult {
   std::vector<std::string> estimation;  // experiment runs
   std::string validation, identification, report_path;
   std::vector<Deployment> deployments;
-  std::vector<std::string> scenarios;   // in the order deploy ran them
+  std::vector<std::string> scenarios;  // in the order deploy ran them
   double elapsed_s = 0.0;
 };
 

@@ -11,8 +11,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"pneuforce: force control workbench for pneumatic cylinders (identify, tune, deploy, compare)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(pneuforce::software_version()) + " (" +
-                                        pneuforce::git_commit() + ")");
+  app.set_version_flag("--version", std::string(pneuforce::software_version()) + " (" + pneuforce::git_commit() + ")");
   for (const auto& [name, setup] : pneuforce::app::registered_commands()) setup(app);
   try {
     app.parse(argc, argv);

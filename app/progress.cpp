@@ -19,8 +19,11 @@ std::string clock_text(double s) {
 }  // namespace
 
 StageProgress::StageProgress(std::vector<std::pair<std::string, double>> stages, bool quiet)
-    : stages_(std::move(stages)), quiet_(quiet), terminal_(!quiet && isatty(STDERR_FILENO) == 1),
-      start_(std::chrono::steady_clock::now()), stage_start_(start_) {
+    : stages_(std::move(stages)),
+      quiet_(quiet),
+      terminal_(!quiet && isatty(STDERR_FILENO) == 1),
+      start_(std::chrono::steady_clock::now()),
+      stage_start_(start_) {
   for (const auto& s : stages_) total_weight_ += s.second;
   if (terminal_) ticker_ = std::thread([this] { redraw_loop(); });
 }
@@ -42,7 +45,8 @@ void StageProgress::begin(std::size_t index, const std::string& detail) {
   if (terminal_) {
     draw(false);
   } else {
-    std::fprintf(stderr, "demo: [%zu/%zu] %s: %s\n", index + 1, stages_.size(), stages_[index].first.c_str(), detail.c_str());
+    std::fprintf(stderr, "demo: [%zu/%zu] %s: %s\n", index + 1, stages_.size(), stages_[index].first.c_str(),
+                 detail.c_str());
   }
 }
 
@@ -52,8 +56,8 @@ void StageProgress::end(const std::string& outcome) {
   done_weight_ += stages_[current_].second;
   if (quiet_) return;
   if (terminal_) std::fprintf(stderr, "\r\033[K");
-  std::fprintf(stderr, "demo: [%zu/%zu] %s: %s (%.1f s)\n", current_ + 1, stages_.size(), stages_[current_].first.c_str(),
-               outcome.c_str(), seconds_since(stage_start_));
+  std::fprintf(stderr, "demo: [%zu/%zu] %s: %s (%.1f s)\n", current_ + 1, stages_.size(),
+               stages_[current_].first.c_str(), outcome.c_str(), seconds_since(stage_start_));
 }
 
 void StageProgress::draw(bool) {

@@ -1,6 +1,6 @@
 // One Mamdani evaluation and one controller step (SMFC with shared and with separate valve
-// tuners, with and without the equivalent control, SMC, PI), in ns. The inputs cycle through a precomputed noisy sequence so that every
-// branch of the centroid and of the law is taken, as in a run.
+// tuners, with and without the equivalent control, SMC, PI), in ns. The inputs cycle through a precomputed noisy
+// sequence so that every branch of the centroid and of the law is taken, as in a run.
 #include <cmath>
 #include <random>
 #include <vector>

@@ -23,7 +23,8 @@ using namespace pneuforce::db;
 const std::vector<std::string> kChannels = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref"};
 
 std::string fresh_db(const char* name) {
-  const auto path = std::filesystem::temp_directory_path() / (std::string("pneuforce-bench-") + name + "-" + std::to_string(getpid()) + ".db");
+  const auto path = std::filesystem::temp_directory_path() /
+                    (std::string("pneuforce-bench-") + name + "-" + std::to_string(getpid()) + ".db");
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
   return path.string();
 }
@@ -118,7 +119,8 @@ void BM_Compare100Runs(benchmark::State& state) {
                       R"(,"phi_n":2.5},"scenarios":["all"],"seed":)" + std::to_string(r) + "}";
     const std::string id = store->create_run(run);
     std::vector<ParameterRecord> params;
-    for (int p = 0; p < 16; ++p) params.push_back({"p" + std::to_string(p), r * 0.1 + p, 0.0, 100.0, 0.01, p == 3, "SI"});
+    for (int p = 0; p < 16; ++p)
+      params.push_back({"p" + std::to_string(p), r * 0.1 + p, 0.0, 100.0, 0.01, p == 3, "SI"});
     store->add_parameters(id, params);
     std::vector<MetricRecord> metrics;
     for (const char* s : {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"})
@@ -187,7 +189,8 @@ struct HourFile {
 std::string hour_log_file() {
   static const HourFile file{[] {
     const std::string p = fresh_db("hour") + ".csv";
-    std::string text = "\xEF\xBB\xBFLabVIEW Measurement\r\nTime (ms);A (V);B (V);P1 (bar);P2 (bar);X (mm);F (V);F ref (N);Note\r\n";
+    std::string text =
+        "\xEF\xBB\xBFLabVIEW Measurement\r\nTime (ms);A (V);B (V);P1 (bar);P2 (bar);X (mm);F (V);F ref (N);Note\r\n";
     text.reserve(static_cast<std::size_t>(kHourRows) * 80);
     std::uint64_t lcg = 18;
     double row[8];
@@ -196,9 +199,10 @@ std::string hour_log_file() {
       rig_row(row, k);
       lcg = lcg * 6364136223846793005ULL + 1442695040888963407ULL;
       const double jitter_ms = (static_cast<double>(lcg >> 11) / 9007199254740992.0 - 0.5) * 0.1;
-      const int n = std::snprintf(line, sizeof line, "%.4f;%.6f;%.6f;%.6f;%.6f;%.5f;%.6f;%.3f;ok\r\n", row[0] * 1e3 + jitter_ms,
-                                  5.0 * row[1] + 5.0, 5.0 * row[2] + 5.0, (row[3] - 101325.0) / 1e5, (row[4] - 101325.0) / 1e5,
-                                  row[5] * 1e3, -row[6] / 100.0, row[7]);
+      const int n =
+          std::snprintf(line, sizeof line, "%.4f;%.6f;%.6f;%.6f;%.6f;%.5f;%.6f;%.3f;ok\r\n", row[0] * 1e3 + jitter_ms,
+                        5.0 * row[1] + 5.0, 5.0 * row[2] + 5.0, (row[3] - 101325.0) / 1e5, (row[4] - 101325.0) / 1e5,
+                        row[5] * 1e3, -row[6] / 100.0, row[7]);
       for (int i = 0; i < n; ++i) line[i] = line[i] == '.' ? ',' : line[i];
       text.append(line, static_cast<std::size_t>(n));
     }
@@ -216,7 +220,8 @@ void BM_ReadOneHourLogThroughProfile(benchmark::State& state) {
   const std::string path = hour_log_file();
   for (auto _ : state) {
     const ProfiledLog read = read_profiled_log(path, profile);
-    if (read.segments.size() != 1 || read.segments[0].log.rows() != static_cast<std::size_t>(kHourRows)) state.SkipWithError("rows lost");
+    if (read.segments.size() != 1 || read.segments[0].log.rows() != static_cast<std::size_t>(kHourRows))
+      state.SkipWithError("rows lost");
     benchmark::DoNotOptimize(read.segments.data());
   }
   state.SetItemsProcessed(state.iterations() * kHourRows);
@@ -242,7 +247,11 @@ void BM_ImportOneHourLogThroughProfile(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * kHourRows);
 }
-BENCHMARK(BM_ImportOneHourLogThroughProfile)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(3);
+BENCHMARK(BM_ImportOneHourLogThroughProfile)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(3);
 
 }  // namespace
 

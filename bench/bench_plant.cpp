@@ -58,9 +58,7 @@ void plant_period(benchmark::State& state, const plant::IntegratorOptions& integ
 static void BM_ClosedLoopSineLow(benchmark::State& state) { closed_loop_sine_low(state, {}); }
 BENCHMARK(BM_ClosedLoopSineLow)->Unit(benchmark::kMillisecond);
 
-static void BM_ClosedLoopSineLowRk4_100us(benchmark::State& state) {
-  closed_loop_sine_low(state, rk4_100us());
-}
+static void BM_ClosedLoopSineLowRk4_100us(benchmark::State& state) { closed_loop_sine_low(state, rk4_100us()); }
 BENCHMARK(BM_ClosedLoopSineLowRk4_100us)->Unit(benchmark::kMillisecond);
 
 static void BM_PlantPeriod(benchmark::State& state) { plant_period(state, {}); }

@@ -56,8 +56,8 @@ void BM_RigLoopPeriod_SimSmfc(benchmark::State& state) {
   }
   writer->flush();
   // CPU seconds per control period (Google Benchmark's rates are per CPU second).
-  state.counters["cpu_per_period"] = benchmark::Counter(static_cast<double>(periods),
-                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["cpu_per_period"] =
+      benchmark::Counter(static_cast<double>(periods), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   store->finish_run(id, db::RunStatus::finished);
   std::filesystem::remove(path);
 }

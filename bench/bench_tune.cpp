@@ -27,7 +27,8 @@ const char* kind_of(const benchmark::State& state) {
 
 // 0-2: the built-in PI, SMC, SMFC; 3: the SMFC with equivalent control (what tuning now runs).
 pneuforce::controller::ControllerConfig config_of(const benchmark::State& state) {
-  if (state.range(0) == 3) return tune::make_preset(tune::Preset::smfc, pneuforce::plant::simulated_rig_params(), true).start;
+  if (state.range(0) == 3)
+    return tune::make_preset(tune::Preset::smfc, pneuforce::plant::simulated_rig_params(), true).start;
   return builtin_controller_config(kind_of(state));
 }
 
@@ -49,7 +50,8 @@ void BM_Episode10s(benchmark::State& state) {
     benchmark::DoNotOptimize(r.metrics.iae_ns);
   }
   state.SetLabel(std::string(kind_of(state)) + (options.exact_sensors ? ", exact sensors" : ", sensors read"));
-  state.counters["episodes_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["episodes_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Episode10s)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -76,7 +78,8 @@ void BM_SixCaseObjective(benchmark::State& state) {
   const auto config = config_of(state);
   for (auto _ : state) benchmark::DoNotOptimize(objective.cost(config));
   state.SetLabel(std::string(kind_of(state)) + ", 2 threads");
-  state.counters["evals_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["evals_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["s_per_2000_evals"] = benchmark::Counter(static_cast<double>(state.iterations()) / 2000.0,
                                                           benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }

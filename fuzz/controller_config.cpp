@@ -32,7 +32,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   double t = 0.0;
   for (double f : forces) {
     t += ctl->period_s();
-    const controller::Command u = ctl->step({t, f, 3e5, 3e5, 0.05}, {50.0 + 100.0 * std::min(t, 1.0), 100.0, 0.0, true});
+    const controller::Command u =
+        ctl->step({t, f, 3e5, 3e5, 0.05}, {50.0 + 100.0 * std::min(t, 1.0), 100.0, 0.0, true});
     fuzz::check(u.u1 >= -1.0 && u.u1 <= 1.0 && u.u2 >= -1.0 && u.u2 <= 1.0, "command outside [-1, 1] or NaN");
   }
   return 0;

@@ -55,10 +55,9 @@ controller::fuzzy::MamdaniSiso to_unit_engine(const fuzz::TextSystem& s) {
 
 // True when two corners of the partition that differ in [0, 1] print as one number: a
 // breakpoint closer to a neighbour than the double spacing at the range's magnitude
-// (out_b1 = 1e-300 on a gain range [1e103, 1e180]), or a corner that is a denormal. The text then holds a zero-width set whose
-// centroid is undefined, and no tool can compute the controller's gain from it: that is
-// reported (docs/reliability.md, finding F3), and such texts are only checked for being well
-// formed.
+// (out_b1 = 1e-300 on a gain range [1e103, 1e180]), or a corner that is a denormal. The text then holds a zero-width
+// set whose centroid is undefined, and no tool can compute the controller's gain from it: that is reported
+// (docs/reliability.md, finding F3), and such texts are only checked for being well formed.
 bool collapsed(const fuzz::TextVariable& v) {
   const auto& s = v.sets;
   // A denormal corner keeps only a few significant bits: the same loss, in the input's range.
@@ -78,9 +77,11 @@ void check_same_function(const fuzz::TextSystem& text, const controller::FuzzySy
   fuzz::check(text.input.sets.size() == 4 && text.output.sets.size() == 4 && text.rules.size() == 4,
               std::string(format) + ": not four sets and four rules");
   for (int i = 0; i < 4; ++i)
-    fuzz::check(text.rules[i].first == i && text.rules[i].second == i, std::string(format) + ": not the identity rules");
+    fuzz::check(text.rules[i].first == i && text.rules[i].second == i,
+                std::string(format) + ": not the identity rules");
   fuzz::check(text.input.lo == 0.0 && text.input.hi == config.input_scale, std::string(format) + ": input range");
-  fuzz::check(text.output.lo <= config.gain_min && text.output.hi >= config.gain_max, std::string(format) + ": output range");
+  fuzz::check(text.output.lo <= config.gain_min && text.output.hi >= config.gain_max,
+              std::string(format) + ": output range");
   if (collapsed(text.input) || collapsed(text.output)) return;  // finding F3, docs/reliability.md
   const controller::fuzzy::MamdaniSiso engine = to_unit_engine(text);
   const controller::FuzzyGainTuner tuner(config);
@@ -107,8 +108,8 @@ void check_same_function(const fuzz::TextSystem& text, const controller::FuzzySy
     const double tol = 1e-9 * span + 1e-12 * std::fabs(expected) + pad + conditioning + 1e-300;
     if (!(std::fabs(got - expected) <= tol)) {
       char detail[160];
-      std::snprintf(detail, sizeof detail, ": exported system computes another gain at input %.17g: %.17g, tuner %.17g", x,
-                    got, expected);
+      std::snprintf(detail, sizeof detail, ": exported system computes another gain at input %.17g: %.17g, tuner %.17g",
+                    x, got, expected);
       fuzz::fail(std::string(format) + detail);
     }
   }

@@ -19,6 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   identify::IdentifyOptions again;
   fuzz::check(fuzz::loads_or_refuses([&] { again = identify::identify_config_from_string(text, "rewritten.toml"); }),
               "identify_config_to_toml output is refused:\n" + text);
-  fuzz::check(identify::identify_config_to_toml(again) == text, "options change through identify_config_to_toml:\n" + text);
+  fuzz::check(identify::identify_config_to_toml(again) == text,
+              "options change through identify_config_to_toml:\n" + text);
   return 0;
 }

@@ -31,8 +31,10 @@ void check_log(const db::RigLog& log) {
     fuzz::check(log.data[c].size() == log.rows(), "ragged columns");
     for (double v : log.data[c]) {
       fuzz::check(std::isfinite(v), "a non-finite value was accepted");
-      if (log.columns[c] == "p1" || log.columns[c] == "p2" || log.columns[c] == "ps") fuzz::check(v > 0.0, "a pressure at or below 0 Pa");
-      if (log.columns[c] == "u1" || log.columns[c] == "u2") fuzz::check(std::abs(v) <= 1.05, "a command outside [-1.05, 1.05]");
+      if (log.columns[c] == "p1" || log.columns[c] == "p2" || log.columns[c] == "ps")
+        fuzz::check(v > 0.0, "a pressure at or below 0 Pa");
+      if (log.columns[c] == "u1" || log.columns[c] == "u2")
+        fuzz::check(std::abs(v) <= 1.05, "a command outside [-1.05, 1.05]");
     }
   }
   const std::string text = db::rig_log_to_string(log);
@@ -55,7 +57,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // The same bytes as a profile too: refused properly or loaded.
     fuzz::loads_or_refuses([&] { db::log_profile_from_string(input, "fuzz.toml"); });
   } else {
-    if (!fuzz::loads_or_refuses([&] { profile = db::log_profile_from_string(input.substr(0, split), "fuzz.toml"); })) return 0;
+    if (!fuzz::loads_or_refuses([&] { profile = db::log_profile_from_string(input.substr(0, split), "fuzz.toml"); }))
+      return 0;
     csv = input.substr(split + 4);
   }
   if (profile.format != db::LogFormat::csv) return 0;
@@ -64,7 +67,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   fuzz::check(!read.segments.empty(), "accepted with no segment");
   for (const auto& segment : read.segments) {
     check_log(segment.log);
-    fuzz::check(std::isfinite(segment.timing.std_step_s) && std::isfinite(segment.timing.mean_step_s), "non-finite jitter figures");
+    fuzz::check(std::isfinite(segment.timing.std_step_s) && std::isfinite(segment.timing.mean_step_s),
+                "non-finite jitter figures");
   }
   return 0;
 }

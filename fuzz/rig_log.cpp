@@ -11,8 +11,7 @@ using namespace pneuforce;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   db::RigLog log;
-  if (!fuzz::loads_or_refuses([&] { log = db::rig_log_from_string(fuzz::as_text(data, size), "fuzz.log"); }))
-    return 0;
+  if (!fuzz::loads_or_refuses([&] { log = db::rig_log_from_string(fuzz::as_text(data, size), "fuzz.log"); })) return 0;
   fuzz::check(log.columns.size() == log.data.size(), "columns and data disagree");
   for (const auto& column : log.data) {
     fuzz::check(column.size() == log.rows(), "ragged columns");

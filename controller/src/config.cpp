@@ -37,9 +37,12 @@ void validate(TableReader& reader, const Config& c) {
 
 void read_switching(TableReader& t, SwitchingMode& mode) {
   if (auto text = t.optional_string("switching")) {
-    if (*text == "boundary_layer") mode = SwitchingMode::boundary_layer;
-    else if (*text == "sign") mode = SwitchingMode::sign;
-    else t.fail("switching", "expected \"boundary_layer\" or \"sign\", got \"" + *text + "\"");
+    if (*text == "boundary_layer")
+      mode = SwitchingMode::boundary_layer;
+    else if (*text == "sign")
+      mode = SwitchingMode::sign;
+    else
+      t.fail("switching", "expected \"boundary_layer\" or \"sign\", got \"" + *text + "\"");
   }
 }
 
@@ -57,9 +60,12 @@ void read_fuzzy(TableReader& r, FuzzySystemConfig& f) {
 
 void read_beta(TableReader& r, BetaConfig& b) {
   if (auto mode = r.optional_string("mode")) {
-    if (*mode == "ratio") b.mode = BetaMode::ratio;
-    else if (*mode == "fixed") b.mode = BetaMode::fixed;
-    else r.fail("mode", "expected \"ratio\" or \"fixed\", got \"" + *mode + "\"");
+    if (*mode == "ratio")
+      b.mode = BetaMode::ratio;
+    else if (*mode == "fixed")
+      b.mode = BetaMode::fixed;
+    else
+      r.fail("mode", "expected \"ratio\" or \"fixed\", got \"" + *mode + "\"");
   }
   b.ratio1 = r.number("ratio1", b.ratio1);
   b.ratio2 = r.number("ratio2", b.ratio2);
@@ -80,9 +86,12 @@ void read_friction(TableReader& r, FrictionCompensationConfig& f) {
   f.force_rate_per_command_nps = r.number("force_rate_per_command_nps", f.force_rate_per_command_nps);
   f.gain = r.number("gain", f.gain);
   if (auto src = r.optional_string("velocity_source")) {
-    if (*src == "reference") f.velocity_source = VelocitySource::reference;
-    else if (*src == "position") f.velocity_source = VelocitySource::position;
-    else r.fail("velocity_source", "expected \"reference\" or \"position\", got \"" + *src + "\"");
+    if (*src == "reference")
+      f.velocity_source = VelocitySource::reference;
+    else if (*src == "position")
+      f.velocity_source = VelocitySource::position;
+    else
+      r.fail("velocity_source", "expected \"reference\" or \"position\", got \"" + *src + "\"");
   }
   f.velocity_filter_hz = r.number("velocity_filter_hz", f.velocity_filter_hz);
   r.finish();
@@ -170,18 +179,24 @@ ControllerConfig read_document(const toml::table& doc, const std::string& source
 
 const char* kind_name(ControllerKind kind) {
   switch (kind) {
-    case ControllerKind::pi: return "pi";
-    case ControllerKind::smc: return "smc";
-    case ControllerKind::smfc: return "smfc";
+    case ControllerKind::pi:
+      return "pi";
+    case ControllerKind::smc:
+      return "smc";
+    case ControllerKind::smfc:
+      return "smfc";
   }
   return "?";
 }
 
 bool ControllerConfig::IsValid(std::string* error) const {
   switch (kind) {
-    case ControllerKind::pi: return pi.IsValid(error);
-    case ControllerKind::smc: return smc.IsValid(error);
-    case ControllerKind::smfc: return smfc.IsValid(error);
+    case ControllerKind::pi:
+      return pi.IsValid(error);
+    case ControllerKind::smc:
+      return smc.IsValid(error);
+    case ControllerKind::smfc:
+      return smfc.IsValid(error);
   }
   return false;
 }
@@ -190,16 +205,18 @@ ControllerConfig builtin_controller_config(const std::string& name) {
   ControllerConfig c;
   c.smc = default_smc_config();
   c.smfc = default_smfc_config();
-  if (name == "pi") c.kind = ControllerKind::pi;
-  else if (name == "smc") c.kind = ControllerKind::smc;
-  else if (name == "smfc") c.kind = ControllerKind::smfc;
-  else throw InputError("unknown controller '" + name + "' (expected pi, smc, smfc or a controller TOML file)");
+  if (name == "pi")
+    c.kind = ControllerKind::pi;
+  else if (name == "smc")
+    c.kind = ControllerKind::smc;
+  else if (name == "smfc")
+    c.kind = ControllerKind::smfc;
+  else
+    throw InputError("unknown controller '" + name + "' (expected pi, smc, smfc or a controller TOML file)");
   return c;
 }
 
-ControllerConfig load_controller_config(const std::string& path) {
-  return read_document(parse_toml_file(path), path);
-}
+ControllerConfig load_controller_config(const std::string& path) { return read_document(parse_toml_file(path), path); }
 
 ControllerConfig parse_controller_config(std::string_view text, const std::string& source_name) {
   return read_document(parse_toml_string(text, source_name), source_name);
@@ -207,9 +224,12 @@ ControllerConfig parse_controller_config(std::string_view text, const std::strin
 
 std::unique_ptr<Controller> make_controller(const ControllerConfig& c) {
   switch (c.kind) {
-    case ControllerKind::pi: return std::make_unique<PiController>(c.pi);
-    case ControllerKind::smc: return make_smc(c.smc);
-    case ControllerKind::smfc: return make_smfc(c.smfc);
+    case ControllerKind::pi:
+      return std::make_unique<PiController>(c.pi);
+    case ControllerKind::smc:
+      return make_smc(c.smc);
+    case ControllerKind::smfc:
+      return make_smfc(c.smfc);
   }
   throw InputError("controller: unknown kind");
 }

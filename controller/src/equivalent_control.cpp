@@ -124,8 +124,7 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
   const double mass = mass_kg_;
   const double viscous = p[ParamId::viscous_nspm];
   t.pressure_force_n = mass * t.acceleration_mps2 + viscous * t.velocity_mps + friction + fr.f;
-  t.pressure_force_rate_nps =
-      mass * t.jerk_mps3 + (viscous + friction_slope) * t.acceleration_mps2 + fr.df;
+  t.pressure_force_rate_nps = mass * t.jerk_mps3 + (viscous + friction_slope) * t.acceleration_mps2 + fr.df;
 
   // dFp = A1 dp1 - A2 dp2, half from each chamber (both valves work alike, as the feedback's
   // u2 = -u1 does).

@@ -67,9 +67,9 @@ std::string to_fll(const NamedFuzzySystem& s, int centroid_resolution) {
     f << "  term: " << fuzzy::kFourSetNames[i] << " Triangle " << exact_double(in[i][0]) << " "
       << exact_double(in[i][1]) << " " << exact_double(in[i][2]) << "\n";
   // No rule can fire only for a tuned set with a gap; the engine then returns the midpoint.
-  f << "OutputVariable: " << s.output << "\n  enabled: true\n  range: " << exact_double(lo) << " "
-    << exact_double(hi) << "\n  lock-range: false\n  aggregation: Maximum\n  defuzzifier: Centroid "
-    << centroid_resolution << "\n  default: " << exact_double(0.5 * (lo + hi)) << "\n  lock-previous: false\n";
+  f << "OutputVariable: " << s.output << "\n  enabled: true\n  range: " << exact_double(lo) << " " << exact_double(hi)
+    << "\n  lock-range: false\n  aggregation: Maximum\n  defuzzifier: Centroid " << centroid_resolution
+    << "\n  default: " << exact_double(0.5 * (lo + hi)) << "\n  lock-previous: false\n";
   for (int i = 0; i < 4; ++i)
     f << "  term: " << fuzzy::kFourSetNames[i] << " Triangle " << exact_double(out[i][0]) << " "
       << exact_double(out[i][1]) << " " << exact_double(out[i][2]) << "\n";

@@ -8,8 +8,8 @@
 
 namespace pneuforce::controller {
 
-double spool_for_mass_flow(const plant::Model<double>& model, double mass_flow_kgps, double pressure_pa,
-                           double c_fill, double c_exh) {
+double spool_for_mass_flow(const plant::Model<double>& model, double mass_flow_kgps, double pressure_pa, double c_fill,
+                           double c_exh) {
   using plant::ParamId;
   if (mass_flow_kgps > 0.0) {
     const double ps = model.p[ParamId::supply_pa];

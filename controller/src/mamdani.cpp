@@ -29,8 +29,7 @@ inline void add_segment(double y0, double v0, double y1, double v1, double& area
 
 // Integrates the upper envelope of n lines over [p, q], each line given by its values at p
 // and q. From the line on top at p, follow the earliest crossing by a steeper line.
-void integrate_envelope(double p, double q, const double* vp, const double* vq, int n,
-                        double& area, double& moment) {
+void integrate_envelope(double p, double q, const double* vp, const double* vq, int n, double& area, double& moment) {
   int cur = 0;
   for (int j = 1; j < n; ++j) {
     const double dj = vq[j] - vp[j], dc = vq[cur] - vp[cur];
@@ -51,8 +50,7 @@ void integrate_envelope(double p, double q, const double* vp, const double* vq, 
       }
     }
     const double y0 = p + u0 * (q - p), y1 = next < 0 ? q : p + u_next * (q - p);
-    add_segment(y0, vp[cur] + u0 * slope_cur, y1, vp[cur] + (next < 0 ? 1.0 : u_next) * slope_cur,
-                area, moment);
+    add_segment(y0, vp[cur] + u0 * slope_cur, y1, vp[cur] + (next < 0 ? 1.0 : u_next) * slope_cur, area, moment);
     if (next < 0) return;
     cur = next;
     u0 = u_next;
@@ -80,7 +78,7 @@ bool integrate_pair(const Clipped& s0, const Clipped& s1, double& area, double& 
   if (!(f.c <= g.a && g.b >= f.d)) return false;
   add_clipped(f, area, moment);
   add_clipped(g, area, moment);
-  if (!(g.a < f.d)) return true;  // disjoint supports
+  if (!(g.a < f.d)) return true;                    // disjoint supports
   const double fall = f.d - f.c, rise = g.b - g.a;  // both > 0 here
   const double apex = (f.d - g.a) / (fall + rise);
   const double h = std::min(std::min(f.w, g.w), apex);
@@ -136,8 +134,7 @@ bool Trapezoid::IsValid(std::string* error) const {
 }
 
 bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const Trapezoid> outputs,
-                            std::span<const Rule> rules, Range input_range, Range output_range,
-                            std::string* error) {
+                            std::span<const Rule> rules, Range input_range, Range output_range, std::string* error) {
   if (inputs.empty() || inputs.size() > kMaxSets || outputs.empty() || outputs.size() > kMaxSets)
     return refuse(error, "between 1 and " + std::to_string(kMaxSets) + " sets per variable");
   if (rules.empty() || rules.size() > kMaxRules)
@@ -213,8 +210,15 @@ int MamdaniSiso::clipped_sets(double z, std::array<detail::ClippedSet, kMaxSets>
   for (int o = 0; o < n_out_; ++o) {
     if (!(w[o] > 0.0)) continue;
     const Trapezoid& t = outputs_[o];
-    const Clipped c{t.a, t.b, t.c, t.d, t.a + w[o] * (t.b - t.a), t.d - w[o] * (t.d - t.c), w[o],
-                    out_inv_rise_[o], out_inv_fall_[o]};
+    const Clipped c{t.a,
+                    t.b,
+                    t.c,
+                    t.d,
+                    t.a + w[o] * (t.b - t.a),
+                    t.d - w[o] * (t.d - t.c),
+                    w[o],
+                    out_inv_rise_[o],
+                    out_inv_fall_[o]};
     if (c.d <= out_range_.lo || c.a >= out_range_.hi) continue;  // wholly outside the range
     active[n++] = c;
   }
@@ -255,8 +259,8 @@ double MamdaniSiso::evaluate_by_sweep(double z) const {
 }
 
 std::array<Trapezoid, 4> four_set_partition(double b1, double b2) {
-  return {Trapezoid::triangle(0.0, 0.0, b1), Trapezoid::triangle(0.0, b1, b2),
-          Trapezoid::triangle(b1, b2, 1.0), Trapezoid::triangle(b2, 1.0, 1.0)};
+  return {Trapezoid::triangle(0.0, 0.0, b1), Trapezoid::triangle(0.0, b1, b2), Trapezoid::triangle(b1, b2, 1.0),
+          Trapezoid::triangle(b2, 1.0, 1.0)};
 }
 
 }  // namespace pneuforce::controller::fuzzy

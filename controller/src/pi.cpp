@@ -45,8 +45,6 @@ Command PiController::step(const Measurement& measurement, const Reference& refe
   return Command{std::clamp(eq.u1 + u, -1.0, 1.0), std::clamp(eq.u2 - u, -1.0, 1.0)};
 }
 
-std::unique_ptr<Controller> PiController::clone() const {
-  return std::make_unique<PiController>(*this);
-}
+std::unique_ptr<Controller> PiController::clone() const { return std::make_unique<PiController>(*this); }
 
 }  // namespace pneuforce::controller

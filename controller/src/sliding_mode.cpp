@@ -49,8 +49,8 @@ Command SmcController::step(const Measurement& measurement, const Reference& ref
   const double idf = internals_.idf, df = internals_.df;
   const double s = config_.c1 * idf + df;
   internals_.s = s;
-  const double u = sliding_law(gains_, idf, df, s, config_.eps, config_.switching) +
-                   friction_.step(measurement, reference);
+  const double u =
+      sliding_law(gains_, idf, df, s, config_.eps, config_.switching) + friction_.step(measurement, reference);
   const Command eq = equivalent_.step(measurement, reference);
   for (int i = 0; i < 2; ++i) {
     internals_.alpha1[i] = gains_.alpha1;
@@ -118,8 +118,9 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
     internals_.alpha1[i] = g.alpha1;
     internals_.alpha2[i] = g.alpha2;
     internals_.lambda[i] = g.lambda;
-    u[i] = std::clamp(internals_.u_eq[i] + kSigma[i] * (sliding_law(g, idf, df, s, config_.eps, config_.switching) + u_fc),
-                      -1.0, 1.0);
+    u[i] =
+        std::clamp(internals_.u_eq[i] + kSigma[i] * (sliding_law(g, idf, df, s, config_.eps, config_.switching) + u_fc),
+                   -1.0, 1.0);
   }
   return Command{u[0], u[1]};
 }

@@ -24,10 +24,8 @@ bool nested(bool ok, const std::string& prefix, std::string* error) {
 }
 
 bool valid_breakpoints(double b1, double b2, const char* k1, const char* k2, std::string* error) {
-  if (!finite(b1) || !(b1 > 0.0 && b1 < 1.0))
-    return refuse(error, std::string(k1) + ": must lie in (0, 1)");
-  if (!finite(b2) || !(b2 > 0.0 && b2 < 1.0))
-    return refuse(error, std::string(k2) + ": must lie in (0, 1)");
+  if (!finite(b1) || !(b1 > 0.0 && b1 < 1.0)) return refuse(error, std::string(k1) + ": must lie in (0, 1)");
+  if (!finite(b2) || !(b2 > 0.0 && b2 < 1.0)) return refuse(error, std::string(k2) + ": must lie in (0, 1)");
   if (!(b1 < b2))
     return refuse(error, std::string(k2) + ": must be greater than " + k1 + " (0 < " + k1 + " < " + k2 + " < 1)");
   // The engine divides by each set's edge widths (b1, b2 - b1, 1 - b2): one below ~5.6e-309
@@ -76,7 +74,8 @@ bool BetaConfig::IsValid(std::string* error) const {
   }
   for (auto [v, key] : {std::pair{value1, "value1"}, std::pair{value2, "value2"}})
     if (!(finite(v) && v <= 0.0))
-      return refuse(error, std::string(key) + ": must be a finite number <= 0 (beta <= 0 <= alpha is the reaching condition's sign)");
+      return refuse(error, std::string(key) +
+                               ": must be a finite number <= 0 (beta <= 0 <= alpha is the reaching condition's sign)");
   return true;
 }
 

@@ -69,9 +69,7 @@ std::optional<double> TableReader::optional_number(std::string_view key) {
   return value;
 }
 
-double TableReader::number(std::string_view key, double fallback) {
-  return optional_number(key).value_or(fallback);
-}
+double TableReader::number(std::string_view key, double fallback) { return optional_number(key).value_or(fallback); }
 
 double TableReader::required_number(std::string_view key) {
   auto v = optional_number(key);

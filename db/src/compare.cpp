@@ -45,9 +45,12 @@ void flatten(const nlohmann::json& node, const std::string& prefix, std::size_t 
     return;
   }
   if (prefix.empty()) return;
-  if (node.is_string()) table.set("config", prefix, run, node.get<std::string>());
-  else if (node.is_number_float()) table.set("config", prefix, run, number_text(node.get<double>()));
-  else table.set("config", prefix, run, node.dump());
+  if (node.is_string())
+    table.set("config", prefix, run, node.get<std::string>());
+  else if (node.is_number_float())
+    table.set("config", prefix, run, number_text(node.get<double>()));
+  else
+    table.set("config", prefix, run, node.dump());
 }
 
 void add_run_fields(const RunInfo& r, std::size_t i, Table& t) {

@@ -14,11 +14,11 @@ struct UnitName {
   Unit unit;
   const char* name;
 };
-constexpr UnitName kUnits[] = {{Unit::Pa, "Pa"},     {Unit::kPa, "kPa"},   {Unit::MPa, "MPa"},     {Unit::bar, "bar"},
-                               {Unit::psi, "psi"},   {Unit::m, "m"},       {Unit::mm, "mm"},       {Unit::um, "um"},
-                               {Unit::s, "s"},       {Unit::ms, "ms"},     {Unit::us, "us"},       {Unit::sample, "sample"},
-                               {Unit::N, "N"},       {Unit::kN, "kN"},     {Unit::V, "V"},         {Unit::mV, "mV"},
-                               {Unit::mV_per_V, "mV/V"}, {Unit::normalized, "1"}, {Unit::percent, "%"}};
+constexpr UnitName kUnits[] = {
+    {Unit::Pa, "Pa"}, {Unit::kPa, "kPa"},       {Unit::MPa, "MPa"},      {Unit::bar, "bar"},  {Unit::psi, "psi"},
+    {Unit::m, "m"},   {Unit::mm, "mm"},         {Unit::um, "um"},        {Unit::s, "s"},      {Unit::ms, "ms"},
+    {Unit::us, "us"}, {Unit::sample, "sample"}, {Unit::N, "N"},          {Unit::kN, "kN"},    {Unit::V, "V"},
+    {Unit::mV, "mV"}, {Unit::mV_per_V, "mV/V"}, {Unit::normalized, "1"}, {Unit::percent, "%"}};
 
 constexpr const char* kChannelNames[kChannelCount] = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref", "ps"};
 
@@ -26,11 +26,19 @@ enum class Quantity { time, command, pressure, position, force };
 
 Quantity quantity_of(Channel c) {
   switch (c) {
-    case Channel::t: return Quantity::time;
-    case Channel::u1: case Channel::u2: return Quantity::command;
-    case Channel::p1: case Channel::p2: case Channel::ps: return Quantity::pressure;
-    case Channel::x: return Quantity::position;
-    default: return Quantity::force;
+    case Channel::t:
+      return Quantity::time;
+    case Channel::u1:
+    case Channel::u2:
+      return Quantity::command;
+    case Channel::p1:
+    case Channel::p2:
+    case Channel::ps:
+      return Quantity::pressure;
+    case Channel::x:
+      return Quantity::position;
+    default:
+      return Quantity::force;
   }
 }
 
@@ -39,32 +47,47 @@ bool is_voltage(Unit u) { return u == Unit::V || u == Unit::mV || u == Unit::mV_
 // The units a quantity accepts, as the message lists them.
 const char* allowed_units(Quantity q) {
   switch (q) {
-    case Quantity::time: return "s, ms, us or sample";
-    case Quantity::command: return "1 (normalized to [-1, 1]), %, V or mV";
-    case Quantity::pressure: return "Pa, kPa, MPa, bar, psi, V or mV";
-    case Quantity::position: return "m, mm, um, V or mV";
-    default: return "N, kN, V, mV or mV/V";
+    case Quantity::time:
+      return "s, ms, us or sample";
+    case Quantity::command:
+      return "1 (normalized to [-1, 1]), %, V or mV";
+    case Quantity::pressure:
+      return "Pa, kPa, MPa, bar, psi, V or mV";
+    case Quantity::position:
+      return "m, mm, um, V or mV";
+    default:
+      return "N, kN, V, mV or mV/V";
   }
 }
 
 bool allows(Quantity q, Unit u) {
   switch (q) {
-    case Quantity::time: return u == Unit::s || u == Unit::ms || u == Unit::us || u == Unit::sample;
-    case Quantity::command: return u == Unit::normalized || u == Unit::percent || u == Unit::V || u == Unit::mV;
+    case Quantity::time:
+      return u == Unit::s || u == Unit::ms || u == Unit::us || u == Unit::sample;
+    case Quantity::command:
+      return u == Unit::normalized || u == Unit::percent || u == Unit::V || u == Unit::mV;
     case Quantity::pressure:
-      return u == Unit::Pa || u == Unit::kPa || u == Unit::MPa || u == Unit::bar || u == Unit::psi || u == Unit::V || u == Unit::mV;
-    case Quantity::position: return u == Unit::m || u == Unit::mm || u == Unit::um || u == Unit::V || u == Unit::mV;
-    default: return u == Unit::N || u == Unit::kN || is_voltage(u);
+      return u == Unit::Pa || u == Unit::kPa || u == Unit::MPa || u == Unit::bar || u == Unit::psi || u == Unit::V ||
+             u == Unit::mV;
+    case Quantity::position:
+      return u == Unit::m || u == Unit::mm || u == Unit::um || u == Unit::V || u == Unit::mV;
+    default:
+      return u == Unit::N || u == Unit::kN || is_voltage(u);
   }
 }
 
 Unit si_unit(Quantity q) {
   switch (q) {
-    case Quantity::time: return Unit::s;
-    case Quantity::command: return Unit::normalized;
-    case Quantity::pressure: return Unit::Pa;
-    case Quantity::position: return Unit::m;
-    default: return Unit::N;
+    case Quantity::time:
+      return Unit::s;
+    case Quantity::command:
+      return Unit::normalized;
+    case Quantity::pressure:
+      return Unit::Pa;
+    case Quantity::position:
+      return Unit::m;
+    default:
+      return Unit::N;
   }
 }
 
@@ -102,13 +125,17 @@ ChannelMap read_channel(TableReader& t, Channel c, LogFormat format) {
                          kChannelNames[static_cast<int>(c)] + "' (expected " + allowed_units(q) + ")");
   }
   if (is_voltage(m.unit)) {
-    if (!t.has("gain")) t.fail("unit", std::string("a channel in ") + to_string(m.unit) + " needs gain = SI units per " + to_string(m.unit));
+    if (!t.has("gain"))
+      t.fail("unit",
+             std::string("a channel in ") + to_string(m.unit) + " needs gain = SI units per " + to_string(m.unit));
     m.gain = t.required_number("gain");
     m.offset = t.number("offset", 0.0);
     if (m.gain == 0.0) t.fail("gain", "expected a nonzero gain");
   } else {
     for (const char* key : {"gain", "offset"})
-      if (t.has(key)) t.fail(key, std::string("gain and offset apply to a channel in V, mV or mV/V; this one is in ") + to_string(m.unit));
+      if (t.has(key))
+        t.fail(key,
+               std::string("gain and offset apply to a channel in V, mV or mV/V; this one is in ") + to_string(m.unit));
   }
   const double sign = t.number("sign", 1.0);
   if (sign != 1.0 && sign != -1.0) t.fail("sign", "expected 1 or -1");
@@ -132,9 +159,12 @@ char one_character(TableReader& t, std::string_view key, char fallback) {
 
 void read_file_table(TableReader& t, LogProfile& p) {
   const std::string format = t.string("format", "csv");
-  if (format == "csv") p.format = LogFormat::csv;
-  else if (format == "mat") p.format = LogFormat::mat;
-  else t.fail("format", "expected \"csv\" or \"mat\", found '" + format + "'");
+  if (format == "csv")
+    p.format = LogFormat::csv;
+  else if (format == "mat")
+    p.format = LogFormat::mat;
+  else
+    t.fail("format", "expected \"csv\" or \"mat\", found '" + format + "'");
   const bool csv = p.format == LogFormat::csv;
   for (const char* key : {"delimiter", "decimal", "skip_lines", "header", "comment"})
     if (!csv && t.has(key)) t.fail(key, "applies to CSV files only (format = \"mat\")");
@@ -158,15 +188,22 @@ void read_file_table(TableReader& t, LogProfile& p) {
 
 void read_timing_table(TableReader& t, LogProfile& p) {
   p.jitter_tolerance = t.number("jitter_tolerance", 0.25);
-  if (!(p.jitter_tolerance > 0.0 && p.jitter_tolerance < 1.0)) t.fail("jitter_tolerance", "expected a fraction of the period in (0, 1)");
+  if (!(p.jitter_tolerance > 0.0 && p.jitter_tolerance < 1.0))
+    t.fail("jitter_tolerance", "expected a fraction of the period in (0, 1)");
   const std::string gaps = t.string("gaps", "refuse");
-  if (gaps == "refuse") p.gaps = GapPolicy::refuse;
-  else if (gaps == "split") p.gaps = GapPolicy::split;
-  else t.fail("gaps", "expected \"refuse\" or \"split\", found '" + gaps + "'");
+  if (gaps == "refuse")
+    p.gaps = GapPolicy::refuse;
+  else if (gaps == "split")
+    p.gaps = GapPolicy::split;
+  else
+    t.fail("gaps", "expected \"refuse\" or \"split\", found '" + gaps + "'");
   const std::string commands = t.string("commands", "per_row");
-  if (commands == "per_row") p.commands = HeldResample::per_row;
-  else if (commands == "average") p.commands = HeldResample::average;
-  else t.fail("commands", "expected \"per_row\" or \"average\", found '" + commands + "'");
+  if (commands == "per_row")
+    p.commands = HeldResample::per_row;
+  else if (commands == "average")
+    p.commands = HeldResample::average;
+  else
+    t.fail("commands", "expected \"per_row\" or \"average\", found '" + commands + "'");
   t.finish();
 }
 
@@ -174,7 +211,8 @@ void read_timing_table(TableReader& t, LogProfile& p) {
 // "# key: value" lines are trimmed when read).
 std::string metadata_text(TableReader& t, const char* key, const std::string& s) {
   for (const char c : s)
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) t.fail(key, "expected printable text without control characters");
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      t.fail(key, "expected printable text without control characters");
   const std::size_t a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
   return a == std::string::npos ? "" : s.substr(a, b - a + 1);
 }
@@ -187,10 +225,11 @@ void read_metadata_table(TableReader& t, LogProfile& p) {
     double lo;
     const char* expected;
   };
-  for (const Bound& b : {Bound{"payload_kg", 0.0, "a mass >= 0 kg"}, Bound{"supply_pa", 1e3, "an absolute supply pressure in Pa"},
-                         Bound{"bore_m", 1e-4, "a bore diameter in m"}, Bound{"rod_m", 0.0, "a rod diameter in m"},
-                         Bound{"stroke_m", 1e-4, "a stroke in m"}, Bound{"sample_period_s", 1e-7, "a period in s"},
-                         Bound{"ambient_pa", 1e3, "an absolute ambient pressure in Pa"}}) {
+  for (const Bound& b :
+       {Bound{"payload_kg", 0.0, "a mass >= 0 kg"}, Bound{"supply_pa", 1e3, "an absolute supply pressure in Pa"},
+        Bound{"bore_m", 1e-4, "a bore diameter in m"}, Bound{"rod_m", 0.0, "a rod diameter in m"},
+        Bound{"stroke_m", 1e-4, "a stroke in m"}, Bound{"sample_period_s", 1e-7, "a period in s"},
+        Bound{"ambient_pa", 1e3, "an absolute ambient pressure in Pa"}}) {
     const auto v = t.optional_number(b.key);
     if (!v) continue;
     if (!(*v >= b.lo)) t.fail(b.key, std::string("expected ") + b.expected);
@@ -211,9 +250,7 @@ const char* to_string(Unit unit) {
 
 const char* to_string(Channel channel) { return kChannelNames[static_cast<int>(channel)]; }
 
-bool is_required(Channel channel) {
-  return channel != Channel::f_ref && channel != Channel::ps;
-}
+bool is_required(Channel channel) { return channel != Channel::f_ref && channel != Channel::ps; }
 
 bool LogProfile::IsValid(std::string* error) const {
   auto bad = [&](const std::string& why) {
@@ -225,11 +262,13 @@ bool LogProfile::IsValid(std::string* error) const {
     if (ch == Channel::t && !channels[c].mapped && !sample_period_s)
       return bad("no [channels.t] and no [metadata] sample_period_s: expected one of them (the time of each row)");
     if (ch != Channel::t && is_required(ch) && !channels[c].mapped)
-      return bad(std::string("expected a [channels.") + to_string(ch) + "] table (t, u1, u2, p1, p2, x and f are required)");
+      return bad(std::string("expected a [channels.") + to_string(ch) +
+                 "] table (t, u1, u2, p1, p2, x and f are required)");
   }
   if (channel(Channel::t).mapped && channel(Channel::t).unit == Unit::sample && !sample_period_s)
     return bad("channels.t is a sample index: expected [metadata] sample_period_s");
-  if (!(jitter_tolerance > 0.0 && jitter_tolerance < 1.0)) return bad("jitter_tolerance: expected a fraction in (0, 1)");
+  if (!(jitter_tolerance > 0.0 && jitter_tolerance < 1.0))
+    return bad("jitter_tolerance: expected a fraction in (0, 1)");
   return true;
 }
 
@@ -262,8 +301,7 @@ LogProfile log_profile_from_string(std::string_view text, const std::string& sou
     channels->for_each([&](const std::string& key, const toml::node& node) {
       std::size_t c = 0;
       while (c < kChannelCount && key != kChannelNames[c]) ++c;
-      if (c == kChannelCount)
-        channels->fail(key, "unknown channel (expected t, u1, u2, p1, p2, x, f, f_ref or ps)");
+      if (c == kChannelCount) channels->fail(key, "unknown channel (expected t, u1, u2, p1, p2, x, f, f_ref or ps)");
       const toml::table* table = node.as_table();
       if (!table) channels->fail(key, "expected a table [channels." + key + "]");
       TableReader t(*table, source_name, "channels." + key);

@@ -21,17 +21,42 @@ std::string ProfiledTable::where(std::size_t row) const {
 double to_si(const ChannelMap& map, double raw, double ambient_pa, double period_s) {
   double v = raw;
   switch (map.unit) {
-    case Unit::V: case Unit::mV: case Unit::mV_per_V: v = map.gain * raw + map.offset; break;
-    case Unit::kPa: v = raw * 1e3; break;
-    case Unit::MPa: v = raw * 1e6; break;
-    case Unit::bar: v = raw * 1e5; break;
-    case Unit::psi: v = raw * 6894.757293168361; break;  // 0.45359237 kg * 9.80665 m/s^2 / (0.0254 m)^2
-    case Unit::mm: case Unit::ms: v = raw * 1e-3; break;
-    case Unit::um: case Unit::us: v = raw * 1e-6; break;
-    case Unit::kN: v = raw * 1e3; break;
-    case Unit::percent: v = raw * 1e-2; break;
-    case Unit::sample: v = raw * period_s; break;
-    default: break;
+    case Unit::V:
+    case Unit::mV:
+    case Unit::mV_per_V:
+      v = map.gain * raw + map.offset;
+      break;
+    case Unit::kPa:
+      v = raw * 1e3;
+      break;
+    case Unit::MPa:
+      v = raw * 1e6;
+      break;
+    case Unit::bar:
+      v = raw * 1e5;
+      break;
+    case Unit::psi:
+      v = raw * 6894.757293168361;
+      break;  // 0.45359237 kg * 9.80665 m/s^2 / (0.0254 m)^2
+    case Unit::mm:
+    case Unit::ms:
+      v = raw * 1e-3;
+      break;
+    case Unit::um:
+    case Unit::us:
+      v = raw * 1e-6;
+      break;
+    case Unit::kN:
+      v = raw * 1e3;
+      break;
+    case Unit::percent:
+      v = raw * 1e-2;
+      break;
+    case Unit::sample:
+      v = raw * period_s;
+      break;
+    default:
+      break;
   }
   v *= map.sign;
   if (map.gauge) v += ambient_pa;
@@ -41,11 +66,14 @@ double to_si(const ChannelMap& map, double raw, double ambient_pa, double period
 std::string value_problem(Channel channel, double si) {
   char buf[160];
   switch (channel) {
-    case Channel::p1: case Channel::p2: case Channel::ps:
+    case Channel::p1:
+    case Channel::p2:
+    case Channel::ps:
       if (si > 0.0) return "";
       std::snprintf(buf, sizeof buf, "expected an absolute pressure above 0 Pa, found %.6g Pa after conversion", si);
       return buf;
-    case Channel::u1: case Channel::u2:
+    case Channel::u1:
+    case Channel::u2:
       if (std::abs(si) <= 1.05) return "";
       std::snprintf(buf, sizeof buf, "expected a command in [-1.05, 1.05] after conversion, found %.6g", si);
       return buf;
@@ -133,12 +161,15 @@ class MappedFile {
 }  // namespace
 
 ProfiledLog profiled_log_from_string(std::string_view text, const std::string& source_name, const LogProfile& profile) {
-  if (profile.format != LogFormat::csv) throw InputError(source_name + ": the profile " + profile.source + " is for .mat files (format = \"mat\"), not text");
+  if (profile.format != LogFormat::csv)
+    throw InputError(source_name + ": the profile " + profile.source +
+                     " is for .mat files (format = \"mat\"), not text");
   return detail::segment_and_resample(detail::read_csv_table(text, source_name, profile), profile);
 }
 
 ProfiledLog read_profiled_log(const std::string& path, const LogProfile& profile) {
-  if (profile.format == LogFormat::mat) return detail::segment_and_resample(detail::read_mat_table(path, profile), profile);
+  if (profile.format == LogFormat::mat)
+    return detail::segment_and_resample(detail::read_mat_table(path, profile), profile);
   const MappedFile file(path);
   return profiled_log_from_string(file.text(), path, profile);
 }

@@ -115,8 +115,11 @@ class CsvReader {
       if (blank_at_) fail(blank_at_, 1, "expected a data row, found an empty line within the data");
       row(line);
     }
-    if (!have_first) fail(0, 0, std::string("expected ") + (profile_.header ? "a header row" : "data rows") + ", found " +
-                                    (skipped < profile_.skip_lines ? "fewer lines than [file] skip_lines" : "no line that is not empty or a comment"));
+    if (!have_first)
+      fail(0, 0,
+           std::string("expected ") + (profile_.header ? "a header row" : "data rows") + ", found " +
+               (skipped < profile_.skip_lines ? "fewer lines than [file] skip_lines"
+                                              : "no line that is not empty or a comment"));
     if (table_.rows() == 0) fail(0, 0, "expected at least one data row after the header");
     return std::move(table_);
   }
@@ -141,18 +144,24 @@ class CsvReader {
       if (!map.mapped) continue;
       std::size_t field = 0;
       if (!map.column.empty()) {
-        if (!profile_.header) fail(line.number, 1, std::string("channel '") + to_string(static_cast<Channel>(c)) + "' is mapped to column '" + map.column + "' by name, but the profile says header = false");
+        if (!profile_.header)
+          fail(line.number, 1,
+               std::string("channel '") + to_string(static_cast<Channel>(c)) + "' is mapped to column '" + map.column +
+                   "' by name, but the profile says header = false");
         field = find_column(line, map.column, static_cast<Channel>(c));
       } else {
         if (static_cast<std::size_t>(map.index) > width_)
-          fail(line.number, 1, std::string("channel '") + to_string(static_cast<Channel>(c)) + "' is mapped to column " + std::to_string(map.index) +
-                                   " but the " + (profile_.header ? "header" : "first row") + " has " + std::to_string(width_) + " columns" + bom_note(line));
+          fail(line.number, 1,
+               std::string("channel '") + to_string(static_cast<Channel>(c)) + "' is mapped to column " +
+                   std::to_string(map.index) + " but the " + (profile_.header ? "header" : "first row") + " has " +
+                   std::to_string(width_) + " columns" + bom_note(line));
         field = static_cast<std::size_t>(map.index) - 1;
       }
       field_of_[c] = field;
       mapped_.push_back(c);
       table_.si[c].reserve(expected_rows(line));
-      table_.label[c] = profile_.header ? "column '" + std::string(unquote(fields_[field])) + "'" : "column " + std::to_string(field + 1);
+      table_.label[c] = profile_.header ? "column '" + std::string(unquote(fields_[field])) + "'"
+                                        : "column " + std::to_string(field + 1);
     }
   }
 
@@ -169,14 +178,18 @@ class CsvReader {
     for (std::size_t i = 0; i < width_; ++i) {
       if (unquote(fields_[i]) != name) continue;
       if (found != width_)
-        fail(line.number, starts_[i], "column '" + name + "' (channel '" + to_string(c) + "') appears twice in the header; expected it once");
+        fail(line.number, starts_[i],
+             "column '" + name + "' (channel '" + to_string(c) + "') appears twice in the header; expected it once");
       found = i;
     }
     if (found == width_) {
       std::string names;
-      for (std::size_t i = 0; i < width_ && names.size() < 200; ++i) names += (i ? ", '" : "'") + std::string(unquote(fields_[i])) + "'";
-      fail(line.number, 1, "column '" + name + "' (the profile's channels." + to_string(c) + ".column) is missing; the header on line " +
-                               std::to_string(line.number) + " has " + visible(names, 240) + bom_note(line));
+      for (std::size_t i = 0; i < width_ && names.size() < 200; ++i)
+        names += (i ? ", '" : "'") + std::string(unquote(fields_[i])) + "'";
+      fail(line.number, 1,
+           "column '" + name + "' (the profile's channels." + to_string(c) +
+               ".column) is missing; the header on line " + std::to_string(line.number) + " has " +
+               visible(names, 240) + bom_note(line));
     }
     return found;
   }
@@ -185,20 +198,24 @@ class CsvReader {
     split(line.text, profile_.delimiter, fields_, starts_);
     if (fields_.size() != width_) {
       const int column = fields_.size() > width_ ? starts_[width_] : static_cast<int>(line.text.size()) + 1;
-      fail(line.number, column, "expected " + std::to_string(width_) + " fields as on line " + std::to_string(header_line_) + ", found " +
-                                    std::to_string(fields_.size()) + (line.newline ? "" : " (a truncated last line?)"));
+      fail(line.number, column,
+           "expected " + std::to_string(width_) + " fields as on line " + std::to_string(header_line_) + ", found " +
+               std::to_string(fields_.size()) + (line.newline ? "" : " (a truncated last line?)"));
     }
     const double period = profile_.sample_period_s.value_or(0.0);
     for (const std::size_t c : mapped_) {
       const std::size_t f = field_of_[c];
       double raw = 0.0;
       if (!parse_number(fields_[f], profile_.decimal, raw))
-        fail(line.number, starts_[f], table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): expected a finite number" +
-                                          (profile_.decimal == ',' ? " with a decimal comma" : "") + ", found '" + visible(fields_[f]) + "'");
+        fail(line.number, starts_[f],
+             table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): expected a finite number" +
+                 (profile_.decimal == ',' ? " with a decimal comma" : "") + ", found '" + visible(fields_[f]) + "'");
       const ChannelMap& map = profile_.channels[c];
       const double si = to_si(map, raw, profile_.ambient_pa, period);
       if (const std::string why = value_problem(static_cast<Channel>(c), si); !why.empty())
-        fail(line.number, starts_[f], table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " + why + " (the file has " + describe_raw(map, raw) + ")");
+        fail(line.number, starts_[f],
+             table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " + why + " (the file has " +
+                 describe_raw(map, raw) + ")");
       table_.si[c].push_back(si);
     }
     if (table_.row_line.empty()) table_.row_line.reserve(expected_rows(line));

@@ -66,7 +66,8 @@ std::vector<Range> check_steps(const ProfiledTable& table, const LogProfile& pro
   for (std::size_t k = 1; k < t.size(); ++k) {
     const double step = t[k] - t[k - 1];
     if (step > 0.0 && std::abs(step - period) <= tol * period) continue;
-    const std::string where = table.source + ":" + std::to_string(table.line(k)) + ": " + table.label[kT] + " (channel 't'): ";
+    const std::string where =
+        table.source + ":" + std::to_string(table.line(k)) + ": " + table.label[kT] + " (channel 't'): ";
     if (!(step > 0.0))
       throw InputError(where + "expected time to increase, found a step of " + ms_text(step) + " from the row before");
     if (step > period && profile.gaps == GapPolicy::split) {
@@ -76,14 +77,16 @@ std::vector<Range> check_steps(const ProfiledTable& table, const LogProfile& pro
     }
     char tol_text[32];
     std::snprintf(tol_text, sizeof tol_text, "%.4g %%", 100.0 * tol);
-    throw InputError(where + "a step of " + ms_text(step) + " from the row before, beyond the tolerance of " + tol_text + " of the " +
-                     ms_text(period) + " period ([timing] jitter_tolerance in " + profile.source + ")" +
-                     (step > period ? "; a gap: set [timing] gaps = \"split\" to import the parts as separate runs" : ""));
+    throw InputError(
+        where + "a step of " + ms_text(step) + " from the row before, beyond the tolerance of " + tol_text +
+        " of the " + ms_text(period) + " period ([timing] jitter_tolerance in " + profile.source + ")" +
+        (step > period ? "; a gap: set [timing] gaps = \"split\" to import the parts as separate runs" : ""));
   }
   return ranges;
 }
 
-TimingReport step_statistics(const ProfiledTable& table, const std::vector<double>& t, std::size_t first_row, double period) {
+TimingReport step_statistics(const ProfiledTable& table, const std::vector<double>& t, std::size_t first_row,
+                             double period) {
   TimingReport r;
   r.rows = t.size();
   r.period_s = period;
@@ -106,7 +109,8 @@ TimingReport step_statistics(const ProfiledTable& table, const std::vector<doubl
 
 // y at the grid times by linear interpolation between the rows around each one (the first and
 // last interval extended for a grid time just outside the rows).
-void interpolate(const std::vector<double>& t, const double* y, const std::vector<double>& grid, std::vector<double>& out) {
+void interpolate(const std::vector<double>& t, const double* y, const std::vector<double>& grid,
+                 std::vector<double>& out) {
   out.resize(grid.size());
   std::size_t k = 0;
   for (std::size_t j = 0; j < grid.size(); ++j) {
@@ -137,8 +141,8 @@ void hold_average(const std::vector<double>& t, const double* u, const std::vect
   }
 }
 
-void measure_change(const char* name, const std::vector<double>& t, const double* raw, const std::vector<double>& grid_y,
-                    double period, TimingReport& r) {
+void measure_change(const char* name, const std::vector<double>& t, const double* raw,
+                    const std::vector<double>& grid_y, double period, TimingReport& r) {
   TimingReport::ChannelChange c;
   c.channel = name;
   const std::size_t n = std::min(grid_y.size(), t.size());
@@ -207,8 +211,8 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
   return seg;
 }
 
-void add_metadata(const ProfiledTable& table, const LogProfile& profile, std::size_t index, std::size_t count, Range range,
-                  ProfiledSegment& seg) {
+void add_metadata(const ProfiledTable& table, const LogProfile& profile, std::size_t index, std::size_t count,
+                  Range range, ProfiledSegment& seg) {
   RigLog& log = seg.log;
   for (const auto& [k, v] : table.file_metadata) log.set_meta(k, v);
   for (const auto& [k, v] : profile.metadata) log.set_meta(k, v);
@@ -233,16 +237,20 @@ ProfiledLog segment_and_resample(ProfiledTable table, const LogProfile& profile)
   }
   double period = profile.sample_period_s.value_or(0.0);
   if (period <= 0.0) {
-    if (rows < 2) throw InputError(table.source + ": one row and no [metadata] sample_period_s: the period cannot be known");
+    if (rows < 2)
+      throw InputError(table.source + ": one row and no [metadata] sample_period_s: the period cannot be known");
     period = estimated_period(table.si[kT], profile.jitter_tolerance);
-    if (!(period > 0.0)) throw InputError(table.source + ": " + table.label[kT] + ": the median step is " + ms_text(period) + "; expected time to increase");
+    if (!(period > 0.0))
+      throw InputError(table.source + ": " + table.label[kT] + ": the median step is " + ms_text(period) +
+                       "; expected time to increase");
   }
   // Times so large that a double cannot resolve a small part of the period (a clock in ms
   // since 1970 read as s, say) would make a grid the strict reader refuses.
   for (std::size_t k = 0; k < rows; ++k)
     if (std::abs(table.si[kT][k]) * 2.3e-16 > 1e-6 * period)
       throw InputError(table.source + ":" + std::to_string(table.line(k)) + ": " + table.label[kT] +
-                       " (channel 't'): a time too large to resolve the " + ms_text(period) + " period in double precision; expected a clock from the log's start");
+                       " (channel 't'): a time too large to resolve the " + ms_text(period) +
+                       " period in double precision; expected a clock from the log's start");
   const std::vector<Range> ranges = check_steps(table, profile, period);
   ProfiledLog out;
   for (std::size_t i = 0; i < ranges.size(); ++i) {
@@ -258,16 +266,17 @@ namespace pneuforce::db {
 
 std::string TimingReport::BriefReport() const {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%zu rows, period %.6g ms; steps: mean %.6g ms, std %.4g us, worst %.6g ms (%s)", rows, period_s * 1e3,
-                mean_step_s * 1e3, std_step_s * 1e6, worst_step_s * 1e3, worst_step_at.empty() ? "-" : worst_step_at.c_str());
+  std::snprintf(buf, sizeof buf, "%zu rows, period %.6g ms; steps: mean %.6g ms, std %.4g us, worst %.6g ms (%s)", rows,
+                period_s * 1e3, mean_step_s * 1e3, std_step_s * 1e6, worst_step_s * 1e3,
+                worst_step_at.empty() ? "-" : worst_step_at.c_str());
   std::string out = buf;
   if (!resampled) return out + "; uniform, not resampled";
   out += "; resampled onto the uniform grid (measured channels linear";
   out += commands_averaged ? ", commands time-averaged per period)" : ", commands per row)";
   for (const auto& c : changes) {
     const char* unit = c.channel == "x" ? "m" : c.channel.front() == 'f' ? "N" : "Pa";
-    std::snprintf(buf, sizeof buf, "; %s moved by at most %.3g %s (rms %.3g), interpolation error <= %.3g %s", c.channel.c_str(), c.change_max,
-                  unit, c.change_rms, c.interp_error_bound, unit);
+    std::snprintf(buf, sizeof buf, "; %s moved by at most %.3g %s (rms %.3g), interpolation error <= %.3g %s",
+                  c.channel.c_str(), c.change_max, unit, c.change_rms, c.interp_error_bound, unit);
     out += buf;
   }
   return out;

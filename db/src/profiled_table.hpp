@@ -13,10 +13,10 @@
 namespace pneuforce::db::detail {
 
 struct ProfiledTable {
-  std::string source;                                  // the log's file name
-  std::array<std::vector<double>, kChannelCount> si;   // empty when the channel is not mapped
-  std::array<std::string, kChannelCount> label;        // "column 'P1 [bar]'" / "variable 'p1'"
-  std::vector<int> row_line;                           // CSV: the line of each row; MAT: empty
+  std::string source;                                              // the log's file name
+  std::array<std::vector<double>, kChannelCount> si;               // empty when the channel is not mapped
+  std::array<std::string, kChannelCount> label;                    // "column 'P1 [bar]'" / "variable 'p1'"
+  std::vector<int> row_line;                                       // CSV: the line of each row; MAT: empty
   std::vector<std::pair<std::string, std::string>> file_metadata;  // MAT metadata struct
   std::size_t rows() const { return si[0].empty() ? si[1].size() : si[0].size(); }
   // "line 12" for a CSV row, "element 12" for a MAT row (1-based).

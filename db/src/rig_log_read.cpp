@@ -106,7 +106,8 @@ class Reader {
 
   RigLog read() {
     std::size_t next = read_metadata();
-    if (next >= lines_.size()) fail(last_line_number() + 1, 1, "expected the header row (t,u1,u2,p1,p2,x,f,...), found the end of the file");
+    if (next >= lines_.size())
+      fail(last_line_number() + 1, 1, "expected the header row (t,u1,u2,p1,p2,x,f,...), found the end of the file");
     read_header(lines_[next]);
     step_s_ = expected_step(next + 1);
     for (std::size_t i = next + 1; i < lines_.size(); ++i) read_row(lines_[i], i + 1 == lines_.size());
@@ -121,10 +122,12 @@ class Reader {
   int last_line_number() const { return lines_.empty() ? 0 : lines_.back().number; }
 
   std::size_t read_metadata() {
-    if (lines_.empty()) fail(1, 1, std::string("expected '# ") + kRigLogFormatLine + "' as the first line, found an empty file");
+    if (lines_.empty())
+      fail(1, 1, std::string("expected '# ") + kRigLogFormatLine + "' as the first line, found an empty file");
     read_format_line(lines_.front());
     std::size_t i = 1;
-    for (; i < lines_.size() && !lines_[i].text.empty() && lines_[i].text.front() == '#'; ++i) read_meta_line(lines_[i]);
+    for (; i < lines_.size() && !lines_[i].text.empty() && lines_[i].text.front() == '#'; ++i)
+      read_meta_line(lines_[i]);
     return i;
   }
 
@@ -132,9 +135,12 @@ class Reader {
     const std::string_view prefix = "# pneuforce rig log ";
     const std::string_view text = trim(line.text);
     if (text.substr(0, prefix.size()) != prefix)
-      fail(line.number, 1, std::string("expected '# ") + kRigLogFormatLine + "' as the first line (the format and its version), found '" +
-                               detail::visible(text, 40) + "'" + (had_bom_ ? " after a U+FEFF byte-order mark (accepted)" : "") +
-                               "; a plain CSV without this block is read through a log profile (import --profile, docs/log-profiles.md)");
+      fail(line.number, 1,
+           std::string("expected '# ") + kRigLogFormatLine +
+               "' as the first line (the format and its version), found '" + detail::visible(text, 40) + "'" +
+               (had_bom_ ? " after a U+FEFF byte-order mark (accepted)" : "") +
+               "; a plain CSV without this block is read through a log profile (import --profile, "
+               "docs/log-profiles.md)");
     const std::string_view version = text.substr(prefix.size());
     if (version != "1")
       fail(line.number, static_cast<int>(prefix.size()) + 1,
@@ -144,7 +150,8 @@ class Reader {
   void read_meta_line(const Line& line) {
     if (const std::size_t at = first_control_character(line.text); at != std::string_view::npos)
       fail(line.number, static_cast<int>(at) + 1,
-           "expected printable text in a metadata line, found the control character " + control_character_name(line.text[at]));
+           "expected printable text in a metadata line, found the control character " +
+               control_character_name(line.text[at]));
     std::string_view body = line.text.substr(1);
     const std::size_t colon = body.find(':');
     const std::string_view key = trim(body.substr(0, colon == std::string_view::npos ? body.size() : colon));
@@ -157,14 +164,17 @@ class Reader {
     if (k == "sample_period_s") {
       auto period = parse_number(value);
       if (!period || *period <= 0.0)
-        fail(line.number, static_cast<int>(colon) + 3, "sample_period_s: expected a positive finite number of seconds, found '" + std::string(value) + "'");
+        fail(line.number, static_cast<int>(colon) + 3,
+             "sample_period_s: expected a positive finite number of seconds, found '" + std::string(value) + "'");
       period_s_ = *period;
     }
   }
 
   void read_header(const Line& line) {
     header_line_ = line.number;
-    if (!line.has_newline) fail(line.number, static_cast<int>(line.text.size()) + 1, "truncated header: expected a newline after the column names");
+    if (!line.has_newline)
+      fail(line.number, static_cast<int>(line.text.size()) + 1,
+           "truncated header: expected a newline after the column names");
     std::vector<Field> fields;
     split_fields(line.text, fields);
     for (const auto& field : fields) {
@@ -173,13 +183,16 @@ class Reader {
       if (const std::size_t at = first_control_character(field.text); at != std::string_view::npos)
         fail(line.number, field.column + static_cast<int>(at),
              "expected a printable column name, found the control character " + control_character_name(field.text[at]));
-      if (name.front() == '#') fail(line.number, field.column, "expected the header row, found a metadata line after other lines");
-      if (log_.column_index(name)) fail(line.number, field.column, "column '" + name + "' appears twice; expected each column once");
+      if (name.front() == '#')
+        fail(line.number, field.column, "expected the header row, found a metadata line after other lines");
+      if (log_.column_index(name))
+        fail(line.number, field.column, "column '" + name + "' appears twice; expected each column once");
       log_.add_column(name);
     }
     for (const char* required : kRequired)
       if (!log_.column_index(required))
-        fail(line.number, 1, std::string("missing required column '") + required + "' (expected t,u1,u2,p1,p2,x,f in any order)");
+        fail(line.number, 1,
+             std::string("missing required column '") + required + "' (expected t,u1,u2,p1,p2,x,f in any order)");
     t_ = *log_.column_index("t");
     for (std::size_t c = 0; c < log_.columns.size(); ++c) {
       const std::string& name = log_.columns[c];
@@ -209,15 +222,19 @@ class Reader {
 
   void read_row(const Line& line, bool last) {
     if (line.text.empty())
-      fail(line.number, 1, last && !line.has_newline ? "truncated last line" : "expected a data row, found an empty line");
+      fail(line.number, 1,
+           last && !line.has_newline ? "truncated last line" : "expected a data row, found an empty line");
     split_fields(line.text, fields_);
     const std::size_t n = log_.columns.size();
     if (!line.has_newline)
       fail(line.number, static_cast<int>(line.text.size()) + 1,
-           "truncated last line: expected " + std::to_string(n) + " fields and a newline (found " + std::to_string(fields_.size()) + " fields and the end of the file)");
+           "truncated last line: expected " + std::to_string(n) + " fields and a newline (found " +
+               std::to_string(fields_.size()) + " fields and the end of the file)");
     if (fields_.size() != n) {
       const int column = fields_.size() > n ? fields_[n].column : static_cast<int>(line.text.size()) + 1;
-      fail(line.number, column, "expected " + std::to_string(n) + " fields as in the header on line " + std::to_string(header_line_) + ", found " + std::to_string(fields_.size()));
+      fail(line.number, column,
+           "expected " + std::to_string(n) + " fields as in the header on line " + std::to_string(header_line_) +
+               ", found " + std::to_string(fields_.size()));
     }
     for (std::size_t c = 0; c < n; ++c) log_.data[c].push_back(checked_value(line, c));
     check_time(line);
@@ -227,11 +244,15 @@ class Reader {
     const Field& field = fields_[c];
     const std::string& name = log_.columns[c];
     auto value = parse_number(field.text);
-    if (!value) fail(line.number, field.column, "column '" + name + "': expected a finite number, found '" + std::string(field.text) + "'");
+    if (!value)
+      fail(line.number, field.column,
+           "column '" + name + "': expected a finite number, found '" + std::string(field.text) + "'");
     if (kind_[c] == Check::pressure && *value <= 0.0)
-      fail(line.number, field.column, "column '" + name + "': expected an absolute pressure above 0 Pa, found " + std::string(trim(field.text)));
+      fail(line.number, field.column,
+           "column '" + name + "': expected an absolute pressure above 0 Pa, found " + std::string(trim(field.text)));
     if (kind_[c] == Check::command && std::abs(*value) > kCommandLimit)
-      fail(line.number, field.column, "column '" + name + "': expected a command in [-1.05, 1.05], found " + std::string(trim(field.text)));
+      fail(line.number, field.column,
+           "column '" + name + "': expected a command in [-1.05, 1.05], found " + std::string(trim(field.text)));
     return *value;
   }
 
@@ -242,10 +263,14 @@ class Reader {
     const int column = fields_[t_].column;
     const double step = t[k] - t[k - 1];
     if (step <= 0.0)
-      fail(line.number, column, "column 't': expected time to increase, found " + number_text(t[k]) + " s after " + number_text(t[k - 1]) + " s");
+      fail(line.number, column,
+           "column 't': expected time to increase, found " + number_text(t[k]) + " s after " + number_text(t[k - 1]) +
+               " s");
     if (std::abs(step - step_s_) > kStepTolerance * step_s_)
-      fail(line.number, column, "column 't': expected a uniform step of " + number_text(step_s_) + " s (within 1 %" +
-                                    std::string(period_s_ ? " of sample_period_s" : " of the median step") + "), found a step of " + number_text(step) + " s");
+      fail(line.number, column,
+           "column 't': expected a uniform step of " + number_text(step_s_) + " s (within 1 %" +
+               std::string(period_s_ ? " of sample_period_s" : " of the median step") + "), found a step of " +
+               number_text(step) + " s");
   }
 
   enum class Check { finite, pressure, command };

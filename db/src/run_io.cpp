@@ -26,7 +26,8 @@ std::string source_path(const std::string& path) {
   return ec ? path : absolute.string();
 }
 
-NewRun experiment_run(const RigLog& log, const std::string& path, const std::string& profile, const std::string& suffix) {
+NewRun experiment_run(const RigLog& log, const std::string& path, const std::string& profile,
+                      const std::string& suffix) {
   NewRun run;
   run.kind = RunKind::experiment;
   run.name = log.meta("name").value_or(std::filesystem::path(path).stem().string()) + suffix;
@@ -87,7 +88,8 @@ std::vector<ImportedRun> import_log_file(Store& store, const std::string& path, 
   for (std::size_t i = 0; i < n; ++i) {
     const ProfiledSegment& seg = read.segments[i];
     const std::string suffix = n > 1 ? "-seg" + std::to_string(i + 1) : "";
-    const std::string id = store.import_rig_log(seg.log, experiment_run(seg.log, path, profile ? source_path(p.source) : "", suffix));
+    const std::string id =
+        store.import_rig_log(seg.log, experiment_run(seg.log, path, profile ? source_path(p.source) : "", suffix));
     store.add_metrics(id, timing_metrics(seg.timing));
     if (seg.timing.resampled) store.add_artifact(id, {"raw-times.csv", "text/csv", raw_times_csv(seg.raw_t)});
     out.push_back({id, seg.log.rows(), seg.timing.BriefReport()});
@@ -112,11 +114,12 @@ std::string import_rig_log_file(Store& store, const std::string& path) {
   for (const auto& [key, value] : log.metadata) metadata[key] = value;
   std::error_code ec;
   const auto absolute = std::filesystem::absolute(path, ec);
-  run.config_json = nlohmann::ordered_json{{"source_file", ec ? path : absolute.string()},
-                                   {"metadata", metadata},
-                                   {"columns", log.columns},
-                                   {"rows", log.rows()}}
-                        .dump();
+  run.config_json = nlohmann::ordered_json{
+      {"source_file", ec ? path : absolute.string()},
+      {"metadata", metadata},
+      {"columns", log.columns},
+      {"rows",
+       log.rows()}}.dump();
   return store.import_rig_log(log, run);
 }
 

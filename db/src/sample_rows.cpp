@@ -26,7 +26,8 @@ std::vector<std::string> register_channels(sql::Connection& db, std::int64_t run
   std::vector<std::string> standard;
   for (std::size_t c = 0; c < columns.size(); ++c) {
     if (columns[c].empty()) throw InputError("run " + id + ": column " + std::to_string(c + 1) + " has no name");
-    if (std::find(columns.begin(), columns.begin() + static_cast<std::ptrdiff_t>(c), columns[c]) != columns.begin() + static_cast<std::ptrdiff_t>(c))
+    if (std::find(columns.begin(), columns.begin() + static_cast<std::ptrdiff_t>(c), columns[c]) !=
+        columns.begin() + static_cast<std::ptrdiff_t>(c))
       throw InputError("run " + id + ": column '" + columns[c] + "' appears twice");
     s.bind(1, run_no).bind(2, static_cast<std::int64_t>(c)).bind(3, columns[c]).run();
     standard.push_back(is_standard_channel(columns[c]) ? columns[c] : std::string());
@@ -54,7 +55,8 @@ SampleRowInserter::SampleRowInserter(sql::Connection& db, std::int64_t run_no, c
   // SQLite allows 32766 parameters per statement; a log with hundreds of extras inserts them
   // one value at a time instead.
   if (extras_.empty() || std::size_t{4} * kBlockRows * extras_.size() > 32000) {
-    if (!extras_.empty()) extra_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES (?, ?, ?, ?)");
+    if (!extras_.empty())
+      extra_ = &db.prepare("INSERT INTO sample_extras (run_no, channel, k, value) VALUES (?, ?, ?, ?)");
     return;
   }
   std::string extra_block = "(?, ?, ?, ?)";

@@ -22,7 +22,8 @@ constexpr auto kMaxTransaction = std::chrono::milliseconds(50);
 
 class RingSampleWriter final : public SampleWriter {
  public:
-  RingSampleWriter(const std::string& path, std::int64_t run_no, const std::vector<std::string>& columns, std::size_t ring_rows)
+  RingSampleWriter(const std::string& path, std::int64_t run_no, const std::vector<std::string>& columns,
+                   std::size_t ring_rows)
       : ring_(columns.size(), ring_rows), db_(path), run_no_(run_no) {
     db_.apply_policy();
     // A bulk writer: a larger page cache, and checkpoints (the only fsyncs in WAL with
@@ -104,7 +105,8 @@ class RingSampleWriter final : public SampleWriter {
           const std::uint64_t head = ring_.head();
           const double* block[SampleRowInserter::kBlockRows];
           for (; head - tail >= SampleRowInserter::kBlockRows; tail += SampleRowInserter::kBlockRows) {
-            for (int r = 0; r < SampleRowInserter::kBlockRows; ++r) block[r] = ring_.row(tail + static_cast<std::uint64_t>(r));
+            for (int r = 0; r < SampleRowInserter::kBlockRows; ++r)
+              block[r] = ring_.row(tail + static_cast<std::uint64_t>(r));
             inserter_->insert_block(next_k_, block);
             next_k_ += SampleRowInserter::kBlockRows;
           }

@@ -160,7 +160,9 @@ void refuse_foreign(const sql::Connection& db, const Header& h) {
     throw InputError(db.path() + ": a SQLite database of another application (application_id " +
                      std::to_string(h.application_id) + "); left untouched");
   if (h.application_id == 0 && h.user_version == 0 && h.objects > 0)
-    throw InputError(db.path() + ": a SQLite database that is not a pneuforce run database (tables but no schema version); left untouched");
+    throw InputError(
+        db.path() +
+        ": a SQLite database that is not a pneuforce run database (tables but no schema version); left untouched");
   if (h.user_version > kSchemaVersion)
     throw InputError(db.path() + ": schema version " + std::to_string(h.user_version) +
                      " is newer than this build knows (" + std::to_string(kSchemaVersion) +

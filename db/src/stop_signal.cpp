@@ -39,10 +39,14 @@ void clear_stop_request() noexcept { g_signal = 0; }
 
 std::string stop_reason() {
   switch (g_signal) {
-    case 0: return "";
-    case SIGINT: return "interrupted by SIGINT";
-    case SIGTERM: return "terminated by SIGTERM";
-    default: return "stopped by signal " + std::to_string(static_cast<int>(g_signal));
+    case 0:
+      return "";
+    case SIGINT:
+      return "interrupted by SIGINT";
+    case SIGTERM:
+      return "terminated by SIGTERM";
+    default:
+      return "stopped by signal " + std::to_string(static_cast<int>(g_signal));
   }
 }
 

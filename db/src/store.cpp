@@ -49,27 +49,37 @@ bool process_alive(std::int64_t pid) {
 
 const char* to_string(RunKind kind) {
   switch (kind) {
-    case RunKind::experiment: return "experiment";
-    case RunKind::identification: return "identification";
-    case RunKind::tuning: return "tuning";
-    case RunKind::deployment: return "deployment";
-    case RunKind::simulation: return "simulation";
+    case RunKind::experiment:
+      return "experiment";
+    case RunKind::identification:
+      return "identification";
+    case RunKind::tuning:
+      return "tuning";
+    case RunKind::deployment:
+      return "deployment";
+    case RunKind::simulation:
+      return "simulation";
   }
   return "simulation";
 }
 
 const char* to_string(RunStatus status) {
   switch (status) {
-    case RunStatus::running: return "running";
-    case RunStatus::finished: return "finished";
-    case RunStatus::aborted: return "aborted";
-    case RunStatus::failed: return "failed";
+    case RunStatus::running:
+      return "running";
+    case RunStatus::finished:
+      return "finished";
+    case RunStatus::aborted:
+      return "aborted";
+    case RunStatus::failed:
+      return "failed";
   }
   return "failed";
 }
 
 std::optional<RunKind> run_kind_from_string(const std::string& text) {
-  for (auto k : {RunKind::experiment, RunKind::identification, RunKind::tuning, RunKind::deployment, RunKind::simulation})
+  for (auto k :
+       {RunKind::experiment, RunKind::identification, RunKind::tuning, RunKind::deployment, RunKind::simulation})
     if (text == to_string(k)) return k;
   return std::nullopt;
 }
@@ -164,7 +174,10 @@ std::string SqliteStore::insert_run(const NewRun& run) {
       "INSERT INTO runs (id, kind, name, status, started_at, heartbeat_at, software_version, git_commit, host, pid, "
       "seed, config_json, notes) VALUES (?, ?, ?, 'running', ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   s.bind(1, id).bind(2, to_string(run.kind)).bind(3, run.name).bind(4, now).bind(5, now);
-  s.bind(6, software_version()).bind(7, git_commit()).bind(8, this_host()).bind(9, static_cast<std::int64_t>(::getpid()));
+  s.bind(6, software_version())
+      .bind(7, git_commit())
+      .bind(8, this_host())
+      .bind(9, static_cast<std::int64_t>(::getpid()));
   s.bind(10, run.seed).bind(11, run.config_json.empty() ? std::string("{}") : run.config_json).bind(12, run.notes);
   try {
     s.run();
@@ -213,7 +226,8 @@ std::optional<RunInfo> SqliteStore::find_run(const std::string& id_or_prefix) {
   const std::string prefix = normalize_run_id(id_or_prefix);
   if (prefix.empty()) return std::nullopt;
   // Ids sort as text, so every id starting with the prefix lies in [prefix, prefix + '~').
-  auto& s = db_.prepare(std::string("SELECT ") + kRunColumns + " FROM runs WHERE id >= ? AND id < ? ORDER BY id LIMIT 6");
+  auto& s =
+      db_.prepare(std::string("SELECT ") + kRunColumns + " FROM runs WHERE id >= ? AND id < ? ORDER BY id LIMIT 6");
   s.bind(1, prefix).bind(2, prefix + "~");
   std::vector<RunInfo> found;
   while (s.step()) found.push_back(read_run(s));
@@ -223,7 +237,8 @@ std::optional<RunInfo> SqliteStore::find_run(const std::string& id_or_prefix) {
   if (found.size() > 1) {
     std::string ids;
     for (const auto& r : found) ids += (ids.empty() ? "" : ", ") + r.id;
-    throw InputError("run '" + id_or_prefix + "': ambiguous prefix, matches " + ids + (found.size() > 5 ? ", ..." : ""));
+    throw InputError("run '" + id_or_prefix + "': ambiguous prefix, matches " + ids +
+                     (found.size() > 5 ? ", ..." : ""));
   }
   if (found.empty()) return std::nullopt;
   return found.front();
@@ -305,7 +320,10 @@ void Heartbeat::loop() {
       sql::Transaction tx(*db);
       const std::string now = utc_now_iso();
       for (const auto& id : ids)
-        db->prepare("UPDATE runs SET heartbeat_at = ? WHERE id = ? AND status = 'running'").bind(1, now).bind(2, id).run();
+        db->prepare("UPDATE runs SET heartbeat_at = ? WHERE id = ? AND status = 'running'")
+            .bind(1, now)
+            .bind(2, id)
+            .run();
       tx.commit();
     } catch (const std::exception&) {
       // A busy or failing disk delays the heartbeat; the next beat tries again, and the

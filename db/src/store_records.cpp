@@ -8,8 +8,10 @@ void SqliteStore::add_parameters(const std::string& id, const std::vector<Parame
   const std::string run = resolve(id);
   sql::Transaction tx(db_);
   auto& s = db_.prepare(
-      "INSERT INTO parameters (run_id, name, value, lower, upper, std_error, fixed, unit) VALUES (?, ?, ?, ?, ?, ?, ?, ?) "
-      "ON CONFLICT (run_id, name) DO UPDATE SET value = excluded.value, lower = excluded.lower, upper = excluded.upper, "
+      "INSERT INTO parameters (run_id, name, value, lower, upper, std_error, fixed, unit) VALUES (?, ?, ?, ?, ?, ?, ?, "
+      "?) "
+      "ON CONFLICT (run_id, name) DO UPDATE SET value = excluded.value, lower = excluded.lower, upper = "
+      "excluded.upper, "
       "std_error = excluded.std_error, fixed = excluded.fixed, unit = excluded.unit");
   for (const auto& p : params) {
     s.bind(1, run).bind(2, p.name).bind(3, p.value).bind(4, p.lower).bind(5, p.upper).bind(6, p.std_error);
@@ -35,7 +37,11 @@ void SqliteStore::add_artifact(const std::string& id, const ArtifactRecord& arti
       "INSERT INTO artifacts (run_id, name, media_type, content, created_at) VALUES (?, ?, ?, ?, ?) "
       "ON CONFLICT (run_id, name) DO UPDATE SET media_type = excluded.media_type, content = excluded.content, "
       "created_at = excluded.created_at");
-  s.bind(1, run).bind(2, artifact.name).bind(3, artifact.media_type).bind_blob(4, artifact.content).bind(5, utc_now_iso());
+  s.bind(1, run)
+      .bind(2, artifact.name)
+      .bind(3, artifact.media_type)
+      .bind_blob(4, artifact.content)
+      .bind(5, utc_now_iso());
   s.run();
 }
 
@@ -55,8 +61,13 @@ void SqliteStore::add_lineage(const std::string& id, const std::vector<LineageRe
 
 void SqliteStore::set_tag(const std::string& id, const std::string& key, const std::string& value) {
   const std::string run = resolve(id);
-  db_.prepare("INSERT INTO tags (run_id, key, value) VALUES (?, ?, ?) ON CONFLICT (run_id, key) DO UPDATE SET value = excluded.value")
-      .bind(1, run).bind(2, key).bind(3, value).run();
+  db_.prepare(
+         "INSERT INTO tags (run_id, key, value) VALUES (?, ?, ?) ON CONFLICT (run_id, key) DO UPDATE SET value = "
+         "excluded.value")
+      .bind(1, run)
+      .bind(2, key)
+      .bind(3, value)
+      .run();
 }
 
 std::vector<ParameterRecord> SqliteStore::parameters(const std::string& id) {
@@ -65,7 +76,8 @@ std::vector<ParameterRecord> SqliteStore::parameters(const std::string& id) {
   s.bind(1, resolve(id));
   std::vector<ParameterRecord> out;
   while (s.step())
-    out.push_back({s.text(0), s.real(1), s.optional_real(2), s.optional_real(3), s.optional_real(4), s.integer(5) != 0, s.text(6)});
+    out.push_back({s.text(0), s.real(1), s.optional_real(2), s.optional_real(3), s.optional_real(4), s.integer(5) != 0,
+                   s.text(6)});
   s.reset();
   return out;
 }

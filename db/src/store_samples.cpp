@@ -14,7 +14,11 @@ void SqliteStore::insert_samples(std::int64_t run, const std::string& id, const 
   register_channels(db_, run, id, log.columns);
   auto& meta = db_.prepare("INSERT INTO log_metadata (run_id, position, key, value) VALUES (?, ?, ?, ?)");
   for (std::size_t i = 0; i < log.metadata.size(); ++i)
-    meta.bind(1, id).bind(2, static_cast<std::int64_t>(i)).bind(3, log.metadata[i].first).bind(4, log.metadata[i].second).run();
+    meta.bind(1, id)
+        .bind(2, static_cast<std::int64_t>(i))
+        .bind(3, log.metadata[i].first)
+        .bind(4, log.metadata[i].second)
+        .run();
   SampleRowInserter rows(db_, run, log.columns);
   // Rows are gathered from the log's columns in blocks of the inserter's size.
   constexpr std::size_t kBlock = SampleRowInserter::kBlockRows;
@@ -48,12 +52,16 @@ std::string SqliteStore::import_rig_log(const RigLog& log, const NewRun& run) {
   insert_samples(run_no(id), id, log);
   const std::string now = utc_now_iso();
   db_.prepare("UPDATE runs SET status = 'finished', ended_at = ?, heartbeat_at = ? WHERE id = ?")
-      .bind(1, now).bind(2, now).bind(3, id).run();
+      .bind(1, now)
+      .bind(2, now)
+      .bind(3, id)
+      .run();
   tx.commit();
   return id;
 }
 
-std::unique_ptr<SampleWriter> SqliteStore::open_sample_writer(const std::string& id, const std::vector<std::string>& columns,
+std::unique_ptr<SampleWriter> SqliteStore::open_sample_writer(const std::string& id,
+                                                              const std::vector<std::string>& columns,
                                                               std::size_t ring_rows) {
   const std::string full = resolve(id);
   const std::int64_t run = run_no(full);
@@ -93,11 +101,13 @@ RigLog SqliteStore::samples(const std::string& id) {
     auto& rows = db_.prepare("SELECT " + names + " FROM samples WHERE run_no = ? ORDER BY k");
     rows.bind(1, run);
     while (rows.step())
-      for (std::size_t i = 0; i < standard.size(); ++i) log.data[standard[i]].push_back(rows.real(static_cast<int>(i) + 1));
+      for (std::size_t i = 0; i < standard.size(); ++i)
+        log.data[standard[i]].push_back(rows.real(static_cast<int>(i) + 1));
     rows.reset();
-    const std::size_t n = standard.empty()
-                              ? static_cast<std::size_t>(db_.scalar_integer("SELECT count(DISTINCT k) FROM sample_extras WHERE run_no = " + std::to_string(run)))
-                              : log.data[standard.front()].size();
+    const std::size_t n =
+        standard.empty() ? static_cast<std::size_t>(db_.scalar_integer(
+                               "SELECT count(DISTINCT k) FROM sample_extras WHERE run_no = " + std::to_string(run)))
+                         : log.data[standard.front()].size();
     auto& extra = db_.prepare("SELECT k, value FROM sample_extras WHERE run_no = ? AND channel = ? ORDER BY k");
     for (std::size_t c = 0; c < log.columns.size(); ++c) {
       if (is_standard_channel(log.columns[c])) continue;

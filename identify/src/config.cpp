@@ -22,16 +22,20 @@ void read_parameter(TableReader& parent, const std::string& key, const toml::nod
     c->start = node.is_integer() ? static_cast<double>(*node.value<int64_t>()) : *node.value<double>();
     return;
   }
-  if (!node.is_table()) parent.fail(key, "expected a number (fixed value) or a table {free, start, lower, upper, scale}");
+  if (!node.is_table())
+    parent.fail(key, "expected a number (fixed value) or a table {free, start, lower, upper, scale}");
   TableReader t(*node.as_table(), parent.source(), parent.path_of(key));
   c->free = t.boolean("free", c->free);
   c->start = t.number("start", c->start);
   c->lower = t.number("lower", c->lower);
   c->upper = t.number("upper", c->upper);
   const std::string scale = t.string("scale", to_string(c->scale));
-  if (scale == "log") c->scale = Scale::log;
-  else if (scale == "linear") c->scale = Scale::linear;
-  else t.fail("scale", "expected \"log\" or \"linear\"");
+  if (scale == "log")
+    c->scale = Scale::log;
+  else if (scale == "linear")
+    c->scale = Scale::linear;
+  else
+    t.fail("scale", "expected \"log\" or \"linear\"");
   t.finish();
 }
 
@@ -48,10 +52,14 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
     std::string item;
     while (std::getline(in, item, ',')) {
       item = trim(item);
-      if (item == "mechanics") o->stages.push_back(Stage::mechanics);
-      else if (item == "valves") o->stages.push_back(Stage::valves);
-      else if (item == "joint") o->stages.push_back(Stage::joint);
-      else s.fail("stages", "unknown stage '" + item + "' (expected a comma-separated list of mechanics, valves, joint)");
+      if (item == "mechanics")
+        o->stages.push_back(Stage::mechanics);
+      else if (item == "valves")
+        o->stages.push_back(Stage::valves);
+      else if (item == "joint")
+        o->stages.push_back(Stage::joint);
+      else
+        s.fail("stages", "unknown stage '" + item + "' (expected a comma-separated list of mechanics, valves, joint)");
     }
   }
   o->max_iterations = whole_number(s, "max_iterations", o->max_iterations);
@@ -60,10 +68,14 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   o->segment_s = s.number("segment_s", o->segment_s);
   o->continuity_weight = s.number("continuity_weight", o->continuity_weight);
   const std::string loss = s.string("loss", to_string(o->loss));
-  if (loss == "none") o->loss = Loss::none;
-  else if (loss == "huber") o->loss = Loss::huber;
-  else if (loss == "cauchy") o->loss = Loss::cauchy;
-  else s.fail("loss", "expected \"none\", \"huber\" or \"cauchy\"");
+  if (loss == "none")
+    o->loss = Loss::none;
+  else if (loss == "huber")
+    o->loss = Loss::huber;
+  else if (loss == "cauchy")
+    o->loss = Loss::cauchy;
+  else
+    s.fail("loss", "expected \"none\", \"huber\" or \"cauchy\"");
   o->loss_scale = s.number("loss_scale", o->loss_scale);
   o->num_threads = whole_number(s, "num_threads", o->num_threads);
   o->integrator_tolerance_scale = s.number("integrator_tolerance_scale", o->integrator_tolerance_scale);
@@ -127,8 +139,7 @@ std::string identify_config_to_toml(const IdentifyOptions& o) {
       << "\nstop_fraction_of_std_error = " << number_text(o.stop_fraction_of_std_error)
       << "\nsegment_s = " << number_text(o.segment_s) << "\ncontinuity_weight = " << number_text(o.continuity_weight)
       << "\nloss = \"" << to_string(o.loss) << "\"\nloss_scale = " << number_text(o.loss_scale)
-      << "\nnum_threads = " << o.num_threads
-      << "\nintegrator_fixed_step_s = " << number_text(o.integrator_fixed_step_s)
+      << "\nnum_threads = " << o.num_threads << "\nintegrator_fixed_step_s = " << number_text(o.integrator_fixed_step_s)
       << "\nintegrator_tolerance_scale = " << number_text(o.integrator_tolerance_scale)
       << "\nmin_reciprocal_condition_number = " << number_text(o.min_reciprocal_condition_number)
       << "\ngeometry_tolerance = " << number_text(o.geometry_tolerance)

@@ -32,7 +32,8 @@ class ExcitedLoop final : public controller::Controller {
   ExcitedLoop(Excitation e, const plant::Params& nominal) : e_(std::move(e)), pi_(controller::PiConfig{}) {
     constexpr double kPiOver4 = kPi / 4.0;
     area1_ = kPiOver4 * nominal[ParamId::bore_m] * nominal[ParamId::bore_m];
-    area2_ = kPiOver4 * (nominal[ParamId::bore_m] * nominal[ParamId::bore_m] - nominal[ParamId::rod_m] * nominal[ParamId::rod_m]);
+    area2_ = kPiOver4 *
+             (nominal[ParamId::bore_m] * nominal[ParamId::bore_m] - nominal[ParamId::rod_m] * nominal[ParamId::rod_m]);
     pa_ = nominal[ParamId::ambient_pa];
   }
   void reset(const controller::Measurement& m, const controller::Reference& r) override {
@@ -171,7 +172,8 @@ Design make_design(const ExperimentOptions& o) {
     s.f0_n = 0.0;
     return d;
   } else {
-    throw InputError("--design: unknown design '" + o.design + "' (expected chirp, multisine, random-steps or free-motion)");
+    throw InputError("--design: unknown design '" + o.design +
+                     "' (expected chirp, multisine, random-steps or free-motion)");
   }
   s.f0_n = s.table_f.front();
   return d;
@@ -219,8 +221,8 @@ db::RigLog to_rig_log(const sim::Trace& tr, const ExperimentOptions& o, const pl
 void add_outliers(db::RigLog& log, const ExperimentOptions& o, const plant::SensorSpec& sensors) {
   plant::NormalSource rng(o.seed * 104729 + 3);
   const char* channels[4] = {"f", "p1", "p2", "x"};
-  const double sigmas[4] = {sensors.force.noise_sigma, sensors.pressure.noise_sigma,
-                            sensors.pressure.noise_sigma, sensors.position.noise_sigma};
+  const double sigmas[4] = {sensors.force.noise_sigma, sensors.pressure.noise_sigma, sensors.pressure.noise_sigma,
+                            sensors.position.noise_sigma};
   for (std::size_t k = 0; k < log.rows(); ++k) {
     if (rng.uniform() >= o.outlier_fraction) continue;
     const int c = std::min(3, static_cast<int>(rng.uniform() * 4.0));
@@ -252,13 +254,17 @@ std::vector<std::string> experiment_designs() { return {"chirp", "multisine", "r
 
 std::string describe_design(const std::string& design) {
   if (design == "chirp")
-    return "force chirp 0.1-4 Hz under the PI plus a differential command chirp 1-40 Hz: stiffness, mass and damping near the contact resonance, conductances";
+    return "force chirp 0.1-4 Hz under the PI plus a differential command chirp 1-40 Hz: stiffness, mass and damping "
+           "near the contact resonance, conductances";
   if (design == "multisine")
-    return "force multisine 0.15-3.1 Hz under the PI plus command multisines 2-45 Hz (differential) and 0.45-6 Hz (common mode): the whole model, both pressure levels";
+    return "force multisine 0.15-3.1 Hz under the PI plus command multisines 2-45 Hz (differential) and 0.45-6 Hz "
+           "(common mode): the whole model, both pressure levels";
   if (design == "random-steps")
-    return "random force steps 60-240 N under the PI plus a random-binary command dither: stick-slip (static, Coulomb, Stribeck), large pressure swings (critical ratio, conductances)";
+    return "random force steps 60-240 N under the PI plus a random-binary command dither: stick-slip (static, Coulomb, "
+           "Stribeck), large pressure swings (critical ratio, conductances)";
   if (design == "free-motion")
-    return "out of contact, a position loop sweeping the piston: mass and friction without the spring, fast strokes for the polytropic index";
+    return "out of contact, a position loop sweeping the piston: mass and friction without the spring, fast strokes "
+           "for the polytropic index";
   return "";
 }
 
@@ -335,13 +341,15 @@ db::RigLog simulated_slide_log(const SlideOptions& o) {
   // logged pressures are the force at the sample instants, as a real drive's sensors would give.
   auto drive_at = [&](double tt, double xx, double vv) {
     const double ramp = std::min(1.0, tt / 1.0);
-    const double xr = 0.5 * stroke + ramp * stroke * (0.2 * chirp(tt, o.duration_s, 0.1, 1.2) +
-                                                     0.1 * std::sin(2.0 * kPi * 0.37 * tt + phase));
+    const double xr =
+        0.5 * stroke +
+        ramp * stroke * (0.2 * chirp(tt, o.duration_s, 0.1, 1.2) + 0.1 * std::sin(2.0 * kPi * 0.37 * tt + phase));
     return std::clamp(kp * (xr - xx) - kd * vv + 25.0 * multisine(tt + phase, dither_f), -300.0, 300.0);
   };
   auto accel = [&](double tt, double xx, double vv) {
     return (drive_at(tt, xx, vv) - o.truth[ParamId::viscous_nspm] * vv - m.friction_force(vv) +
-            m.end_stop_force(xx, vv) - m.contact_force(xx, vv)) / mass;
+            m.end_stop_force(xx, vv) - m.contact_force(xx, vv)) /
+           mass;
   };
   for (std::size_t k = 0; k < n; ++k) {
     const double tk = static_cast<double>(k) * kPeriodS;

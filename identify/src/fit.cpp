@@ -30,11 +30,13 @@ constexpr double kVelocityTimeS = 0.01;
 
 inline double value_of(double v) { return v; }
 template <int N>
-double value_of(const ceres::Jet<double, N>& j) { return j.a; }
+double value_of(const ceres::Jet<double, N>& j) {
+  return j.a;
+}
 
 struct Segment {
-  int begin = 0, end = 0;  // samples with residuals; the state block is the state at `begin`
-  bool has_next = false;   // then the simulation runs on to `end`, the next segment's start
+  int begin = 0, end = 0;          // samples with residuals; the state block is the state at `begin`
+  bool has_next = false;           // then the simulation runs on to `end`, the next segment's start
   double state[4] = {0, 0, 0, 0};  // x, v, p1, p2 in solver units
 };
 
@@ -42,7 +44,7 @@ struct Context {
   const LogData* log = nullptr;
   const std::vector<FreeParameter>* free = nullptr;
   const IdentifyOptions* options = nullptr;
-  int preroll = 0;                 // periods of command history that set the spools
+  int preroll = 0;  // periods of command history that set the spools
   plant::IntegratorOptions integrator;
   std::vector<double> motion_x, motion_v;  // the valves stage's input (from the mechanics)
 };
@@ -107,7 +109,8 @@ constexpr double kRk4StableProduct = 2.5;
 template <class T>
 int valve_substeps(const plant::Model<T>& m, double period_s) {
   auto val = [&](ParamId id) { return std::abs(value_of(m.p[id])); };
-  const double c_max = std::max({val(ParamId::c_fill1), val(ParamId::c_exh1), val(ParamId::c_fill2), val(ParamId::c_exh2)});
+  const double c_max =
+      std::max({val(ParamId::c_fill1), val(ParamId::c_exh1), val(ParamId::c_fill2), val(ParamId::c_exh2)});
   const double v_min = std::min(val(ParamId::dead_volume1_m3), val(ParamId::dead_volume2_m3));
   double lambda = std::abs(value_of(m.gas_gain)) * c_max * std::abs(value_of(m.flow_gain)) *
                   std::abs(value_of(m.psi_at_laminar)) / (1.0 - plant::kLaminarRatio) / v_min;
@@ -137,8 +140,8 @@ void valve_rhs(const plant::Model<T>& m, double x, double v, const T* s, const T
 }
 
 template <class T, class Visit>
-bool simulate_valves(const plant::Model<T>& m, const Context& c, const Segment& seg, T p1, T p2,
-                     Visit&& visit, T* p1_end, T* p2_end) {
+bool simulate_valves(const plant::Model<T>& m, const Context& c, const Segment& seg, T p1, T p2, Visit&& visit,
+                     T* p1_end, T* p2_end) {
   const LogData& log = *c.log;
   const int substeps = valve_substeps(m, log.period_s);
   const double h = log.period_s / substeps;
@@ -171,8 +174,8 @@ bool simulate_valves(const plant::Model<T>& m, const Context& c, const Segment& 
 
 // ---- joint: the whole plant driven by the commands only ------------------------------------
 template <class T, class Visit>
-bool simulate_joint(const plant::Model<T>& m, const Context& c, const Segment& seg,
-                    const plant::State<T>& s0, Visit&& visit, plant::State<T>* end) {
+bool simulate_joint(const plant::Model<T>& m, const Context& c, const Segment& seg, const plant::State<T>& s0,
+                    Visit&& visit, plant::State<T>* end) {
   const LogData& log = *c.log;
   plant::Data<T> data;
   plant::reset(data, s0);
@@ -182,8 +185,8 @@ bool simulate_joint(const plant::Model<T>& m, const Context& c, const Segment& s
     if (k + 1 == seg.end && !seg.has_next) break;
     plant::step(m, data, T(log.u1[k]), T(log.u2[k]), log.period_s, c.integrator);
     const auto& st = data.state;
-    if (!std::isfinite(value_of(st.x)) || !std::isfinite(value_of(st.v)) ||
-        !std::isfinite(value_of(st.p1)) || !std::isfinite(value_of(st.p2)))
+    if (!std::isfinite(value_of(st.x)) || !std::isfinite(value_of(st.v)) || !std::isfinite(value_of(st.p1)) ||
+        !std::isfinite(value_of(st.p2)))
       return false;
   }
   *end = data.state;
@@ -221,7 +224,8 @@ bool simulate_mechanics(const plant::Model<T>& m, const Context& c, const Segmen
     const T d1 = m.area1 * (log.p1[k + 1] - pa) - m.area2 * (log.p2[k + 1] - pa);
     auto accel = [&](const T& xx, const T& vv, double frac) {
       return (d0 + frac * (d1 - d0) - b * vv - m.friction_force(vv) - m.contact_force(xx, vv) +
-              m.end_stop_force(xx, vv)) * inv_mass;
+              m.end_stop_force(xx, vv)) *
+             inv_mass;
     };
     for (int i = 0; i < substeps; ++i) {
       const double f0 = double(i) / substeps, fm = (i + 0.5) / substeps, f1 = (i + 1.0) / substeps;
@@ -264,7 +268,9 @@ struct SegmentResidual {
   }
 
   template <class T>
-  bool operator()(const T* z, const T* s, T* r) const { return eval(z, s, next, r); }
+  bool operator()(const T* z, const T* s, T* r) const {
+    return eval(z, s, next, r);
+  }
 
   template <class T>
   bool eval(const T* z, const T* s, const double* next_start, T* r) const {
@@ -422,8 +428,8 @@ class MarginalPrior final : public ceres::CostFunction {
     const Eigen::Map<const Eigen::VectorXd> z(parameters[0], l_.cols());
     Eigen::Map<Eigen::VectorXd>(residuals, l_.rows()) = l_ * z;
     if (jacobians && jacobians[0])
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          jacobians[0], l_.rows(), l_.cols()) = l_;
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], l_.rows(),
+                                                                                         l_.cols()) = l_;
     return true;
   }
 
@@ -448,7 +454,8 @@ class ProgressCallback final : public ceres::IterationCallback {
       const double s2 = 2.0 * s.cost / data_rows_;
       if (2.0 * s.cost_change / s2 < f * f) {
         char buf[160];
-        std::snprintf(buf, sizeof buf, "statistical rule: the last step moved the estimate by < %.3g standard errors", f);
+        std::snprintf(buf, sizeof buf, "statistical rule: the last step moved the estimate by < %.3g standard errors",
+                      f);
         reason_ = buf;
         return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
       }
@@ -541,9 +548,9 @@ class Fitter {
     return b.stage == Stage::valves ? 2 + channel : 4 + channel;
   }
   static std::string class_name(int c) {
-    static const char* names[kChannelClasses] = {"mechanics f", "mechanics motion", "valves p1", "valves p2",
-                                                 "joint f", "joint p1", "joint p2", "joint x", "continuity",
-                                                 "mechanics f", "mechanics x"};
+    static const char* names[kChannelClasses] = {"mechanics f", "mechanics motion", "valves p1",  "valves p2",
+                                                 "joint f",     "joint p1",         "joint p2",   "joint x",
+                                                 "continuity",  "mechanics f",      "mechanics x"};
     return names[c];
   }
 
@@ -629,9 +636,9 @@ class Fitter {
         for (int begin = first; begin < n; begin += kChunk) {
           const int end = std::min(n, begin + kChunk);
           auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel};
-          problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
-              nullptr, z_.data());
+          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(
+                                        functor, 2 * (end - begin)),
+                                    nullptr, z_.data());
           layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
           *row += 2 * (end - begin);
         }
@@ -650,8 +657,8 @@ class Fitter {
         double* own = state_block(segs[j], stage);
         const int nr = functor->num_residuals();
         const int channels = stage == Stage::joint ? 4 : 2;
-        layout->push_back({*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true,
-                           static_cast<int>(l)});
+        layout->push_back(
+            {*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true, static_cast<int>(l)});
         *row += nr;
         if (segs[j].has_next) {
           ceres::CostFunction* cost = ss == 4 ? static_cast<ceres::CostFunction*>(new ContinuedSegmentCost<4>(functor))
@@ -709,8 +716,9 @@ class Fitter {
       const bool at_start = s.iterations.size() <= 1;
       summary->termination_type = Termination::failed;
       summary->converged = false;
-      *message = std::string(to_string(stage)) + " stage: " +
-                 (at_start ? "the simulation diverged at the start values (" : "solver failure (") + s.message + ")";
+      *message = std::string(to_string(stage)) +
+                 " stage: " + (at_start ? "the simulation diverged at the start values (" : "solver failure (") +
+                 s.message + ")";
       return false;
     }
     return true;
@@ -760,7 +768,8 @@ class Fitter {
         for (int lag = 1; lag <= ClassStats::kMaxLag && lag < b.samples; ++lag) {
           double s = 0.0;
           for (int k = 0; k + lag < b.samples; ++k)
-            s += base[static_cast<std::ptrdiff_t>(k) * b.channels] * base[static_cast<std::ptrdiff_t>(k + lag) * b.channels];
+            s += base[static_cast<std::ptrdiff_t>(k) * b.channels] *
+                 base[static_cast<std::ptrdiff_t>(k + lag) * b.channels];
           a.lag_sum[lag] += s;
         }
       }
@@ -801,7 +810,8 @@ class Fitter {
     long long data_rows = 0;
     double data_sum2 = 0.0, tau_max = 1.0;
     for (int c = 0; c < kChannelClasses; ++c)
-      if (c != kContinuityClass && acc[c].sum2 > 0.0) data_rows += acc[c].n, data_sum2 += acc[c].sum2, tau_max = std::max(tau_max, acc[c].correlation_time());
+      if (c != kContinuityClass && acc[c].sum2 > 0.0)
+        data_rows += acc[c].n, data_sum2 += acc[c].sum2, tau_max = std::max(tau_max, acc[c].correlation_time());
     const double dof_share = std::max(0.05, 1.0 - static_cast<double>(n) / std::max<long long>(1, data_rows));
     const double pooled = data_sum2 / std::max(1.0, static_cast<double>(data_rows) * dof_share);
     std::vector<double> weight(kChannelClasses, 0.0);
@@ -838,7 +848,8 @@ class Fitter {
     for (const BlockRows& b : layout) {
       for (int k = 0; k < b.samples; ++k)
         for (int ch = 0; ch < b.channels; ++ch) row_weight[b.first_row + k * b.channels + ch] = weight[class_of(b, ch)];
-      for (int i = 0; i < b.continuity; ++i) row_weight[b.first_row + b.samples * b.channels + i] = weight[kContinuityClass];
+      for (int i = 0; i < b.continuity; ++i)
+        row_weight[b.first_row + b.samples * b.channels + i] = weight[kContinuityClass];
     }
 
     Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
@@ -904,7 +915,8 @@ class Fitter {
     Eigen::MatrixXd c(nf, nf);
     cov.GetCovarianceBlock(zz.data(), zz.data(), c.data());
     out->covariance_z = 0.5 * (c + c.transpose());
-    out->sandwich_z = cluster_sandwich(jac, residuals, row_weight, layout, out->covariance_z, w, nf, z_cols, &out->clusters);
+    out->sandwich_z =
+        cluster_sandwich(jac, residuals, row_weight, layout, out->covariance_z, w, nf, z_cols, &out->clusters);
     return true;
   }
 
@@ -927,7 +939,8 @@ class Fitter {
     long long total = 0;
     for (const BlockRows& b : layout) total += b.samples;
     const double period = contexts_.empty() ? 1e-3 : contexts_.front()->log->period_s;
-    const long long target = std::max<long long>(1, std::min<long long>(std::llround(kClusterS / period), total / std::max(1, 3 * nf)));
+    const long long target =
+        std::max<long long>(1, std::min<long long>(std::llround(kClusterS / period), total / std::max(1, 3 * nf)));
     int count = 0;
     long long in_cluster = 0;
     auto close = [&]() {

@@ -33,7 +33,9 @@ double rms_of_difference(const std::vector<double>& y, const std::vector<double>
   return std::sqrt(s / static_cast<double>(y.size()));
 }
 
-bool inside(double x, const plant::Params& p) { return std::isfinite(x) && x >= -1e-3 && x <= p[ParamId::stroke_m] + 1e-3; }
+bool inside(double x, const plant::Params& p) {
+  return std::isfinite(x) && x >= -1e-3 && x <= p[ParamId::stroke_m] + 1e-3;
+}
 
 // The whole plant driven by the logged commands.
 bool plant_run(const LogData& log, const plant::Params& p, std::vector<double>* f, std::vector<double>* p1,
@@ -69,7 +71,8 @@ bool mechanics_run(const LogData& log, const plant::Params& p, std::vector<doubl
   const plant::Model<double> m(p);
   const double mass = p[ParamId::mass_kg] + p[ParamId::payload_kg];
   const double pa = p[ParamId::ambient_pa];
-  const double friction_slope = std::max(p[ParamId::static_n], p[ParamId::coulomb_n]) / p[ParamId::friction_smoothing_mps];
+  const double friction_slope =
+      std::max(p[ParamId::static_n], p[ParamId::coulomb_n]) / p[ParamId::friction_smoothing_mps];
   const double lambda = (p[ParamId::viscous_nspm] + p[ParamId::env_damping_nspm] + friction_slope) / mass +
                         std::sqrt((p[ParamId::stiffness_npm] + p[ParamId::stop_stiffness_npm]) / mass) +
                         p[ParamId::stop_damping_nspm] / mass;
@@ -87,7 +90,8 @@ bool mechanics_run(const LogData& log, const plant::Params& p, std::vector<doubl
     auto accel = [&](double xx, double vv, double frac) {
       const double drive = d0 + frac * (d1 - d0);
       return (drive - p[ParamId::viscous_nspm] * vv - m.friction_force(vv) - m.contact_force(xx, vv) +
-              m.end_stop_force(xx, vv)) / mass;
+              m.end_stop_force(xx, vv)) /
+             mass;
     };
     for (int i = 0; i < substeps; ++i) {
       const double f0 = double(i) / substeps, fm = (i + 0.5) / substeps, f1 = (i + 1.0) / substeps;
@@ -116,9 +120,15 @@ LogFit free_run_fit(const LogData& log, const plant::Params& model_params, const
   out.simulation = simulation;
   out.t = log.t;
   switch (simulation) {
-    case Simulation::plant: out.simulated_ok = plant_run(log, p, &f, &p1, &p2, &x); break;
-    case Simulation::mechanics: out.simulated_ok = mechanics_run(log, p, &f, &x); break;
-    case Simulation::valves: out.simulated_ok = valves_free_run(log, p, &p1, &p2); break;
+    case Simulation::plant:
+      out.simulated_ok = plant_run(log, p, &f, &p1, &p2, &x);
+      break;
+    case Simulation::mechanics:
+      out.simulated_ok = mechanics_run(log, p, &f, &x);
+      break;
+    case Simulation::valves:
+      out.simulated_ok = valves_free_run(log, p, &p1, &p2);
+      break;
   }
   auto add = [&](const char* name, const std::vector<double>& y, const std::vector<double>& yhat, double sigma) {
     ChannelFit c;

@@ -27,8 +27,7 @@ std::string log_name(const db::RigLog& log, const char* role, std::size_t index)
   return std::string(role) + " log " + std::to_string(index + 1);
 }
 
-std::vector<detail::LogData> convert(const std::vector<db::RigLog>& logs, const char* role,
-                                     const IdentifyOptions& o) {
+std::vector<detail::LogData> convert(const std::vector<db::RigLog>& logs, const char* role, const IdentifyOptions& o) {
   std::vector<detail::LogData> out;
   const plant::Params base = o.start_params();
   for (std::size_t i = 0; i < logs.size(); ++i)
@@ -57,16 +56,15 @@ Eigen::MatrixXd conservative_covariance(const detail::FitOutput& fo) {
   if (robust.rows() != model.rows() || fo.clusters < 2 * model.rows()) return model;
   const Eigen::VectorXd rd = robust.diagonal().cwiseMax(0.0);
   Eigen::VectorXd scale(model.rows());
-  for (int i = 0; i < model.rows(); ++i)
-    scale(i) = rd(i) > 0.0 ? std::sqrt(std::max(rd(i), model(i, i)) / rd(i)) : 0.0;
+  for (int i = 0; i < model.rows(); ++i) scale(i) = rd(i) > 0.0 ? std::sqrt(std::max(rd(i), model(i, i)) / rd(i)) : 0.0;
   Eigen::MatrixXd c = scale.asDiagonal() * robust * scale.asDiagonal();
   for (int i = 0; i < model.rows(); ++i)
     if (rd(i) <= 0.0) c(i, i) = model(i, i);
   return c;
 }
 
-void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& free,
-                    const detail::FitOutput& fo, IdentifyResult* r) {
+void fill_estimates(const IdentifyOptions& o, const std::vector<FreeParameter>& free, const detail::FitOutput& fo,
+                    IdentifyResult* r) {
   const int nf = static_cast<int>(free.size());
   const Eigen::MatrixXd cov_z = conservative_covariance(fo);
   const bool robust_used = fo.sandwich_z.rows() == nf && fo.clusters >= 2 * nf;
@@ -195,8 +193,7 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
     s.ok = true;
     std::string diverged;
     for (const auto& f : s.fits)
-      if (!f.simulated_ok)
-        diverged += (diverged.empty() ? "" : ", ") + f.name + " (" + to_string(f.simulation) + ")";
+      if (!f.simulated_ok) diverged += (diverged.empty() ? "" : ", ") + f.name + " (" + to_string(f.simulation) + ")";
     if (!diverged.empty()) {
       s.ok = false;
       s.message = "the identified model's free-run simulation diverged on " + diverged;

@@ -84,9 +84,9 @@ bool in_stage(plant::ParamId id, Stage stage, const std::vector<Stage>& stages);
 struct FitOutput {
   bool ok = false;
   std::string message;
-  std::vector<double> z;                  // one per free parameter
-  Eigen::MatrixXd covariance_z;           // sigma^2 H^-1, scaled by the correlation time
-  Eigen::MatrixXd sandwich_z;             // cluster-robust, one cluster per segment
+  std::vector<double> z;         // one per free parameter
+  Eigen::MatrixXd covariance_z;  // sigma^2 H^-1, scaled by the correlation time
+  Eigen::MatrixXd sandwich_z;    // cluster-robust, one cluster per segment
   int clusters = 0;
   std::vector<std::string> undetermined;
   std::vector<StageSummary> stages;
@@ -97,8 +97,7 @@ struct FitOutput {
 };
 
 // The staged multiple-shooting fit with Ceres (fit.cpp: the one translation unit with autodiff).
-FitOutput fit(const std::vector<LogData>& logs, const std::vector<FreeParameter>& free,
-              const IdentifyOptions& options);
+FitOutput fit(const std::vector<LogData>& logs, const std::vector<FreeParameter>& free, const IdentifyOptions& options);
 
 plant::Params params_from_z(const plant::Params& base, const std::vector<FreeParameter>& free,
                             const std::vector<double>& z);
@@ -111,7 +110,6 @@ LogFit free_run_fit(const LogData& log, const plant::Params& model_params, const
 
 // The valves' free run (fit.cpp, which holds the valve simulation): p1, p2 over the whole log;
 // false when it diverged (the rest NaN).
-bool valves_free_run(const LogData& log, const plant::Params& params, std::vector<double>* p1,
-                     std::vector<double>* p2);
+bool valves_free_run(const LogData& log, const plant::Params& params, std::vector<double>* p1, std::vector<double>* p2);
 
 }  // namespace pneuforce::identify::detail

@@ -141,7 +141,8 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
         throw InputError(name + ": column '" + column + "', data row " + std::to_string(k + 1) +
                          ": not a finite number");
   }
-  if (out.rows() < 100) throw InputError(name + ": too short to identify from (" + std::to_string(out.rows()) + " rows, need 100 or more)");
+  if (out.rows() < 100)
+    throw InputError(name + ": too short to identify from (" + std::to_string(out.rows()) + " rows, need 100 or more)");
 
   out.params = base;
   const auto payload = meta_number(log, name, "payload_kg");
@@ -218,12 +219,8 @@ void check_excitation(const LogData& log, const std::vector<Stage>& stages) {
   }
 }
 
-double FreeParameter::value(double z) const {
-  return kind == Scale::log ? start * std::exp(z) : start + scale * z;
-}
-double FreeParameter::dvalue_dz(double z) const {
-  return kind == Scale::log ? start * std::exp(z) : scale;
-}
+double FreeParameter::value(double z) const { return kind == Scale::log ? start * std::exp(z) : start + scale * z; }
+double FreeParameter::dvalue_dz(double z) const { return kind == Scale::log ? start * std::exp(z) : scale; }
 
 std::vector<FreeParameter> free_parameters(const IdentifyOptions& options) {
   std::vector<FreeParameter> out;
@@ -251,17 +248,27 @@ std::vector<FreeParameter> free_parameters(const IdentifyOptions& options) {
 bool in_stage(ParamId id, Stage stage, const std::vector<Stage>& stages) {
   if (stage == Stage::joint) return true;
   switch (id) {
-    case ParamId::bore_m: case ParamId::rod_m: case ParamId::stroke_m: case ParamId::ambient_pa:
+    case ParamId::bore_m:
+    case ParamId::rod_m:
+    case ParamId::stroke_m:
+    case ParamId::ambient_pa:
       return true;  // geometry acts on both the force balance and the chambers
-    case ParamId::static_n: case ParamId::stribeck_mps:
+    case ParamId::static_n:
+    case ParamId::stribeck_mps:
       // The low-speed friction is left to the joint stage when there is one: the smoothed
       // velocity of the mechanics stage blurs exactly the region (|v| < a few vs) that
       // determines it. Without a joint stage the mechanics stage is all there is.
       return stage == Stage::mechanics && !has_stage(stages, Stage::joint);
-    case ParamId::mass_kg: case ParamId::viscous_nspm: case ParamId::coulomb_n:
-    case ParamId::stiffness_npm: case ParamId::contact_m:
-    case ParamId::env_damping_nspm: case ParamId::stop_stiffness_npm: case ParamId::stop_damping_nspm:
-    case ParamId::payload_kg: case ParamId::friction_smoothing_mps:
+    case ParamId::mass_kg:
+    case ParamId::viscous_nspm:
+    case ParamId::coulomb_n:
+    case ParamId::stiffness_npm:
+    case ParamId::contact_m:
+    case ParamId::env_damping_nspm:
+    case ParamId::stop_stiffness_npm:
+    case ParamId::stop_damping_nspm:
+    case ParamId::payload_kg:
+    case ParamId::friction_smoothing_mps:
       return stage == Stage::mechanics;
     default:
       return stage == Stage::valves;

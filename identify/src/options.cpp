@@ -9,34 +9,46 @@ using plant::ParamId;
 
 const char* to_string(Stage stage) {
   switch (stage) {
-    case Stage::mechanics: return "mechanics";
-    case Stage::valves: return "valves";
-    case Stage::joint: return "joint";
+    case Stage::mechanics:
+      return "mechanics";
+    case Stage::valves:
+      return "valves";
+    case Stage::joint:
+      return "joint";
   }
   return "?";
 }
 const char* to_string(Termination t) {
   switch (t) {
-    case Termination::converged: return "converged";
-    case Termination::iteration_cap: return "iteration cap";
-    case Termination::failed: return "failed";
+    case Termination::converged:
+      return "converged";
+    case Termination::iteration_cap:
+      return "iteration cap";
+    case Termination::failed:
+      return "failed";
   }
   return "?";
 }
 const char* to_string(Simulation s) {
   switch (s) {
-    case Simulation::plant: return "plant";
-    case Simulation::mechanics: return "mechanics";
-    case Simulation::valves: return "valves";
+    case Simulation::plant:
+      return "plant";
+    case Simulation::mechanics:
+      return "mechanics";
+    case Simulation::valves:
+      return "valves";
   }
   return "?";
 }
 const char* to_string(Scale scale) { return scale == Scale::log ? "log" : "linear"; }
 const char* to_string(Loss loss) {
   switch (loss) {
-    case Loss::none: return "none";
-    case Loss::huber: return "huber";
-    case Loss::cauchy: return "cauchy";
+    case Loss::none:
+      return "none";
+    case Loss::huber:
+      return "huber";
+    case Loss::cauchy:
+      return "cauchy";
   }
   return "?";
 }
@@ -54,8 +66,8 @@ std::array<ParameterConfig, plant::kParamCount> IdentifyOptions::default_paramet
     c.upper = row.upper;
     c.scale = Scale::linear;
   }
-  for (ParamId id : {ParamId::c_fill1, ParamId::c_exh1, ParamId::c_fill2, ParamId::c_exh2,
-                     ParamId::stiffness_npm, ParamId::mass_kg, ParamId::stribeck_mps})
+  for (ParamId id : {ParamId::c_fill1, ParamId::c_exh1, ParamId::c_fill2, ParamId::c_exh2, ParamId::stiffness_npm,
+                     ParamId::mass_kg, ParamId::stribeck_mps})
     out[static_cast<int>(id)].scale = Scale::log;
   // The contact point lies inside the stroke; the table's range is the physical one.
   out[static_cast<int>(ParamId::contact_m)].upper = start[ParamId::stroke_m];

@@ -30,8 +30,8 @@ std::string flags_of(const ParameterEstimate& e) {
 }  // namespace
 
 std::string IdentifySummary::BriefReport() const {
-  std::string out = format("Identification %s: %d free parameters, %d residuals, %.1f s",
-                           ok ? "CONVERGED" : "FAILED", free_parameter_count, residual_count, total_time_s);
+  std::string out = format("Identification %s: %d free parameters, %d residuals, %.1f s", ok ? "CONVERGED" : "FAILED",
+                           free_parameter_count, residual_count, total_time_s);
   for (const auto& st : stages)
     out += format("; %s (%s) %d it (%s), %.2f s, cost %.4g -> %.4g", to_string(st.stage), st.method.c_str(),
                   st.iterations, to_string(st.termination_type), st.time_s, st.initial_cost, st.final_cost);
@@ -63,8 +63,9 @@ std::string IdentifySummary::FullReport() const {
       const ChannelFit* found = nullptr;
       for (const auto& c : fit.channels)
         if (c.channel == name) found = &c;
-      out += !found ? format(" %9s", "") : std::isfinite(found->fit_percent) ? format(" %9.2f", found->fit_percent)
-                                                                             : format(" %9s", "-");
+      out += !found                              ? format(" %9s", "")
+             : std::isfinite(found->fit_percent) ? format(" %9.2f", found->fit_percent)
+                                                 : format(" %9s", "-");
     }
     out += fit.simulated_ok ? "\n" : "  (diverged)\n";
   }
@@ -74,9 +75,10 @@ std::string IdentifySummary::FullReport() const {
     for (const auto& c : fit.channels) out += format(" %10.3g", c.noise_sigma);
     out += "\n";
   }
-  out += format("\nResiduals in noise sigmas at the estimate (the covariance's problem); pooled variance factor %.4g, "
-                "largest correlation time %.1f samples. Each channel is weighted by its own pair.\n",
-                residual_variance, residual_correlation_samples);
+  out += format(
+      "\nResiduals in noise sigmas at the estimate (the covariance's problem); pooled variance factor %.4g, "
+      "largest correlation time %.1f samples. Each channel is weighted by its own pair.\n",
+      residual_variance, residual_correlation_samples);
   out += format("%-18s %9s %10s %10s %10s %12s %10s %10s\n", "channel", "count", "mean", "std", "max |r|", "|r| > 5",
                 "variance", "corr time");
   for (const auto& r : residuals)

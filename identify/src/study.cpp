@@ -29,7 +29,8 @@ IdentifyOptions slide_configuration(const plant::Params& truth) {
   for (auto& c : o.parameters) c.free = false;
   for (const auto& row : plant::param_table()) o.parameters[static_cast<int>(row.id)].start = truth[row.id];
   o.parameters[static_cast<int>(ParamId::contact_m)].upper = truth[ParamId::stroke_m];
-  const std::pair<ParamId, double> free[] = {{ParamId::mass_kg, 0.7}, {ParamId::viscous_nspm, 1.3}, {ParamId::coulomb_n, 0.7}};
+  const std::pair<ParamId, double> free[] = {
+      {ParamId::mass_kg, 0.7}, {ParamId::viscous_nspm, 1.3}, {ParamId::coulomb_n, 0.7}};
   for (const auto& [id, factor] : free) {
     o.parameters[static_cast<int>(id)].free = true;
     o.parameters[static_cast<int>(id)].start = factor * truth[id];
@@ -152,7 +153,8 @@ StudyResult run_study(const StudyOptions& so) {
     ++out.runs;
     if (!r.summary.ok) {
       ++out.failed;
-      if (out.failure_messages.size() < 600) out.failure_messages += "seed " + std::to_string(seed) + ": " + r.summary.message + "\n";
+      if (out.failure_messages.size() < 600)
+        out.failure_messages += "seed " + std::to_string(seed) + ": " + r.summary.message + "\n";
       continue;
     }
     double ls[3] = {0, 0, 0}, ls_se[3] = {0, 0, 0};
@@ -199,11 +201,12 @@ std::string StudyResult::markdown(const std::string& command) const {
                     " failed, " + std::to_string(mean_time_s).substr(0, 5) + " s each\n\n";
   const bool ls = !rows.empty() && rows.front().ls_mean_std_error > 0.0;
   out += "| parameter | truth | mean estimate | bias / std | empirical std | mean std error | ratio | 95 % coverage |";
-  out += ls ? " LS mean | LS mean se | LS empirical std | agree (2 se) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+  out += ls ? " LS mean | LS mean se | LS empirical std | agree (2 se) "
+              "|\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
             : "\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows) {
-    std::snprintf(buf, sizeof buf, "| %s | %.6g | %.6g | %+.2f | %.3g | %.3g | %.2f | %.0f %% |", r.name.c_str(), r.truth,
-                  r.mean_estimate, r.empirical_std > 0 ? (r.mean_estimate - r.truth) / r.empirical_std : 0.0,
+    std::snprintf(buf, sizeof buf, "| %s | %.6g | %.6g | %+.2f | %.3g | %.3g | %.2f | %.0f %% |", r.name.c_str(),
+                  r.truth, r.mean_estimate, r.empirical_std > 0 ? (r.mean_estimate - r.truth) / r.empirical_std : 0.0,
                   r.empirical_std, r.mean_std_error, r.ratio, 100.0 * r.coverage);
     out += buf;
     if (ls) {

@@ -87,15 +87,25 @@ bool is_valid(const Params& p, std::string* error) {
   for (const auto& row : kTable) {
     if (!std::isfinite(p[row.id])) return refuse(row.id, "must be a finite number");
   }
-  const P positive[] = {P::bore_m, P::stroke_m, P::dead_volume1_m3, P::dead_volume2_m3,
-                        P::supply_pa, P::ambient_pa, P::supply_temp_k, P::mass_kg,
-                        P::friction_smoothing_mps, P::stribeck_mps, P::stiffness_npm,
-                        P::stop_stiffness_npm};
+  const P positive[] = {P::bore_m,          P::stroke_m,      P::dead_volume1_m3,
+                        P::dead_volume2_m3, P::supply_pa,     P::ambient_pa,
+                        P::supply_temp_k,   P::mass_kg,       P::friction_smoothing_mps,
+                        P::stribeck_mps,    P::stiffness_npm, P::stop_stiffness_npm};
   for (P id : positive)
     if (!(p[id] > 0.0)) return refuse(id, "must be > 0, got " + format_number(p[id]));
-  const P non_negative[] = {P::rod_m, P::payload_kg, P::viscous_nspm, P::coulomb_n, P::static_n,
-                            P::env_damping_nspm, P::stop_damping_nspm, P::c_fill1, P::c_exh1,
-                            P::c_fill2, P::c_exh2, P::valve_lag_s, P::contact_m};
+  const P non_negative[] = {P::rod_m,
+                            P::payload_kg,
+                            P::viscous_nspm,
+                            P::coulomb_n,
+                            P::static_n,
+                            P::env_damping_nspm,
+                            P::stop_damping_nspm,
+                            P::c_fill1,
+                            P::c_exh1,
+                            P::c_fill2,
+                            P::c_exh2,
+                            P::valve_lag_s,
+                            P::contact_m};
   for (P id : non_negative)
     if (p[id] < 0.0) return refuse(id, "must be >= 0, got " + format_number(p[id]));
   if (!(p[P::rod_m] < p[P::bore_m])) return refuse(P::rod_m, "must be smaller than bore_m");

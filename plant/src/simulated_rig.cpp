@@ -84,9 +84,7 @@ void SimulatedRig::reset_to_state(const State<double>& state) {
   period_index_ = 0;
 }
 
-double SimulatedRig::true_contact_force() const {
-  return model_.contact_force(data_.state.x, data_.state.v);
-}
+double SimulatedRig::true_contact_force() const { return model_.contact_force(data_.state.x, data_.state.v); }
 
 double SimulatedRig::measure(double value, const Channel& channel) {
   if (options_.ideal) return value;

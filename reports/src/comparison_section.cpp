@@ -29,7 +29,8 @@ std::string group_of(const RunData& run, std::string* stripped_name) {
   std::string name, token;
   std::istringstream words(run.info.name);
   while (words >> token)
-    if (std::find(scenarios.begin(), scenarios.end(), token) == scenarios.end()) name += (name.empty() ? "" : " ") + token;
+    if (std::find(scenarios.begin(), scenarios.end(), token) == scenarios.end())
+      name += (name.empty() ? "" : " ") + token;
   *stripped_name = name;
   std::string group = std::string(db::to_string(run.info.kind)) + "|" + name;
   for (const auto& p : run.parents) group += "|" + p.parent_id;
@@ -66,7 +67,9 @@ std::vector<Column> columns_of(const std::vector<RunData>& runs, std::vector<std
 }
 
 // Fit percentages are better high; every metric of docs/scenarios.md is an error or a cost.
-bool higher_is_better(const std::string& key) { return key.rfind("fit", 0) == 0 || key.find("_fit") != std::string::npos; }
+bool higher_is_better(const std::string& key) {
+  return key.rfind("fit", 0) == 0 || key.find("_fit") != std::string::npos;
+}
 
 // "predicted_rmse_n" -> "rmse_n": the tracking metric a derived key is about.
 std::string strip_prefix(const std::string& key) {
@@ -108,7 +111,8 @@ void add_column_legend(Page& page, const std::vector<Column>& columns) {
 
 // The columns that hold a value for any of `keys`: a column that would be "-" throughout (an
 // identification in a table of tracking errors) carries nothing and is left out.
-std::vector<std::size_t> columns_with(const MetricTable& table, std::size_t count, const std::vector<std::string>& keys) {
+std::vector<std::size_t> columns_with(const MetricTable& table, std::size_t count,
+                                      const std::vector<std::string>& keys) {
   std::vector<bool> used(count, false);
   for (const auto& [row, values] : table)
     if (std::find(keys.begin(), keys.end(), row.second) != keys.end())
@@ -131,7 +135,8 @@ void add_table(Page& page, const std::vector<Column>& columns, const MetricTable
     const auto& c = columns[column];
     b += "<th>" + escape_html(c.label);
     if (c.scenarios.size() > 1 && c.ids.find(' ') != std::string::npos)
-      b += "<br><span class=\"pf-diff\">" + std::to_string(std::count(c.ids.begin(), c.ids.end(), ' ') + 1) + " runs</span>";
+      b += "<br><span class=\"pf-diff\">" + std::to_string(std::count(c.ids.begin(), c.ids.end(), ' ') + 1) +
+           " runs</span>";
     b += "</th>";
   }
   b += "</tr>\n";
@@ -156,7 +161,9 @@ void add_table(Page& page, const std::vector<Column>& columns, const MetricTable
           b += "<td>-</td>";
           continue;
         }
-        const char* cls = differ && v->second == best ? " class=\"pf-best\"" : differ && v->second == worst ? " class=\"pf-worst\"" : "";
+        const char* cls = differ && v->second == best    ? " class=\"pf-best\""
+                          : differ && v->second == worst ? " class=\"pf-worst\""
+                                                         : "";
         b += std::string("<td") + cls + ">" + format_number(v->second) +
              (i != shown.front() && first != values.end() ? difference(v->second, first->second) : "") + "</td>";
       }
@@ -203,7 +210,8 @@ void add_bar_chart(Page& page, const std::vector<Column>& columns, const MetricT
 }  // namespace
 
 void add_comparison(Page& page, const std::vector<RunData>& runs) {
-  page.body() += "<section class=\"pf-run pf-comparison\">\n<h2>Comparison of " + std::to_string(runs.size()) + " runs</h2>\n";
+  page.body() +=
+      "<section class=\"pf-run pf-comparison\">\n<h2>Comparison of " + std::to_string(runs.size()) + " runs</h2>\n";
   std::vector<std::size_t> column_of_run;
   const auto columns = columns_of(runs, &column_of_run);
   MetricTable table;
@@ -227,7 +235,8 @@ void add_comparison(Page& page, const std::vector<RunData>& runs) {
   std::vector<const RunData*> all;
   for (const auto& r : runs) all.push_back(&r);
   const auto repeated = repeated_keys(all, tracking_family);
-  for (auto* list : {&charted, &other}) std::erase_if(*list, [&](const std::string& k) { return repeated.count(k) != 0; });
+  for (auto* list : {&charted, &other})
+    std::erase_if(*list, [&](const std::string& k) { return repeated.count(k) != 0; });
   auto& b = page.body();
   b += repeated_note(repeated);
   b += "<p class=\"pf-meta\">Best of each row in green, worst in orange; the percentage is the difference to the "

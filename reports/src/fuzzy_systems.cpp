@@ -30,7 +30,8 @@ std::vector<FuzzySystemView> fuzzy_systems_from_toml(const std::string& text, st
     const auto config = controller::parse_controller_config(text, "controller TOML");
     for (const auto& system : controller::fuzzy_systems(config)) {
       const controller::FuzzySystemConfig& c = system.config;
-      out.push_back({table_of(system.name), c.input_scale, c.in_b1, c.in_b2, c.out_b1, c.out_b2, c.gain_min, c.gain_max});
+      out.push_back(
+          {table_of(system.name), c.input_scale, c.in_b1, c.in_b2, c.out_b1, c.out_b2, c.gain_min, c.gain_max});
     }
   } catch (const InputError& e) {
     if (error) *error = e.what();

@@ -85,7 +85,8 @@ void add_log_charts(Page& page, const RunData& run, const nlohmann::json& log, s
   b += "<div class=\"pf-grid\">\n";
   for (const auto& ch : channels) {
     if (ch.measured.size() != rows || ch.simulated.size() != rows) {
-      page.missing(run_label(run), "Log \"" + name + "\", channel \"" + ch.name + "\": measured and simulated differ in length.");
+      page.missing(run_label(run),
+                   "Log \"" + name + "\", channel \"" + ch.name + "\": measured and simulated differ in length.");
       continue;
     }
     const std::string unit = ch.unit.empty() ? "" : " (" + ch.unit + ")";
@@ -109,8 +110,10 @@ std::string heat_color(double r) {
   const double a = std::min(1.0, std::abs(r));
   const int fade = static_cast<int>(std::lround(255.0 * (1.0 - a)));
   char buf[32];
-  if (r >= 0) std::snprintf(buf, sizeof buf, "rgb(255,%d,%d)", fade, fade);
-  else std::snprintf(buf, sizeof buf, "rgb(%d,%d,255)", fade, fade);
+  if (r >= 0)
+    std::snprintf(buf, sizeof buf, "rgb(255,%d,%d)", fade, fade);
+  else
+    std::snprintf(buf, sizeof buf, "rgb(%d,%d,255)", fade, fade);
   return buf;
 }
 
@@ -120,7 +123,8 @@ bool read_correlation(const nlohmann::json& doc, std::vector<std::string>& names
   const bool direct = doc.contains("correlation") && doc["correlation"].is_object();
   if (!direct && !(doc.contains("covariance") && doc["covariance"].is_object())) return false;
   const auto& m = doc[direct ? "correlation" : "covariance"];
-  for (const auto& n : m.value("names", nlohmann::json::array())) names.push_back(n.is_string() ? n.get<std::string>() : "?");
+  for (const auto& n : m.value("names", nlohmann::json::array()))
+    names.push_back(n.is_string() ? n.get<std::string>() : "?");
   for (const auto& row : m.value("matrix", nlohmann::json::array())) r.push_back(numbers(row));
   if (names.empty() || r.size() != names.size()) return false;
   for (const auto& row : r)
@@ -139,7 +143,8 @@ void add_correlation(Page& page, const RunData& run, const nlohmann::json& doc) 
   std::vector<std::string> names;
   std::vector<std::vector<double>> matrix;
   if (!read_correlation(doc, names, matrix)) {
-    page.missing(run_label(run), "No square correlation or covariance matrix over named parameters in identification.json.");
+    page.missing(run_label(run),
+                 "No square correlation or covariance matrix over named parameters in identification.json.");
     return;
   }
   auto& b = page.body();
@@ -183,7 +188,8 @@ void add_fit_table(Page& page, const nlohmann::json& doc) {
   std::vector<std::string> channels;
   for (const auto& f : *fits)
     for (const auto& [name, c] : fit_channels(f))
-      if (!name.empty() && std::find(channels.begin(), channels.end(), name) == channels.end()) channels.push_back(name);
+      if (!name.empty() && std::find(channels.begin(), channels.end(), name) == channels.end())
+        channels.push_back(name);
   auto& b = page.body();
   b += "<h3>Fit per log</h3>\n<p class=\"pf-meta\">fit % = 100*(1 - |y - yhat|/|y - mean y|) of a free run of the "
        "identified model driven by the log's commands; rms of y - yhat in the channel's unit.</p>\n"
@@ -216,8 +222,12 @@ void add_residual_stats(Page& page, const nlohmann::json& doc) {
        "standard deviation far from 1 is what the model leaves unexplained.</p>\n<table><tr><th class=\"pf-text\">"
        "channel</th><th>mean</th><th>std</th><th>max |r|</th><th>|r| &gt; 5 (%)</th></tr>\n";
   for (const auto& r : *stats) {
-    auto num = [&](const char* key) { return r.contains(key) && r[key].is_number() ? format_number(r[key].get<double>(), 3) : std::string("-"); };
-    const double outliers = r.contains("outlier_fraction") && r["outlier_fraction"].is_number() ? 100.0 * r["outlier_fraction"].get<double>() : NAN;
+    auto num = [&](const char* key) {
+      return r.contains(key) && r[key].is_number() ? format_number(r[key].get<double>(), 3) : std::string("-");
+    };
+    const double outliers = r.contains("outlier_fraction") && r["outlier_fraction"].is_number()
+                                ? 100.0 * r["outlier_fraction"].get<double>()
+                                : NAN;
     b += "<tr><td class=\"pf-text\">" + escape_html(text(r, "channel")) + "</td><td>" + num("mean") + "</td><td>" +
          num("std_dev") + "</td><td>" + num("max_abs") + "</td><td>" + format_number(outliers, 3) + "</td></tr>\n";
   }
@@ -233,7 +243,8 @@ void add_stages(Page& page, const nlohmann::json& doc) {
   };
   auto& b = page.body();
   b += "<h3>Solver stages</h3>\n<table><tr><th class=\"pf-text\">stage</th><th>iterations</th><th>initial cost</th>"
-       "<th>final cost</th><th>time (s)</th><th class=\"pf-text\">converged</th><th class=\"pf-text\">termination</th></tr>\n";
+       "<th>final cost</th><th>time (s)</th><th class=\"pf-text\">converged</th><th "
+       "class=\"pf-text\">termination</th></tr>\n";
   for (const auto& st : *stages)
     b += "<tr><td class=\"pf-text\">" + escape_html(text(st, "stage")) + "</td><td>" + num(st, "iterations", 6) +
          "</td><td>" + num(st, "initial_cost", 6) + "</td><td>" + num(st, "final_cost", 6) + "</td><td>" +
@@ -262,14 +273,15 @@ void add_status(Page& page, const nlohmann::json& doc) {
   const std::string message = text(doc, "message");
   const bool ok = doc.value("ok", true);
   if (!ok || !message.empty())
-    page.body() += std::string("<p class=\"") + (ok ? "pf-meta" : "pf-missing") + "\">" + (ok ? "" : "Identification failed: ") +
-                   escape_html(message) + "</p>\n";
+    page.body() += std::string("<p class=\"") + (ok ? "pf-meta" : "pf-missing") + "\">" +
+                   (ok ? "" : "Identification failed: ") + escape_html(message) + "</p>\n";
   std::string undetermined;
   for (const auto& n : doc.value("undetermined", nlohmann::json::array()))
     if (n.is_string()) undetermined += (undetermined.empty() ? "" : ", ") + n.get<std::string>();
   if (!undetermined.empty())
-    page.body() += "<p class=\"pf-missing\">Not determined by the data (rank-deficient Jacobian): " +
-                   escape_html(undetermined) + ".</p>\n";
+    page.body() +=
+        "<p class=\"pf-missing\">Not determined by the data (rank-deficient Jacobian): " + escape_html(undetermined) +
+        ".</p>\n";
 }
 
 }  // namespace
@@ -292,8 +304,9 @@ void add_identification(Page& page, const RunData& run) {
   page.body() += "<h3>Measured and simulated channels</h3>\n";
   auto logs = doc->find("logs");
   if (logs == doc->end() || !logs->is_array() || logs->empty()) {
-    page.missing(run_label(run), "identification.json holds no per-log traces (\"logs\"): measured against simulated "
-                                 "channels and residuals over time cannot be drawn (docs/reports.md gives the fields).");
+    page.missing(run_label(run),
+                 "identification.json holds no per-log traces (\"logs\"): measured against simulated "
+                 "channels and residuals over time cannot be drawn (docs/reports.md gives the fields).");
     return;
   }
   for (std::size_t i = 0; i < logs->size(); ++i) add_log_charts(page, run, (*logs)[i], i);

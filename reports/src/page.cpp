@@ -24,9 +24,7 @@ int Page::add_data(const std::vector<double>& values, std::size_t stride, int si
   return data_count_++;
 }
 
-Decimation Page::decimation_for(std::size_t rows) const {
-  return plan_decimation(rows, options_.max_points_per_trace);
-}
+Decimation Page::decimation_for(std::size_t rows) const { return plan_decimation(rows, options_.max_points_per_trace); }
 
 int Page::add_trace(const std::vector<double>& values, const Decimation& plan, int significant_digits) {
   if (!plan.active()) return add_data(values, 1, significant_digits);
@@ -42,17 +40,29 @@ void Page::add_chart(const ChartSpec& spec) {
   nlohmann::json series = nlohmann::json::array();
   for (std::size_t i = 0; i < spec.series.size(); ++i) {
     const auto& s = spec.series[i];
-    series.push_back({{"label", s.label}, {"data", s.data},
+    series.push_back({{"label", s.label},
+                      {"data", s.data},
                       {"color", s.color.empty() ? palette_color(i) : s.color},
-                      {"dashed", s.dashed}, {"points", s.points}, {"scale", s.scale}});
+                      {"dashed", s.dashed},
+                      {"points", s.points},
+                      {"scale", s.scale}});
   }
   nlohmann::json ticks = nlohmann::json::array();
   for (const auto& t : spec.x_ticks) ticks.push_back({{"pos", t.position}, {"label", t.label}});
   const std::size_t index = charts_.size();
-  charts_.push_back({{"title", spec.title}, {"x_label", spec.x_label}, {"y_label", spec.y_label},
-                     {"y2_label", spec.y2_label}, {"x", spec.x}, {"series", series},
-                     {"bars", spec.bars}, {"log_y", spec.log_y}, {"live_legend", spec.live_legend && !spec.bars}, {"legend", spec.legend}, {"x_ticks", ticks},
-                     {"sync", spec.sync}, {"height", spec.height_px}});
+  charts_.push_back({{"title", spec.title},
+                     {"x_label", spec.x_label},
+                     {"y_label", spec.y_label},
+                     {"y2_label", spec.y2_label},
+                     {"x", spec.x},
+                     {"series", series},
+                     {"bars", spec.bars},
+                     {"log_y", spec.log_y},
+                     {"live_legend", spec.live_legend && !spec.bars},
+                     {"legend", spec.legend},
+                     {"x_ticks", ticks},
+                     {"sync", spec.sync},
+                     {"height", spec.height_px}});
   body_ += "<div class=\"pf-chart\" data-chart=\"" + std::to_string(index) + "\"></div>\n";
 }
 
@@ -74,8 +84,8 @@ std::string Page::finish(const std::string& title, ReportSummary* summary) {
   // The status line comes first and its error hook before any other script, so that an
   // error anywhere (uPlot, the data, the renderer) is written into the page itself, where a
   // reader and the browser test's DOM dump both see it.
-  html += "<div id=\"pf-status\" data-status=\"loading\" data-charts-expected=\"" +
-          std::to_string(charts_.size()) + "\" data-charts-drawn=\"0\">Drawing charts...</div>\n";
+  html += "<div id=\"pf-status\" data-status=\"loading\" data-charts-expected=\"" + std::to_string(charts_.size()) +
+          "\" data-charts-drawn=\"0\">Drawing charts...</div>\n";
   html += "<script>\n";
   html += assets::report_error_hook_js();
   html += "\n</script>\n";

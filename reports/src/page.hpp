@@ -19,10 +19,10 @@ struct SeriesSpec {
   SeriesSpec(std::string label_, int data_, std::string color_ = "", bool dashed_ = false, bool points_ = false)
       : label(std::move(label_)), data(data_), color(std::move(color_)), dashed(dashed_), points(points_) {}
   std::string label;
-  int data = -1;          // index returned by Page::add_data
-  std::string color;      // CSS colour; empty = from the palette
+  int data = -1;      // index returned by Page::add_data
+  std::string color;  // CSS colour; empty = from the palette
   bool dashed = false;
-  bool points = false;    // markers instead of a line (e.g. every evaluation of a tuning)
+  bool points = false;      // markers instead of a line (e.g. every evaluation of a tuning)
   std::string scale = "y";  // "y" or "y2" (right axis)
 };
 
@@ -36,14 +36,14 @@ struct ChartSpec {
   ChartSpec(std::string title_, std::string x_label_, std::string y_label_, int x_ = -1)
       : title(std::move(title_)), x_label(std::move(x_label_)), y_label(std::move(y_label_)), x(x_) {}
   std::string title, x_label, y_label, y2_label;
-  int x = -1;                   // data index of the x values
+  int x = -1;  // data index of the x values
   std::vector<SeriesSpec> series;
-  bool bars = false;            // bar chart (x = slots, nulls = no bar)
+  bool bars = false;  // bar chart (x = slots, nulls = no bar)
   bool log_y = false;
-  bool live_legend = true;      // values under the cursor in the legend (time series)
-  bool legend = true;           // false: no legend under the chart (small multiples share one)
-  std::vector<XTick> x_ticks;   // labelled ticks instead of numbers (bars)
-  std::string sync;             // charts with the same key share the cursor
+  bool live_legend = true;     // values under the cursor in the legend (time series)
+  bool legend = true;          // false: no legend under the chart (small multiples share one)
+  std::vector<XTick> x_ticks;  // labelled ticks instead of numbers (bars)
+  std::string sync;            // charts with the same key share the cursor
   int height_px = 240;
 };
 

@@ -40,7 +40,9 @@ void add_run(Page& page, const RunData& run) {
 
 void add_contents(Page& page, const std::vector<RunData>& runs) {
   auto& b = page.body();
-  b += "<details class=\"pf-contents\"><summary>The " + std::to_string(runs.size()) + " runs of this report</summary>\n<nav><table><tr><th class=\"pf-text\">run</th><th class=\"pf-text\">kind</th><th class=\"pf-text\">status</th>"
+  b += "<details class=\"pf-contents\"><summary>The " + std::to_string(runs.size()) +
+       " runs of this report</summary>\n<nav><table><tr><th class=\"pf-text\">run</th><th "
+       "class=\"pf-text\">kind</th><th class=\"pf-text\">status</th>"
        "<th class=\"pf-text\">started</th></tr>\n";
   for (const auto& r : runs)
     b += "<tr><td class=\"pf-text\"><a href=\"#run-" + escape_html(r.info.id) + "\">" + escape_html(run_label(r)) +
@@ -96,7 +98,8 @@ std::string build_html_report(const std::vector<RunData>& runs, const ReportOpti
   return html;
 }
 
-ReportSummary write_html_report(const std::vector<RunData>& runs, const ReportOptions& options, const std::string& path) {
+ReportSummary write_html_report(const std::vector<RunData>& runs, const ReportOptions& options,
+                                const std::string& path) {
   ReportSummary summary;
   const std::string html = build_html_report(runs, options, &summary);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);

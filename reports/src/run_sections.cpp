@@ -11,7 +11,7 @@ namespace pneuforce::reports {
 namespace {
 
 const std::vector<std::string>& spec_metric_order() {
-  static const std::vector<std::string> keys = {"rmse_n", "rmse_pct", "iae_ns", "ise_n2s",
+  static const std::vector<std::string> keys = {"rmse_n",   "rmse_pct",  "iae_ns",   "ise_n2s",
                                                 "itae_ns2", "max_abs_n", "tv_per_s", "air_g"};
   return keys;
 }
@@ -37,8 +37,8 @@ void add_artifact_list(Page& page, const RunData& run) {
          std::to_string(a.content.size()) + " bytes</span></h4>\n";
     // Text artifacts are shown (cut to keep the page small); a report is never an artifact's
     // only copy, the database is.
-    const bool text = a.media_type.rfind("text/", 0) == 0 || a.media_type == "application/toml" ||
-                      a.media_type == "application/json";
+    const bool text =
+        a.media_type.rfind("text/", 0) == 0 || a.media_type == "application/toml" || a.media_type == "application/json";
     if (text) {
       constexpr std::size_t kShown = 20000;
       std::string shown = a.content.substr(0, kShown);
@@ -60,8 +60,8 @@ void add_run_header(Page& page, const RunData& run) {
   auto& b = page.body();
   b += "<h2>" + escape_html(std::string(db::to_string(i.kind))) + " run " + escape_html(run_label(run)) + "</h2>\n";
   b += "<table class=\"pf-kv\">\n";
-  b += key_value_row("status", std::string(db::to_string(i.status)) +
-                                   (i.status_reason.empty() ? "" : ": " + i.status_reason));
+  b += key_value_row("status",
+                     std::string(db::to_string(i.status)) + (i.status_reason.empty() ? "" : ": " + i.status_reason));
   b += key_value_row("started / ended", i.started_at + " / " + (i.ended_at.empty() ? "-" : i.ended_at));
   b += key_value_row("software", i.software_version + " (" + i.git_commit + ") on " + i.host);
   if (i.seed) b += key_value_row("seed", std::to_string(*i.seed));
@@ -108,7 +108,8 @@ void metric_grid(Page& page, const RunData& run, const std::vector<std::string>&
       row += "<td>" + (it == run.metrics.end() ? std::string("-") : format_number(it->value)) + "</td>";
     }
     if (any)
-      b += "<tr><td class=\"pf-text\">" + escape_html(scenario.empty() ? "(whole run)" : scenario) + "</td>" + row + "</tr>\n";
+      b += "<tr><td class=\"pf-text\">" + escape_html(scenario.empty() ? "(whole run)" : scenario) + "</td>" + row +
+           "</tr>\n";
   }
   b += "</table>\n";
 }
@@ -132,10 +133,11 @@ void gap_table(Page& page, const RunData& run, const std::vector<std::string>& t
               format_number(*achieved) + "</td><td>" + format_number(*achieved - *predicted) + "</td></tr>\n";
     }
   if (rows.empty()) return;
-  page.body() += "<h3>Sim-to-real gap</h3>\n<p class=\"pf-meta\">The model the controller was tuned on, run on "
-                 "the same scenario, against what the rig did.</p>\n<table><tr><th class=\"pf-text\">scenario</th>"
-                 "<th class=\"pf-text\">metric</th><th>predicted</th><th>achieved</th><th>gap</th></tr>\n" +
-                 rows + "</table>\n";
+  page.body() +=
+      "<h3>Sim-to-real gap</h3>\n<p class=\"pf-meta\">The model the controller was tuned on, run on "
+      "the same scenario, against what the rig did.</p>\n<table><tr><th class=\"pf-text\">scenario</th>"
+      "<th class=\"pf-text\">metric</th><th>predicted</th><th>achieved</th><th>gap</th></tr>\n" +
+      rows + "</table>\n";
 }
 
 bool is_gap_key(const std::string& key) { return key.rfind("predicted_", 0) == 0 || key.rfind("gap_", 0) == 0; }
@@ -174,11 +176,14 @@ std::string repeated_note(const std::map<std::string, std::string>& repeated) {
     pct = pct || (key.size() >= 8 && key.compare(key.size() - 8, 8, "rmse_pct") == 0);
   }
   return "<p class=\"pf-meta\">Not shown, as each equals another metric on every row: " + pairs +
-         (pct ? " (every reference here spans 100 N, so RMSE in % of the half range is the RMSE in N; docs/scenarios.md)" : "") +
+         (pct ? " (every reference here spans 100 N, so RMSE in % of the half range is the RMSE in N; "
+                "docs/scenarios.md)"
+              : "") +
          ".</p>\n";
 }
 
-std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs, const std::vector<std::string>& keys) {
+std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs,
+                                                 const std::vector<std::string>& keys) {
   std::map<std::string, std::string> out;
   for (std::size_t i = 0; i < keys.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
@@ -202,8 +207,10 @@ void add_metrics_table(Page& page, const RunData& run) {
   }
   std::vector<std::string> tracking, other;
   for (const auto& k : ordered_metric_keys(run.metrics)) {
-    if (is_tracking_metric(k)) tracking.push_back(k);
-    else if (!is_gap_key(k)) other.push_back(k);
+    if (is_tracking_metric(k))
+      tracking.push_back(k);
+    else if (!is_gap_key(k))
+      other.push_back(k);
   }
   const auto repeated = repeated_keys({&run}, tracking);
   std::erase_if(tracking, [&](const std::string& k) { return repeated.count(k) != 0; });
@@ -218,7 +225,8 @@ void add_metrics_table(Page& page, const RunData& run) {
 
 void add_parameter_table(Page& page, const RunData& run, const std::map<std::string, ParameterExtra>* extras) {
   if (run.parameters.empty()) return;
-  const bool with_start = extras && std::any_of(extras->begin(), extras->end(), [](const auto& e) { return e.second.start; });
+  const bool with_start =
+      extras && std::any_of(extras->begin(), extras->end(), [](const auto& e) { return e.second.start; });
   auto& b = page.body();
   b += "<h3>Parameters</h3>\n<table class=\"pf-params\"><tr><th class=\"pf-text\">name</th>";
   if (with_start) b += "<th>start</th>";
@@ -244,10 +252,11 @@ void add_parameter_table(Page& page, const RunData& run, const std::map<std::str
     if (undetermined) status = "not determined by the data";
     const std::string cls = (!p.fixed && (at_lower || at_upper || undetermined)) ? " class=\"pf-bound\"" : "";
     b += "<tr><td class=\"pf-text\">" + escape_html(p.name) + "</td>";
-    if (with_start) b += "<td>" + (extra && extra->start ? format_number(*extra->start, 6) : std::string("-")) + "</td>";
-    b += "<td" + cls + ">" + format_number(p.value, 6) + "</td><td class=\"pf-text\">" + escape_html(p.unit) + "</td><td>" +
-         (p.std_error ? format_number(*p.std_error, 3) : std::string("-")) + "</td><td>" + interval + "</td><td>" +
-         (p.lower ? format_number(*p.lower) : std::string("-")) + "</td><td>" +
+    if (with_start)
+      b += "<td>" + (extra && extra->start ? format_number(*extra->start, 6) : std::string("-")) + "</td>";
+    b += "<td" + cls + ">" + format_number(p.value, 6) + "</td><td class=\"pf-text\">" + escape_html(p.unit) +
+         "</td><td>" + (p.std_error ? format_number(*p.std_error, 3) : std::string("-")) + "</td><td>" + interval +
+         "</td><td>" + (p.lower ? format_number(*p.lower) : std::string("-")) + "</td><td>" +
          (p.upper ? format_number(*p.upper) : std::string("-")) + "</td><td class=\"pf-text\">" + status +
          "</td></tr>\n";
   }

@@ -45,7 +45,8 @@ void add_summary(Page& page, const std::vector<RunData>& runs);
 
 // Keys whose value equals an earlier key's at every (scenario, run) where either is stored
 // (rmse_pct repeats rmse_n when every reference spans 100 N): key -> the key it repeats.
-std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs, const std::vector<std::string>& keys);
+std::map<std::string, std::string> repeated_keys(const std::vector<const RunData*>& runs,
+                                                 const std::vector<std::string>& keys);
 // One line naming the repeated keys left out, and why ("" when none).
 std::string repeated_note(const std::map<std::string, std::string>& repeated);
 

@@ -12,7 +12,8 @@
 namespace pneuforce::reports {
 namespace {
 
-constexpr const char* kReferenceCases[] = {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"};
+constexpr const char* kReferenceCases[] = {"cycloid",    "sine-low",    "sine-high",
+                                           "cycloid-p3", "sine-low-p3", "sine-high-p3"};
 
 std::string upper(std::string s) {
   for (auto& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
@@ -256,7 +257,8 @@ std::string verdict(const Headline& h) {
   if (h.best_held_out_iae != Headline::npos) {
     const auto& held = h.rows[h.best_held_out_iae];
     out += " Held out (" + std::to_string(h.held_out_cases) + (h.held_out_cases == 1 ? " case" : " cases") + "): " +
-           (h.best_held_out_iae == h.best_reference_iae ? std::string("it is best there too") : "best is " + escape_html(held.group->label)) +
+           (h.best_held_out_iae == h.best_reference_iae ? std::string("it is best there too")
+                                                        : "best is " + escape_html(held.group->label)) +
            " (IAE " + format_number(held.held_out_iae->value) + " N s).";
   } else {
     out += " No held-out case in this report, so nothing here is out of sample.";

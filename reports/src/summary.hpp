@@ -20,10 +20,10 @@ std::optional<double> metric_of(const RunData& run, const std::string& scenario,
 // with role "controller"); an untuned one is its source ("smfc", "pi", a file).
 struct ControllerGroup {
   std::string key;
-  std::string kind;             // "smfc", "smc", "pi" (or "" when unknown)
-  std::string label;            // "SMFC tuned in kjt6fa31", "SMFC hand-set default"
-  std::string tuning_run_id;    // "" when not tuned
-  bool hand_set_default = false;  // the built-in SMFC: tuning's usual start
+  std::string kind;                            // "smfc", "smc", "pi" (or "" when unknown)
+  std::string label;                           // "SMFC tuned in kjt6fa31", "SMFC hand-set default"
+  std::string tuning_run_id;                   // "" when not tuned
+  bool hand_set_default = false;               // the built-in SMFC: tuning's usual start
   std::map<std::string, const RunData*> runs;  // scenario -> run
 };
 // Deployment and simulation runs in order of first appearance; other kinds are skipped.
@@ -49,7 +49,8 @@ struct Headline {
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
   std::vector<HeadlineRow> rows;
   std::size_t reference_cases = 0, held_out_cases = 0;
-  std::size_t best_reference_iae = npos, best_reference_rmse = npos, best_held_out_iae = npos, best_held_out_rmse = npos;
+  std::size_t best_reference_iae = npos, best_reference_rmse = npos, best_held_out_iae = npos,
+              best_held_out_rmse = npos;
   std::vector<CaseLoss> lost;  // where the best on the reference cases lost
 };
 Headline headline(const std::vector<ControllerGroup>& groups, const std::vector<RunData>& runs);

@@ -42,10 +42,12 @@ std::string experiments_box(const Page& page, const RunData* ident) {
 }
 
 // fit % of one channel over the logs of one role ("validation:ID" scenarios).
-std::optional<std::pair<double, double>> fit_range(const RunData& ident, const std::string& role, const std::string& channel) {
+std::optional<std::pair<double, double>> fit_range(const RunData& ident, const std::string& role,
+                                                   const std::string& channel) {
   std::optional<std::pair<double, double>> range;
   for (const auto& m : ident.metrics) {
-    if (m.key != "fit_" + channel + "_percent" || m.scenario.rfind(role + ":", 0) != 0 || !std::isfinite(m.value)) continue;
+    if (m.key != "fit_" + channel + "_percent" || m.scenario.rfind(role + ":", 0) != 0 || !std::isfinite(m.value))
+      continue;
     if (!range) range = std::make_pair(m.value, m.value);
     range->first = std::min(range->first, m.value);
     range->second = std::max(range->second, m.value);
@@ -85,7 +87,8 @@ std::string plant_box(const Page& page, const RunData* ident) {
     const auto est = fit_range(*ident, "estimation", ch), val = fit_range(*ident, "validation", ch);
     if (!est && !val) continue;
     any_fit = true;
-    b += "<tr><td class=\"pf-text\">" + std::string(ch) + "</td><td>" + fit_text(est) + "</td><td>" + fit_text(val) + "</td></tr>";
+    b += "<tr><td class=\"pf-text\">" + std::string(ch) + "</td><td>" + fit_text(est) + "</td><td>" + fit_text(val) +
+         "</td></tr>";
   }
   b += "</table>";
   if (!any_fit) b += "<p class=\"pf-meta\">No fit % stored.</p>";
@@ -104,9 +107,10 @@ std::string plant_box(const Page& page, const RunData* ident) {
             interval + "</td></tr>";
   }
   if (free > 0)
-    b += "<details><summary>" + std::to_string(free) + " parameters estimated, with 95 % intervals</summary>"
-         "<table class=\"pf-small\"><tr><th class=\"pf-text\">parameter</th><th>value</th><th>95 %</th></tr>" + rows +
-         "</table></details>";
+    b += "<details><summary>" + std::to_string(free) +
+         " parameters estimated, with 95 % intervals</summary>"
+         "<table class=\"pf-small\"><tr><th class=\"pf-text\">parameter</th><th>value</th><th>95 %</th></tr>" +
+         rows + "</table></details>";
   return b + "</div>";
 }
 
@@ -116,14 +120,16 @@ std::string held_out_on_model(const RunData& tuning) {
   double tuned = 0.0, start = 0.0;
   std::size_t cases = 0;
   for (const auto& m : tuning.metrics) {
-    if (m.key != "iae_ns" || m.scenario.empty() || m.scenario.rfind("start:", 0) == 0 || is_reference_case(m.scenario)) continue;
+    if (m.key != "iae_ns" || m.scenario.empty() || m.scenario.rfind("start:", 0) == 0 || is_reference_case(m.scenario))
+      continue;
     const auto s = metric_of(tuning, "start:" + m.scenario, "iae_ns");
     if (!s) continue;
     tuned += m.value, start += *s, ++cases;
   }
   if (cases == 0 || !(start > 0.0)) return "";
-  return "<p class=\"pf-meta\">held out on the model (" + std::to_string(cases) + (cases == 1 ? " case" : " cases") + "): IAE " + format_number(start) +
-         " &rarr; " + format_number(tuned) + " N s (" + percent(100.0 * (tuned - start) / start) + ")</p>";
+  return "<p class=\"pf-meta\">held out on the model (" + std::to_string(cases) + (cases == 1 ? " case" : " cases") +
+         "): IAE " + format_number(start) + " &rarr; " + format_number(tuned) + " N s (" +
+         percent(100.0 * (tuned - start) / start) + ")</p>";
 }
 
 std::string tunings_box(const Page& page, const std::vector<const RunData*>& tunings) {
@@ -133,7 +139,8 @@ std::string tunings_box(const Page& page, const std::vector<const RunData*>& tun
     b += "<p>" + escape_html(t->info.name) + " (" + run_link(page, t->info.id) + ")";
     const auto start = metric_of(*t, "", "start_cost"), best = metric_of(*t, "", "cost");
     if (start && best && *start != 0.0)
-      b += ": cost " + format_number(*start) + " &rarr; " + format_number(*best) + " (" + percent(100.0 * (*best - *start) / *start) + ")";
+      b += ": cost " + format_number(*start) + " &rarr; " + format_number(*best) + " (" +
+           percent(100.0 * (*best - *start) / *start) + ")";
     b += "</p>" + held_out_on_model(*t);
   }
   b += "<p class=\"pf-meta\">cost on the identified model, start &rarr; tuned</p>";
@@ -158,7 +165,8 @@ std::string deployments_box(const std::vector<ControllerGroup>& groups) {
 std::string cell(const std::optional<Aggregate>& a, bool best, std::size_t expected) {
   if (!a) return "<td>-</td>";
   std::string text = format_number(a->value);
-  if (a->cases < expected) text += "<span class=\"pf-diff\">" + std::to_string(a->cases) + " of " + std::to_string(expected) + "</span>";
+  if (a->cases < expected)
+    text += "<span class=\"pf-diff\">" + std::to_string(a->cases) + " of " + std::to_string(expected) + "</span>";
   return std::string("<td") + (best ? " class=\"pf-best\"" : "") + ">" + text + "</td>";
 }
 
@@ -166,9 +174,11 @@ void add_headline(Page& page, const Headline& h) {
   auto& b = page.body();
   const bool held = h.held_out_cases > 0;
   b += "<table class=\"pf-headline\"><tr><th class=\"pf-text\" rowspan=\"2\">controller</th>"
-       "<th colspan=\"2\">reference cases (" + std::to_string(h.reference_cases) + ", tuned on)</th>";
+       "<th colspan=\"2\">reference cases (" +
+       std::to_string(h.reference_cases) + ", tuned on)</th>";
   if (held) b += "<th colspan=\"2\">held-out cases (" + std::to_string(h.held_out_cases) + ")</th>";
-  b += "<th class=\"pf-text\" rowspan=\"2\">what tuning bought (IAE)</th></tr>\n<tr><th>IAE sum (N s)</th><th>RMSE mean (N)</th>";
+  b += "<th class=\"pf-text\" rowspan=\"2\">what tuning bought (IAE)</th></tr>\n<tr><th>IAE sum (N s)</th><th>RMSE "
+       "mean (N)</th>";
   if (held) b += "<th>IAE sum (N s)</th><th>RMSE mean (N)</th>";
   b += "</tr>\n";
   for (std::size_t i = 0; i < h.rows.size(); ++i) {
@@ -202,7 +212,8 @@ void add_figures(Page& page, const ControllerGroup& best, const ControllerGroup*
        std::string(palette_color(2)) + "\">&mdash; best: " + escape_html(best.label) + "</span>";
   if (other)
     b += " <span style=\"color:" + std::string(palette_color(1)) + "\">&mdash; " +
-         (other->hand_set_default ? std::string() : escape_html(other_role) + ": ") + escape_html(other->label) + "</span>";
+         (other->hand_set_default ? std::string() : escape_html(other_role) + ": ") + escape_html(other->label) +
+         "</span>";
   b += "</p>\n<div class=\"pf-grid3\">\n";
   std::string absent;
   for (const char* scenario : {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"}) {
@@ -231,7 +242,8 @@ void add_figures(Page& page, const ControllerGroup& best, const ControllerGroup*
     b += "</div>\n";
   }
   b += "</div>\n";
-  if (!absent.empty()) b += "<p class=\"pf-meta\">Not drawn, no samples of this controller: " + escape_html(absent) + ".</p>\n";
+  if (!absent.empty())
+    b += "<p class=\"pf-meta\">Not drawn, no samples of this controller: " + escape_html(absent) + ".</p>\n";
 }
 
 }  // namespace

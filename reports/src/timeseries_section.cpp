@@ -68,7 +68,12 @@ ChartSpec time_chart(const std::string& title, const std::string& y_label, int t
 
 // One chart per adapted gain kind, valve 1 and valve 2 as series (same unit on one axis).
 void add_gain_charts(Page& page, RunColumns& cols, int t, const std::string& sync) {
-  struct Gain { const char* title; const char* unit; const char* v1; const char* v2; };
+  struct Gain {
+    const char* title;
+    const char* unit;
+    const char* v1;
+    const char* v2;
+  };
   const Gain gains[] = {{"Adapted gain c1", "1/s", "c1", nullptr},
                         {"Adapted gain alpha_i1 (on IdF)", "1/(N s)", "alpha1_1", "alpha1_2"},
                         {"Adapted gain alpha_i2 (on dF)", "1/N", "alpha2_1", "alpha2_2"},
@@ -78,14 +83,19 @@ void add_gain_charts(Page& page, RunColumns& cols, int t, const std::string& syn
     ChartSpec c = time_chart(g.title, g.unit, t, sync);
     // Shared tuners give valve 2 valve 1's gains sample for sample: one line says so.
     const bool shared = g.v2 && cols.has(g.v1) && cols.has(g.v2) && cols.same(g.v1, g.v2);
-    if (cols.has(g.v1)) c.series.push_back({shared ? "valves 1 and 2 (shared)" : g.v2 ? "valve 1" : g.v1, cols.get(g.v1), palette_color(0)});
+    if (cols.has(g.v1))
+      c.series.push_back({shared ? "valves 1 and 2 (shared)"
+                          : g.v2 ? "valve 1"
+                                 : g.v1,
+                          cols.get(g.v1), palette_color(0)});
     if (g.v2 && cols.has(g.v2) && !shared) c.series.push_back({"valve 2", cols.get(g.v2), palette_color(1), true});
     if (shared) cols.mark_plotted(g.v2);
     if (c.series.empty()) continue;
     page.add_chart(c);
     any = true;
   }
-  if (!any) page.body() += "<p class=\"pf-meta\">No adapted gains in the samples (a fixed-gain controller, or none).</p>\n";
+  if (!any)
+    page.body() += "<p class=\"pf-meta\">No adapted gains in the samples (a fixed-gain controller, or none).</p>\n";
 }
 
 void add_force_charts(Page& page, RunColumns& cols, const db::RigLog& log, int t, const std::string& sync) {
@@ -144,7 +154,8 @@ void add_time_series(Page& page, const RunData& run) {
     sliding.series.push_back({"s", cols.get("s"), palette_color(4)});
     page.add_chart(sliding);
   } else {
-    b += "<p class=\"pf-meta\">No sliding variable s in the samples (not a sliding-mode controller, or an experiment).</p>\n";
+    b += "<p class=\"pf-meta\">No sliding variable s in the samples (not a sliding-mode controller, or an "
+         "experiment).</p>\n";
   }
   add_gain_charts(page, cols, t, sync);
 

@@ -39,7 +39,8 @@ void read_history(const nlohmann::json& doc, std::vector<double>& cost, std::vec
   }
   if (list->is_array()) {
     for (const auto& e : *list) {
-      if (e.is_number()) cost.push_back(e.get<double>());
+      if (e.is_number())
+        cost.push_back(e.get<double>());
       else if (e.is_object()) {
         cost.push_back(number_field(e, {"cost", "value", "f"}));
         best.push_back(number_field(e, {"best_cost", "best"}));
@@ -47,7 +48,8 @@ void read_history(const nlohmann::json& doc, std::vector<double>& cost, std::vec
     }
   }
   // The best so far follows from the costs when the artifact does not give it.
-  const bool have_best = !best.empty() && std::any_of(best.begin(), best.end(), [](double v) { return std::isfinite(v); });
+  const bool have_best =
+      !best.empty() && std::any_of(best.begin(), best.end(), [](double v) { return std::isfinite(v); });
   if (!have_best) {
     best.assign(cost.size(), NAN);
     double so_far = INFINITY;
@@ -122,8 +124,8 @@ const db::ArtifactRecord* start_controller(const RunData& run) {
   return nullptr;
 }
 
-void add_partition_chart(Page& page, const std::string& title, const std::string& axis,
-                         const FuzzySystemView* before, const FuzzySystemView* after, bool input) {
+void add_partition_chart(Page& page, const std::string& title, const std::string& axis, const FuzzySystemView* before,
+                         const FuzzySystemView* after, bool input) {
   auto b1 = [&](const FuzzySystemView& s) { return input ? s.in_b1 : s.out_b1; };
   auto b2 = [&](const FuzzySystemView& s) { return input ? s.in_b2 : s.out_b2; };
   // The triangles are piecewise linear with corners at the breakpoints, so the union of both
@@ -146,8 +148,8 @@ void add_partition_chart(Page& page, const std::string& title, const std::string
     }
     const bool is_before = s == before && before != after;
     for (int j = 0; j < 4; ++j)
-      c.series.push_back({std::string(set_names[j]) + (is_before ? " (before)" : " (after)"), page.add_data(mu[j], 1, 8),
-                          palette_color(j), is_before});
+      c.series.push_back({std::string(set_names[j]) + (is_before ? " (before)" : " (after)"),
+                          page.add_data(mu[j], 1, 8), palette_color(j), is_before});
   }
   page.add_chart(c);
 }
@@ -193,16 +195,18 @@ void add_controllers(Page& page, const RunData& run) {
     return;
   }
   const auto* before_artifact = start_controller(run);
-  if (!before_artifact) page.missing(run_label(run), "No start controller TOML in this run: only the tuned one is drawn.");
+  if (!before_artifact)
+    page.missing(run_label(run), "No start controller TOML in this run: only the tuned one is drawn.");
   const auto after = systems_of(page, run, *after_artifact);
   const auto before = before_artifact ? systems_of(page, run, *before_artifact) : std::vector<FuzzySystemView>{};
   if (after.empty()) {
     page.missing(run_label(run), "The tuned controller has no fuzzy systems (a fixed-gain controller).");
     return;
   }
-  page.body() += "<p class=\"pf-meta\">Dashed: before tuning; solid: after. Inputs are normalized, "
-                 "z = min(|input|/input_scale, 1); outputs y map to gain_min + y*(gain_max - gain_min).</p>\n"
-                 "<div class=\"pf-grid\">\n";
+  page.body() +=
+      "<p class=\"pf-meta\">Dashed: before tuning; solid: after. Inputs are normalized, "
+      "z = min(|input|/input_scale, 1); outputs y map to gain_min + y*(gain_max - gain_min).</p>\n"
+      "<div class=\"pf-grid\">\n";
   for (const auto& a : after) {
     auto it = std::find_if(before.begin(), before.end(), [&](const auto& s) { return s.name == a.name; });
     const FuzzySystemView* b = it != before.end() ? &*it : nullptr;
@@ -240,8 +244,10 @@ void add_tuned_against_start(Page& page, const RunData& run) {
         continue;
       }
       any = true;
-      const bool better = *tuned < *start, worse = *tuned > *start;
-      row += std::string(better ? "<td class=\"pf-best\">" : worse ? "<td class=\"pf-worst\">" : "<td>") +
+      const bool better = *tuned<*start, worse = *tuned> * start;
+      row += std::string(better  ? "<td class=\"pf-best\">"
+                         : worse ? "<td class=\"pf-worst\">"
+                                 : "<td>") +
              format_number(*start) + " &rarr; " + format_number(*tuned) + "</td>";
     }
     if (any) rows += "<tr><td class=\"pf-text\">" + escape_html(s) + "</td>" + row + "</tr>\n";

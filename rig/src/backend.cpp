@@ -25,7 +25,9 @@ std::unique_ptr<Backend> make_sim(const RigConfig& c, double payload_kg, double 
   return std::make_unique<SimBackend>(truth, o);
 }
 
-std::unique_ptr<Backend> make_comedi(const RigConfig& c, double, double) { return make_comedi_backend(c.comedi, c.safe); }
+std::unique_ptr<Backend> make_comedi(const RigConfig& c, double, double) {
+  return make_comedi_backend(c.comedi, c.safe);
+}
 
 struct Entry {
   const char* name;

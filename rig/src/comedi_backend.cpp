@@ -19,7 +19,7 @@ double valve_volts(const ValveChannel& v, double u) {
 double sensor_value(const SensorChannel& s, double volts) { return s.unit_per_volt * volts + s.offset; }
 
 namespace {
-constexpr int kInputs = 5;   // f, p1, p2, x, ps
+constexpr int kInputs = 5;  // f, p1, p2, x, ps
 constexpr int kOutputs = 2;
 
 struct Converter {
@@ -30,14 +30,22 @@ struct Converter {
 
 const char* type_name(int type) {
   switch (type) {
-    case COMEDI_SUBD_AI: return "an analog input";
-    case COMEDI_SUBD_AO: return "an analog output";
-    case COMEDI_SUBD_DI: return "a digital input";
-    case COMEDI_SUBD_DO: return "a digital output";
-    case COMEDI_SUBD_DIO: return "a digital I/O";
-    case COMEDI_SUBD_COUNTER: return "a counter";
-    case COMEDI_SUBD_TIMER: return "a timer";
-    default: return "not an analog";
+    case COMEDI_SUBD_AI:
+      return "an analog input";
+    case COMEDI_SUBD_AO:
+      return "an analog output";
+    case COMEDI_SUBD_DI:
+      return "a digital input";
+    case COMEDI_SUBD_DO:
+      return "a digital output";
+    case COMEDI_SUBD_DIO:
+      return "a digital I/O";
+    case COMEDI_SUBD_COUNTER:
+      return "a counter";
+    case COMEDI_SUBD_TIMER:
+      return "a timer";
+    default:
+      return "not an analog";
   }
 }
 
@@ -80,8 +88,8 @@ Converter ComediBackend::open_converter(const char* name, int type, int subdevic
   const auto sub = static_cast<unsigned>(subdevice), chan = static_cast<unsigned>(channel);
   const int actual = comedi_get_subdevice_type(device_, sub);
   if (actual < 0)
-    throw InputError(key + "subdevice = " + std::to_string(subdevice) + ": " + config_.device + " has no such subdevice (" +
-                     comedi_strerror(comedi_errno()) + "; comedi_board_info lists them)");
+    throw InputError(key + "subdevice = " + std::to_string(subdevice) + ": " + config_.device +
+                     " has no such subdevice (" + comedi_strerror(comedi_errno()) + "; comedi_board_info lists them)");
   if (actual != type)
     throw InputError(key + "subdevice = " + std::to_string(subdevice) + ": " + card + " is " + type_name(actual) +
                      " subdevice, expected " + type_name(type));
@@ -99,7 +107,8 @@ Converter ComediBackend::open_converter(const char* name, int type, int subdevic
   c.maxdata = comedi_get_maxdata(device_, sub, chan);
   const comedi_range* r = comedi_get_range(device_, sub, chan, static_cast<unsigned>(range));
   if (!r || c.maxdata == 0)
-    throw InputError(key + "range: cannot read the converter's range from " + card + ": " + comedi_strerror(comedi_errno()));
+    throw InputError(key + "range: cannot read the converter's range from " + card + ": " +
+                     comedi_strerror(comedi_errno()));
   c.range = *r;
   return c;
 }
@@ -109,20 +118,22 @@ void ComediBackend::check_output_volts(const char* name, const ValveChannel& v, 
   for (double u : {-1.0, 1.0}) {
     const double volts = valve_volts(v, u);
     if (volts < c.range.min - 1e-9 || volts > c.range.max + 1e-9)
-      throw InputError(config_.source + ": comedi." + name + ": " + std::to_string(volts) + " V (u = " + std::to_string(u) +
-                       ", from volts_at_minus1/volts_at_plus1) is outside the output range [" + std::to_string(c.range.min) + ", " +
-                       std::to_string(c.range.max) + "] V of " + config_.device + " subdevice " +
-                       std::to_string(c.subdevice) + " channel " + std::to_string(v.channel));
+      throw InputError(config_.source + ": comedi." + name + ": " + std::to_string(volts) + " V (u = " +
+                       std::to_string(u) + ", from volts_at_minus1/volts_at_plus1) is outside the output range [" +
+                       std::to_string(c.range.min) + ", " + std::to_string(c.range.max) + "] V of " + config_.device +
+                       " subdevice " + std::to_string(c.subdevice) + " channel " + std::to_string(v.channel));
   }
 }
 
 void ComediBackend::configure() {
   if (::access(config_.device.c_str(), F_OK) != 0)
-    throw InputError("comedi backend: device " + config_.device + " not found (" + config_.source + ", comedi.device)" +
-                     ": no data acquisition card, or its Comedi driver is not loaded (docs/rig.md, 'Wiring a real rig')");
+    throw InputError(
+        "comedi backend: device " + config_.device + " not found (" + config_.source + ", comedi.device)" +
+        ": no data acquisition card, or its Comedi driver is not loaded (docs/rig.md, 'Wiring a real rig')");
   device_ = comedi_open(config_.device.c_str());
-  if (!device_) throw InputError("comedi backend: cannot open " + config_.device + " (" + config_.source + ", comedi.device): " +
-                                  comedi_strerror(comedi_errno()));
+  if (!device_)
+    throw InputError("comedi backend: cannot open " + config_.device + " (" + config_.source +
+                     ", comedi.device): " + comedi_strerror(comedi_errno()));
   comedi_set_global_oor_behavior(COMEDI_OOR_NUMBER);  // rails are flagged from the raw codes
   const SensorChannel* all[kInputs] = {&config_.f, &config_.p1, &config_.p2, &config_.x, &config_.ps};
   const char* names[kInputs] = {"f", "p1", "p2", "x", "ps"};
@@ -142,7 +153,8 @@ void ComediBackend::configure() {
   }
   read_list_ = comedi_insnlist{static_cast<unsigned>(inputs_), read_insns_};
   write_list_ = comedi_insnlist{kOutputs, write_insns_};
-  if (!write_raw(safe_)) throw InputError("comedi backend: " + config_.device + ": cannot set the valves safe: " + error_);
+  if (!write_raw(safe_))
+    throw InputError("comedi backend: " + config_.device + ": cannot set the valves safe: " + error_);
 }
 
 void ComediBackend::activate() {

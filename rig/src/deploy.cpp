@@ -31,9 +31,12 @@ std::optional<RigBackendKind> parse_rig_backend(std::string_view text) {
 
 const char* to_string(DeployEnd end) {
   switch (end) {
-    case DeployEnd::finished: return "finished";
-    case DeployEnd::tripped: return "tripped";
-    case DeployEnd::interrupted: return "interrupted";
+    case DeployEnd::finished:
+      return "finished";
+    case DeployEnd::tripped:
+      return "tripped";
+    case DeployEnd::interrupted:
+      return "interrupted";
   }
   return "?";
 }
@@ -81,7 +84,8 @@ std::vector<GapItem> sim_to_real_gap(const sim::Metrics& predicted, const sim::M
 
 DeployEnd end_of(const LoopResult& loop) {
   if (!loop.aborted) return DeployEnd::finished;
-  return loop.trip.trip == Trip::sigint || loop.trip.trip == Trip::sigterm ? DeployEnd::interrupted : DeployEnd::tripped;
+  return loop.trip.trip == Trip::sigint || loop.trip.trip == Trip::sigterm ? DeployEnd::interrupted
+                                                                           : DeployEnd::tripped;
 }
 
 }  // namespace

@@ -21,8 +21,11 @@ std::string timing_row(const char* name, const TimingStats& s) {
 }
 
 nlohmann::json stats_json(const TimingStats& s) {
-  return {{"count", s.count()}, {"min_us", s.min_s() * 1e6}, {"mean_us", s.mean_s() * 1e6},
-          {"p99_us", s.percentile_s(0.99) * 1e6}, {"max_us", s.max_s() * 1e6}};
+  return {{"count", s.count()},
+          {"min_us", s.min_s() * 1e6},
+          {"mean_us", s.mean_s() * 1e6},
+          {"p99_us", s.percentile_s(0.99) * 1e6},
+          {"max_us", s.max_s() * 1e6}};
 }
 }  // namespace
 
@@ -93,8 +96,11 @@ std::string DeploySummary::to_json() const {
                       {"predicted", predicted},
                       {"model", plant_source},
                       {"timing",
-                       {{"periods", t.periods}, {"missed_periods", t.missed_periods}, {"overruns", t.overruns},
-                        {"longest_overrun_run", t.longest_overrun_run}, {"wake_latency", stats_json(t.wake_latency)},
+                       {{"periods", t.periods},
+                        {"missed_periods", t.missed_periods},
+                        {"overruns", t.overruns},
+                        {"longest_overrun_run", t.longest_overrun_run},
+                        {"wake_latency", stats_json(t.wake_latency)},
                         {"compute", stats_json(t.compute)}}},
                       {"sched_fifo", fifo},
                       {"memory_locked", memory_locked},

@@ -15,7 +15,8 @@ void spin_for(double seconds) noexcept {
   for (;;) {
     timespec now{};
     clock_gettime(CLOCK_MONOTONIC, &now);
-    const double elapsed = static_cast<double>(now.tv_sec - start.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec - start.tv_nsec);
+    const double elapsed =
+        static_cast<double>(now.tv_sec - start.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec - start.tv_nsec);
     if (elapsed >= seconds) return;
   }
 }
@@ -23,16 +24,26 @@ void spin_for(double seconds) noexcept {
 
 const char* fault_name(FaultKind kind) {
   switch (kind) {
-    case FaultKind::none: return "none";
-    case FaultKind::frozen_force: return "frozen-force";
-    case FaultKind::nan_force: return "nan-force";
-    case FaultKind::force_spike: return "force-spike";
-    case FaultKind::pressure_over: return "pressure-over";
-    case FaultKind::supply_loss: return "supply-loss";
-    case FaultKind::stuck_valve: return "stuck-valve";
-    case FaultKind::read_error: return "read-error";
-    case FaultKind::write_error: return "write-error";
-    case FaultKind::compute_delay: return "compute-delay";
+    case FaultKind::none:
+      return "none";
+    case FaultKind::frozen_force:
+      return "frozen-force";
+    case FaultKind::nan_force:
+      return "nan-force";
+    case FaultKind::force_spike:
+      return "force-spike";
+    case FaultKind::pressure_over:
+      return "pressure-over";
+    case FaultKind::supply_loss:
+      return "supply-loss";
+    case FaultKind::stuck_valve:
+      return "stuck-valve";
+    case FaultKind::read_error:
+      return "read-error";
+    case FaultKind::write_error:
+      return "write-error";
+    case FaultKind::compute_delay:
+      return "compute-delay";
   }
   return "?";
 }
@@ -58,10 +69,18 @@ IoStatus FaultInjector::read(double t_s, RigSample* s) noexcept {
     frozen_f_ = s->f;
   }
   switch (fault_.kind) {
-    case FaultKind::frozen_force: s->f = frozen_f_; break;
-    case FaultKind::nan_force: s->f = std::nan(""); break;
-    case FaultKind::force_spike: s->f = fault_.value; break;
-    case FaultKind::pressure_over: s->p1 = fault_.value; break;
+    case FaultKind::frozen_force:
+      s->f = frozen_f_;
+      break;
+    case FaultKind::nan_force:
+      s->f = std::nan("");
+      break;
+    case FaultKind::force_spike:
+      s->f = fault_.value;
+      break;
+    case FaultKind::pressure_over:
+      s->p1 = fault_.value;
+      break;
     case FaultKind::supply_loss: {
       decay_ = std::exp(-(t_s - started_s_) / 0.02);
       if (!std::isnan(s->ps)) s->ps = kAmbientPa;
@@ -69,9 +88,14 @@ IoStatus FaultInjector::read(double t_s, RigSample* s) noexcept {
       s->p2 = kAmbientPa + (s->p2 - kAmbientPa) * decay_;
       break;
     }
-    case FaultKind::read_error: error_injected_ = true; return IoStatus::error;
-    case FaultKind::compute_delay: spin_for(fault_.value); break;
-    default: break;
+    case FaultKind::read_error:
+      error_injected_ = true;
+      return IoStatus::error;
+    case FaultKind::compute_delay:
+      spin_for(fault_.value);
+      break;
+    default:
+      break;
   }
   return IoStatus::ok;
 }

@@ -12,7 +12,7 @@ namespace pneuforce::rig {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-constexpr int kBaseColumns = 8;       // t,u1,u2,p1,p2,x,f,f_ref
+constexpr int kBaseColumns = 8;  // t,u1,u2,p1,p2,x,f,f_ref
 constexpr int kMaxColumns = 32;
 
 std::int64_t now_ns() noexcept {
@@ -79,8 +79,8 @@ class ReferencePlan {
 };
 
 // Fills one recorded row in sample_columns() order.
-int fill_row(double* row, const RigSample& s, const RigCommand& u, double f_ref, Phase phase,
-             bool with_supply, const controller::Internals* in) {
+int fill_row(double* row, const RigSample& s, const RigCommand& u, double f_ref, Phase phase, bool with_supply,
+             const controller::Internals* in) {
   const double base[kBaseColumns] = {s.t, u.u1, u.u2, s.p1, s.p2, s.x, s.f, f_ref};
   int n = 0;
   for (double v : base) row[n++] = v;
@@ -88,8 +88,8 @@ int fill_row(double* row, const RigSample& s, const RigCommand& u, double f_ref,
   row[n++] = static_cast<double>(static_cast<int>(phase));
   const controller::Internals zero{};
   const controller::Internals& i = in ? *in : zero;
-  const double internals[] = {i.f_filt, i.df, i.idf, i.s, i.c1, i.alpha1[0], i.alpha2[0], i.lambda[0],
-                              i.alpha1[1], i.alpha2[1], i.lambda[1]};
+  const double internals[] = {i.f_filt,    i.df,        i.idf,       i.s,         i.c1,       i.alpha1[0],
+                              i.alpha2[0], i.lambda[0], i.alpha1[1], i.alpha2[1], i.lambda[1]};
   for (double v : internals) row[n++] = v;
   return n;
 }
@@ -119,8 +119,8 @@ bool LoopOptions::IsValid(std::string* error) const {
 std::vector<std::string> sample_columns(bool with_supply) {
   std::vector<std::string> c = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref"};
   if (with_supply) c.emplace_back("ps");
-  for (const char* name : {"phase", "f_filt", "df", "idf", "s", "c1", "alpha1_1", "alpha2_1", "lambda_1",
-                           "alpha1_2", "alpha2_2", "lambda_2"})
+  for (const char* name : {"phase", "f_filt", "df", "idf", "s", "c1", "alpha1_1", "alpha2_1", "lambda_1", "alpha1_2",
+                           "alpha2_2", "lambda_2"})
     c.emplace_back(name);
   return c;
 }
@@ -173,9 +173,12 @@ bool LoopRun::go_safe(double t_s) noexcept {
 void LoopRun::finish_safe(bool end_written, bool deactivated) {
   result_.valves_safe = deactivated;
   if (end_written && deactivated) return;
-  const std::string what = deactivated
-      ? std::string("the safe values could not be written at the end of the run (they were at deactivation)")
-      : std::string("the safe values could not be written at deactivation: the valves may be where the last command left them");
+  const std::string what =
+      deactivated
+          ? std::string("the safe values could not be written at the end of the run (they were at deactivation)")
+          : std::string(
+                "the safe values could not be written at deactivation: the valves may be where the last command left "
+                "them");
   const char* error = io_.backend.last_error();
   const std::string why = what + (error && *error ? std::string(": ") + error : std::string());
   if (!result_.aborted) {
@@ -216,7 +219,8 @@ TripEvent LoopRun::sense(long long k, double t, RigSample* s, bool* normal_end) 
   return trip;
 }
 
-TripEvent LoopRun::actuate(long long k, const RigSample& s, const controller::Reference& ref, bool stop, RigCommand* cmd) {
+TripEvent LoopRun::actuate(long long k, const RigSample& s, const controller::Reference& ref, bool stop,
+                           RigCommand* cmd) {
   const double t = s.t;
   TripEvent trip;
   *cmd = o_.safe;
@@ -265,8 +269,10 @@ void LoopRun::record(const RigSample& s, const RigCommand& cmd, const controller
                      double ts, bool tripped) {
   if (io_.sink) {
     fill_row(row_, s, cmd, ref.f, phase, with_supply_, o_.dry_run ? nullptr : &io_.controller->internals());
-    if (io_.sink->push(row_)) ++result_.samples_pushed;
-    else ++result_.samples_dropped;
+    if (io_.sink->push(row_))
+      ++result_.samples_pushed;
+    else
+      ++result_.samples_dropped;
   }
   if (phase == Phase::scenario && !tripped) {
     if (std::isnan(air_at_scenario_start_kg_)) air_at_scenario_start_kg_ = io_.backend.air_used_kg();
@@ -308,7 +314,8 @@ void LoopRun::finish_overrun(bool overrun) {
   if (overrun) {
     ++result_.timing.overruns;
     ++consecutive_overruns_;
-    if (consecutive_overruns_ > result_.timing.longest_overrun_run) result_.timing.longest_overrun_run = consecutive_overruns_;
+    if (consecutive_overruns_ > result_.timing.longest_overrun_run)
+      result_.timing.longest_overrun_run = consecutive_overruns_;
   } else {
     consecutive_overruns_ = 0;
   }
@@ -343,7 +350,8 @@ LoopResult LoopRun::run() {
 }  // namespace
 
 LoopResult run_loop(LoopIo io, const sim::Scenario& scenario, const LoopOptions& options) {
-  if (!options.dry_run && !io.controller) throw std::invalid_argument("run_loop: a controller is needed unless dry_run");
+  if (!options.dry_run && !io.controller)
+    throw std::invalid_argument("run_loop: a controller is needed unless dry_run");
   LoopRun run(io, scenario, options);
   return run.run();
 }

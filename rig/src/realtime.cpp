@@ -30,13 +30,15 @@ RealtimeScope::RealtimeScope(int priority, bool enable) {
   if (!enable) return;
   std::string why;
   if (!may_lock_everything(&why)) {
-    warnings_.push_back("memory not locked (" + why +
-                        "): page faults may delay the loop; set 'memlock unlimited' in /etc/security/limits.conf (docs/rig.md)");
+    warnings_.push_back(
+        "memory not locked (" + why +
+        "): page faults may delay the loop; set 'memlock unlimited' in /etc/security/limits.conf (docs/rig.md)");
   } else if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
     locked_ = true;
   } else {
-    warnings_.push_back(std::string("mlockall failed (") + std::strerror(errno) +
-                        "): page faults may delay the loop; raise 'memlock' in /etc/security/limits.conf (docs/rig.md)");
+    warnings_.push_back(
+        std::string("mlockall failed (") + std::strerror(errno) +
+        "): page faults may delay the loop; raise 'memlock' in /etc/security/limits.conf (docs/rig.md)");
   }
   sched_param old{};
   pthread_getschedparam(pthread_self(), &old_policy_, &old);
@@ -47,8 +49,9 @@ RealtimeScope::RealtimeScope(int priority, bool enable) {
   if (rc == 0) {
     fifo_ = true;
   } else {
-    warnings_.push_back(std::string("SCHED_FIFO priority ") + std::to_string(priority) + " refused (" + std::strerror(rc) +
-                        "): the loop runs at normal priority; grant 'rtprio' in limits.conf or CAP_SYS_NICE (docs/rig.md)");
+    warnings_.push_back(
+        std::string("SCHED_FIFO priority ") + std::to_string(priority) + " refused (" + std::strerror(rc) +
+        "): the loop runs at normal priority; grant 'rtprio' in limits.conf or CAP_SYS_NICE (docs/rig.md)");
   }
 }
 

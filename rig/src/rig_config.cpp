@@ -95,12 +95,17 @@ bool Limits::IsValid(std::string* error) const {
   if (!(p1_max_pa > 0.0 && p2_max_pa > 0.0)) return refuse(error, "limits.p1_max_pa/p2_max_pa: must be > 0");
   if (!(command_rate_per_s >= 0.0)) return refuse(error, "limits.command_rate_per_s: must be >= 0 (0 = no rate limit)");
   if (frozen_periods == 1) return refuse(error, "limits.frozen_periods: must be 0 (off) or >= 2");
-  if (!(supply_min_pa >= 0.0 && collapse_pa >= 0.0)) return refuse(error, "limits.supply_min_pa/collapse_pa: must be >= 0");
-  if (!(valve_check_command > 0.0 && valve_check_command <= 1.0)) return refuse(error, "limits.valve_check_command: must be in (0, 1]");
-  if (!(valve_check_min_dp_pa >= 0.0 && valve_check_headroom_pa >= 0.0)) return refuse(error, "limits.valve_check_*_pa: must be >= 0");
-  if (!(supply_nominal_pa > ambient_pa && ambient_pa > 0.0)) return refuse(error, "limits.supply_nominal_pa: must exceed ambient_pa > 0");
+  if (!(supply_min_pa >= 0.0 && collapse_pa >= 0.0))
+    return refuse(error, "limits.supply_min_pa/collapse_pa: must be >= 0");
+  if (!(valve_check_command > 0.0 && valve_check_command <= 1.0))
+    return refuse(error, "limits.valve_check_command: must be in (0, 1]");
+  if (!(valve_check_min_dp_pa >= 0.0 && valve_check_headroom_pa >= 0.0))
+    return refuse(error, "limits.valve_check_*_pa: must be >= 0");
+  if (!(supply_nominal_pa > ambient_pa && ambient_pa > 0.0))
+    return refuse(error, "limits.supply_nominal_pa: must exceed ambient_pa > 0");
   if (!(reference_margin_n >= 0.0)) return refuse(error, "limits.reference_margin_n: must be >= 0");
-  if (!(force_max_n - force_min_n > 2.0 * reference_margin_n)) return refuse(error, "limits.reference_margin_n: leaves no room between force_min_n and force_max_n");
+  if (!(force_max_n - force_min_n > 2.0 * reference_margin_n))
+    return refuse(error, "limits.reference_margin_n: leaves no room between force_min_n and force_max_n");
   return true;
 }
 
@@ -109,7 +114,8 @@ bool RigConfig::IsValid(std::string* error) const {
   if (backend != "sim" && backend != "comedi") return refuse(error, source + ": backend: expected sim or comedi");
   if (!(period_s >= 1.0e-4 && period_s <= 0.1)) return refuse(error, source + ": period_s: must be in [1e-4, 0.1] s");
   if (rt_priority < 1 || rt_priority > 99) return refuse(error, source + ": rt_priority: must be in [1, 99]");
-  if (!(std::abs(safe.u1) <= 1.0 && std::abs(safe.u2) <= 1.0)) return refuse(error, source + ": valves.u1_safe/u2_safe: must be in [-1, 1]");
+  if (!(std::abs(safe.u1) <= 1.0 && std::abs(safe.u2) <= 1.0))
+    return refuse(error, source + ": valves.u1_safe/u2_safe: must be in [-1, 1]");
   if (!(ramp_in_s >= 0.0 && ramp_out_s >= 0.0 && ramp_in_s <= 60.0 && ramp_out_s <= 60.0))
     return refuse(error, source + ": ramp.in_s/out_s: must be in [0, 60] s");
   std::string why;

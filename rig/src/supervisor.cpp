@@ -13,12 +13,18 @@ TripEvent event(Trip trip, unsigned sensor, double value, double limit, double t
 
 const char* sensor_name(unsigned bit) {
   switch (bit) {
-    case kForceBit: return "f";
-    case kP1Bit: return "p1";
-    case kP2Bit: return "p2";
-    case kPositionBit: return "x";
-    case kSupplyBit: return "ps";
-    default: return "sensor";
+    case kForceBit:
+      return "f";
+    case kP1Bit:
+      return "p1";
+    case kP2Bit:
+      return "p2";
+    case kPositionBit:
+      return "x";
+    case kSupplyBit:
+      return "ps";
+    default:
+      return "sensor";
   }
 }
 
@@ -31,23 +37,40 @@ unsigned first_bit(unsigned mask) {
 
 const char* trip_name(Trip trip) {
   switch (trip) {
-    case Trip::none: return "none";
-    case Trip::force_high: return "force-high";
-    case Trip::force_low: return "force-low";
-    case Trip::p1_high: return "p1-high";
-    case Trip::p2_high: return "p2-high";
-    case Trip::sensor_nan: return "sensor-nan";
-    case Trip::sensor_frozen: return "sensor-frozen";
-    case Trip::sensor_saturated: return "sensor-saturated";
-    case Trip::supply_loss: return "supply-loss";
-    case Trip::valve_stuck: return "valve-stuck";
-    case Trip::overruns: return "overruns";
-    case Trip::command_nan: return "command-nan";
-    case Trip::read_error: return "read-error";
-    case Trip::write_error: return "write-error";
-    case Trip::exception: return "exception";
-    case Trip::sigint: return "SIGINT";
-    case Trip::sigterm: return "SIGTERM";
+    case Trip::none:
+      return "none";
+    case Trip::force_high:
+      return "force-high";
+    case Trip::force_low:
+      return "force-low";
+    case Trip::p1_high:
+      return "p1-high";
+    case Trip::p2_high:
+      return "p2-high";
+    case Trip::sensor_nan:
+      return "sensor-nan";
+    case Trip::sensor_frozen:
+      return "sensor-frozen";
+    case Trip::sensor_saturated:
+      return "sensor-saturated";
+    case Trip::supply_loss:
+      return "supply-loss";
+    case Trip::valve_stuck:
+      return "valve-stuck";
+    case Trip::overruns:
+      return "overruns";
+    case Trip::command_nan:
+      return "command-nan";
+    case Trip::read_error:
+      return "read-error";
+    case Trip::write_error:
+      return "write-error";
+    case Trip::exception:
+      return "exception";
+    case Trip::sigint:
+      return "SIGINT";
+    case Trip::sigterm:
+      return "SIGTERM";
   }
   return "?";
 }
@@ -57,10 +80,12 @@ std::string describe(const TripEvent& e, const char* backend_error) {
   const char* name = trip_name(e.trip);
   const char* sensor = sensor_name(e.sensor);
   switch (e.trip) {
-    case Trip::none: return "";
+    case Trip::none:
+      return "";
     case Trip::force_high:
     case Trip::force_low:
-      std::snprintf(text, sizeof text, "%s: f = %.1f N beyond its limit %.1f N at t = %.3f s", name, e.value, e.limit, e.t_s);
+      std::snprintf(text, sizeof text, "%s: f = %.1f N beyond its limit %.1f N at t = %.3f s", name, e.value, e.limit,
+                    e.t_s);
       break;
     case Trip::p1_high:
     case Trip::p2_high:
@@ -71,28 +96,34 @@ std::string describe(const TripEvent& e, const char* backend_error) {
       std::snprintf(text, sizeof text, "%s: %s read NaN at t = %.3f s", name, sensor, e.t_s);
       break;
     case Trip::sensor_frozen:
-      std::snprintf(text, sizeof text, "%s: %s stuck at %.6g for %.0f periods at t = %.3f s", name, sensor, e.value, e.limit, e.t_s);
+      std::snprintf(text, sizeof text, "%s: %s stuck at %.6g for %.0f periods at t = %.3f s", name, sensor, e.value,
+                    e.limit, e.t_s);
       break;
     case Trip::sensor_saturated:
-      std::snprintf(text, sizeof text, "%s: %s converter at its rail (%.6g) at t = %.3f s", name, sensor, e.value, e.t_s);
+      std::snprintf(text, sizeof text, "%s: %s converter at its rail (%.6g) at t = %.3f s", name, sensor, e.value,
+                    e.t_s);
       break;
     case Trip::supply_loss:
-      std::snprintf(text, sizeof text, "%s: supply pressure %.0f Pa below %.0f Pa at t = %.3f s", name, e.value, e.limit, e.t_s);
+      std::snprintf(text, sizeof text, "%s: supply pressure %.0f Pa below %.0f Pa at t = %.3f s", name, e.value,
+                    e.limit, e.t_s);
       break;
     case Trip::valve_stuck:
       std::snprintf(text, sizeof text, "%s: valve %u moved its chamber by %.0f Pa (need %.0f Pa) at t = %.3f s", name,
                     e.sensor, e.value, e.limit, e.t_s);
       break;
     case Trip::overruns:
-      std::snprintf(text, sizeof text, "%s: %.0f consecutive overruns (limit %.0f) at t = %.3f s", name, e.value, e.limit, e.t_s);
+      std::snprintf(text, sizeof text, "%s: %.0f consecutive overruns (limit %.0f) at t = %.3f s", name, e.value,
+                    e.limit, e.t_s);
       break;
     case Trip::command_nan:
-      std::snprintf(text, sizeof text, "%s: the controller commanded a non-finite u%u at t = %.3f s", name, e.sensor, e.t_s);
+      std::snprintf(text, sizeof text, "%s: the controller commanded a non-finite u%u at t = %.3f s", name, e.sensor,
+                    e.t_s);
       break;
     case Trip::read_error:
     case Trip::write_error:
     case Trip::exception:
-      std::snprintf(text, sizeof text, "%s: %s at t = %.3f s", name, backend_error && *backend_error ? backend_error : "backend failed", e.t_s);
+      std::snprintf(text, sizeof text, "%s: %s at t = %.3f s", name,
+                    backend_error && *backend_error ? backend_error : "backend failed", e.t_s);
       break;
     case Trip::sigint:
     case Trip::sigterm:
@@ -132,7 +163,11 @@ TripEvent Supervisor::check_sample(const RigSample& s) noexcept {
   if (supply_measured_ && !std::isfinite(s.ps)) return event(Trip::sensor_nan, kSupplyBit, s.ps, 0.0, t);
   if (s.saturated) {
     const unsigned bit = first_bit(s.saturated);
-    const double value = bit == kForceBit ? s.f : bit == kP1Bit ? s.p1 : bit == kP2Bit ? s.p2 : bit == kPositionBit ? s.x : s.ps;
+    const double value = bit == kForceBit      ? s.f
+                         : bit == kP1Bit       ? s.p1
+                         : bit == kP2Bit       ? s.p2
+                         : bit == kPositionBit ? s.x
+                                               : s.ps;
     return event(Trip::sensor_saturated, bit, value, 0.0, t);
   }
   if (s.f > limits_.force_max_n) return event(Trip::force_high, kForceBit, s.f, limits_.force_max_n, t);

@@ -37,10 +37,12 @@ nlohmann::json stats_json(const TimingStats& s) {
   nlohmann::json histogram = nlohmann::json::array();
   const auto& bins = s.bins();
   for (int i = 0; i <= TimingStats::kBins; ++i)
-    if (bins[static_cast<std::size_t>(i)]) histogram.push_back({i * TimingStats::kBinWidthS * 1e6, bins[static_cast<std::size_t>(i)]});
-  return {{"count", s.count()},        {"min_us", s.min_s() * 1e6},  {"mean_us", s.mean_s() * 1e6},
-          {"p99_us", s.percentile_s(0.99) * 1e6}, {"max_us", s.max_s() * 1e6},
-          {"bin_us", TimingStats::kBinWidthS * 1e6}, {"histogram", histogram}};
+    if (bins[static_cast<std::size_t>(i)])
+      histogram.push_back({i * TimingStats::kBinWidthS * 1e6, bins[static_cast<std::size_t>(i)]});
+  return {{"count", s.count()},          {"min_us", s.min_s() * 1e6},
+          {"mean_us", s.mean_s() * 1e6}, {"p99_us", s.percentile_s(0.99) * 1e6},
+          {"max_us", s.max_s() * 1e6},   {"bin_us", TimingStats::kBinWidthS * 1e6},
+          {"histogram", histogram}};
 }
 }  // namespace
 

@@ -10,9 +10,9 @@ namespace pneuforce::sim {
 using plant::ParamId;
 
 void Trace::reserve(std::size_t n) {
-  for (auto* v : {&t, &u1, &u2, &p1, &p2, &x, &f, &f_ref, &x_true, &v_true, &p1_true, &p2_true,
-                  &f_true, &f_filt, &df, &idf, &s, &c1, &alpha1_1, &alpha2_1, &lambda_1,
-                  &alpha1_2, &alpha2_2, &lambda_2})
+  for (auto* v :
+       {&t,      &u1,     &u2, &p1,  &p2, &x,  &f,        &f_ref,    &x_true,   &v_true,   &p1_true,  &p2_true,
+        &f_true, &f_filt, &df, &idf, &s,  &c1, &alpha1_1, &alpha2_1, &lambda_1, &alpha1_2, &alpha2_2, &lambda_2})
     v->reserve(n);
 }
 
@@ -32,8 +32,8 @@ bool state_ok(const plant::SimulatedRig& rig, double margin, std::string* why) {
 }
 
 // True states are those at the start of the period, when the sensors were read.
-void record_sample(Trace& tr, const plant::State<double>& st, double f_true, const plant::RigSample& m,
-                   double u1, double u2, double f_ref, const controller::Internals* in) {
+void record_sample(Trace& tr, const plant::State<double>& st, double f_true, const plant::RigSample& m, double u1,
+                   double u2, double f_ref, const controller::Internals* in) {
   tr.t.push_back(m.t);
   tr.u1.push_back(u1);
   tr.u2.push_back(u2);
@@ -63,9 +63,8 @@ void record_sample(Trace& tr, const plant::State<double>& st, double f_true, con
 }
 }  // namespace
 
-EpisodeResult run_closed_loop(const plant::Params& truth, controller::Controller& controller,
-                              const Scenario& scenario, const EpisodeOptions& options,
-                              double f0_n) {
+EpisodeResult run_closed_loop(const plant::Params& truth, controller::Controller& controller, const Scenario& scenario,
+                              const EpisodeOptions& options, double f0_n) {
   plant::Params p = truth;
   p[ParamId::payload_kg] = scenario.payload_kg;
   plant::SimulatedRigOptions rig_options = options.rig;
@@ -110,8 +109,8 @@ EpisodeResult run_closed_loop(const plant::Params& truth, controller::Controller
   return result;
 }
 
-EpisodeResult run_open_loop(const plant::Params& truth, const OpenLoopInput& input,
-                            const EpisodeOptions& options, double f0_n) {
+EpisodeResult run_open_loop(const plant::Params& truth, const OpenLoopInput& input, const EpisodeOptions& options,
+                            double f0_n) {
   plant::SimulatedRig rig(truth, options.rig);
   rig.reset_to_contact(f0_n);
   EpisodeResult result;
@@ -169,11 +168,13 @@ OpenLoopInput open_loop_input_from_csv(const std::string& path) {
           if (fields[i] == names[c]) cols[c] = static_cast<int>(i);
       for (int c = 0; c < 3; ++c)
         if (cols[c] < 0)
-          throw InputError(located(path, line_no, 1, std::string("expected a header row with column '") + names[c] + "'"));
+          throw InputError(
+              located(path, line_no, 1, std::string("expected a header row with column '") + names[c] + "'"));
       continue;
     }
     if (fields.size() != columns)
-      throw InputError(located(path, line_no, 1, "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size())));
+      throw InputError(located(
+          path, line_no, 1, "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size())));
     double values[3];
     for (int c = 0; c < 3; ++c) {
       const std::string& text = fields[static_cast<std::size_t>(cols[c])];
@@ -182,9 +183,11 @@ OpenLoopInput open_loop_input_from_csv(const std::string& path) {
       char* end = nullptr;
       values[c] = std::strtod(text.c_str(), &end);
       if (text.empty() || *end != '\0' || !std::isfinite(values[c]))
-        throw InputError(located(path, line_no, column, std::string("column '") + names[c] + "': expected a finite number"));
+        throw InputError(
+            located(path, line_no, column, std::string("column '") + names[c] + "': expected a finite number"));
       if (c > 0 && std::abs(values[c]) > 1.05)
-        throw InputError(located(path, line_no, column, std::string("column '") + names[c] + "': command outside [-1.05, 1.05]"));
+        throw InputError(
+            located(path, line_no, column, std::string("column '") + names[c] + "': command outside [-1.05, 1.05]"));
       if (c == 0 && !out.t.empty() && !(values[0] > out.t.back()))
         throw InputError(located(path, line_no, column, "column 't': time must strictly increase"));
     }

@@ -6,15 +6,14 @@
 namespace pneuforce::sim {
 
 const std::vector<std::string>& Metrics::keys() {
-  static const std::vector<std::string> k = {"rmse_n", "rmse_pct", "iae_ns", "ise_n2s",
+  static const std::vector<std::string> k = {"rmse_n",   "rmse_pct",  "iae_ns",   "ise_n2s",
                                              "itae_ns2", "max_abs_n", "tv_per_s", "air_g"};
   return k;
 }
 
 std::vector<std::pair<std::string, double>> Metrics::items() const {
-  return {{"rmse_n", rmse_n},     {"rmse_pct", rmse_pct},   {"iae_ns", iae_ns},
-          {"ise_n2s", ise_n2s},   {"itae_ns2", itae_ns2},   {"max_abs_n", max_abs_n},
-          {"tv_per_s", tv_per_s}, {"air_g", air_g}};
+  return {{"rmse_n", rmse_n},     {"rmse_pct", rmse_pct},   {"iae_ns", iae_ns},     {"ise_n2s", ise_n2s},
+          {"itae_ns2", itae_ns2}, {"max_abs_n", max_abs_n}, {"tv_per_s", tv_per_s}, {"air_g", air_g}};
 }
 
 void MetricsAccumulator::add(double t, double reference_n, double force_n, double u1, double u2) {

@@ -130,8 +130,14 @@ controller::Reference Scenario::at(double t) const {
     case ReferenceShape::table: {
       r.has_derivatives = false;
       if (table_t.empty()) break;
-      if (t <= table_t.front()) { r.f = table_f.front(); break; }
-      if (t >= table_t.back()) { r.f = table_f.back(); break; }
+      if (t <= table_t.front()) {
+        r.f = table_f.front();
+        break;
+      }
+      if (t >= table_t.back()) {
+        r.f = table_f.back();
+        break;
+      }
       const auto it = std::upper_bound(table_t.begin(), table_t.end(), t);
       const std::size_t i = static_cast<std::size_t>(it - table_t.begin());
       const double span = table_t[i] - table_t[i - 1];
@@ -174,11 +180,16 @@ std::optional<Scenario> find_scenario(const std::string& name) {
     }
   }
   std::optional<Scenario> found;
-  if (base == "cycloid") found = cycloid();
-  else if (base == "sine-low") found = sine("sine-low", 0.5, 10.0);
-  else if (base == "sine-high") found = sine("sine-high", 2.0, 5.0);
-  else if (base == "multisine") found = multisine();
-  else if (base == "smooth-steps") found = smooth_steps();
+  if (base == "cycloid")
+    found = cycloid();
+  else if (base == "sine-low")
+    found = sine("sine-low", 0.5, 10.0);
+  else if (base == "sine-high")
+    found = sine("sine-high", 2.0, 5.0);
+  else if (base == "multisine")
+    found = multisine();
+  else if (base == "smooth-steps")
+    found = smooth_steps();
   else if (base.starts_with("sine-") && base.ends_with("hz")) {
     auto f = parse_number(std::string_view(base).substr(5, base.size() - 7));
     if (f && *f > 0.0 && *f <= 50.0) found = sine(base, *f, std::clamp(10.0 / *f, 2.0, 10.0));
@@ -208,7 +219,8 @@ Scenario scenario_from_csv(const std::string& path, double f0_n, double payload_
     std::size_t start = 0;
     while (true) {
       const auto comma = line.find(',', start);
-      fields.emplace_back(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+      fields.emplace_back(
+          std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start));
       if (comma == std::string::npos) break;
       start = comma + 1;
     }
@@ -223,7 +235,8 @@ Scenario scenario_from_csv(const std::string& path, double f0_n, double payload_
       continue;
     }
     if (static_cast<int>(fields.size()) != columns)
-      throw InputError(located(path, line_no, 1, "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size())));
+      throw InputError(located(
+          path, line_no, 1, "expected " + std::to_string(columns) + " fields, got " + std::to_string(fields.size())));
     auto column_of = [&](int index) {
       int col = 1;
       for (int i = 0; i < index; ++i) col += static_cast<int>(fields[static_cast<std::size_t>(i)].size()) + 1;
@@ -261,8 +274,9 @@ std::vector<Scenario> scenarios_by_name(const std::vector<std::string>& names) {
       }
       auto s = find_scenario(name);
       if (!s)
-        throw InputError("unknown scenario '" + name +
-                         "' (expected all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, optionally with -p<kg>)");
+        throw InputError(
+            "unknown scenario '" + name +
+            "' (expected all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, optionally with -p<kg>)");
       out.push_back(*s);
     } while (start <= entry.size());
   }

@@ -148,7 +148,8 @@ TEST_F(CliDbTest, SimulateStoresARunWithMetricsAndSamples) {
   EXPECT_NE(r.err.find("stored as run"), std::string::npos) << r.err;
   const auto listed = nlohmann::json::parse(run("runs list --kind simulation --json").out);
   ASSERT_EQ(listed.size(), 1u);
-  const auto shown = nlohmann::json::parse(run("runs show " + listed.at(0).at("id").get<std::string>() + " --json").out);
+  const auto shown =
+      nlohmann::json::parse(run("runs show " + listed.at(0).at("id").get<std::string>() + " --json").out);
   EXPECT_EQ(shown.at("status"), "finished");
   EXPECT_GT(shown.at("samples").get<int>(), 1000);
   EXPECT_FALSE(shown.at("metrics").empty());

@@ -27,7 +27,8 @@ DemoRun run_demo(const fs::path& dir, int budget) {
   const fs::path out = dir / "out.json";
   const std::string command = "cd '" + dir.string() + "' && '" + std::string(PNEUFORCE_BIN) +
                               "' demo --quiet --json --experiment-s 6 --budget " + std::to_string(budget) +
-                              " --db demo.db --out-dir demo > '" + out.string() + "' 2> '" + (dir / "err.txt").string() + "'";
+                              " --db demo.db --out-dir demo > '" + out.string() + "' 2> '" +
+                              (dir / "err.txt").string() + "'";
   DemoRun r;
   const int status = std::system(command.c_str());
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

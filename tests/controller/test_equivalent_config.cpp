@@ -32,7 +32,9 @@ std::filesystem::path temp_dir(const std::string& name) {
 void write(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
-  return c.kind == ControllerKind::pi ? c.pi.equivalent : c.kind == ControllerKind::smc ? c.smc.equivalent : c.smfc.equivalent;
+  return c.kind == ControllerKind::pi    ? c.pi.equivalent
+         : c.kind == ControllerKind::smc ? c.smc.equivalent
+                                         : c.smfc.equivalent;
 }
 
 TEST(EquivalentConfig, EveryKindRoundTripsWithTheEmbeddedPlantExactly) {
@@ -43,8 +45,8 @@ TEST(EquivalentConfig, EveryKindRoundTripsWithTheEmbeddedPlantExactly) {
       ControllerConfig c = builtin_controller_config(name);
       EquivalentControlConfig& e = equivalent_of(c);
       e.enabled = trial % 2 == 0;
-      for (ParamId id : {ParamId::mass_kg, ParamId::viscous_nspm, ParamId::coulomb_n, ParamId::c_fill1,
-                         ParamId::c_exh2, ParamId::critical_ratio, ParamId::stiffness_npm})
+      for (ParamId id : {ParamId::mass_kg, ParamId::viscous_nspm, ParamId::coulomb_n, ParamId::c_fill1, ParamId::c_exh2,
+                         ParamId::critical_ratio, ParamId::stiffness_npm})
         e.plant[id] *= u(rng);
       e.plant[ParamId::valve_lag_s] = 0.001 * u(rng);
       e.plant[ParamId::polytropic_n] = 1.0 + 0.3 * (u(rng) - 0.8);

@@ -189,8 +189,8 @@ TEST(Preview, TaylorOfASineMatchesTheSineAhead) {
       worst_f = std::max(worst_f, std::fabs(p.f - ahead.f));
       unpreviewed = std::max(unpreviewed, std::fabs(now.f - ahead.f));
     }
-    EXPECT_LT(worst_f, 2e-3);      // N, against 100 N of amplitude
-    EXPECT_GT(unpreviewed, 5.0);   // what the preview removes
+    EXPECT_LT(worst_f, 2e-3);     // N, against 100 N of amplitude
+    EXPECT_GT(unpreviewed, 5.0);  // what the preview removes
   }
   // The controller's horizon is the valve lag plus the filter's lag plus the extra preview.
   EquivalentControlConfig e = enabled_equivalent();
@@ -298,8 +298,8 @@ TEST(EquivalentControl, AloneFollowsTheTwoHertzSineFarBetterThanFeedback) {
   smfc.equivalent = enabled_equivalent();
   SmfcController smfc_eq(smfc);
   const double smfc_rmse = run_sine(smfc_eq, 2.0, 5.0).rmse_n;
-  std::printf("2 Hz sine RMSE: PI %.2f N, equivalent control alone %.2f N, PI + eq %.2f N, SMFC + eq %.2f N\n",
-              pi_rmse, ff_rmse, both_rmse, smfc_rmse);
+  std::printf("2 Hz sine RMSE: PI %.2f N, equivalent control alone %.2f N, PI + eq %.2f N, SMFC + eq %.2f N\n", pi_rmse,
+              ff_rmse, both_rmse, smfc_rmse);
   EXPECT_GT(pi_rmse, 20.0);
   EXPECT_LT(ff_rmse, 10.0);
   EXPECT_LT(ff_rmse, 0.35 * pi_rmse);
@@ -319,7 +319,8 @@ TEST(EquivalentControl, StepsAllocateNothingAndAreDeterministic) {
   SmfcConfig smfc;
   smfc.equivalent = enabled_equivalent();
   smfc.share_valve_tuners = false;
-  const std::unique_ptr<Controller> controllers[] = {std::make_unique<PiController>(pi), make_smc(smc), make_smfc(smfc)};
+  const std::unique_ptr<Controller> controllers[] = {std::make_unique<PiController>(pi), make_smc(smc),
+                                                     make_smfc(smfc)};
   for (const auto& c : controllers) {
     auto twin = c->clone();
     const plant::Model<double>& m = rig_model();

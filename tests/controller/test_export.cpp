@@ -120,7 +120,9 @@ TEST(FuzzyliteExport, FisDescribesTheSameSystem) {
   ASSERT_EQ(s.name, "alpha2_1");
   const std::string fis = temp_path("alpha2_1.fis"), fll = temp_path("alpha2_1_from_fis.fll");
   write(fis, to_fis(s));
-  ASSERT_EQ(std::system(("fuzzylite -i " + fis + " -if fis -o " + fll + " -of fll -decimals 17 > /dev/null 2>&1").c_str()), 0);
+  ASSERT_EQ(
+      std::system(("fuzzylite -i " + fis + " -if fis -o " + fll + " -of fll -decimals 17 > /dev/null 2>&1").c_str()),
+      0);
   std::ifstream in(fll);
   std::stringstream text;
   text << in.rdbuf();

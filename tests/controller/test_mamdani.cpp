@@ -52,8 +52,7 @@ TEST(Mamdani, HandWorkedUniformPartition) {
   // area 1/4 + 1/24 = 7/24, moment 1/16 + (1/24)(5/9) = 37/432, centroid 37/126.
   EXPECT_NEAR(m.evaluate(1.0 / 6.0), 37.0 / 126.0, 1e-15);
   // Symmetry of the uniform partition: Y(1 - z) = 1 - Y(z).
-  for (double z : {0.05, 0.2, 0.4, 0.45})
-    EXPECT_NEAR(m.evaluate(1.0 - z), 1.0 - m.evaluate(z), 1e-14) << z;
+  for (double z : {0.05, 0.2, 0.4, 0.45}) EXPECT_NEAR(m.evaluate(1.0 - z), 1.0 - m.evaluate(z), 1e-14) << z;
   // Inputs outside [0, 1] are clamped.
   EXPECT_EQ(m.evaluate(-3.0), m.evaluate(0.0));
   EXPECT_EQ(m.evaluate(7.0), m.evaluate(1.0));
@@ -214,7 +213,7 @@ TEST(FuzzyGainTuner, NormalizesAndDenormalizes) {
   c.gain_min = 2.0;
   c.gain_max = 5.0;
   const FuzzyGainTuner t(c);
-  EXPECT_NEAR(t.gain(0.0), 2.0 + 3.0 / 9.0, 1e-14);   // Y(0) = 1/9
+  EXPECT_NEAR(t.gain(0.0), 2.0 + 3.0 / 9.0, 1e-14);         // Y(0) = 1/9
   EXPECT_NEAR(t.gain(-1e6), 2.0 + 3.0 * 8.0 / 9.0, 1e-14);  // |input| clamped to the scale
   EXPECT_EQ(t.gain(-4.0), t.gain(4.0));
   EXPECT_NEAR(t.gain(10.0 / 3.0), 3.0, 1e-14);  // Small at its peak: Y = 1/3

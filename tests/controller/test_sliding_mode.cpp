@@ -46,12 +46,14 @@ void drive(Controller& c, int steps, Fn&& on_step) {
 // Eq. 9 written out once more, independently of sliding_law(). The boundary layer (eps > 0)
 // blends alpha and beta by sat(s/eps): phi*x = alpha*x where s*x >= eps*|x|, beta*x where
 // s*x <= -eps*|x|, linear in s in between.
-double expected_law(double idf, double df, double s, double a1, double a2, double b1, double b2,
-                    double lambda, double eps, SwitchingMode mode = SwitchingMode::boundary_layer) {
+double expected_law(double idf, double df, double s, double a1, double a2, double b1, double b2, double lambda,
+                    double eps, SwitchingMode mode = SwitchingMode::boundary_layer) {
   const double sw = eps > 0.0 ? std::max(-1.0, std::min(1.0, s / eps)) : (s > 0 ? 1.0 : s < 0 ? -1.0 : 0.0);
   if (mode == SwitchingMode::boundary_layer && eps > 0.0) {
     const double w = 0.5 * (1.0 + sw);  // weight of alpha where x > 0
-    auto term = [&](double a, double b, double x) { return x >= 0.0 ? (w * a + (1 - w) * b) * x : (w * b + (1 - w) * a) * x; };
+    auto term = [&](double a, double b, double x) {
+      return x >= 0.0 ? (w * a + (1 - w) * b) * x : (w * b + (1 - w) * a) * x;
+    };
     return term(a1, b1, idf) + term(a2, b2, df) + lambda * sw;
   }
   const double phi1 = (s * idf > 0.0) ? a1 : b1;
@@ -180,8 +182,9 @@ TEST(Controllers, StepsAllocateNothingAndAreDeterministic) {
   SmcConfig smc;
   smc.friction.enabled = true;
   smc.friction.velocity_source = VelocitySource::position;
-  for (const auto& c : {make_controller(builtin_controller_config("pi")), make_controller(builtin_controller_config("smc")),
-                        make_controller(builtin_controller_config("smfc")), make_smfc(separate), make_smc(smc)}) {
+  for (const auto& c :
+       {make_controller(builtin_controller_config("pi")), make_controller(builtin_controller_config("smc")),
+        make_controller(builtin_controller_config("smfc")), make_smfc(separate), make_smc(smc)}) {
     auto twin = c->clone();
     std::vector<Command> first;
     first.reserve(3000);

@@ -40,9 +40,11 @@ TEST(LogProfile, ReadsEveryKindOfKey) {
       "[timing]\njitter_tolerance = 0.1\ngaps = \"split\"\ncommands = \"average\"\n"
       "[metadata]\nrig = \"bench-2\"\npayload_kg = 2.5\nsupply_pa = 6e5\nambient_pa = 99000\n"
       "[channels.t]\ncolumn = 1\nunit = \"ms\"\n"
-      "[channels.u1]\ncolumn = \"A\"\nunit = \"V\"\ngain = 0.1\noffset = -0.5\n[channels.u2]\ncolumn = \"B\"\nunit = \"%\"\n"
+      "[channels.u1]\ncolumn = \"A\"\nunit = \"V\"\ngain = 0.1\noffset = -0.5\n[channels.u2]\ncolumn = \"B\"\nunit = "
+      "\"%\"\n"
       "[channels.p1]\ncolumn = \"P1\"\nunit = \"bar\"\ngauge = true\n[channels.p2]\ncolumn = \"P2\"\nunit = \"psi\"\n"
-      "[channels.x]\ncolumn = \"X\"\nunit = \"mm\"\n[channels.f]\ncolumn = \"F\"\nunit = \"mV/V\"\ngain = 500\nsign = -1\n",
+      "[channels.x]\ncolumn = \"X\"\nunit = \"mm\"\n[channels.f]\ncolumn = \"F\"\nunit = \"mV/V\"\ngain = 500\nsign = "
+      "-1\n",
       "lab.toml");
   EXPECT_EQ(p.delimiter, ';');
   EXPECT_EQ(p.decimal, ',');
@@ -91,28 +93,43 @@ TEST(LogProfile, EveryFaultIsRefusedAtItsKey) {
       {"unknown top-level key", "colour = 1\n" + ok, "lab.toml:1:10", "key 'colour': unknown key"},
       {"unknown key in [file]", "[file]\ndelimitr = \";\"\n" + ok, "lab.toml:2:12", "key 'file.delimitr': unknown key"},
       {"unknown channel", ok + "[channels.q]\ncolumn = \"q\"\n", "lab.toml:15:1", "key 'channels.q': unknown channel"},
-      {"unknown unit", "[channels.p1]\ncolumn = \"P\"\nunit = \"atm\"\n" + without_p1(ok), "lab.toml:3:8", "unknown unit 'atm'"},
+      {"unknown unit", "[channels.p1]\ncolumn = \"P\"\nunit = \"atm\"\n" + without_p1(ok), "lab.toml:3:8",
+       "unknown unit 'atm'"},
       {"unit of another quantity", ok + "[channels.ps]\ncolumn = \"ps\"\nunit = \"mm\"\n", "lab.toml:17:8",
        "not a unit of channel 'ps' (expected Pa, kPa, MPa, bar, psi, V or mV)"},
-      {"unknown key in a channel", ok + "[channels.ps]\ncolumn = \"ps\"\nscale = 2\n", "lab.toml:17:9", "key 'channels.ps.scale': unknown key"},
+      {"unknown key in a channel", ok + "[channels.ps]\ncolumn = \"ps\"\nscale = 2\n", "lab.toml:17:9",
+       "key 'channels.ps.scale': unknown key"},
       {"volts without a gain", ok + "[channels.ps]\ncolumn = \"ps\"\nunit = \"V\"\n", "lab.toml:17:8", "needs gain"},
-      {"a gain on bar", ok + "[channels.ps]\ncolumn = \"ps\"\nunit = \"bar\"\ngain = 2\n", "lab.toml:18:8", "gain and offset apply"},
-      {"gauge force", ok + "[channels.f_ref]\ncolumn = \"r\"\ngauge = true\n", "lab.toml:17:9", "only a pressure channel can be gauge"},
-      {"sign 2", ok + "[channels.f_ref]\ncolumn = \"r\"\nsign = 2\n", "lab.toml:17:8", "key 'channels.f_ref.sign': expected 1 or -1"},
-      {"column 0", ok + "[channels.f_ref]\ncolumn = 0\n", "lab.toml:16:10", "expected a header name or a 1-based column index"},
-      {"no column", ok + "[channels.f_ref]\nunit = \"N\"\n", "lab.toml:15:1", "key 'channels.f_ref.column': is required"},
-      {"variable in a CSV profile", ok + "[channels.f_ref]\nvariable = \"r\"\n", "lab.toml:16:12", "a CSV profile maps columns"},
+      {"a gain on bar", ok + "[channels.ps]\ncolumn = \"ps\"\nunit = \"bar\"\ngain = 2\n", "lab.toml:18:8",
+       "gain and offset apply"},
+      {"gauge force", ok + "[channels.f_ref]\ncolumn = \"r\"\ngauge = true\n", "lab.toml:17:9",
+       "only a pressure channel can be gauge"},
+      {"sign 2", ok + "[channels.f_ref]\ncolumn = \"r\"\nsign = 2\n", "lab.toml:17:8",
+       "key 'channels.f_ref.sign': expected 1 or -1"},
+      {"column 0", ok + "[channels.f_ref]\ncolumn = 0\n", "lab.toml:16:10",
+       "expected a header name or a 1-based column index"},
+      {"no column", ok + "[channels.f_ref]\nunit = \"N\"\n", "lab.toml:15:1",
+       "key 'channels.f_ref.column': is required"},
+      {"variable in a CSV profile", ok + "[channels.f_ref]\nvariable = \"r\"\n", "lab.toml:16:12",
+       "a CSV profile maps columns"},
       {"two-character delimiter", "[file]\ndelimiter = \";;\"\n" + ok, "lab.toml:2:13", "expected one character"},
-      {"decimal equals delimiter", "[file]\ndelimiter = \",\"\ndecimal = \",\"\n" + ok, "lab.toml:3:11", "cannot also be the delimiter"},
+      {"decimal equals delimiter", "[file]\ndelimiter = \",\"\ndecimal = \",\"\n" + ok, "lab.toml:3:11",
+       "cannot also be the delimiter"},
       {"unknown format", "[file]\nformat = \"xlsx\"\n" + ok, "lab.toml:2:10", "expected \"csv\" or \"mat\""},
-      {"CSV key in a MAT profile", "[file]\nformat = \"mat\"\nskip_lines = 2\n", "lab.toml:3:14", "applies to CSV files only"},
-      {"tolerance 1.5", "[timing]\njitter_tolerance = 1.5\n" + ok, "lab.toml:2:20", "expected a fraction of the period in (0, 1)"},
+      {"CSV key in a MAT profile", "[file]\nformat = \"mat\"\nskip_lines = 2\n", "lab.toml:3:14",
+       "applies to CSV files only"},
+      {"tolerance 1.5", "[timing]\njitter_tolerance = 1.5\n" + ok, "lab.toml:2:20",
+       "expected a fraction of the period in (0, 1)"},
       {"unknown gap policy", "[timing]\ngaps = \"fill\"\n" + ok, "lab.toml:2:8", "expected \"refuse\" or \"split\""},
-      {"unknown command resampling", "[timing]\ncommands = \"cubic\"\n" + ok, "lab.toml:2:12", "expected \"per_row\" or \"average\""},
+      {"unknown command resampling", "[timing]\ncommands = \"cubic\"\n" + ok, "lab.toml:2:12",
+       "expected \"per_row\" or \"average\""},
       {"negative payload", "[metadata]\npayload_kg = -1\n" + ok, "lab.toml:2:14", "expected a mass >= 0 kg"},
-      {"unknown metadata key", "[metadata]\noperator = \"me\"\n" + ok, "lab.toml:2:12", "key 'metadata.operator': unknown key"},
-      {"a required channel missing", ok.substr(0, ok.find("[channels.f]")), "lab.toml", "expected a [channels.f] table"},
-      {"a sample index without a period", "[channels.t]\ncolumn = 1\nunit = \"sample\"\n" + ok.substr(ok.find("[channels.u1]")), "lab.toml",
+      {"unknown metadata key", "[metadata]\noperator = \"me\"\n" + ok, "lab.toml:2:12",
+       "key 'metadata.operator': unknown key"},
+      {"a required channel missing", ok.substr(0, ok.find("[channels.f]")), "lab.toml",
+       "expected a [channels.f] table"},
+      {"a sample index without a period",
+       "[channels.t]\ncolumn = 1\nunit = \"sample\"\n" + ok.substr(ok.find("[channels.u1]")), "lab.toml",
        "sample index: expected [metadata] sample_period_s"},
       {"TOML syntax", "[file\n" + ok, "lab.toml:1:6", "TOML syntax error"},
   };

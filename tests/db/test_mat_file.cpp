@@ -29,9 +29,15 @@ RigLog sample_log(std::size_t rows) {
   for (const char* c : {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref", "valve temp"}) log.add_column(c);
   for (std::size_t k = 0; k < rows; ++k) {
     const double t = static_cast<double>(k) * 1e-3;
-    const double values[] = {t, 0.3 * std::sin(7.1 * t), -0.3 * std::sin(7.1 * t), 3.2e5 + 4e4 * std::sin(6.0 * t) + 1.0 / 3.0,
-                             3e5 - 4e4 * std::cos(6.0 * t), 0.045 + 1e-5 * std::sin(t) / 7.0, 50.0 + 20.0 * std::sin(6.0 * t + 0.1),
-                             50.0, 300.0 + t / 3.0};
+    const double values[] = {t,
+                             0.3 * std::sin(7.1 * t),
+                             -0.3 * std::sin(7.1 * t),
+                             3.2e5 + 4e4 * std::sin(6.0 * t) + 1.0 / 3.0,
+                             3e5 - 4e4 * std::cos(6.0 * t),
+                             0.045 + 1e-5 * std::sin(t) / 7.0,
+                             50.0 + 20.0 * std::sin(6.0 * t + 0.1),
+                             50.0,
+                             300.0 + t / 3.0};
     for (std::size_t c = 0; c < log.columns.size(); ++c) log.data[c].push_back(values[c]);
   }
   return log;
@@ -70,7 +76,8 @@ const char* const kLabProfile =
     "[file]\nformat = \"mat\"\n[metadata]\nrig = \"bench-3\"\npayload_kg = 2\nsample_period_s = 0.001\n"
     "[channels.t]\nvariable = \"time_ms\"\nunit = \"ms\"\n"
     "[channels.u1]\nvariable = \"U\"\ncolumn = 1\n[channels.u2]\nvariable = \"U\"\ncolumn = 2\n"
-    "[channels.p1]\nvariable = \"P_kPa\"\ncolumn = 1\nunit = \"kPa\"\n[channels.p2]\nvariable = \"P_kPa\"\ncolumn = 2\nunit = \"kPa\"\n"
+    "[channels.p1]\nvariable = \"P_kPa\"\ncolumn = 1\nunit = \"kPa\"\n[channels.p2]\nvariable = \"P_kPa\"\ncolumn = "
+    "2\nunit = \"kPa\"\n"
     "[channels.x]\nvariable = \"pos_mm\"\nunit = \"mm\"\n[channels.f]\nvariable = \"F\"\n";
 
 void expect_relative(const std::vector<double>& a, const std::vector<double>& b, double rel, const std::string& what) {
@@ -119,8 +126,9 @@ TEST_P(MatVersions, TheExportReadsBackBitForBit) {
   EXPECT_EQ(got.meta("supply_pa").value(), "600000");
 }
 
-INSTANTIATE_TEST_SUITE_P(V5AndV73, MatVersions, ::testing::Values(MAT_FT_MAT5, MAT_FT_MAT73),
-                         [](const auto& info) { return info.param == MAT_FT_MAT73 ? std::string("v73") : std::string("v5"); });
+INSTANTIATE_TEST_SUITE_P(V5AndV73, MatVersions, ::testing::Values(MAT_FT_MAT5, MAT_FT_MAT73), [](const auto& info) {
+  return info.param == MAT_FT_MAT73 ? std::string("v73") : std::string("v5");
+});
 
 TEST(MatExport, RunsExportFormatMatRoundTrips) {
   TempDir dir;
@@ -137,7 +145,8 @@ TEST(MatExport, RunsExportFormatMatRoundTrips) {
     const auto runs = import_log_file(*store, path, nullptr);  // a .mat without a profile: pneuforce's own layout
     ASSERT_EQ(runs.size(), 1u);
     const RigLog back = store->samples(runs[0].id);
-    for (const char* c : {"t", "u1", "u2", "p1", "p2", "x", "f"}) expect_relative(back.column(c), log.column(c), 1e-12, c);
+    for (const char* c : {"t", "u1", "u2", "p1", "p2", "x", "f"})
+      expect_relative(back.column(c), log.column(c), 1e-12, c);
     EXPECT_EQ(back.meta("run_id").value(), id);
     EXPECT_EQ(back.meta("payload_kg").value(), "2");
   }
@@ -159,18 +168,29 @@ TEST(MatFile, RefusalsNameTheFileAndTheVariable) {
   std::string profile = kLabProfile;
   std::string bad = profile;
   bad.replace(bad.find("\"F\""), 3, "\"Force\"");
-  EXPECT_THAT(refusal(path, bad), HasSubstr(path + ": variable 'Force' (the profile's channels.f.variable, lab-mat.toml:28) is missing; the file has"));
+  EXPECT_THAT(
+      refusal(path, bad),
+      HasSubstr(path +
+                ": variable 'Force' (the profile's channels.f.variable, lab-mat.toml:28) is missing; the file has"));
   EXPECT_THAT(refusal(path, bad), HasSubstr("P_kPa"));
   bad = profile;
   bad.replace(bad.find("column = 2\nunit = \"kPa\""), 10, "column = 3");
-  EXPECT_THAT(refusal(path, bad), HasSubstr("variable 'P_kPa' (the profile's channels.p2.variable, lab-mat.toml:21): column 3 asked, the matrix is 50x2"));
+  EXPECT_THAT(refusal(path, bad), HasSubstr("variable 'P_kPa' (the profile's channels.p2.variable, lab-mat.toml:21): "
+                                            "column 3 asked, the matrix is 50x2"));
   bad = profile;
   const std::string u1 = "variable = \"U\"\ncolumn = 1";
   bad.replace(bad.find(u1), u1.size(), "variable = \"U\"");
-  EXPECT_THAT(refusal(path, bad), HasSubstr("variable 'U' (the profile's channels.u1.variable, lab-mat.toml:11): a 50x2 matrix; expected a vector"));
-  EXPECT_THAT(refusal(path, profile + "[channels.ps]\nvariable = \"P_kPa\"\ncolumn = 1\nunit = \"kPa\"\nsign = -1\n"),
-              HasSubstr(path + ": variable 'P_kPa' column 1 element 1 (channel 'ps'): expected an absolute pressure above 0 Pa"));
-  EXPECT_THAT(refusal(path, std::string(kLabProfile).replace(std::string(kLabProfile).find("format = \"mat\"\n") + 15, 0, "metadata_struct = \"info\"\n")),
+  EXPECT_THAT(
+      refusal(path, bad),
+      HasSubstr(
+          "variable 'U' (the profile's channels.u1.variable, lab-mat.toml:11): a 50x2 matrix; expected a vector"));
+  EXPECT_THAT(
+      refusal(path, profile + "[channels.ps]\nvariable = \"P_kPa\"\ncolumn = 1\nunit = \"kPa\"\nsign = -1\n"),
+      HasSubstr(path +
+                ": variable 'P_kPa' column 1 element 1 (channel 'ps'): expected an absolute pressure above 0 Pa"));
+  EXPECT_THAT(refusal(path, std::string(kLabProfile)
+                                .replace(std::string(kLabProfile).find("format = \"mat\"\n") + 15, 0,
+                                         "metadata_struct = \"info\"\n")),
               HasSubstr(path + ": variable 'info' (the profile's [file] metadata_struct) is missing"));
 
   // Variables of different lengths, and one that is not numeric.
@@ -185,7 +205,8 @@ TEST(MatFile, RefusalsNameTheFileAndTheVariable) {
   Mat_VarWrite(mat, text, MAT_COMPRESSION_NONE);
   Mat_VarFree(text);
   Mat_Close(mat);
-  EXPECT_THAT(refusal(dir.file("short.mat"), profile), HasSubstr("variable 'P_kPa' column 1 has 49 samples but variable 'time_ms' has 50"));
+  EXPECT_THAT(refusal(dir.file("short.mat"), profile),
+              HasSubstr("variable 'P_kPa' column 1 has 49 samples but variable 'time_ms' has 50"));
   testing_support::write_file(dir.file("not.mat"), "t,u1\n0,0\n");
   EXPECT_THAT(refusal(dir.file("not.mat"), profile), HasSubstr(dir.file("not.mat") + ": not a MATLAB .mat file"));
 }

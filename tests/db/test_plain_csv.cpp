@@ -20,17 +20,16 @@ const char* const kBom = "\xEF\xBB\xBF";
 // A LabVIEW-style profile: ';' and decimal commas, a two-line header block, ms, bar gauge, mm,
 // commands in volts around 5 V, a load cell in volts read with the opposite sign.
 LogProfile labview(const std::string& timing = "") {
-  return log_profile_from_string(
-      "[file]\ndelimiter = \";\"\ndecimal = \",\"\nskip_lines = 2\n" + timing +
-          "[metadata]\npayload_kg = 1\n"
-          "[channels.t]\ncolumn = \"Time (ms)\"\nunit = \"ms\"\n"
-          "[channels.u1]\ncolumn = \"A (V)\"\nunit = \"V\"\ngain = 0.2\noffset = -1\n"
-          "[channels.u2]\ncolumn = \"B (V)\"\nunit = \"V\"\ngain = 0.2\noffset = -1\n"
-          "[channels.p1]\ncolumn = \"P1 (bar)\"\nunit = \"bar\"\ngauge = true\n"
-          "[channels.p2]\ncolumn = \"P2 (bar)\"\nunit = \"bar\"\ngauge = true\n"
-          "[channels.x]\ncolumn = \"X (mm)\"\nunit = \"mm\"\n"
-          "[channels.f]\ncolumn = \"F (V)\"\nunit = \"V\"\ngain = 100\nsign = -1\n",
-      "lab.toml");
+  return log_profile_from_string("[file]\ndelimiter = \";\"\ndecimal = \",\"\nskip_lines = 2\n" + timing +
+                                     "[metadata]\npayload_kg = 1\n"
+                                     "[channels.t]\ncolumn = \"Time (ms)\"\nunit = \"ms\"\n"
+                                     "[channels.u1]\ncolumn = \"A (V)\"\nunit = \"V\"\ngain = 0.2\noffset = -1\n"
+                                     "[channels.u2]\ncolumn = \"B (V)\"\nunit = \"V\"\ngain = 0.2\noffset = -1\n"
+                                     "[channels.p1]\ncolumn = \"P1 (bar)\"\nunit = \"bar\"\ngauge = true\n"
+                                     "[channels.p2]\ncolumn = \"P2 (bar)\"\nunit = \"bar\"\ngauge = true\n"
+                                     "[channels.x]\ncolumn = \"X (mm)\"\nunit = \"mm\"\n"
+                                     "[channels.f]\ncolumn = \"F (V)\"\nunit = \"V\"\ngain = 100\nsign = -1\n",
+                                 "lab.toml");
 }
 
 const char* const kHeader = "Time (ms);A (V);B (V);P1 (bar);P2 (bar);X (mm);F (V);Note\r\n";
@@ -72,10 +71,10 @@ TEST(PlainCsv, ConvertsEveryUnitToSi) {
   EXPECT_DOUBLE_EQ(log.column("t")[3], 0.003);
   EXPECT_NEAR(log.column("u1")[0], 0.2, 1e-15);   // 6 V * 0.2 - 1
   EXPECT_NEAR(log.column("u2")[0], -0.2, 1e-15);  // 4 V
-  EXPECT_DOUBLE_EQ(log.column("p1")[0], 351325); // 2.5 bar gauge + 101325 Pa
+  EXPECT_DOUBLE_EQ(log.column("p1")[0], 351325);  // 2.5 bar gauge + 101325 Pa
   EXPECT_DOUBLE_EQ(log.column("p2")[0], 201325);
-  EXPECT_DOUBLE_EQ(log.column("x")[2], 0.014);   // 14 mm
-  EXPECT_DOUBLE_EQ(log.column("f")[1], 50.0);    // -(-0.5 V * 100 N/V)
+  EXPECT_DOUBLE_EQ(log.column("x")[2], 0.014);  // 14 mm
+  EXPECT_DOUBLE_EQ(log.column("f")[1], 50.0);   // -(-0.5 V * 100 N/V)
   EXPECT_FALSE(read.segments[0].timing.resampled);
   EXPECT_EQ(log.meta("payload_kg").value(), "1");
   EXPECT_EQ(log.meta("sample_period_s").value(), "0.001");
@@ -109,21 +108,24 @@ TEST(PlainCsv, JitterIsMeasuredAndResampledOntoTheGrid) {
   ASSERT_EQ(seg.timing.changes.size(), 4u);
   EXPECT_EQ(seg.timing.changes[2].channel, "x");
   EXPECT_GT(seg.timing.changes[2].change_max, 0.0);
-  EXPECT_LE(seg.timing.changes[2].change_max, 2.0 * (0.05e-3 + 5e-6));  // slope 2 m/s times the jitter and the origin fit
+  EXPECT_LE(seg.timing.changes[2].change_max,
+            2.0 * (0.05e-3 + 5e-6));  // slope 2 m/s times the jitter and the origin fit
   EXPECT_THAT(log.meta("timing").value(), HasSubstr("resampled"));
 }
 
 TEST(PlainCsv, AHeldCommandIsKeptPerRowOrTimeAveraged) {
   const std::string channels =
       "[channels.t]\ncolumn = \"t\"\n[channels.u1]\ncolumn = \"u\"\n[channels.u2]\ncolumn = \"u\"\n"
-      "[channels.p1]\ncolumn = \"p\"\n[channels.p2]\ncolumn = \"p\"\n[channels.x]\ncolumn = \"x\"\n[channels.f]\ncolumn = \"x\"\n";
+      "[channels.p1]\ncolumn = \"p\"\n[channels.p2]\ncolumn = \"p\"\n[channels.x]\ncolumn = "
+      "\"x\"\n[channels.f]\ncolumn = \"x\"\n";
   // The command 0 holds until t = 2.2, then 1 (a step sent late by 0.2 periods).
   const std::string text = "t,u,p,x\n0,0,1e5,0\n1,0,1e5,0\n2.2,1,1e5,0\n3,1,1e5,0\n4,1,1e5,0\n";
   const LogProfile per_row = log_profile_from_string("[metadata]\nsample_period_s = 1\n" + channels, "q.toml");
   RigLog log = profiled_log_from_string(text, "q.csv", per_row).segments.at(0).log;
   ASSERT_EQ(log.rows(), 5u);
   EXPECT_EQ(log.column("u1"), (std::vector<double>{0, 0, 1, 1, 1}));  // row k's command is period k's
-  const LogProfile average = log_profile_from_string("[timing]\ncommands = \"average\"\n[metadata]\nsample_period_s = 1\n" + channels, "q.toml");
+  const LogProfile average = log_profile_from_string(
+      "[timing]\ncommands = \"average\"\n[metadata]\nsample_period_s = 1\n" + channels, "q.toml");
   log = profiled_log_from_string(text, "q.csv", average).segments.at(0).log;
   ASSERT_EQ(log.rows(), 5u);
   EXPECT_NEAR(log.column("u1")[1], 0.0, 1e-12);
@@ -143,11 +145,13 @@ TEST(PlainCsv, AGapIsRefusedWithItsLineAndStep) {
 TEST(PlainCsv, AToleranceSetByTheProfile) {
   const std::vector<double> t = {0, 1, 2.15, 3.15};
   EXPECT_EQ(refusal(labview_text(t), labview()), "accepted");
-  EXPECT_THAT(refusal(labview_text(t), labview("[timing]\njitter_tolerance = 0.1\n")), HasSubstr("beyond the tolerance of 10 %"));
+  EXPECT_THAT(refusal(labview_text(t), labview("[timing]\njitter_tolerance = 0.1\n")),
+              HasSubstr("beyond the tolerance of 10 %"));
 }
 
 TEST(PlainCsv, GapsSplitIntoSegmentsWhenTheProfileAsks) {
-  const ProfiledLog read = profiled_log_from_string(labview_text({0, 1, 2, 10, 11, 12, 13}), "bench.csv", labview("[timing]\ngaps = \"split\"\n"));
+  const ProfiledLog read = profiled_log_from_string(labview_text({0, 1, 2, 10, 11, 12, 13}), "bench.csv",
+                                                    labview("[timing]\ngaps = \"split\"\n"));
   ASSERT_EQ(read.segments.size(), 2u);
   EXPECT_EQ(read.segments[0].log.rows(), 3u);
   EXPECT_EQ(read.segments[1].log.rows(), 4u);
@@ -158,7 +162,8 @@ TEST(PlainCsv, GapsSplitIntoSegmentsWhenTheProfileAsks) {
 }
 
 TEST(PlainCsv, TimeGoingBackIsRefused) {
-  EXPECT_THAT(refusal(labview_text({0, 1, 0.5}), labview()), HasSubstr("bench.csv:6: column 'Time (ms)' (channel 't'): expected time to increase"));
+  EXPECT_THAT(refusal(labview_text({0, 1, 0.5}), labview()),
+              HasSubstr("bench.csv:6: column 'Time (ms)' (channel 't'): expected time to increase"));
 }
 
 TEST(PlainCsv, AMissingColumnIsNamedWithTheHeaderFound) {
@@ -185,14 +190,17 @@ TEST(PlainCsv, ValueFaultsNameLineAndColumn) {
   std::string text = labview_text({0, 1, 2});
   std::string bad = text;
   bad.replace(bad.find("2,5", bad.find("\n1,0000")), 3, "2.5");
-  EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:5:16: column 'P1 (bar)' (channel 'p1'): expected a finite number with a decimal comma, found '2.5'"));
+  EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:5:16: column 'P1 (bar)' (channel 'p1'): expected a finite "
+                                                 "number with a decimal comma, found '2.5'"));
   bad = text;
   bad.replace(bad.find("2,5", bad.find("\n2,0000")), 3, "-1,5");
-  EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:6:16: column 'P1 (bar)' (channel 'p1'): expected an absolute pressure above 0 Pa"));
+  EXPECT_THAT(refusal(bad, labview()),
+              HasSubstr("bench.csv:6:16: column 'P1 (bar)' (channel 'p1'): expected an absolute pressure above 0 Pa"));
   EXPECT_THAT(refusal(bad, labview()), HasSubstr("(the file has -1.5 bar gauge)"));
   bad = text;
   bad.replace(bad.find("6,0", bad.find("\n1,0000")), 3, "12,0");
-  EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:5:8: column 'A (V)' (channel 'u1'): expected a command in [-1.05, 1.05]"));
+  EXPECT_THAT(refusal(bad, labview()),
+              HasSubstr("bench.csv:5:8: column 'A (V)' (channel 'u1'): expected a command in [-1.05, 1.05]"));
   bad = text;
   bad.replace(bad.find(";ok", bad.find("\n1,0000")), 3, "");
   EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:5:"));
@@ -204,7 +212,8 @@ TEST(PlainCsv, EmptyLinesInsideTheDataAreRefusedTrailingOnesAccepted) {
   EXPECT_EQ(refusal(text + "\r\n\r\n", labview()), "accepted");
   std::string bad = text;
   bad.insert(bad.find("\n1,0000") + 1, "\r\n");
-  EXPECT_THAT(refusal(bad, labview()), HasSubstr("bench.csv:5:1: expected a data row, found an empty line within the data"));
+  EXPECT_THAT(refusal(bad, labview()),
+              HasSubstr("bench.csv:5:1: expected a data row, found an empty line within the data"));
 }
 
 TEST(PlainCsv, NoTimeColumnAndASampleIndexUseThePeriod) {
@@ -212,13 +221,17 @@ TEST(PlainCsv, NoTimeColumnAndASampleIndexUseThePeriod) {
       "[channels.u1]\ncolumn = 2\n[channels.u2]\ncolumn = 2\n[channels.p1]\ncolumn = 3\n[channels.p2]\ncolumn = 3\n"
       "[channels.x]\ncolumn = 4\n[channels.f]\ncolumn = 4\nunit = \"kN\"\n";
   const std::string text = "# written by a scope\n7,0.1,2e5,0.5\n8,0.2,2e5,0.5\n9,0.3,2e5,0.5\n";
-  const LogProfile no_time = log_profile_from_string("[file]\nheader = false\ncomment = \"#\"\n[metadata]\nsample_period_s = 0.002\n" + channels, "p.toml");
+  const LogProfile no_time = log_profile_from_string(
+      "[file]\nheader = false\ncomment = \"#\"\n[metadata]\nsample_period_s = 0.002\n" + channels, "p.toml");
   RigLog log = profiled_log_from_string(text, "s.csv", no_time).segments.at(0).log;
   ASSERT_EQ(log.rows(), 3u);
   EXPECT_DOUBLE_EQ(log.column("t")[2], 0.004);
   EXPECT_DOUBLE_EQ(log.column("f")[0], 500.0);
   const LogProfile index = log_profile_from_string(
-      "[file]\nheader = false\ncomment = \"#\"\n[metadata]\nsample_period_s = 0.002\n[channels.t]\ncolumn = 1\nunit = \"sample\"\n" + channels, "p.toml");
+      "[file]\nheader = false\ncomment = \"#\"\n[metadata]\nsample_period_s = 0.002\n[channels.t]\ncolumn = 1\nunit = "
+      "\"sample\"\n" +
+          channels,
+      "p.toml");
   log = profiled_log_from_string(text, "s.csv", index).segments.at(0).log;
   EXPECT_DOUBLE_EQ(log.column("t")[0], 0.014);
   EXPECT_DOUBLE_EQ(log.column("t")[2], 0.018);

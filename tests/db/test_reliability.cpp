@@ -20,8 +20,8 @@ namespace pneuforce::db {
 namespace {
 
 using testing_support::Child;
-using testing_support::TempDir;
 using testing_support::file_bytes;
+using testing_support::TempDir;
 using testing_support::write_line;
 
 const std::vector<std::string> kChannels = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref"};
@@ -37,7 +37,8 @@ std::string integrity(const std::string& path) {
   sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr);
   sqlite3_stmt* s = nullptr;
   sqlite3_prepare_v2(db, "PRAGMA integrity_check", -1, &s, nullptr);
-  std::string result = sqlite3_step(s) == SQLITE_ROW ? reinterpret_cast<const char*>(sqlite3_column_text(s, 0)) : "no answer";
+  std::string result =
+      sqlite3_step(s) == SQLITE_ROW ? reinterpret_cast<const char*>(sqlite3_column_text(s, 0)) : "no answer";
   sqlite3_finalize(s);
   sqlite3_close(db);
   return result;
@@ -183,7 +184,8 @@ void expect_refused_untouched(const std::string& path, const std::string& phrase
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   EXPECT_EQ(file_bytes(path), before);
-  for (const char* suffix : {"-wal", "-shm", "-journal"}) EXPECT_FALSE(std::filesystem::exists(path + suffix)) << suffix;
+  for (const char* suffix : {"-wal", "-shm", "-journal"})
+    EXPECT_FALSE(std::filesystem::exists(path + suffix)) << suffix;
 }
 
 TEST(Reliability, NotADatabaseIsRefusedAndLeftUntouched) {
@@ -206,9 +208,11 @@ TEST(Reliability, NewerSchemaAndForeignDatabasesAreRefusedAndLeftUntouched) {
     sqlite3_close(db);
     return path;
   };
-  expect_refused_untouched(make("newer.db", "CREATE TABLE runs(x); PRAGMA application_id=1886283378; PRAGMA user_version=99;"),
-                           "schema version 99 is newer");
-  expect_refused_untouched(make("other.db", "CREATE TABLE things(x); PRAGMA application_id=42;"), "another application");
+  expect_refused_untouched(
+      make("newer.db", "CREATE TABLE runs(x); PRAGMA application_id=1886283378; PRAGMA user_version=99;"),
+      "schema version 99 is newer");
+  expect_refused_untouched(make("other.db", "CREATE TABLE things(x); PRAGMA application_id=42;"),
+                           "another application");
   expect_refused_untouched(make("plain.db", "CREATE TABLE things(x);"), "not a pneuforce run database");
 }
 

@@ -48,8 +48,15 @@ TEST(RigLogRead, WriteThenReadReproducesEveryValueAndKey) {
   for (const char* n : names) log.add_column(n);
   for (int k = 0; k < 1000; ++k) {
     const double t = k * 0.001;
-    const double row[] = {t, 0.3 * std::sin(t * 7.1), -0.3 * std::sin(t * 7.1), 3e5 + 1e5 * std::cos(t) / 3.0,
-                          3e5 + 1.0 / 7.0, 0.045 + 1e-7 * k, 50.0 + std::sqrt(2.0) * k, 1.0 / 3.0, -1e-300};
+    const double row[] = {t,
+                          0.3 * std::sin(t * 7.1),
+                          -0.3 * std::sin(t * 7.1),
+                          3e5 + 1e5 * std::cos(t) / 3.0,
+                          3e5 + 1.0 / 7.0,
+                          0.045 + 1e-7 * k,
+                          50.0 + std::sqrt(2.0) * k,
+                          1.0 / 3.0,
+                          -1e-300};
     for (std::size_t c = 0; c < 9; ++c) log.data[c].push_back(row[c]);
   }
   const RigLog back = rig_log_from_string(rig_log_to_string(log), "round.csv");

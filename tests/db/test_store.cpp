@@ -105,7 +105,8 @@ TEST_F(StoreTest, ListFiltersAndPutsNewestFirst) {
 
 TEST_F(StoreTest, ParametersMetricsArtifactsTagsReadBack) {
   const auto id = make_run(RunKind::identification, "ident");
-  store->add_parameters(id, {{"mass_kg", 1.25, 0.1, 10.0, 0.02, false, "kg"}, {"supply_pa", 6e5, {}, {}, {}, true, "Pa"}});
+  store->add_parameters(id,
+                        {{"mass_kg", 1.25, 0.1, 10.0, 0.02, false, "kg"}, {"supply_pa", 6e5, {}, {}, {}, true, "Pa"}});
   store->add_parameters(id, {{"mass_kg", 1.5, 0.1, 10.0, 0.01, false, "kg"}});  // replaces, keeps order
   store->add_metrics(id, {{"cycloid", "rmse_n", 1.5}, {"", "cost", std::numeric_limits<double>::quiet_NaN()}});
   store->add_artifact(id, {"summary.txt", "text/plain", std::string("line\0binary", 11)});
@@ -151,7 +152,9 @@ TEST_F(StoreTest, ImportExportReproducesTheFile) {
     const double t = k * 1e-3;
     // No -0.0: SQLite stores integral REALs as integers, so -0 reads back as 0 (an equal value
     // but another text); see docs/schema.md.
-    const double row[] = {0.01 + 1e-9 * k, t, std::sin(t) / 3, -std::sin(t + 1e-3) / 7, 3e5 + k / 3.0, 2e5 + k / 7.0, 50 + std::exp(t), 0.1 / 3};
+    const double row[] = {
+        0.01 + 1e-9 * k,  t,      std::sin(t) / 3, -std::sin(t + 1e-3) / 7, 3e5 + k / 3.0, 2e5 + k / 7.0,
+        50 + std::exp(t), 0.1 / 3};
     for (int c = 0; c < 8; ++c) log.data[c].push_back(row[c]);
   }
   write_rig_log(log, in);

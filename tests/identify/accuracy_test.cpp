@@ -72,8 +72,8 @@ TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
     ++free;
     const double t = truth[e.id];
     ASSERT_GE(std::abs(t - e.start) / e.start, 0.299) << e.name << " starts too near the truth for this test";
-    const bool loose = e.id == ParamId::static_n || e.id == ParamId::stribeck_mps ||
-                       e.id == ParamId::critical_ratio || e.id == ParamId::polytropic_n;
+    const bool loose = e.id == ParamId::static_n || e.id == ParamId::stribeck_mps || e.id == ParamId::critical_ratio ||
+                       e.id == ParamId::polytropic_n;
     EXPECT_NEAR(e.estimate, t, (loose ? 0.20 : 0.05) * t) << e.name;
     covered += (t >= e.ci_low && t <= e.ci_high) ? 1 : 0;
   }

@@ -39,7 +39,8 @@ TEST(IdentifyOptions, RefusesWhatCannotBeFitted) {
   EXPECT_FALSE(o.IsValid(&why));
 
   o = IdentifyOptions{};
-  for (ParamId id : {ParamId::valve_lag_s, ParamId::valve_deadband, ParamId::env_damping_nspm, ParamId::dead_volume1_m3})
+  for (ParamId id :
+       {ParamId::valve_lag_s, ParamId::valve_deadband, ParamId::env_damping_nspm, ParamId::dead_volume1_m3})
     o.parameters[static_cast<int>(id)].free = true;
   EXPECT_FALSE(o.IsValid(&why)) << "17 free parameters";
   EXPECT_NE(why.find("at most 16"), std::string::npos);
@@ -56,7 +57,8 @@ max_iterations = 7
 loss = "huber"
 loss_scale = 2.5
 segment_s = 0.1
-)", "test.toml");
+)",
+                                                        "test.toml");
   EXPECT_TRUE(param(o, ParamId::valve_lag_s).free);
   EXPECT_DOUBLE_EQ(param(o, ParamId::valve_lag_s).start, 0.004);
   EXPECT_EQ(param(o, ParamId::valve_lag_s).scale, Scale::log);

@@ -113,9 +113,9 @@ TEST(IdentifyRefuses, ALogFromAnotherGeometry) {
 
 TEST(IdentifyRefuses, ALogWithoutItsPayload) {
   db::RigLog log = short_log("multisine");
-  log.metadata.erase(std::remove_if(log.metadata.begin(), log.metadata.end(),
-                                    [](const auto& kv) { return kv.first == "payload_kg"; }),
-                     log.metadata.end());
+  log.metadata.erase(
+      std::remove_if(log.metadata.begin(), log.metadata.end(), [](const auto& kv) { return kv.first == "payload_kg"; }),
+      log.metadata.end());
   EXPECT_NE(identify_error(log).find("payload_kg"), std::string::npos);
 }
 
@@ -123,10 +123,12 @@ TEST(IdentifyRefuses, TooLittleExcitation) {
   db::RigLog log = short_log("multisine");
   // A rig left alone: constant commands, channels that only carry noise.
   plant::NormalSource rng(9);
-  for (const char* c : {"u1", "u2"}) for (double& v : log.data[*log.column_index(c)]) v = 0.0;
+  for (const char* c : {"u1", "u2"})
+    for (double& v : log.data[*log.column_index(c)]) v = 0.0;
   for (double& v : log.data[*log.column_index("f")]) v = 50.0 + 0.5 * rng.normal();
   for (double& v : log.data[*log.column_index("x")]) v = 0.045 + 5e-6 * rng.normal();
-  for (const char* c : {"p1", "p2"}) for (double& v : log.data[*log.column_index(c)]) v = 3e5 + 300 * rng.normal();
+  for (const char* c : {"p1", "p2"})
+    for (double& v : log.data[*log.column_index(c)]) v = 3e5 + 300 * rng.normal();
   EXPECT_NE(identify_error(log).find("too little excitation"), std::string::npos) << identify_error(log);
 }
 

@@ -45,7 +45,8 @@ inline std::string labview_rewrite(const db::RigLog& clean, double jitter_s, std
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> jitter(-jitter_s, jitter_s);
   std::string out = "\xEF\xBB\xBFLabVIEW Measurement\r\nOperator;bench 2\r\nDate;2026/12/14\r\n***End_of_Header***\r\n";
-  out += "Time (ms);Valve A (V);Valve B (V);P chamber 1 (bar);P chamber 2 (bar);Position (mm);Load cell (V);Comment\r\n";
+  out +=
+      "Time (ms);Valve A (V);Valve B (V);P chamber 1 (bar);P chamber 2 (bar);Position (mm);Load cell (V);Comment\r\n";
   const auto& t = clean.column("t");
   const double period = t[1] - t[0];
   for (std::size_t k = 0; k < clean.rows(); ++k) {
@@ -95,7 +96,8 @@ inline bool write_bench3_mat(const db::RigLog& clean, const std::string& path, m
   matvar_t* info = Mat_VarCreateStruct2("info", 2, one, fields);
   const char* who = "test";
   std::size_t dims[2] = {1, 4};
-  Mat_VarSetStructFieldByName(info, "operator", 0, Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UTF8, 2, dims, const_cast<char*>(who), 0));
+  Mat_VarSetStructFieldByName(info, "operator", 0,
+                              Mat_VarCreate(nullptr, MAT_C_CHAR, MAT_T_UTF8, 2, dims, const_cast<char*>(who), 0));
   ok = ok && Mat_VarWrite(mat, info, MAT_COMPRESSION_NONE) == 0;
   Mat_VarFree(info);
   Mat_Close(mat);

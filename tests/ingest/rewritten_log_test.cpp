@@ -37,7 +37,8 @@ const db::RigLog& clean_log() {
 }
 
 std::string temp_file(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("pneuforce-ingest-" + std::to_string(::getpid()) + "-" + name)).string();
+  return (std::filesystem::temp_directory_path() / ("pneuforce-ingest-" + std::to_string(::getpid()) + "-" + name))
+      .string();
 }
 
 db::ProfiledLog import_rewritten_csv(db::HeldResample commands = db::HeldResample::per_row) {
@@ -87,7 +88,8 @@ TEST(IngestRewritten, TheLabviewRewriteImportsToTheCleanSamples) {
   // (55 us / 0.9 ms) of the largest step between rows, plus the rounding of the printed numbers.
   EXPECT_EQ(got.column("u1").size(), clean.rows());
   for (const char* c : {"u1", "u2"})  // per row: each row's command, through 5 V + 5 V/unit and back
-    for (std::size_t k = 0; k < clean.rows(); ++k) ASSERT_NEAR(got.column(c)[k], clean.column(c)[k], 1e-8) << c << " " << k;
+    for (std::size_t k = 0; k < clean.rows(); ++k)
+      ASSERT_NEAR(got.column(c)[k], clean.column(c)[k], 1e-8) << c << " " << k;
   for (const char* c : {"p1", "p2", "x", "f"}) {
     const auto& a = got.column(c);
     const auto& b = clean.column(c);
@@ -98,7 +100,8 @@ TEST(IngestRewritten, TheLabviewRewriteImportsToTheCleanSamples) {
     EXPECT_GT(worst, 0.0) << c << ": the jitter should have moved something";
     std::cout << c << ": worst difference to the clean log " << worst << " (tolerance " << tolerance << ")\n";
   }
-  for (std::size_t k = 0; k < got.rows(); ++k) ASSERT_NEAR(got.column("t")[k], got.column("t")[0] + 1e-3 * static_cast<double>(k), 1e-12);
+  for (std::size_t k = 0; k < got.rows(); ++k)
+    ASSERT_NEAR(got.column("t")[k], got.column("t")[0] + 1e-3 * static_cast<double>(k), 1e-12);
   for (const auto& c : seg.timing.changes) {
     // The rows were read at the jittered times: resampling moved each measured value by about
     // slope * jitter, and that brought it back near the clean value at the grid time.
@@ -117,7 +120,8 @@ TEST(IngestRewritten, TheMatFilesOfTheSameLogImportExactly) {
     ASSERT_EQ(got.rows(), clean.rows());
     for (const char* c : {"t", "u1", "u2", "p1", "p2", "x", "f"})
       for (std::size_t k = 0; k < clean.rows(); ++k)
-        ASSERT_LE(std::abs(got.column(c)[k] - clean.column(c)[k]), 1e-12 * std::abs(clean.column(c)[k]) + 1e-300) << c << " " << k;
+        ASSERT_LE(std::abs(got.column(c)[k] - clean.column(c)[k]), 1e-12 * std::abs(clean.column(c)[k]) + 1e-300)
+            << c << " " << k;
     EXPECT_EQ(got.meta("operator").value(), "test");
     EXPECT_EQ(got.meta("payload_kg").value(), "2");
   }
@@ -140,7 +144,8 @@ TEST(IngestIdentify, TheRewrittenAndMatLogsIdentifyLikeTheCleanOne) {
   ASSERT_TRUE(clean.summary.ok) << clean.summary.FullReport();
   const identify::IdentifyResult from_csv = identify_one(import_rewritten_csv().segments.at(0).log);
   ASSERT_TRUE(from_csv.summary.ok) << from_csv.summary.FullReport();
-  const identify::IdentifyResult averaged = identify_one(import_rewritten_csv(db::HeldResample::average).segments.at(0).log);
+  const identify::IdentifyResult averaged =
+      identify_one(import_rewritten_csv(db::HeldResample::average).segments.at(0).log);
   ASSERT_TRUE(averaged.summary.ok) << averaged.summary.FullReport();
   const identify::IdentifyResult from_mat = identify_one(import_mat(MAT_FT_MAT73));
   ASSERT_TRUE(from_mat.summary.ok) << from_mat.summary.FullReport();
@@ -155,9 +160,9 @@ TEST(IngestIdentify, TheRewrittenAndMatLogsIdentifyLikeTheCleanOne) {
     ASSERT_EQ(a.id, c.id);
     const bool b_inside = inside(b.estimate, c) && inside(c.estimate, b);
     averaged_inside += b_inside ? 1 : 0;
-    std::cout << c.name << ": clean " << c.estimate << " [" << c.ci_low << ", " << c.ci_high << "]; csv " << a.estimate << " ["
-              << a.ci_low << ", " << a.ci_high << "]; csv, commands averaged " << b.estimate << (b_inside ? "" : " (outside)")
-              << "; mat " << m.estimate << "\n";
+    std::cout << c.name << ": clean " << c.estimate << " [" << c.ci_low << ", " << c.ci_high << "]; csv " << a.estimate
+              << " [" << a.ci_low << ", " << a.ci_high << "]; csv, commands averaged " << b.estimate
+              << (b_inside ? "" : " (outside)") << "; mat " << m.estimate << "\n";
     EXPECT_TRUE(inside(a.estimate, c)) << c.name << ": the rewritten CSV outside the clean log's 95 % interval";
     EXPECT_TRUE(inside(c.estimate, a)) << c.name << ": the clean estimate outside the rewritten CSV's 95 % interval";
     EXPECT_TRUE(inside(m.estimate, c)) << c.name << ": the .mat file";

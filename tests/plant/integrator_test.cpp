@@ -24,7 +24,8 @@ double command(int k) { return 0.1 * std::sin(0.004 * k) + ((k & 1) ? 0.03 : -0.
 void expect_same_trajectory(const IntegratorOptions& options) {
   const Params p = simulated_rig_params();
   ParameterSet<Jet2> pj;
-  for (int i = 0; i < kParamCount; ++i) pj.values[static_cast<std::size_t>(i)] = Jet2(p.values[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < kParamCount; ++i)
+    pj.values[static_cast<std::size_t>(i)] = Jet2(p.values[static_cast<std::size_t>(i)]);
   pj[P::mass_kg].v[0] = 1.0;        // d/d mass
   pj[P::stiffness_npm].v[1] = 1.0;  // d/d K
   const Model<double> md(p);
@@ -91,7 +92,8 @@ TEST(Integrator, FiniteAcrossTheIdentificationBounds) {
       const State<double>& s = data.state;
       ASSERT_TRUE(std::isfinite(s.x) && std::isfinite(s.v) && std::isfinite(s.p1) && std::isfinite(s.p2) &&
                   std::isfinite(s.xi1) && std::isfinite(s.xi2))
-          << "trial " << trial << " period " << k << "\n" << params_to_toml(p);
+          << "trial " << trial << " period " << k << "\n"
+          << params_to_toml(p);
     }
   }
 }

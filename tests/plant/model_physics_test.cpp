@@ -148,12 +148,13 @@ TEST(Model, DeadbandAndClamp) {
 // Stribeck, sliding, fill, exhaust, choked, subsonic and laminar flow, contact and end stops.
 TEST(Model, AnalyticJacobianMatchesFiniteDifferences) {
   const Model<double> model(simulated_rig_params());
-  struct Case { double x, v, p1, p2, xi1, xi2; };
-  const Case cases[] = {
-      {0.045, 0.0, 3.3e5, 3.0e5, 0.2, -0.2},     {0.050, 0.001, 5.99e5, 1.2e5, 0.5, -0.5},
-      {0.060, -0.008, 4.0e5, 5.999e5, -0.3, 0.3}, {0.030, 0.05, 1.015e5, 2.0e5, -0.1, 0.05},
-      {0.070, -0.2, 2.5e5, 2.5e5, 0.05, -0.7},    {0.1002, 0.01, 5.0e5, 1.0e5, 1.0, -1.0},
-      {-0.0003, -0.02, 1.2e5, 5.0e5, -1.0, 1.0}};
+  struct Case {
+    double x, v, p1, p2, xi1, xi2;
+  };
+  const Case cases[] = {{0.045, 0.0, 3.3e5, 3.0e5, 0.2, -0.2},      {0.050, 0.001, 5.99e5, 1.2e5, 0.5, -0.5},
+                        {0.060, -0.008, 4.0e5, 5.999e5, -0.3, 0.3}, {0.030, 0.05, 1.015e5, 2.0e5, -0.1, 0.05},
+                        {0.070, -0.2, 2.5e5, 2.5e5, 0.05, -0.7},    {0.1002, 0.01, 5.0e5, 1.0e5, 1.0, -1.0},
+                        {-0.0003, -0.02, 1.2e5, 5.0e5, -1.0, 1.0}};
   for (const Case& c : cases) {
     State<double> s{c.x, c.v, c.p1, c.p2, c.xi1, c.xi2};
     StiffJacobian<double> j;

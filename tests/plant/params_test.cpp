@@ -50,7 +50,8 @@ TEST(Params, ReferenceRigIsTheSpecTable) {
 }
 
 TEST(Params, TomlOverridesNamedParameters) {
-  const Params p = params_from_toml_string("[plant]\nmass_kg = 1.5\nstiffness_npm = 20000\n", "t.toml", reference_params());
+  const Params p =
+      params_from_toml_string("[plant]\nmass_kg = 1.5\nstiffness_npm = 20000\n", "t.toml", reference_params());
   EXPECT_DOUBLE_EQ(p[P::mass_kg], 1.5);
   EXPECT_DOUBLE_EQ(p[P::stiffness_npm], 2.0e4);
   EXPECT_DOUBLE_EQ(p[P::bore_m], 0.032);  // untouched
@@ -104,7 +105,9 @@ TEST(Params, TomlRoundTripsExactly) {
     Params p = trial == 0 ? reference_params() : simulated_rig_params();
     if (trial > 1) {
       // Values with all 17 significant digits in play.
-      for (const ParamInfo& row : param_table()) p[row.id] = row.reference * (1.0 + 0.1 * (rng.uniform() - 0.5)) + (row.reference == 0.0 ? rng.uniform() * 1e-3 : 0.0);
+      for (const ParamInfo& row : param_table())
+        p[row.id] =
+            row.reference * (1.0 + 0.1 * (rng.uniform() - 0.5)) + (row.reference == 0.0 ? rng.uniform() * 1e-3 : 0.0);
       p[P::critical_ratio] = 0.1 + 0.4 * rng.uniform();
       p[P::valve_deadband] = 0.05 * rng.uniform();
     }
@@ -112,8 +115,7 @@ TEST(Params, TomlRoundTripsExactly) {
     ASSERT_TRUE(is_valid(p, &why)) << why;
     const std::string text = params_to_toml(p);
     const Params back = params_from_toml_string(text, "roundtrip.toml", Params{});
-    for (const ParamInfo& row : param_table())
-      EXPECT_EQ(back[row.id], p[row.id]) << row.name << " in\n" << text;
+    for (const ParamInfo& row : param_table()) EXPECT_EQ(back[row.id], p[row.id]) << row.name << " in\n" << text;
     EXPECT_EQ(params_to_toml(back), text);
   }
 }

@@ -110,12 +110,18 @@ double random_force(Draw& draw, double previous, bool faults) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   if (faults) {
     switch (draw.integer(0, 39)) {
-      case 0: return std::numeric_limits<double>::quiet_NaN();
-      case 1: return kInf;
-      case 2: return -kInf;
-      case 3: return draw.chance(0.5) ? 1e300 : -1e300;
-      case 4: return std::numeric_limits<double>::denorm_min();
-      default: break;
+      case 0:
+        return std::numeric_limits<double>::quiet_NaN();
+      case 1:
+        return kInf;
+      case 2:
+        return -kInf;
+      case 3:
+        return draw.chance(0.5) ? 1e300 : -1e300;
+      case 4:
+        return std::numeric_limits<double>::denorm_min();
+      default:
+        break;
     }
   }
   return previous + draw.normal() * 20.0;
@@ -154,8 +160,8 @@ void run_cases(int cases, int steps, bool faults, std::uint64_t seed) {
       ASSERT_FALSE(std::isnan(u.u1) || std::isnan(u.u2))
           << "case " << c << " (" << controller::kind_name(config.kind) << ") step " << k << " measured " << measured;
       ASSERT_TRUE(u.u1 >= -1.0 && u.u1 <= 1.0 && u.u2 >= -1.0 && u.u2 <= 1.0)
-          << "case " << c << " (" << controller::kind_name(config.kind) << ") step " << k << ": u1 " << u.u1
-          << " u2 " << u.u2;
+          << "case " << c << " (" << controller::kind_name(config.kind) << ") step " << k << ": u1 " << u.u1 << " u2 "
+          << u.u2;
     }
   }
 }

@@ -43,10 +43,14 @@ Range random_range(Draw& draw) {
 double random_input(Draw& draw, const Range& r) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   switch (draw.integer(0, 9)) {
-    case 0: return std::numeric_limits<double>::quiet_NaN();
-    case 1: return draw.chance(0.5) ? kInf : -kInf;
-    case 2: return draw.uniform(r.lo - 10.0 * (r.hi - r.lo), r.hi + 10.0 * (r.hi - r.lo));
-    default: return draw.uniform(r.lo, r.hi);
+    case 0:
+      return std::numeric_limits<double>::quiet_NaN();
+    case 1:
+      return draw.chance(0.5) ? kInf : -kInf;
+    case 2:
+      return draw.uniform(r.lo - 10.0 * (r.hi - r.lo), r.hi + 10.0 * (r.hi - r.lo));
+    default:
+      return draw.uniform(r.lo, r.hi);
   }
 }
 

@@ -40,8 +40,8 @@ double random_initial_force(Draw& draw, const plant::Params& p) {
 }
 
 struct Bounds {
-  double stroke_margin_m;    // end-stop penetration allowed
-  double below_ambient;      // pressure excursions allowed, in units of (ps - pa)
+  double stroke_margin_m;  // end-stop penetration allowed
+  double below_ambient;    // pressure excursions allowed, in units of (ps - pa)
   double above_supply;
 };
 
@@ -70,8 +70,8 @@ void random_commands(Draw& draw, double& u1, double& u2) {
 }
 
 // Checks the state after one period; false (with a gtest failure) on the first violation.
-bool check_state(const plant::SimulatedRig& rig, const plant::Params& p, const Bounds& b, Extremes& seen,
-                 int c, int k) {
+bool check_state(const plant::SimulatedRig& rig, const plant::Params& p, const Bounds& b, Extremes& seen, int c,
+                 int k) {
   const plant::State<double>& s = rig.true_state();
   const double pa = p[ParamId::ambient_pa], ps = p[ParamId::supply_pa];
   const double span = ps - pa, stroke = p[ParamId::stroke_m];
@@ -90,9 +90,10 @@ bool check_state(const plant::SimulatedRig& rig, const plant::Params& p, const B
 }
 
 void print_extremes(const char* what, int cases, int periods, const Extremes& seen) {
-  std::printf("[ property ] %s, %d plants x %d periods: worst end-stop penetration %.3g m, pressure "
-              "below ambient %.3g, above supply %.3g of (ps - pa)\n",
-              what, cases, periods, seen.worst_x, seen.worst_low, seen.worst_high);
+  std::printf(
+      "[ property ] %s, %d plants x %d periods: worst end-stop penetration %.3g m, pressure "
+      "below ambient %.3g, above supply %.3g of (ps - pa)\n",
+      what, cases, periods, seen.worst_x, seen.worst_low, seen.worst_high);
 }
 
 // Open loop, random commands held for 1 to 150 periods: the piston slams into the end stops
@@ -150,7 +151,8 @@ TEST(PlantProperty, RandomPlantsUnderThePiLoopStayInsideTheStrokeAndPressureRang
     plant::SimulatedRigOptions options;
     options.seed = static_cast<std::uint64_t>(c) + 1;
     plant::SimulatedRig rig(p, options);
-    const double f_max = std::min(300.0, 0.5 * (p[ParamId::stroke_m] - p[ParamId::contact_m]) * p[ParamId::stiffness_npm]);
+    const double f_max =
+        std::min(300.0, 0.5 * (p[ParamId::stroke_m] - p[ParamId::contact_m]) * p[ParamId::stiffness_npm]);
     controller::Reference ref{std::min(50.0, f_max)};
     rig.reset_to_contact(ref.f);
     controller::PiController pi(controller::PiConfig{});

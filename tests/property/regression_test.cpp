@@ -87,8 +87,13 @@ TEST(Regression, AnInputScaleTooSmallToInvertIsRefused) {
 // in_b2 - in_b1 = 2.6e-309 passed IsValid, the engine's inverse edge width was inf, memberships
 // came out inf and the tuner returned the range midpoint at z = b1 instead of Small's centroid.
 TEST(Regression, BreakpointsTooCloseToInvertAreRefusedByTheConfigAndTheEngine) {
-  controller::FuzzySystemConfig c{4.456150265998915e+102, 1.7742646236325652e-307, 1.8000499847532867e-307,
-                                  0.33306884765625, 0.6666666666666666, 15.0, 96.0};
+  controller::FuzzySystemConfig c{4.456150265998915e+102,
+                                  1.7742646236325652e-307,
+                                  1.8000499847532867e-307,
+                                  0.33306884765625,
+                                  0.6666666666666666,
+                                  15.0,
+                                  96.0};
   std::string why;
   EXPECT_FALSE(c.IsValid(&why));
   EXPECT_NE(why.find("in_b2"), std::string::npos) << why;

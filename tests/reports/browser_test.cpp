@@ -67,8 +67,8 @@ TEST_F(Browser, EveryChartRendersWithoutScriptErrors) {
 // small multiples (the paper's figures) are drawn like every other chart.
 TEST_F(Browser, SummaryComesFirstAndItsFiguresDraw) {
   const fs::path page = artefact_dir() / "report-chain.html";
-  const ReportSummary summary =
-      write_html_report(testing::make_chain({{"sine-high", 2.0}}, {"sine-1hz-p1.5"}, 1.5, 5000), ReportOptions{}, page.string());
+  const ReportSummary summary = write_html_report(
+      testing::make_chain({{"sine-high", 2.0}}, {"sine-1hz-p1.5"}, 1.5, 5000), ReportOptions{}, page.string());
   const BrowserRun run = open_in_chromium(page, "--dump-dom");
   ASSERT_EQ(run.exit_code, 0) << run.log;
   expect_rendered(run, summary);
@@ -94,8 +94,8 @@ TEST_F(Browser, ScreenshotIsKept) {
       write_html_report(testing::make_chain({{"sine-high", 2.0}}, {}, 1.0, 5000), ReportOptions{}, page.string());
   const fs::path png = artefact_dir() / "report-screenshot.png";
   fs::remove(png);
-  const BrowserRun run =
-      open_in_chromium(page, "--dump-dom --hide-scrollbars --window-size=1400,1000 --screenshot='" + png.string() + "'");
+  const BrowserRun run = open_in_chromium(
+      page, "--dump-dom --hide-scrollbars --window-size=1400,1000 --screenshot='" + png.string() + "'");
   ASSERT_EQ(run.exit_code, 0) << run.log;
   expect_rendered(run, summary);
   ASSERT_TRUE(fs::exists(png)) << run.log;
@@ -108,8 +108,8 @@ TEST_F(Browser, ScreenshotIsKept) {
 
 // The check itself can fail: a page whose data does not parse is reported as an error.
 TEST_F(Browser, BrokenPageIsReportedAsAnError) {
-  std::string html = build_html_report({testing::make_closed_loop_run("si0002", db::RunKind::simulation, 100, false, 1.0)},
-                                       ReportOptions{});
+  std::string html = build_html_report(
+      {testing::make_closed_loop_run("si0002", db::RunKind::simulation, 100, false, 1.0)}, ReportOptions{});
   const auto at = html.find("id=\"pf-data\">[");
   ASSERT_NE(at, std::string::npos);
   html.insert(at + 14, "oops,");

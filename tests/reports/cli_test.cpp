@@ -43,15 +43,18 @@ class ReportCommand : public ::testing::Test {
     auto store = db::Store::open(db_.string());
     ident_ = testing::store_run(*store, testing::make_identification_run("unused", 400));
     tune_ = testing::store_run(*store, testing::make_tuning_run("unused", 30), {{ident_, "plant"}});
-    deploy_ = testing::store_run(*store, testing::make_closed_loop_run("unused", db::RunKind::deployment, 3000, true, 1.0),
-                                 {{tune_, "controller"}});
-    sim_ = testing::store_run(*store, testing::make_closed_loop_run("unused", db::RunKind::simulation, 3000, false, 2.0));
+    deploy_ =
+        testing::store_run(*store, testing::make_closed_loop_run("unused", db::RunKind::deployment, 3000, true, 1.0),
+                           {{tune_, "controller"}});
+    sim_ =
+        testing::store_run(*store, testing::make_closed_loop_run("unused", db::RunKind::simulation, 3000, false, 2.0));
   }
   void TearDown() override { fs::remove_all(dir_); }
 
   Result pneuforce(const std::string& args) {
     const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
-    const std::string command = "'" + cli_path().string() + "' " + args + " > '" + out.string() + "' 2> '" + err.string() + "'";
+    const std::string command =
+        "'" + cli_path().string() + "' " + args + " > '" + out.string() + "' 2> '" + err.string() + "'";
     const int status = std::system(command.c_str());
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
   }
@@ -80,7 +83,8 @@ TEST_F(ReportCommand, EveryKindOfRunInOnePage) {
 
 TEST_F(ReportCommand, PrefixAndPlainOutputAndQuiet) {
   const fs::path html = dir_ / "one.html";
-  const auto r = pneuforce("report " + ident_.substr(0, 5) + " --db '" + db_.string() + "' -o '" + html.string() + "' -q");
+  const auto r =
+      pneuforce("report " + ident_.substr(0, 5) + " --db '" + db_.string() + "' -o '" + html.string() + "' -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out.rfind("wrote " + html.string() + ": 1 run(s), 8 chart(s), 1 heat map(s)", 0), 0u) << r.out;
   EXPECT_EQ(r.err, "");

@@ -43,7 +43,8 @@ TEST(Decimate, EveryBucketKeepsItsMinimumAndMaximumInOrder) {
         const std::size_t begin = plan.begin(b), end = plan.begin(b + 1);
         ASSERT_GE(end - begin, 2u);
         covered += end - begin;
-        const auto first = v.begin() + static_cast<std::ptrdiff_t>(begin), last = v.begin() + static_cast<std::ptrdiff_t>(end);
+        const auto first = v.begin() + static_cast<std::ptrdiff_t>(begin),
+                   last = v.begin() + static_cast<std::ptrdiff_t>(end);
         const auto lo = std::min_element(first, last), hi = std::max_element(first, last);
         const double a = out[2 * b], c = out[2 * b + 1];
         EXPECT_EQ(std::min(a, c), *lo) << "bucket " << b;
@@ -60,7 +61,7 @@ TEST(Decimate, EveryBucketKeepsItsMinimumAndMaximumInOrder) {
 
 TEST(Decimate, ASingleSampleSpikeSurvives) {
   std::vector<double> v(100000, 0.0);
-  v[54321] = 250.0;   // one sample, the kind of peak every-n-th thinning drops
+  v[54321] = 250.0;  // one sample, the kind of peak every-n-th thinning drops
   v[77777] = -80.0;
   const Decimation plan = plan_decimation(v.size(), 2400);
   const auto out = decimate_min_max(v, plan);

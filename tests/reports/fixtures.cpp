@@ -55,7 +55,8 @@ RunData make_closed_loop_run(const std::string& id, db::RunKind kind, std::size_
   log.set_meta("sample_period_s", "0.001");
   std::vector<std::string> names = {"t", "u1", "u2", "p1", "p2", "x", "f", "f_ref", "f_filt", "df", "idf", "s"};
   if (with_gains)
-    for (const char* g : {"c1", "alpha1_1", "alpha2_1", "lambda_1", "alpha1_2", "alpha2_2", "lambda_2"}) names.push_back(g);
+    for (const char* g : {"c1", "alpha1_1", "alpha2_1", "lambda_1", "alpha1_2", "alpha2_2", "lambda_2"})
+      names.push_back(g);
   for (const auto& n : names) log.add_column(n).resize(rows);
   for (std::size_t k = 0; k < rows; ++k) {
     const double t = 0.001 * static_cast<double>(k);
@@ -97,7 +98,8 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
                     {"mass_kg", 1.2, 0.1, 1.2, 0.05, false, "kg"},  // ends on its upper bound
                     {"coulomb_n", 14.0, 0.0, 100.0, 1.1, false, "N"},
                     {"supply_pa", 600000.0, std::nullopt, std::nullopt, std::nullopt, true, "Pa"}};
-  run.metrics = {{"", "fit_pct_f", 96.5}, {"", "fit_pct_p1", 98.1}, {"chirp", "fit_pct_f", 97.0}, {"steps", "fit_pct_f", 95.2}};
+  run.metrics = {
+      {"", "fit_pct_f", 96.5}, {"", "fit_pct_p1", 98.1}, {"chirp", "fit_pct_f", 97.0}, {"steps", "fit_pct_f", 95.2}};
   // identification.json as pneuforce identify writes it, plus the per-log traces ("logs").
   nlohmann::json doc;
   doc["ok"] = true;
@@ -105,7 +107,8 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
   // Covariance of stiffness, contact, mass, coulomb: sd 35, 2e-5, 0.05, 1.1 and correlations
   // 0.85 (stiffness/contact), -0.7 (mass/coulomb).
   const double sd[] = {35.0, 2e-5, 0.05, 1.1};
-  const double r[4][4] = {{1.0, 0.85, -0.2, 0.1}, {0.85, 1.0, -0.1, 0.05}, {-0.2, -0.1, 1.0, -0.7}, {0.1, 0.05, -0.7, 1.0}};
+  const double r[4][4] = {
+      {1.0, 0.85, -0.2, 0.1}, {0.85, 1.0, -0.1, 0.05}, {-0.2, -0.1, 1.0, -0.7}, {0.1, 0.05, -0.7, 1.0}};
   nlohmann::json cov = nlohmann::json::array();
   for (int i = 0; i < 4; ++i) {
     nlohmann::json row = nlohmann::json::array();
@@ -113,18 +116,33 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
     cov.push_back(row);
   }
   doc["covariance"] = {{"names", {"stiffness_npm", "contact_m", "mass_kg", "coulomb_n"}}, {"matrix", cov}};
-  doc["parameters"] = {{{"name", "stiffness_npm"}, {"start", 9000.0}, {"estimate", 10250.0}, {"ci95", {10180.0, 10320.0}},
-                        {"undetermined", false}},
-                       {{"name", "coulomb_n"}, {"start", 20.0}, {"estimate", 14.0}, {"ci95", {11.8, 16.2}}, {"undetermined", true}}};
+  doc["parameters"] = {
+      {{"name", "stiffness_npm"},
+       {"start", 9000.0},
+       {"estimate", 10250.0},
+       {"ci95", {10180.0, 10320.0}},
+       {"undetermined", false}},
+      {{"name", "coulomb_n"}, {"start", 20.0}, {"estimate", 14.0}, {"ci95", {11.8, 16.2}}, {"undetermined", true}}};
   doc["undetermined"] = {"coulomb_n"};
-  doc["stages"] = {{{"stage", "mechanics"}, {"iterations", 12}, {"initial_cost", 5e4}, {"final_cost", 812.5},
-                    {"time_s", 2.5}, {"converged", true}, {"termination", "Function tolerance reached."}}};
-  doc["fits"] = {{{"log", "chirp"}, {"role", "estimation"}, {"simulated_ok", true},
-                  {"channels", {{"f", {{"fit_percent", 97.0}, {"rms", 0.8}, {"noise_sigma", 0.5}}},
-                                {"p1", {{"fit_percent", 98.4}, {"rms", 410.0}, {"noise_sigma", 200.0}}}}}},
-                 {{"log", "steps"}, {"role", "validation"}, {"simulated_ok", false},
+  doc["stages"] = {{{"stage", "mechanics"},
+                    {"iterations", 12},
+                    {"initial_cost", 5e4},
+                    {"final_cost", 812.5},
+                    {"time_s", 2.5},
+                    {"converged", true},
+                    {"termination", "Function tolerance reached."}}};
+  doc["fits"] = {{{"log", "chirp"},
+                  {"role", "estimation"},
+                  {"simulated_ok", true},
+                  {"channels",
+                   {{"f", {{"fit_percent", 97.0}, {"rms", 0.8}, {"noise_sigma", 0.5}}},
+                    {"p1", {{"fit_percent", 98.4}, {"rms", 410.0}, {"noise_sigma", 200.0}}}}}},
+                 {{"log", "steps"},
+                  {"role", "validation"},
+                  {"simulated_ok", false},
                   {"channels", {{"f", {{"fit_percent", 95.2}, {"rms", nullptr}, {"noise_sigma", 0.5}}}}}}};
-  doc["residuals"] = {{{"channel", "f"}, {"mean", 0.02}, {"std_dev", 1.1}, {"max_abs", 4.2}, {"outlier_fraction", 0.001}}};
+  doc["residuals"] = {
+      {{"channel", "f"}, {"mean", 0.02}, {"std_dev", 1.1}, {"max_abs", 4.2}, {"outlier_fraction", 0.001}}};
   doc["logs"] = nlohmann::json::array();
   for (const char* name : {"chirp", "steps"}) {
     std::vector<double> t(rows), fm(rows), fs(rows), pm(rows), ps(rows);
@@ -135,18 +153,24 @@ RunData make_identification_run(const std::string& id, std::size_t rows) {
       pm[k] = 350000.0 + 40000.0 * std::sin(2.0 * M_PI * t[k]);
       ps[k] = pm[k] + 500.0 * std::cos(13.0 * t[k]);
     }
-    doc["logs"].push_back({{"name", name}, {"run_id", std::string("ex-") + name}, {"role", "estimation"}, {"t", t},
-                           {"channels", {{{"name", "f"}, {"unit", "N"}, {"measured", fm}, {"simulated", fs}},
-                                         {{"name", "p1"}, {"unit", "Pa"}, {"measured", pm}, {"simulated", ps}}}}});
+    doc["logs"].push_back({{"name", name},
+                           {"run_id", std::string("ex-") + name},
+                           {"role", "estimation"},
+                           {"t", t},
+                           {"channels",
+                            {{{"name", "f"}, {"unit", "N"}, {"measured", fm}, {"simulated", fs}},
+                             {{"name", "p1"}, {"unit", "Pa"}, {"measured", pm}, {"simulated", ps}}}}});
   }
-  run.artifacts = {{"identification.json", "application/json", doc.dump()},
-                   {"ceres-summary.txt", "text/plain", "Ceres Solver Report: Iterations: 23, Termination: CONVERGENCE"}};
+  run.artifacts = {
+      {"identification.json", "application/json", doc.dump()},
+      {"ceres-summary.txt", "text/plain", "Ceres Solver Report: Iterations: 23, Termination: CONVERGENCE"}};
   return run;
 }
 
 std::string smfc_toml(double b1, double b2, double gain_max) {
   // The layout of controller_config_to_toml (docs/controller.md).
-  std::string out = "kind = \"smfc\"\nperiod_s = 0.001\nfilter_hz = 50.0\n\n[smfc]\neps = 20.0\nshare_valve_tuners = true\n";
+  std::string out =
+      "kind = \"smfc\"\nperiod_s = 0.001\nfilter_hz = 50.0\n\n[smfc]\neps = 20.0\nshare_valve_tuners = true\n";
   char buf[256];
   auto system = [&](const char* table, double scale) {
     std::snprintf(buf, sizeof buf,
@@ -196,10 +220,18 @@ RunData make_tuning_run(const std::string& id, std::size_t evaluations) {
   }
   history["cost"] = costs;
   history["best_cost"] = best;
-  history["stages"] = {{{"stage", "global"}, {"algorithm", "GN_CRS2_LM"}, {"evaluations", evaluations / 2},
-                        {"best_cost", 3.5}, {"time_s", 1.2}, {"result", "maxeval reached"}},
-                       {{"stage", "local"}, {"algorithm", "LN_BOBYQA"}, {"evaluations", evaluations - evaluations / 2},
-                        {"best_cost", best.empty() ? 0.0 : best.back()}, {"time_s", 0.4}, {"result", "xtol reached"}}};
+  history["stages"] = {{{"stage", "global"},
+                        {"algorithm", "GN_CRS2_LM"},
+                        {"evaluations", evaluations / 2},
+                        {"best_cost", 3.5},
+                        {"time_s", 1.2},
+                        {"result", "maxeval reached"}},
+                       {{"stage", "local"},
+                        {"algorithm", "LN_BOBYQA"},
+                        {"evaluations", evaluations - evaluations / 2},
+                        {"best_cost", best.empty() ? 0.0 : best.back()},
+                        {"time_s", 0.4},
+                        {"result", "xtol reached"}}};
   run.artifacts = {{"history.json", "application/json", history.dump()},
                    {"controller-start.toml", "application/toml", smfc_toml(1.0 / 3.0, 2.0 / 3.0, 1.0)},
                    {"controller.toml", "application/toml", smfc_toml(0.22, 0.71, 1.4)}};
@@ -210,7 +242,8 @@ RunData make_deployment_run(const std::string& id, const std::string& scenario, 
                             double scale, std::size_t rows) {
   RunData run = make_closed_loop_run(id, db::RunKind::deployment, rows, true, scale);
   const bool tuned = !tuning_id.empty();
-  run.info.name = "deploy smfc " + std::string(tuned ? "tuned in " + tuning_id : "built-in") + " " + scenario + " on reference-sim";
+  run.info.name =
+      "deploy smfc " + std::string(tuned ? "tuned in " + tuning_id : "built-in") + " " + scenario + " on reference-sim";
   run.info.config_json = R"({"controller":")" + std::string(tuned ? "run " + tuning_id : "smfc") +
                          R"(","controller_kind":"smfc","scenario":")" + scenario + R"("})";
   run.parents.clear();
@@ -225,15 +258,18 @@ RunData make_deployment_run(const std::string& id, const std::string& scenario, 
   return run;
 }
 
-std::vector<RunData> make_chain(const std::map<std::string, double>& tuned_scale, const std::vector<std::string>& held_out,
-                                double held_out_tuned_scale, std::size_t rows) {
+std::vector<RunData> make_chain(const std::map<std::string, double>& tuned_scale,
+                                const std::vector<std::string>& held_out, double held_out_tuned_scale,
+                                std::size_t rows) {
   const char* const cases[] = {"cycloid", "sine-low", "sine-high", "cycloid-p3", "sine-low-p3", "sine-high-p3"};
   std::vector<RunData> runs = {make_identification_run("id0001", 200), make_tuning_run("tu0001", 20)};
   runs[1].parents = {{"id0001", "plant"}};
   int n = 0;
   auto scale_of = [&](const char* c) { return tuned_scale.count(c) ? tuned_scale.at(c) : 0.5; };
-  for (const char* c : cases) runs.push_back(make_deployment_run("dt" + std::to_string(n++), c, "tu0001", scale_of(c), rows));
-  for (const auto& c : held_out) runs.push_back(make_deployment_run("dt" + std::to_string(n++), c, "tu0001", held_out_tuned_scale, rows));
+  for (const char* c : cases)
+    runs.push_back(make_deployment_run("dt" + std::to_string(n++), c, "tu0001", scale_of(c), rows));
+  for (const auto& c : held_out)
+    runs.push_back(make_deployment_run("dt" + std::to_string(n++), c, "tu0001", held_out_tuned_scale, rows));
   for (const char* c : cases) runs.push_back(make_deployment_run("dh" + std::to_string(n++), c, "", 1.0, rows));
   for (const auto& c : held_out) runs.push_back(make_deployment_run("dh" + std::to_string(n++), c, "", 1.0, rows));
   return runs;

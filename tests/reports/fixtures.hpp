@@ -26,8 +26,9 @@ RunData make_deployment_run(const std::string& id, const std::string& scenario, 
                             double scale, std::size_t rows);
 // The demo's chain: identification id0001, tuning tu0001, the tuned SMFC (error scale 0.5, or
 // tuned_scale[case]) and the hand-set default (1.0) on the six reference cases and `held_out`.
-std::vector<RunData> make_chain(const std::map<std::string, double>& tuned_scale, const std::vector<std::string>& held_out,
-                                double held_out_tuned_scale, std::size_t rows);
+std::vector<RunData> make_chain(const std::map<std::string, double>& tuned_scale,
+                                const std::vector<std::string>& held_out, double held_out_tuned_scale,
+                                std::size_t rows);
 // An SMFC controller TOML with the given breakpoints for every system.
 std::string smfc_toml(double b1, double b2, double gain_max);
 

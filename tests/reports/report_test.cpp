@@ -42,7 +42,8 @@ TEST(Report, SimulationRunHasTheFigureChartsAndMetrics) {
   EXPECT_EQ(summary.runs, 1u);
   EXPECT_TRUE(summary.notes.empty()) << summary.full();
   // Metrics table: a row per scenario of the six.
-  for (const char* s : {"cycloid", "sine-low", "sine-high-p3"}) EXPECT_NE(html.find(">" + std::string(s) + "<"), std::string::npos);
+  for (const char* s : {"cycloid", "sine-low", "sine-high-p3"})
+    EXPECT_NE(html.find(">" + std::string(s) + "<"), std::string::npos);
   EXPECT_NE(html.find("<th>rmse_n</th>"), std::string::npos);
   EXPECT_NE(html.find("<th>air_g</th>"), std::string::npos);
 }
@@ -65,7 +66,8 @@ TEST(Report, TracesWithinTheLimitGoInWhole) {
 TEST(Report, LongTracesAreDecimatedToTheLimit) {
   ReportOptions options;
   options.max_points_per_trace = 1000;
-  const auto html = build_html_report({make_closed_loop_run("si0003", db::RunKind::simulation, 10001, false, 1.0)}, options);
+  const auto html =
+      build_html_report({make_closed_loop_run("si0003", db::RunKind::simulation, 10001, false, 1.0)}, options);
   const auto data_start = html.find("id=\"pf-data\">[");
   const std::string t = html.substr(data_start, html.find(']', data_start) - data_start);
   // 500 buckets, each drawn by its first and last time.
@@ -77,7 +79,8 @@ TEST(Report, LongTracesAreDecimatedToTheLimit) {
 
 TEST(Report, DefaultTracesAreOnePointPairPerPixel) {
   // 10 s at 1 kHz: 1200 buckets (2400 points), the widest chart's plot width in pixels.
-  const auto html = build_html_report({make_closed_loop_run("si0004", db::RunKind::simulation, 10001, false, 1.0)}, ReportOptions{});
+  const auto html =
+      build_html_report({make_closed_loop_run("si0004", db::RunKind::simulation, 10001, false, 1.0)}, ReportOptions{});
   const auto data_start = html.find("id=\"pf-data\">[");
   const std::string t = html.substr(data_start, html.find(']', data_start) - data_start);
   EXPECT_EQ(count(t, ",") + 1, 2400u);
@@ -141,7 +144,8 @@ TEST(Report, IdentificationShowsParametersCorrelationAndChannels) {
   EXPECT_NE(html.find("[10180, 10320]"), std::string::npos);
   EXPECT_NE(html.find("not determined by the data"), std::string::npos);
   EXPECT_NE(html.find("Function tolerance reached."), std::string::npos);
-  EXPECT_NE(html.find("<td class=\"pf-text\">f</td><td>0.02</td><td>1.1</td><td>4.2</td><td>0.1</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"pf-text\">f</td><td>0.02</td><td>1.1</td><td>4.2</td><td>0.1</td>"),
+            std::string::npos);
   EXPECT_TRUE(summary.notes.empty()) << summary.full();
 }
 
@@ -193,8 +197,9 @@ TEST(Report, TuningShowsHistoryMembershipAndGainRanges) {
   EXPECT_NE(charts.find("Large (after)"), std::string::npos);
   EXPECT_EQ(summary.charts, 1u + 4u * 2u);
   // gain_max went from 1 to 1.4 in every system, and is marked as changed.
-  EXPECT_NE(html.find("<td class=\"pf-text\">valve1.lambda</td><td>0 &rarr; 0</td><td class=\"pf-best\">1 &rarr; 1.4</td>"),
-            std::string::npos);
+  EXPECT_NE(
+      html.find("<td class=\"pf-text\">valve1.lambda</td><td>0 &rarr; 0</td><td class=\"pf-best\">1 &rarr; 1.4</td>"),
+      std::string::npos);
   // The search's stages, and the start controller against the tuned one per scenario.
   EXPECT_NE(html.find("<td class=\"pf-text\">LN_BOBYQA</td>"), std::string::npos);
   EXPECT_NE(html.find("<h3>Start against tuned controller</h3>"), std::string::npos);
@@ -207,7 +212,8 @@ TEST(Report, TuningShowsHistoryMembershipAndGainRanges) {
 // Older or other tools write the history as a list of evaluations.
 TEST(Report, TuningHistoryAsAListOfEvaluations) {
   auto run = testing::make_tuning_run("tu0003", 0);
-  run.artifacts[0].content = R"([{"evaluation": 1, "cost": 5.0}, {"evaluation": 2, "cost": 7.0}, {"evaluation": 3, "cost": 2.0}])";
+  run.artifacts[0].content =
+      R"([{"evaluation": 1, "cost": 5.0}, {"evaluation": 2, "cost": 7.0}, {"evaluation": 3, "cost": 2.0}])";
   const auto html = build_html_report({run}, ReportOptions{});
   // Best so far follows from the costs: 5, 5, 2.
   EXPECT_NE(html.find("[5,5,2]"), std::string::npos);
@@ -249,7 +255,8 @@ TEST(Report, PerScenarioRunsOfOneControllerShareAColumn) {
   const char* scenarios[] = {"cycloid", "sine-low", "sine-high"};
   for (const char* controller : {"pi", "smfc"}) {
     for (int i = 0; i < 3; ++i) {
-      auto run = make_closed_loop_run(std::string(controller) + std::to_string(i), db::RunKind::deployment, 20, false, 1.0);
+      auto run =
+          make_closed_loop_run(std::string(controller) + std::to_string(i), db::RunKind::deployment, 20, false, 1.0);
       run.info.name = std::string("deploy ") + controller + " " + scenarios[i] + " on reference-sim";
       run.parents = {{std::string("tune-") + controller, "controller"}};
       run.metrics = {{scenarios[i], "rmse_n", (controller[0] == 'p' ? 2.0 : 1.0) * (i + 1)},
@@ -262,8 +269,10 @@ TEST(Report, PerScenarioRunsOfOneControllerShareAColumn) {
   EXPECT_NE(html.find("<th>deploy pi on reference-sim (from tune-pi)<br><span class=\"pf-diff\">3 runs</span></th>"),
             std::string::npos);
   EXPECT_NE(html.find("<th>deploy smfc on reference-sim (from tune-smfc)<br>"), std::string::npos);
-  EXPECT_NE(html.find("<td class=\"pf-text\">deploy pi on reference-sim (from tune-pi)</td><td class=\"pf-text\">pi0 pi1 pi2</td>"),
-            std::string::npos);
+  EXPECT_NE(
+      html.find(
+          "<td class=\"pf-text\">deploy pi on reference-sim (from tune-pi)</td><td class=\"pf-text\">pi0 pi1 pi2</td>"),
+      std::string::npos);
   // sine-high: PI 6, SMFC 3.
   EXPECT_NE(html.find(">sine-high</td><td class=\"pf-worst\">6</td><td class=\"pf-best\">3"), std::string::npos);
   // Timing goes to the other-metrics table, without bars.
@@ -279,8 +288,9 @@ TEST(Report, PerScenarioRunsOfOneControllerShareAColumn) {
 
 TEST(Report, DeploymentMetricsSplitIntoTrackingGapAndTiming) {
   auto run = make_closed_loop_run("de0009", db::RunKind::deployment, 100, false, 1.0);
-  run.metrics = {{"sine-low", "rmse_n", 2.5}, {"sine-low", "max_abs_n", 7.0}, {"sine-low", "periods", 10000},
-                 {"sine-low", "latency_p99_us", 41.5}, {"sine-low", "predicted_rmse_n", 2.0}, {"sine-low", "gap_rmse_n", 0.5}};
+  run.metrics = {{"sine-low", "rmse_n", 2.5},           {"sine-low", "max_abs_n", 7.0},
+                 {"sine-low", "periods", 10000},        {"sine-low", "latency_p99_us", 41.5},
+                 {"sine-low", "predicted_rmse_n", 2.0}, {"sine-low", "gap_rmse_n", 0.5}};
   const auto html = build_html_report({run}, ReportOptions{});
   EXPECT_NE(html.find("<h3>Sim-to-real gap</h3>"), std::string::npos);
   EXPECT_NE(html.find("<td class=\"pf-text\">rmse_n</td><td>2</td><td>2.5</td><td>0.5</td>"), std::string::npos);
@@ -293,8 +303,9 @@ TEST(Report, DeploymentShowsTheFuzzyTunersOfItsController) {
   run.artifacts = {{"controller.toml", "application/toml", testing::smfc_toml(0.25, 0.5, 3.0)}};
   const auto html = build_html_report({run}, ReportOptions{});
   EXPECT_NE(html.find("<h3>Controller: fuzzy gain tuners</h3>"), std::string::npos);
-  EXPECT_NE(html.find("<td class=\"pf-text\">valve1.alpha2</td><td>0</td><td>3</td><td>50</td><td>0.25</td><td>0.5</td>"),
-            std::string::npos);
+  EXPECT_NE(
+      html.find("<td class=\"pf-text\">valve1.alpha2</td><td>0</td><td>3</td><td>50</td><td>0.25</td><td>0.5</td>"),
+      std::string::npos);
   run.artifacts = {{"controller.toml", "application/toml", "kind = \"pi\"\n[pi]\nkp = 0.01\nki = 0.2\n"}};
   EXPECT_EQ(build_html_report({run}, ReportOptions{}).find("fuzzy gain tuners"), std::string::npos);
 }
@@ -312,7 +323,7 @@ TEST(Report, ZeroInternalsCountAsAbsent) {
 
 TEST(Report, LineageLinksToParentsInThePage) {
   auto ident = testing::make_identification_run("id0001", 10);
-  auto tune = testing::make_tuning_run("tu0001", 5);  // parent id0001 (plant)
+  auto tune = testing::make_tuning_run("tu0001", 5);                                      // parent id0001 (plant)
   auto deploy = make_closed_loop_run("de0001", db::RunKind::deployment, 10, false, 1.0);  // id0001, tu0001
   const auto html = build_html_report({tune, ident}, ReportOptions{});
   EXPECT_NE(html.find("<td><a href=\"#run-id0001\">id0001</a> (plant)</td>"), std::string::npos);
@@ -338,7 +349,8 @@ TEST(Report, HostileTextIsEscapedEverywhere) {
 }
 
 TEST(Report, PageIsSelfContained) {
-  const auto html = build_html_report({make_closed_loop_run("si0009", db::RunKind::simulation, 20, true, 1.0)}, ReportOptions{});
+  const auto html =
+      build_html_report({make_closed_loop_run("si0009", db::RunKind::simulation, 20, true, 1.0)}, ReportOptions{});
   EXPECT_EQ(html.find("<script src"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
   EXPECT_EQ(std::regex_search(html, std::regex("(src|href)=\"(https?:)?//")), false);
@@ -353,7 +365,8 @@ TEST(Report, RefusesNoRunsAndBadOptions) {
   std::string error;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("significant_digits"), std::string::npos);
-  EXPECT_THROW(build_html_report({make_closed_loop_run("a", db::RunKind::simulation, 5, false, 1.0)}, options), InputError);
+  EXPECT_THROW(build_html_report({make_closed_loop_run("a", db::RunKind::simulation, 5, false, 1.0)}, options),
+               InputError);
   EXPECT_THROW(write_html_report({make_closed_loop_run("a", db::RunKind::simulation, 5, false, 1.0)}, ReportOptions{},
                                  "/nonexistent-dir/report.html"),
                InputError);

@@ -16,8 +16,9 @@ namespace fs = std::filesystem;
 class StoreReader : public ::testing::Test {
  protected:
   void SetUp() override {
-    path_ = fs::temp_directory_path() /
-            ("pneuforce-reports-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()) + ".db");
+    path_ =
+        fs::temp_directory_path() /
+        ("pneuforce-reports-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()) + ".db");
     store_ = db::Store::open(path_.string());
   }
   void TearDown() override {
@@ -34,8 +35,8 @@ class StoreReader : public ::testing::Test {
 
 TEST_F(StoreReader, ReadsEveryPartOfARun) {
   const auto ident = put(testing::make_identification_run("unused", 50));
-  const auto sim = put(testing::make_closed_loop_run("unused", db::RunKind::simulation, 120, true, 1.0),
-                       {{ident, "plant"}});
+  const auto sim =
+      put(testing::make_closed_loop_run("unused", db::RunKind::simulation, 120, true, 1.0), {{ident, "plant"}});
   const auto run = load_run_data(*store_, ident.substr(0, ident.size() - 1));
   EXPECT_EQ(run.info.id, ident);
   EXPECT_EQ(run.info.kind, db::RunKind::identification);

@@ -20,8 +20,8 @@ RunData deployment(const std::string& id, const std::string& scenario, const std
   return testing::make_deployment_run(id, scenario, tuning_id, scale, rows);
 }
 
-std::vector<RunData> chain(const std::map<std::string, double>& tuned_scale, const std::vector<std::string>& held_out = {},
-                           double held_out_tuned_scale = 1.0) {
+std::vector<RunData> chain(const std::map<std::string, double>& tuned_scale,
+                           const std::vector<std::string>& held_out = {}, double held_out_tuned_scale = 1.0) {
   return testing::make_chain(tuned_scale, held_out, held_out_tuned_scale, 300);
 }
 
@@ -44,9 +44,9 @@ TEST(Summary, HeadlineRanksAndMeasuresWhatTuningBoughtAgainstTheDeployedStart) {
   EXPECT_EQ(h.reference_cases, 6u);
   EXPECT_EQ(h.held_out_cases, 0u);
   ASSERT_EQ(h.rows.size(), 2u);
-  EXPECT_DOUBLE_EQ(h.rows[0].reference_iae->value, 6 * 5.0);   // 0.5 * 10 N s per case
+  EXPECT_DOUBLE_EQ(h.rows[0].reference_iae->value, 6 * 5.0);  // 0.5 * 10 N s per case
   EXPECT_DOUBLE_EQ(h.rows[1].reference_iae->value, 6 * 10.0);
-  EXPECT_DOUBLE_EQ(h.rows[0].reference_rmse->value, 1.0);       // mean of 1 N per case
+  EXPECT_DOUBLE_EQ(h.rows[0].reference_rmse->value, 1.0);  // mean of 1 N per case
   EXPECT_EQ(h.rows[0].reference_iae->cases, 6u);
   EXPECT_EQ(h.best_reference_iae, 0u);
   EXPECT_EQ(h.best_held_out_iae, Headline::npos);
@@ -57,18 +57,22 @@ TEST(Summary, HeadlineRanksAndMeasuresWhatTuningBoughtAgainstTheDeployedStart) {
   EXPECT_EQ(h.rows[1].improvement_html, "the start of SMFC tuned in tu0001");
   EXPECT_TRUE(h.lost.empty());
   const std::string v = verdict(h);
-  EXPECT_NE(v.find("Best on the 6 reference cases: SMFC tuned in tu0001 (IAE 30 N s, -50.0 % against its start)."), std::string::npos) << v;
+  EXPECT_NE(v.find("Best on the 6 reference cases: SMFC tuned in tu0001 (IAE 30 N s, -50.0 % against its start)."),
+            std::string::npos)
+      << v;
   EXPECT_NE(v.find("No held-out case in this report"), std::string::npos) << v;
 }
 
 TEST(Summary, WithoutTheStartDeployedTheTuningsOwnMetricsAreUsed) {
   auto runs = chain({});
-  runs.erase(std::remove_if(runs.begin(), runs.end(), [](const RunData& r) { return r.info.id.rfind("dh", 0) == 0; }), runs.end());
+  runs.erase(std::remove_if(runs.begin(), runs.end(), [](const RunData& r) { return r.info.id.rfind("dh", 0) == 0; }),
+             runs.end());
   const auto groups = controller_groups(runs);
   const Headline h = headline(groups, runs);
   ASSERT_EQ(h.rows.size(), 1u);
   // make_tuning_run stores iae_ns under <case> and start:<case>.
-  EXPECT_NE(h.rows[0].improvement_html.find("vs its start, on the identified model"), std::string::npos) << h.rows[0].improvement_html;
+  EXPECT_NE(h.rows[0].improvement_html.find("vs its start, on the identified model"), std::string::npos)
+      << h.rows[0].improvement_html;
 }
 
 TEST(Summary, NamesTheCasesTheBestLostAndTheHeldOutWinner) {
@@ -83,7 +87,8 @@ TEST(Summary, NamesTheCasesTheBestLostAndTheHeldOutWinner) {
   EXPECT_EQ(h.lost[0].winner, "SMFC hand-set default");
   EXPECT_DOUBLE_EQ(h.rows[0].held_out_iae->value, 2 * 15.0);
   const std::string v = verdict(h);
-  EXPECT_NE(v.find("It wins 5 of 6 cases by IAE and loses on sine-high (to SMFC hand-set default)."), std::string::npos) << v;
+  EXPECT_NE(v.find("It wins 5 of 6 cases by IAE and loses on sine-high (to SMFC hand-set default)."), std::string::npos)
+      << v;
   EXPECT_NE(v.find("Held out (2 cases): best is SMFC hand-set default (IAE 20 N s)."), std::string::npos) << v;
 }
 
@@ -100,7 +105,8 @@ TEST(Summary, PageOpensWithTheSummaryAndHeldOutColumnsOnlyWhenThereAreSome) {
   EXPECT_LT(summary, runs_table);
   EXPECT_LT(runs_table, comparison);
   EXPECT_LT(comparison, first_run);
-  EXPECT_NE(html.find("<details class=\"pf-contents\"><summary>The 14 runs of this report</summary>"), std::string::npos);
+  EXPECT_NE(html.find("<details class=\"pf-contents\"><summary>The 14 runs of this report</summary>"),
+            std::string::npos);
   EXPECT_EQ(html.find("held-out cases ("), std::string::npos);
   EXPECT_NE(html.find("reference cases (6, tuned on)"), std::string::npos);
   // The paper's six figures, best against the hand-set default.
@@ -135,15 +141,16 @@ TEST(Summary, HeldOutScoresOfTheTuningRunAreShownInTheChain) {
 }
 
 TEST(Summary, ReportWithoutDeploymentsSaysSo) {
-  const std::string html = build_html_report({testing::make_identification_run("id0001", 200), testing::make_tuning_run("tu0001", 20)},
-                                             ReportOptions{});
+  const std::string html = build_html_report(
+      {testing::make_identification_run("id0001", 200), testing::make_tuning_run("tu0001", 20)}, ReportOptions{});
   EXPECT_NE(html.find("No deployment run in this report."), std::string::npos);
   EXPECT_NE(html.find("nothing to rank"), std::string::npos);
 }
 
 TEST(Summary, ADemoSizedReportStaysUnder8MB) {
   // Four controllers on the six cases at 1 kHz, 11 s each with every internal: the demo's page.
-  std::vector<RunData> runs = {testing::make_identification_run("id0001", 10000), testing::make_tuning_run("tu0001", 300)};
+  std::vector<RunData> runs = {testing::make_identification_run("id0001", 10000),
+                               testing::make_tuning_run("tu0001", 300)};
   int n = 0;
   for (const char* tuning : {"tu0001", "tu0002", "tu0003", ""})
     for (const char* c : kCases) {

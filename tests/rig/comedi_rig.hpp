@@ -28,7 +28,8 @@ u2_safe = 0.1
 in_s = 0.05
 out_s = 0.05
 [comedi]
-device = ")" + device + R"("
+device = ")" +
+         device + R"("
 [comedi.f]
 subdevice = 0
 channel = 0
@@ -79,10 +80,10 @@ class StandInCard : public ::testing::Test {
     middle_inputs();
   }
   static void middle_inputs() {
-    fake_comedi_set_input_volts(0, 0, 2.0, 2);   // f = 100 N
-    fake_comedi_set_input_volts(0, 1, 2.0, 2);   // p1 = 3.01 bar abs
-    fake_comedi_set_input_volts(0, 2, 1.8, 2);   // p2 = 2.81 bar abs
-    fake_comedi_set_input_volts(0, 3, 4.5, 2);   // x = 45 mm
+    fake_comedi_set_input_volts(0, 0, 2.0, 2);  // f = 100 N
+    fake_comedi_set_input_volts(0, 1, 2.0, 2);  // p1 = 3.01 bar abs
+    fake_comedi_set_input_volts(0, 2, 1.8, 2);  // p2 = 2.81 bar abs
+    fake_comedi_set_input_volts(0, 3, 4.5, 2);  // x = 45 mm
   }
   void TearDown() override { fake_comedi_set_read_hook(nullptr, nullptr); }
   std::string rig_file(const std::string& text) const { return dir_.write("rig.toml", text); }

@@ -124,10 +124,10 @@ TEST_F(ComediBackendTest, AMissingDeviceIsRefusedNamingTheFileAndKey) {
 }
 
 TEST_F(ComediBackendTest, ReadsAndWritesThroughTheCalibration) {
-  fake_comedi_set_input_volts(0, 0, -0.4, 0);   // -20 N on the bipolar range
-  fake_comedi_set_input_volts(0, 1, 2.5, 0);    // 2.5 bar gauge
+  fake_comedi_set_input_volts(0, 0, -0.4, 0);  // -20 N on the bipolar range
+  fake_comedi_set_input_volts(0, 1, 2.5, 0);   // 2.5 bar gauge
   fake_comedi_set_input_volts(0, 2, 6.0, 0);
-  fake_comedi_set_input_volts(0, 3, 4.5, 0);    // 45 mm
+  fake_comedi_set_input_volts(0, 3, 4.5, 0);  // 45 mm
   auto b = backend(config());
   b->configure();
   b->activate();
@@ -190,7 +190,8 @@ TEST_F(ComediBackendTest, PositionAtARailIsTheStrokesEndUnlessTheRigFileSaysOthe
   for (const bool configured : {false, true}) {
     SCOPED_TRACE(configured ? "rail_is_fault = true" : "default");
     const std::string base = testing::comedi_rig_toml(device_);
-    const RigConfig c = config(configured ? edited(base, "unit_per_volt = 0.01", "unit_per_volt = 0.01\nrail_is_fault = true") : base);
+    const RigConfig c =
+        config(configured ? edited(base, "unit_per_volt = 0.01", "unit_per_volt = 0.01\nrail_is_fault = true") : base);
     EXPECT_EQ(c.comedi.x.rail_is_fault, configured);
     auto b = backend(c);
     b->configure();
@@ -207,7 +208,8 @@ TEST_F(ComediBackendTest, PositionAtARailIsTheStrokesEndUnlessTheRigFileSaysOthe
   }
   // Only the position may say so: force and pressure rails always trip.
   try {
-    config(edited(testing::comedi_rig_toml(device_), "unit_per_volt = 50.0", "unit_per_volt = 50.0\nrail_is_fault = false"));
+    config(edited(testing::comedi_rig_toml(device_), "unit_per_volt = 50.0",
+                  "unit_per_volt = 50.0\nrail_is_fault = false"));
     FAIL() << "expected a refusal";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("rail_is_fault"), std::string::npos) << e.what();

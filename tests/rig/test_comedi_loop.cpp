@@ -77,7 +77,8 @@ TEST_F(ComediLoop, AFailedWriteGoesSafeInThatPeriodAndKeepsEverySample) {
   EXPECT_TRUE(r.valves_safe);
   // Every period to the fault recorded, the last with the safe commands.
   ASSERT_EQ(sink.rows(), 301u);
-  for (std::size_t i = 0; i < sink.rows(); ++i) ASSERT_NEAR(sink.at(i, "t"), static_cast<double>(i) * kPeriod, 1e-9) << i;
+  for (std::size_t i = 0; i < sink.rows(); ++i)
+    ASSERT_NEAR(sink.at(i, "t"), static_cast<double>(i) * kPeriod, 1e-9) << i;
   EXPECT_EQ(sink.at(300, "u1"), -0.2);
   EXPECT_EQ(sink.at(300, "u2"), 0.1);
   EXPECT_NE(sink.at(299, "u1"), -0.2);  // the controller was driving before
@@ -92,8 +93,10 @@ TEST_F(ComediLoop, AFailedSafeWriteAtActivationStopsTheRunBeforeAnyPeriod) {
     backend->activate();
     FAIL() << "expected a refusal";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot set the valves safe at activation: " + std::string(std::strerror(EIO))),
-              std::string::npos) << e.what();
+    EXPECT_NE(
+        std::string(e.what()).find("cannot set the valves safe at activation: " + std::string(std::strerror(EIO))),
+        std::string::npos)
+        << e.what();
   }
   EXPECT_EQ(fake_comedi_read_calls(), 0);
 }
@@ -122,15 +125,16 @@ TEST_F(ComediLoop, AFailedSafeWriteAtTheEndIsReported) {
 }
 
 TEST_F(ComediLoop, AFailedSafeWriteAfterATripIsAddedToItsReason) {
-  fake_comedi_fail_reads(200, 1, EIO);            // read-error at t = 0.2 s
-  fake_comedi_fail_writes(2 + 200, 10, EIO);      // and the card takes no write any more
+  fake_comedi_fail_reads(200, 1, EIO);        // read-error at t = 0.2 s
+  fake_comedi_fail_writes(2 + 200, 10, EIO);  // and the card takes no write any more
   RecordingWriter sink(sample_columns(false), 1000);
   const LoopResult r = run(&sink);
   ASSERT_TRUE(r.aborted);
   EXPECT_EQ(r.trip.trip, Trip::read_error);
   EXPECT_FALSE(r.valves_safe);
   EXPECT_EQ(r.reason.rfind("read-error", 0), 0u) << r.reason;
-  EXPECT_NE(r.reason.find("; then the safe values could not be written at deactivation"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("; then the safe values could not be written at deactivation"), std::string::npos)
+      << r.reason;
 }
 
 }  // namespace

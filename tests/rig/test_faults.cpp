@@ -37,7 +37,8 @@ FaultRun run_with_fault(Backend& base, const Fault& fault, const Limits& limits)
   run.sink = std::make_unique<RecordingWriter>(sample_columns(backend.measures_supply()), 4000);
   LoopOptions o = testing::fast_options(0.1);
   o.safe = kSafe;
-  run.result = run_loop({backend, &pi, supervisor, run.sink.get(), nullptr}, testing::short_scenario("sine-low", 2.0), o);
+  run.result =
+      run_loop({backend, &pi, supervisor, run.sink.get(), nullptr}, testing::short_scenario("sine-low", 2.0), o);
   run.writes = backend.writes();
   return run;
 }
@@ -97,12 +98,14 @@ TEST_F(SimFaults, NanForce) {
 
 TEST_F(SimFaults, ForceSpikeOverItsLimit) {
   auto rig = sim();
-  expect_safe_abort(run_with_fault(*rig, {FaultKind::force_spike, kFaultAt, 2e-3, 450.0}, limits_), Trip::force_high, 0.0);
+  expect_safe_abort(run_with_fault(*rig, {FaultKind::force_spike, kFaultAt, 2e-3, 450.0}, limits_), Trip::force_high,
+                    0.0);
 }
 
 TEST_F(SimFaults, PressureOverItsLimit) {
   auto rig = sim();
-  expect_safe_abort(run_with_fault(*rig, {FaultKind::pressure_over, kFaultAt, 1.0, 7.8e5}, limits_), Trip::p1_high, 0.0);
+  expect_safe_abort(run_with_fault(*rig, {FaultKind::pressure_over, kFaultAt, 1.0, 7.8e5}, limits_), Trip::p1_high,
+                    0.0);
 }
 
 TEST_F(SimFaults, MeasuredSupplyLoss) {
@@ -253,7 +256,8 @@ TEST(FaultsInTheDatabase, EverySampleBeforeTheFaultIsStored) {
     Supervisor supervisor(Limits{}, kPeriod, false);
     LoopOptions lo = testing::fast_options(0.1);
     lo.safe = kSafe;
-    const LoopResult r = run_loop({backend, &pi, supervisor, writer.get(), nullptr}, testing::short_scenario("sine-low", 2.0), lo);
+    const LoopResult r =
+        run_loop({backend, &pi, supervisor, writer.get(), nullptr}, testing::short_scenario("sine-low", 2.0), lo);
     writer->flush();
     store->finish_run(id, db::RunStatus::aborted, r.reason);
     ASSERT_TRUE(r.aborted);

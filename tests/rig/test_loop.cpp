@@ -20,7 +20,7 @@ TEST(RigLoop, AllocatesNothingOverThousandsOfPeriods) {
   backend.configure();
   controller::PiController pi(controller::PiConfig{});
   Limits limits;
-  limits.frozen_periods = 0;      // a script repeats its last row
+  limits.frozen_periods = 0;  // a script repeats its last row
   limits.valve_check_periods = 0;
   Supervisor supervisor(limits, 1e-3, false);
   RecordingWriter sink(sample_columns(false), 8000);
@@ -68,13 +68,13 @@ TEST(RigLoop, RampsInFromTheMeasuredForceAndBackDown) {
   const LoopResult r = run_loop({backend, &pi, supervisor, &sink, nullptr}, scenario, testing::fast_options(0.4));
   ASSERT_FALSE(r.aborted) << r.reason;
   ASSERT_EQ(sink.rows(), 1800u);
-  EXPECT_DOUBLE_EQ(sink.at(0, "f_ref"), 80.0);          // starts at the measured force
-  EXPECT_NEAR(sink.at(200, "f_ref"), 65.0, 1e-9);       // half way: 80 -> 50
-  EXPECT_NEAR(sink.at(400, "f_ref"), 50.0, 1e-9);       // the scenario's start
+  EXPECT_DOUBLE_EQ(sink.at(0, "f_ref"), 80.0);     // starts at the measured force
+  EXPECT_NEAR(sink.at(200, "f_ref"), 65.0, 1e-9);  // half way: 80 -> 50
+  EXPECT_NEAR(sink.at(400, "f_ref"), 50.0, 1e-9);  // the scenario's start
   EXPECT_EQ(sink.at(399, "phase"), 0.0);
   EXPECT_EQ(sink.at(400, "phase"), 1.0);
   EXPECT_EQ(sink.at(1400, "phase"), 2.0);
-  EXPECT_NEAR(sink.at(1799, "f_ref"), 80.0, 0.01);      // ramped back to where it started
+  EXPECT_NEAR(sink.at(1799, "f_ref"), 80.0, 0.01);  // ramped back to where it started
   // After the run the valves are left safe.
   ASSERT_FALSE(backend.writes().empty());
   EXPECT_EQ(backend.writes().back().command.u1, 0.0);
@@ -121,7 +121,8 @@ TEST(RigLoop, CommandsAreRateLimited) {
   EXPECT_NEAR(w[0].command.u1, 0.1, 1e-12);
   EXPECT_NEAR(w[4].command.u1, 0.5, 1e-12);
   EXPECT_NEAR(w[15].command.u1, 1.0, 1e-12);
-  for (std::size_t i = 1; i + 1 < w.size(); ++i) ASSERT_LE(std::abs(w[i].command.u1 - w[i - 1].command.u1), 0.1 + 1e-12);
+  for (std::size_t i = 1; i + 1 < w.size(); ++i)
+    ASSERT_LE(std::abs(w[i].command.u1 - w[i - 1].command.u1), 0.1 + 1e-12);
 }
 
 TEST(RigLoop, RealtimeSkipsMissedPeriodsInsteadOfCatchingUp) {
@@ -164,7 +165,7 @@ TEST(RigTiming, HistogramGivesPercentilesToTheBinEdge) {
   EXPECT_DOUBLE_EQ(s.min_s(), 10e-6);
   EXPECT_DOUBLE_EQ(s.max_s(), 1e-3);
   EXPECT_NEAR(s.mean_s(), (99 * 10e-6 + 1e-3) / 100, 1e-15);
-  EXPECT_NEAR(s.percentile_s(0.99), 12e-6, 1e-12);   // bin [10, 12) us
+  EXPECT_NEAR(s.percentile_s(0.99), 12e-6, 1e-12);  // bin [10, 12) us
   EXPECT_NEAR(s.percentile_s(1.0), 1e-3, 1e-12);
   s.add(1.0);  // far beyond the histogram: the overflow bin, max exact
   EXPECT_EQ(s.bins()[TimingStats::kBins], 1u);

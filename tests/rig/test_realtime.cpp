@@ -37,11 +37,12 @@ namespace {
 
 TEST(RealtimeScopeDeathTest, WithoutTheRightsEachRefusalIsOneLineNamingTheFix) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
-  EXPECT_EXIT(ask_without_rights(), ::testing::ExitedWithCode(0),
-              "warning: memory not locked \\(memlock limit 64 KiB is too small to lock the process\\): page faults may "
-              "delay the loop; set 'memlock unlimited' in /etc/security/limits.conf \\(docs/rig.md\\)\n"
-              "warning: SCHED_FIFO priority 80 refused \\(Operation not permitted\\): the loop runs at normal priority; "
-              "grant 'rtprio' in limits.conf or CAP_SYS_NICE \\(docs/rig.md\\)\n");
+  EXPECT_EXIT(
+      ask_without_rights(), ::testing::ExitedWithCode(0),
+      "warning: memory not locked \\(memlock limit 64 KiB is too small to lock the process\\): page faults may "
+      "delay the loop; set 'memlock unlimited' in /etc/security/limits.conf \\(docs/rig.md\\)\n"
+      "warning: SCHED_FIFO priority 80 refused \\(Operation not permitted\\): the loop runs at normal priority; "
+      "grant 'rtprio' in limits.conf or CAP_SYS_NICE \\(docs/rig.md\\)\n");
 }
 
 TEST(RealtimeScope, SwitchedOffItAsksForNothing) {

@@ -43,7 +43,8 @@ out_s = 2.0
 [limits]
 force_max_n = 300.0
 frozen_periods = 20
-)"), "card.toml");
+)"),
+                                             "card.toml");
   EXPECT_EQ(c.name, "bench-1");
   EXPECT_EQ(c.backend, "comedi");
   EXPECT_EQ(c.comedi.device, "/dev/comedi-pneuforce-test");
@@ -97,7 +98,7 @@ TEST(ComediBackend, CalibrationMaps) {
   v.volts_at_minus1 = 0.0;
   v.volts_at_plus1 = 10.0;
   EXPECT_DOUBLE_EQ(valve_volts(v, -1.0), 0.0);
-  EXPECT_DOUBLE_EQ(valve_volts(v, 0.0), 5.0);   // a 5 V-centred proportional valve: closed
+  EXPECT_DOUBLE_EQ(valve_volts(v, 0.0), 5.0);  // a 5 V-centred proportional valve: closed
   EXPECT_DOUBLE_EQ(valve_volts(v, 0.5), 7.5);
   EXPECT_DOUBLE_EQ(valve_volts(v, 3.0), 10.0);  // clamped
   SensorChannel s;

@@ -56,8 +56,10 @@ TEST(IntegratorAccuracy, ClosedLoopPiOnEveryReferenceScenario) {
   std::printf("closed loop, PI, ideal rig, production vs RK4 10 us (RMS):\n");
   for (const Scenario& scenario : reference_scenarios()) {
     controller::PiController pi(controller::PiConfig{});
-    const EpisodeResult reference = run_closed_loop(truth, pi, scenario, with_integrator(plant::reference_integrator(), true));
-    const EpisodeResult production = run_closed_loop(truth, pi, scenario, with_integrator(plant::IntegratorOptions{}, true));
+    const EpisodeResult reference =
+        run_closed_loop(truth, pi, scenario, with_integrator(plant::reference_integrator(), true));
+    const EpisodeResult production =
+        run_closed_loop(truth, pi, scenario, with_integrator(plant::IntegratorOptions{}, true));
     expect_within_bar(compare(reference, production), scenario.name);
   }
 }
@@ -70,12 +72,15 @@ TEST(IntegratorAccuracy, OpenLoopReplayOfPiCommandsOnEveryReferenceScenario) {
   for (const Scenario& scenario : reference_scenarios()) {
     plant::Params truth = plant::simulated_rig_params();
     controller::PiController pi(controller::PiConfig{});
-    const EpisodeResult recorded = run_closed_loop(truth, pi, scenario, with_integrator(plant::reference_integrator(), false));
+    const EpisodeResult recorded =
+        run_closed_loop(truth, pi, scenario, with_integrator(plant::reference_integrator(), false));
     ASSERT_TRUE(recorded.ok) << recorded.failure;
     OpenLoopInput input{recorded.trace.t, recorded.trace.u1, recorded.trace.u2};
     truth[plant::ParamId::payload_kg] = scenario.payload_kg;
-    const EpisodeResult reference = run_open_loop(truth, input, with_integrator(plant::reference_integrator(), false), scenario.f0_n);
-    const EpisodeResult production = run_open_loop(truth, input, with_integrator(plant::IntegratorOptions{}, false), scenario.f0_n);
+    const EpisodeResult reference =
+        run_open_loop(truth, input, with_integrator(plant::reference_integrator(), false), scenario.f0_n);
+    const EpisodeResult production =
+        run_open_loop(truth, input, with_integrator(plant::IntegratorOptions{}, false), scenario.f0_n);
     expect_within_bar(compare(reference, production), scenario.name);
   }
 }

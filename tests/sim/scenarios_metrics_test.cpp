@@ -35,7 +35,7 @@ TEST(Scenarios, TheSixReferenceCasesInTheSpecOrder) {
 TEST(Scenarios, CycloidAtHandComputedPoints) {
   const Scenario s = *find_scenario("cycloid");
   EXPECT_NEAR(s.at(0.0).f, 20.0, 1e-12);
-  EXPECT_NEAR(s.at(1.0).f, 20.0 + 200.0 * 0.5, 1e-12);  // tau = 1/2, sin(pi) = 0
+  EXPECT_NEAR(s.at(1.0).f, 20.0 + 200.0 * 0.5, 1e-12);                          // tau = 1/2, sin(pi) = 0
   EXPECT_NEAR(s.at(0.5).f, 20.0 + 200.0 * (0.25 - 1.0 / (2.0 * M_PI)), 1e-12);  // sin(pi/2) = 1
   EXPECT_NEAR(s.at(2.0).f, 220.0, 1e-12);
   EXPECT_NEAR(s.at(3.5).f, 220.0, 1e-12);

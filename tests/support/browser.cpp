@@ -35,16 +35,17 @@ std::string read_file(const fs::path& path) {
 // screenshot flags.
 BrowserRun open_in_chromium(const fs::path& page, const std::string& extra) {
   const fs::path dir = artefact_dir();
-  const fs::path profile = fs::temp_directory_path() /
-                           ("pneuforce-chromium-" + std::to_string(::getpid()) + "-" +
-                            std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  const fs::path profile =
+      fs::temp_directory_path() / ("pneuforce-chromium-" + std::to_string(::getpid()) + "-" +
+                                   std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
   fs::create_directories(profile);
   const fs::path dom = dir / (page.stem().string() + ".dom.html"), log = dir / (page.stem().string() + ".chromium.log");
-  const std::string command = "timeout 120 '" + chromium_path() +
+  const std::string command =
+      "timeout 120 '" + chromium_path() +
       "' --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
-      " --disable-component-update --disable-sync --disable-extensions --user-data-dir='" + profile.string() +
-      "' --enable-logging=stderr --v=0 --virtual-time-budget=5000 " + extra + " 'file://" + fs::absolute(page).string() +
-      "' > '" + dom.string() + "' 2> '" + log.string() + "'";
+      " --disable-component-update --disable-sync --disable-extensions --user-data-dir='" +
+      profile.string() + "' --enable-logging=stderr --v=0 --virtual-time-budget=5000 " + extra + " 'file://" +
+      fs::absolute(page).string() + "' > '" + dom.string() + "' 2> '" + log.string() + "'";
   BrowserRun run;
   run.exit_code = std::system(command.c_str());
   run.dom = read_file(dom);
@@ -62,7 +63,8 @@ PageStatus status_of(const std::string& dom) {
   s.text = text;
   auto attribute = [&](const char* name) {
     std::smatch a;
-    return std::regex_search(attributes, a, std::regex(std::string(name) + "=\"([^\"]*)\"")) ? a[1].str() : std::string();
+    return std::regex_search(attributes, a, std::regex(std::string(name) + "=\"([^\"]*)\"")) ? a[1].str()
+                                                                                             : std::string();
   };
   s.status = attribute("data-status");
   if (!attribute("data-charts-expected").empty()) s.expected = std::stol(attribute("data-charts-expected"));

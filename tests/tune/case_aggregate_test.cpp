@@ -68,7 +68,8 @@ TEST(CaseAggregate, WithTheStartAsBaselineTheStartScoresOne) {
     worse.pi.ki *= 0.05;
     const Evaluation w = objective.evaluate(worse);
     bool all_worse = true;
-    for (std::size_t i = 0; i < w.episodes.size(); ++i) all_worse = all_worse && w.episodes[i].cost > ev.episodes[i].cost;
+    for (std::size_t i = 0; i < w.episodes.size(); ++i)
+      all_worse = all_worse && w.episodes[i].cost > ev.episodes[i].cost;
     ASSERT_TRUE(all_worse) << "the slow PI was meant to be worse on every case";
     EXPECT_GT(w.cost, 1.0) << to_string(a);
   }

@@ -55,7 +55,8 @@ variants = 4
 aggregate = "worst"
 payloads_kg = [0, 1.5]
 sigma_scale = 2
-)", "tune.toml", TuneOptions{});
+)",
+                                           "tune.toml", TuneOptions{});
   EXPECT_EQ(o.global_algorithm, "GN_ISRES");
   EXPECT_EQ(o.local_algorithm, "LN_SBPLX");
   EXPECT_EQ(o.budget, 300);
@@ -92,21 +93,26 @@ TEST(TuneConfig, KeysLeftOutKeepTheBase) {
 }
 
 TEST(TuneConfig, FaultsNameFileLineAndKey) {
-  EXPECT_NE(error_of("[search]\nbudjet = 3\n").find("tune.toml:2:10: key 'search.budjet': unknown key"), std::string::npos)
+  EXPECT_NE(error_of("[search]\nbudjet = 3\n").find("tune.toml:2:10: key 'search.budjet': unknown key"),
+            std::string::npos)
       << error_of("[search]\nbudjet = 3\n");
   EXPECT_NE(error_of("[search]\nglobal = \"GN_MAGIC\"\n").find("key 'search.global'"), std::string::npos);
   EXPECT_NE(error_of("[objective]\nscenarios = [\"nope\"]\n").find("key 'objective.scenarios'"), std::string::npos);
   EXPECT_NE(error_of("[objective]\nerror_metric = \"max\"\n").find("key 'objective.error_metric'"), std::string::npos);
-  EXPECT_NE(error_of("[objective]\nchattering_weight = -1\n").find("key 'objective.chattering_weight'"), std::string::npos);
+  EXPECT_NE(error_of("[objective]\nchattering_weight = -1\n").find("key 'objective.chattering_weight'"),
+            std::string::npos);
   EXPECT_NE(error_of("[objective]\nwhatever = 1\n").find("key 'objective.whatever': unknown key"), std::string::npos);
   EXPECT_NE(error_of("[parameters.bounds]\neps = [3, 1]\n").find("key 'parameters.bounds.eps'"), std::string::npos);
   EXPECT_NE(error_of("[parameters.c1]\nscale = true\n").find("key 'parameters.c1.scale'"), std::string::npos);
   EXPECT_NE(error_of("[robust]\npayloads_kg = [-1]\n").find("key 'robust.payloads_kg'"), std::string::npos);
   EXPECT_NE(error_of("[robust]\nvariants = 2.5\n").find("key 'robust.variants'"), std::string::npos);
   // Found by fuzz_tune_config: counts and seeds beyond their integer type were undefined casts.
-  EXPECT_NE(error_of("[robust]\nvariants = 3.2e110\n").find("tune.toml:2:12: key 'robust.variants': expected a whole number in [0, 2^31)"), std::string::npos)
+  EXPECT_NE(error_of("[robust]\nvariants = 3.2e110\n")
+                .find("tune.toml:2:12: key 'robust.variants': expected a whole number in [0, 2^31)"),
+            std::string::npos)
       << error_of("[robust]\nvariants = 3.2e110\n");
-  EXPECT_NE(error_of("[search]\nbudget = 1e300\n").find("key 'search.budget': expected a whole number in [1, 2^63)"), std::string::npos);
+  EXPECT_NE(error_of("[search]\nbudget = 1e300\n").find("key 'search.budget': expected a whole number in [1, 2^63)"),
+            std::string::npos);
   EXPECT_NE(error_of("[search]\nseed = 1.9e19\n").find("key 'search.seed'"), std::string::npos);
   EXPECT_NE(error_of("[robust]\nseed = -1\n").find("key 'robust.seed'"), std::string::npos);
   EXPECT_NE(error_of("[objective]\nthreads = nan\n").find("key 'objective.threads'"), std::string::npos);
@@ -147,7 +153,8 @@ equivalent = false
 fixed_gains = true
 [holdout]
 scenarios = ["sine-1hz", "smooth-steps-p1.5"]
-)", "t.toml", TuneOptions{});
+)",
+                                           "t.toml", TuneOptions{});
   EXPECT_EQ(o.starts, 5);
   EXPECT_EQ(o.design_points, 12);
   EXPECT_DOUBLE_EQ(o.design_radius, 0.2);

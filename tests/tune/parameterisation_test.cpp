@@ -27,8 +27,7 @@ void expect_round_trip(const Parameterisation& p, const std::vector<double>& t) 
   ASSERT_TRUE(c.IsValid(&why)) << why;
   const std::vector<double> back = p.to_vector(c);
   ASSERT_EQ(back.size(), t.size());
-  for (std::size_t i = 0; i < t.size(); ++i)
-    EXPECT_NEAR(back[i], t[i], 1e-9) << p.coordinates()[i].name;
+  for (std::size_t i = 0; i < t.size(); ++i) EXPECT_NEAR(back[i], t[i], 1e-9) << p.coordinates()[i].name;
 }
 
 TEST(StickBreaking, KeepsOrderAndGapForEveryPoint) {
@@ -54,7 +53,8 @@ TEST(Parameterisation, SmfcEveryBoxPointIsValidAndRoundTrips) {
   EXPECT_EQ(p.dimension(), 4 * 7 + 1);
   std::mt19937_64 rng(7);
   for (int i = 0; i < 500; ++i) expect_round_trip(p, random_point(rng, p.dimension()));
-  for (double corner : {0.0, 1.0}) expect_round_trip(p, std::vector<double>(static_cast<std::size_t>(p.dimension()), corner));
+  for (double corner : {0.0, 1.0})
+    expect_round_trip(p, std::vector<double>(static_cast<std::size_t>(p.dimension()), corner));
 }
 
 TEST(Parameterisation, StartConfigMapsBackToItself) {

@@ -91,9 +91,9 @@ TEST(Presets, SmfcCoordinatesComeInThreeGroups) {
       EXPECT_EQ(c.group, CoordinateGroup::breakpoints) << c.name;
     }
   }
-  EXPECT_EQ(counts[0], 4 + 1 + 4);   // gain_max x 4, eps, equivalent x 4
-  EXPECT_EQ(counts[1], 4 + 4);       // input_scale x 4, gain_min x 4
-  EXPECT_EQ(counts[2], 16);          // 4 breakpoints x 4 systems
+  EXPECT_EQ(counts[0], 4 + 1 + 4);  // gain_max x 4, eps, equivalent x 4
+  EXPECT_EQ(counts[1], 4 + 4);      // input_scale x 4, gain_min x 4
+  EXPECT_EQ(counts[2], 16);         // 4 breakpoints x 4 systems
 }
 
 TEST(Presets, EmbeddedSmcBehavesExactlyAsTheSmc) {

@@ -39,7 +39,8 @@ TEST(Robust, NominalFirstThenSeededDraws) {
   }
   EXPECT_NE(a[1].params[ParamId::mass_kg], nominal[ParamId::mass_kg]);
   o.seed = 2;
-  EXPECT_NE(draw_variants(nominal, two_parameter_uncertainty(), o)[1].params[ParamId::mass_kg], a[1].params[ParamId::mass_kg]);
+  EXPECT_NE(draw_variants(nominal, two_parameter_uncertainty(), o)[1].params[ParamId::mass_kg],
+            a[1].params[ParamId::mass_kg]);
 }
 
 TEST(Robust, DrawsFollowTheCovariance) {

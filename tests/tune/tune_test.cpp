@@ -215,7 +215,8 @@ TEST(Tune, RobustTuningUsesTheVariants) {
   EXPECT_EQ(r.summary.variants, 3);
   EXPECT_EQ(r.summary.aggregate, "worst");
   ASSERT_EQ(r.best_evaluation.variant_costs.size(), 3u);
-  EXPECT_EQ(r.best_evaluation.cost, *std::max_element(r.best_evaluation.variant_costs.begin(), r.best_evaluation.variant_costs.end()));
+  EXPECT_EQ(r.best_evaluation.cost,
+            *std::max_element(r.best_evaluation.variant_costs.begin(), r.best_evaluation.variant_costs.end()));
 }
 
 TEST(Tune, OptionsValidateThemselves) {

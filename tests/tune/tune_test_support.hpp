@@ -13,7 +13,8 @@ namespace pneuforce::tune::testing {
 inline ObjectiveOptions short_objective() {
   ObjectiveOptions o;
   o.scenarios.clear();
-  for (auto [name, duration] : {std::pair{"cycloid", 2.0}, std::pair{"sine-high", 1.0}, std::pair{"sine-low-p3", 1.5}}) {
+  for (auto [name, duration] :
+       {std::pair{"cycloid", 2.0}, std::pair{"sine-high", 1.0}, std::pair{"sine-low-p3", 1.5}}) {
     sim::Scenario s = *sim::find_scenario(name);
     s.duration_s = duration;
     o.scenarios.push_back(s);

@@ -69,7 +69,7 @@ TEST_F(ComediDeploy, DryRunRecordsTheCalibratedSensorsWithTheValvesHeldSafe) {
 TEST_F(ComediDeploy, AMisconfiguredCardIsRefusedBeforeAnyRunExists) {
   DeployRequest o = options();
   o.rig.rig_config = rig_file(rig::testing::edited(rig::testing::comedi_rig_toml(device_), "[comedi.p1]\nchannel = 1",
-                                          "[comedi.p1]\nchannel = 99"));
+                                                   "[comedi.p1]\nchannel = 99"));
   try {
     deploy(o, *store_, nullptr);
     FAIL() << "expected a refusal";

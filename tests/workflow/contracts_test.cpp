@@ -139,7 +139,8 @@ TEST_F(Contracts, TheDeployedControllersModelIsTheIdentificationsPlant) {
   const PlantSource model = model_of_controller(c, *store_);
   EXPECT_EQ(model.params[plant::ParamId::coulomb_n], 27.0);
   EXPECT_EQ(model.source, "run " + ident + " plant.toml");
-  const PlantSource nominal = model_of_controller({controller::builtin_controller_config("pi"), SourceKind::builtin, "pi", ""}, *store_);
+  const PlantSource nominal =
+      model_of_controller({controller::builtin_controller_config("pi"), SourceKind::builtin, "pi", ""}, *store_);
   EXPECT_EQ(nominal.params[plant::ParamId::coulomb_n], plant::simulated_rig_params()[plant::ParamId::coulomb_n]);
 }
 
@@ -166,9 +167,11 @@ TEST_F(Contracts, UncertaintyOfRunIsTheStoredCovarianceElseTheStandardErrors) {
 
   // An older record holding a correlation: scaled by the standard errors.
   const std::string old = finished_run(db::RunKind::identification);
-  store_->add_parameters(old, {{"coulomb_n", 14.0, 0.0, 100.0, 2.0, false, "N"}, {"mass_kg", 0.5, 0.0, 10.0, 0.1, false, "kg"}});
-  store_->add_artifact(old, {artifact::kIdentification, artifact::kJson,
-                             R"({"correlation": {"names": ["coulomb_n", "mass_kg"], "matrix": [[1.0, -0.5], [-0.5, 1.0]]}})"});
+  store_->add_parameters(
+      old, {{"coulomb_n", 14.0, 0.0, 100.0, 2.0, false, "N"}, {"mass_kg", 0.5, 0.0, 10.0, 0.1, false, "kg"}});
+  store_->add_artifact(
+      old, {artifact::kIdentification, artifact::kJson,
+            R"({"correlation": {"names": ["coulomb_n", "mass_kg"], "matrix": [[1.0, -0.5], [-0.5, 1.0]]}})"});
   const tune::PlantUncertainty scaled = uncertainty_of_run(*store_, old);
   ASSERT_EQ(scaled.ids.size(), 2u);
   EXPECT_DOUBLE_EQ(scaled.covariance(0, 0), 4.0);

@@ -119,7 +119,8 @@ TEST_F(Deploy, ARunTheModelPredictsOverALimitIsRefusedUnlessAskedFor) {
     deploy(o, *store_, nullptr);
     FAIL() << "expected a refusal";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("the model (the simulated rig's nominal parameters) predicts f = "), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("the model (the simulated rig's nominal parameters) predicts f = "),
+              std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("limits.force_max_n = 256"), std::string::npos) << e.what();
   }

@@ -136,7 +136,8 @@ TEST(DeploySignals, SigkillLosesAtMostTheLastHundredMilliseconds) {
   const double since_created_s = std::chrono::duration<double>(killed - wall_time(started)).count();
   const double lost_s = since_created_s - log.column("t").back();
   std::printf("SIGKILL: at most %.1f ms of samples not stored\n", lost_s * 1e3);
-  EXPECT_LT(lost_s, 0.1 + 0.03) << "stored up to t = " << log.column("t").back() << " s of <= " << since_created_s << " s";
+  EXPECT_LT(lost_s, 0.1 + 0.03) << "stored up to t = " << log.column("t").back() << " s of <= " << since_created_s
+                                << " s";
 }
 
 }  // namespace

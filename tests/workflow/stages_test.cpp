@@ -40,7 +40,8 @@ TEST_F(Stages, ExperimentRunHoldsItsSamplesAndItsTruth) {
 }
 
 TEST_F(Stages, SimulationRunHoldsMetricsSamplesAndTheController) {
-  const std::string controller = dir_.write("pi.toml", controller::controller_config_to_toml(controller::builtin_controller_config("pi")));
+  const std::string controller =
+      dir_.write("pi.toml", controller::controller_config_to_toml(controller::builtin_controller_config("pi")));
   SimulateRequest q;
   q.controller = controller;
   q.scenarios = {"cycloid"};

@@ -75,17 +75,21 @@ void table(const char* title, const std::vector<Entry>& entries, bool held_out) 
 
 void memberships(const controller::ControllerConfig& before, const controller::ControllerConfig& after) {
   std::printf("\n#### SMFC memberships before -> after (valve 1; input scale, breakpoints, gain range)\n\n");
-  std::printf("| system | input_scale | in_b1 | in_b2 | out_b1 | out_b2 | gain_min | gain_max |\n|---|---|---|---|---|---|---|---|\n");
-  const controller::FuzzySystemConfig* b[4] = {&before.smfc.c1, &before.smfc.valve[0].alpha1, &before.smfc.valve[0].alpha2,
-                                               &before.smfc.valve[0].lambda};
+  std::printf(
+      "| system | input_scale | in_b1 | in_b2 | out_b1 | out_b2 | gain_min | gain_max "
+      "|\n|---|---|---|---|---|---|---|---|\n");
+  const controller::FuzzySystemConfig* b[4] = {&before.smfc.c1, &before.smfc.valve[0].alpha1,
+                                               &before.smfc.valve[0].alpha2, &before.smfc.valve[0].lambda};
   const controller::FuzzySystemConfig* a[4] = {&after.smfc.c1, &after.smfc.valve[0].alpha1, &after.smfc.valve[0].alpha2,
                                                &after.smfc.valve[0].lambda};
   const char* names[4] = {"c1", "alpha1", "alpha2", "lambda"};
   for (int i = 0; i < 4; ++i)
-    std::printf("| %s | %.4g -> %.4g | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.4g -> %.4g | %.4g -> %.4g |\n",
-                names[i], b[i]->input_scale, a[i]->input_scale, b[i]->in_b1, a[i]->in_b1, b[i]->in_b2, a[i]->in_b2,
-                b[i]->out_b1, a[i]->out_b1, b[i]->out_b2, a[i]->out_b2, b[i]->gain_min, a[i]->gain_min, b[i]->gain_max,
-                a[i]->gain_max);
+    std::printf(
+        "| %s | %.4g -> %.4g | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.4g -> %.4g | %.4g -> %.4g "
+        "|\n",
+        names[i], b[i]->input_scale, a[i]->input_scale, b[i]->in_b1, a[i]->in_b1, b[i]->in_b2, a[i]->in_b2,
+        b[i]->out_b1, a[i]->out_b1, b[i]->out_b2, a[i]->out_b2, b[i]->gain_min, a[i]->gain_min, b[i]->gain_max,
+        a[i]->gain_max);
   std::printf("\neps %.4g -> %.4g\n", before.smfc.eps, after.smfc.eps);
 }
 
@@ -100,7 +104,8 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
   entries.push_back({"start (hand-set SMFC + eq)", pr.start, {}, {}, nullptr});
   std::vector<tune::TuneResult> results;
   results.reserve(3);
-  for (tune::CaseAggregate a : {tune::CaseAggregate::mean, tune::CaseAggregate::regret, tune::CaseAggregate::soft_max}) {
+  for (tune::CaseAggregate a :
+       {tune::CaseAggregate::mean, tune::CaseAggregate::regret, tune::CaseAggregate::soft_max}) {
     tune::TuneOptions o;
     o.start = pr.start;
     o.parameters = pr.parameters;
@@ -118,7 +123,8 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
   std::printf("### Case aggregates compared: SMFC + eq from the hand-set start, budget %lld\n", budget);
   table("In sample", entries, false);
   table("Held out", entries, true);
-  std::printf("\n| aggregate | in-sample cases worse than the start | held-out cases worse than the start |\n|---|---|---|\n");
+  std::printf(
+      "\n| aggregate | in-sample cases worse than the start | held-out cases worse than the start |\n|---|---|---|\n");
   for (std::size_t i = 1; i < entries.size(); ++i) {
     int worse_in = 0, worse_out = 0;
     for (std::size_t k = 0; k < entries[i].in_sample.size(); ++k)
@@ -138,11 +144,16 @@ int main(int argc, char** argv) {
   int threads = 2;
   bool aggregates = false;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--plant")) plant_file = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--model")) model_file = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--budget")) budget = std::stoll(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--threads")) threads = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--compare-aggregates")) aggregates = std::stoi(argv[i + 1]) != 0;
+    if (!std::strcmp(argv[i], "--plant"))
+      plant_file = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--model"))
+      model_file = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--budget"))
+      budget = std::stoll(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--threads"))
+      threads = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--compare-aggregates"))
+      aggregates = std::stoi(argv[i + 1]) != 0;
     else {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
       return 2;
@@ -150,7 +161,8 @@ int main(int argc, char** argv) {
   }
   const plant::Params truth = plant::load_params_toml(plant_file, plant::simulated_rig_params());
   // The model tuned on: the identified plant when given, else the truth (development runs).
-  const plant::Params model = model_file.empty() ? truth : plant::load_params_toml(model_file, plant::simulated_rig_params());
+  const plant::Params model =
+      model_file.empty() ? truth : plant::load_params_toml(model_file, plant::simulated_rig_params());
   if (aggregates) return compare_aggregates(truth, model, budget, threads);
   const auto in_sample = sim::reference_scenarios();
   const auto held_out = tune::default_holdout_scenarios();
@@ -177,7 +189,8 @@ int main(int argc, char** argv) {
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr});
-  entries.push_back({"hand-set SMFC + equivalent control", tune::make_preset(Preset::smfc, model, true).start, {}, {}, nullptr});
+  entries.push_back(
+      {"hand-set SMFC + equivalent control", tune::make_preset(Preset::smfc, model, true).start, {}, {}, nullptr});
   const std::pair<Preset, const char*> names[] = {{Preset::pi, "tuned PI + eq"},
                                                   {Preset::smc, "tuned SMC + eq"},
                                                   {Preset::model_based_smc, "tuned model-based SMC"},
@@ -191,12 +204,14 @@ int main(int argc, char** argv) {
 
   std::printf("### Evidence: plant %s, model %s, budget %lld\n\n", plant_file.c_str(),
               model_file.empty() ? "(the truth)" : model_file.c_str(), budget);
-  std::printf("| controller | terms | evaluations | time (s) | status | cost in sample | cost held out |\n|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| controller | terms | evaluations | time (s) | status | cost in sample | cost held out "
+      "|\n|---|---|---|---|---|---|---|\n");
   for (const auto& e : entries) {
     if (e.tuning) {
       const auto& s = e.tuning->summary;
-      std::printf("| %s | %s | %lld | %.1f | %s | %.4f | %.4f |\n", e.name.c_str(), s.tuned_terms.c_str(), s.evaluations,
-                  s.time_s, tune::to_string(s.status), s.best_cost, s.holdout_cost);
+      std::printf("| %s | %s | %lld | %.1f | %s | %.4f | %.4f |\n", e.name.c_str(), s.tuned_terms.c_str(),
+                  s.evaluations, s.time_s, tune::to_string(s.status), s.best_cost, s.holdout_cost);
     } else {
       std::printf("| %s | %s | - | - | - | - | - |\n", e.name.c_str(), tune::controller_terms(e.config).c_str());
     }
@@ -212,8 +227,8 @@ int main(int argc, char** argv) {
   for (std::size_t i = 2; i <= 4; ++i) best_baseline = std::min(best_baseline, sum_iae(entries[i].held_out));
   const double h_smfc = sum_iae(smfc.held_out), h_hand = sum_iae(hand_entry.held_out);
   std::printf("\n#### Bars\n\n");
-  std::printf("- held out, summed IAE: tuned SMFC %.1f N s vs hand-set %.1f (%.1f %% lower; bar >= 40 %%): %s\n", h_smfc,
-              h_hand, 100.0 * (1.0 - h_smfc / h_hand), h_smfc <= 0.6 * h_hand ? "met" : "NOT met");
+  std::printf("- held out, summed IAE: tuned SMFC %.1f N s vs hand-set %.1f (%.1f %% lower; bar >= 40 %%): %s\n",
+              h_smfc, h_hand, 100.0 * (1.0 - h_smfc / h_hand), h_smfc <= 0.6 * h_hand ? "met" : "NOT met");
   std::printf("- held out, summed IAE below the best tuned baseline (%.1f N s): %s\n", best_baseline,
               h_smfc < best_baseline ? "met" : "NOT met");
   int no_worse = 0, within = 0;
@@ -223,8 +238,9 @@ int main(int argc, char** argv) {
     no_worse += smfc.held_out[k].metrics.iae_ns <= hand_entry.held_out[k].metrics.iae_ns;
     within += smfc.held_out[k].metrics.iae_ns <= 1.05 * best;
   }
-  std::printf("- held out, per case no worse than hand-set: %d of %zu; within 5 %% of the best tuned baseline: %d of %zu\n",
-              no_worse, smfc.held_out.size(), within, smfc.held_out.size());
+  std::printf(
+      "- held out, per case no worse than hand-set: %d of %zu; within 5 %% of the best tuned baseline: %d of %zu\n",
+      no_worse, smfc.held_out.size(), within, smfc.held_out.size());
   int wins = 0;
   for (std::size_t k = 0; k < smfc.in_sample.size(); ++k) {
     bool best = true;
@@ -233,7 +249,7 @@ int main(int argc, char** argv) {
     wins += best;
   }
   std::printf("- in sample, tuned SMFC lowest IAE on %d of 6 cases (bar >= 5)\n", wins);
-  std::printf("- sine-high RMSE %.2f N (bar <= 6); sine-high-p3 RMSE %.2f N (bar <= 12)\n", smfc.in_sample[2].metrics.rmse_n,
-              smfc.in_sample[5].metrics.rmse_n);
+  std::printf("- sine-high RMSE %.2f N (bar <= 6); sine-high-p3 RMSE %.2f N (bar <= 12)\n",
+              smfc.in_sample[2].metrics.rmse_n, smfc.in_sample[5].metrics.rmse_n);
   return 0;
 }

@@ -34,9 +34,12 @@ std::vector<double> number_array(TableReader& r, std::string_view key) {
   if (!a) r.fail(key, "expected an array of numbers");
   std::vector<double> out;
   for (const auto& n : *a) {
-    if (auto i = n.value_exact<int64_t>()) out.push_back(static_cast<double>(*i));
-    else if (auto d = n.value_exact<double>()) out.push_back(*d);
-    else r.fail(key, "expected an array of numbers");
+    if (auto i = n.value_exact<int64_t>())
+      out.push_back(static_cast<double>(*i));
+    else if (auto d = n.value_exact<double>())
+      out.push_back(*d);
+    else
+      r.fail(key, "expected an array of numbers");
   }
   return out;
 }
@@ -84,11 +87,13 @@ void read_search(TableReader r, TuneOptions& o) {
   }
 }
 
-controller::ControllerConfig reference_controller(TableReader& r, const std::string& value, const std::string& config_dir) {
+controller::ControllerConfig reference_controller(TableReader& r, const std::string& value,
+                                                  const std::string& config_dir) {
   if (controller::is_builtin_controller(value)) return controller::builtin_controller_config(value);
   std::filesystem::path p(value);
   if (p.is_relative() && !config_dir.empty()) p = std::filesystem::path(config_dir) / p;
-  if (!std::filesystem::is_regular_file(p)) r.fail("reference", "expected pi, smc, smfc or a controller TOML file, got '" + value + "'");
+  if (!std::filesystem::is_regular_file(p))
+    r.fail("reference", "expected pi, smc, smfc or a controller TOML file, got '" + value + "'");
   return controller::load_controller_config(p.string());
 }
 
@@ -104,15 +109,22 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
     }
   }
   if (auto m = r.optional_string("error_metric")) {
-    if (*m == "iae") o.error_metric = ErrorMetric::iae;
-    else if (*m == "ise") o.error_metric = ErrorMetric::ise;
-    else if (*m == "itae") o.error_metric = ErrorMetric::itae;
-    else r.fail("error_metric", "expected \"iae\", \"ise\" or \"itae\", got \"" + *m + "\"");
+    if (*m == "iae")
+      o.error_metric = ErrorMetric::iae;
+    else if (*m == "ise")
+      o.error_metric = ErrorMetric::ise;
+    else if (*m == "itae")
+      o.error_metric = ErrorMetric::itae;
+    else
+      r.fail("error_metric", "expected \"iae\", \"ise\" or \"itae\", got \"" + *m + "\"");
   }
   if (auto n = r.optional_string("normalisation")) {
-    if (*n == "reference") o.normalisation = Normalisation::reference_controller;
-    else if (*n == "range") o.normalisation = Normalisation::range_duration;
-    else r.fail("normalisation", "expected \"reference\" or \"range\", got \"" + *n + "\"");
+    if (*n == "reference")
+      o.normalisation = Normalisation::reference_controller;
+    else if (*n == "range")
+      o.normalisation = Normalisation::range_duration;
+    else
+      r.fail("normalisation", "expected \"reference\" or \"range\", got \"" + *n + "\"");
   }
   if (auto ref = r.optional_string("reference")) o.reference = reference_controller(r, *ref, config_dir);
   o.error_weight = r.number("error_weight", o.error_weight);
@@ -121,18 +133,25 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
   o.chattering_scale_per_s = r.number("chattering_scale_per_s", o.chattering_scale_per_s);
   o.air_scale_g_per_s = r.number("air_scale_g_per_s", o.air_scale_g_per_s);
   if (auto m = r.optional_string("rig")) {
-    if (*m == "ideal") o.rig = RigMode::ideal;
-    else if (*m == "model") o.rig = RigMode::model;
-    else if (*m == "noisy") o.rig = RigMode::noisy;
-    else r.fail("rig", "expected \"ideal\", \"model\" or \"noisy\", got \"" + *m + "\"");
+    if (*m == "ideal")
+      o.rig = RigMode::ideal;
+    else if (*m == "model")
+      o.rig = RigMode::model;
+    else if (*m == "noisy")
+      o.rig = RigMode::noisy;
+    else
+      r.fail("rig", "expected \"ideal\", \"model\" or \"noisy\", got \"" + *m + "\"");
   }
   o.seed = r.whole_number<std::uint64_t>("seed", o.seed, 0.0, kTwoTo64, "expected a whole number in [0, 2^64)");
   o.failure_cost = r.number("failure_cost", o.failure_cost);
   o.max_error_n = r.number("max_error_n", o.max_error_n);
-  o.threads = r.whole_number<int>("threads", o.threads, 0.0, kTwoTo31, "expected a whole number in [0, 2^31) (0: every core)");
+  o.threads =
+      r.whole_number<int>("threads", o.threads, 0.0, kTwoTo31, "expected a whole number in [0, 2^31) (0: every core)");
   if (auto a = r.optional_string("case_aggregate")) {
-    if (auto parsed = parse_case_aggregate(*a)) o.case_aggregate = *parsed;
-    else r.fail("case_aggregate", "expected \"mean\", \"regret\" or \"soft_max\", got \"" + *a + "\"");
+    if (auto parsed = parse_case_aggregate(*a))
+      o.case_aggregate = *parsed;
+    else
+      r.fail("case_aggregate", "expected \"mean\", \"regret\" or \"soft_max\", got \"" + *a + "\"");
   }
   o.regret_weight = r.number("regret_weight", o.regret_weight);
   o.soft_max_temperature = r.number("soft_max_temperature", o.soft_max_temperature);
@@ -175,10 +194,14 @@ void read_robust(TableReader r, RobustOptions& o) {
   refuse_unknown(r, {"variants", "aggregate", "k_std", "payloads_kg", "sigma_scale", "relative_std", "seed"});
   o.variants = r.whole_number<int>("variants", o.variants, 0.0, kTwoTo31, "expected a whole number in [0, 2^31)");
   if (auto a = r.optional_string("aggregate")) {
-    if (*a == "mean") o.aggregate = Aggregate::mean;
-    else if (*a == "mean+k*std" || *a == "mean_std") o.aggregate = Aggregate::mean_plus_k_std;
-    else if (*a == "worst") o.aggregate = Aggregate::worst;
-    else r.fail("aggregate", "expected \"mean\", \"mean+k*std\" or \"worst\", got \"" + *a + "\"");
+    if (*a == "mean")
+      o.aggregate = Aggregate::mean;
+    else if (*a == "mean+k*std" || *a == "mean_std")
+      o.aggregate = Aggregate::mean_plus_k_std;
+    else if (*a == "worst")
+      o.aggregate = Aggregate::worst;
+    else
+      r.fail("aggregate", "expected \"mean\", \"mean+k*std\" or \"worst\", got \"" + *a + "\"");
   }
   o.k_std = r.number("k_std", o.k_std);
   if (r.has("payloads_kg")) o.payloads_kg = number_array(r, "payloads_kg");
@@ -188,7 +211,8 @@ void read_robust(TableReader r, RobustOptions& o) {
   validate(r, o, "variants");
 }
 
-TuneOptions read(const toml::table& root, const std::string& source, const std::string& config_dir, const TuneOptions& base) {
+TuneOptions read(const toml::table& root, const std::string& source, const std::string& config_dir,
+                 const TuneOptions& base) {
   TuneOptions o = base;
   TableReader r(root, source);
   if (auto t = r.table("search")) read_search(*t, o);
@@ -221,7 +245,9 @@ std::vector<sim::Scenario> scenarios_by_name(const std::vector<std::string>& nam
     }
     auto s = sim::find_scenario(name);
     if (!s)
-      throw InputError("unknown scenario '" + name + "' (expected all, cycloid, sine-low, sine-high, multisine, smooth-steps, sine-<F>hz, optionally with -p<kg>)");
+      throw InputError("unknown scenario '" + name +
+                       "' (expected all, cycloid, sine-low, sine-high, multisine, smooth-steps, sine-<F>hz, optionally "
+                       "with -p<kg>)");
     out.push_back(*s);
   }
   if (out.empty()) throw InputError("expected at least one scenario");
@@ -241,38 +267,70 @@ TuneOptions parse_tune_options(std::string_view text, const std::string& source_
 std::string tune_options_to_json(const TuneOptions& o) {
   nlohmann::ordered_json j;
   j["controller"] = controller::kind_name(o.start.kind);
-  j["search"] = {{"global", o.global_algorithm}, {"local", o.local_algorithm}, {"budget", o.budget},
-                 {"global_fraction", o.global_fraction}, {"time_limit_s", o.time_limit_s}, {"seed", o.seed},
-                 {"starts", o.starts}, {"design_points", o.design_points}, {"design_radius", o.design_radius},
-                 {"staged", o.staged}, {"warm_starts", o.warm_starts.size()}};
+  j["search"] = {{"global", o.global_algorithm},
+                 {"local", o.local_algorithm},
+                 {"budget", o.budget},
+                 {"global_fraction", o.global_fraction},
+                 {"time_limit_s", o.time_limit_s},
+                 {"seed", o.seed},
+                 {"starts", o.starts},
+                 {"design_points", o.design_points},
+                 {"design_radius", o.design_radius},
+                 {"staged", o.staged},
+                 {"warm_starts", o.warm_starts.size()}};
   nlohmann::ordered_json holdout = nlohmann::ordered_json::array();
   for (const auto& s : o.holdout) holdout.push_back(s.name);
   j["holdout"] = holdout;
   const ObjectiveOptions& b = o.objective;
   nlohmann::ordered_json scen = nlohmann::ordered_json::array();
   for (const auto& s : b.scenarios) scen.push_back(s.name);
-  j["objective"] = {{"scenarios", scen}, {"error_metric", to_string(b.error_metric)},
-                    {"normalisation", to_string(b.normalisation)}, {"reference", controller::kind_name(b.reference.kind)},
-                    {"error_weight", b.error_weight}, {"chattering_weight", b.chattering_weight},
-                    {"air_weight", b.air_weight}, {"chattering_scale_per_s", b.chattering_scale_per_s},
-                    {"air_scale_g_per_s", b.air_scale_g_per_s}, {"rig", to_string(b.rig)}, {"seed", b.seed},
-                    {"failure_cost", b.failure_cost}, {"max_error_n", b.max_error_n}, {"threads", b.threads},
-                    {"case_aggregate", to_string(b.case_aggregate)}, {"regret_weight", b.regret_weight},
+  j["objective"] = {{"scenarios", scen},
+                    {"error_metric", to_string(b.error_metric)},
+                    {"normalisation", to_string(b.normalisation)},
+                    {"reference", controller::kind_name(b.reference.kind)},
+                    {"error_weight", b.error_weight},
+                    {"chattering_weight", b.chattering_weight},
+                    {"air_weight", b.air_weight},
+                    {"chattering_scale_per_s", b.chattering_scale_per_s},
+                    {"air_scale_g_per_s", b.air_scale_g_per_s},
+                    {"rig", to_string(b.rig)},
+                    {"seed", b.seed},
+                    {"failure_cost", b.failure_cost},
+                    {"max_error_n", b.max_error_n},
+                    {"threads", b.threads},
+                    {"case_aggregate", to_string(b.case_aggregate)},
+                    {"regret_weight", b.regret_weight},
                     {"soft_max_temperature", b.soft_max_temperature}};
   const ParameterSelection& p = o.parameters;
   auto system = [](const SystemSelection& s) {
-    return nlohmann::ordered_json{{"input_scale", s.input_scale}, {"in_breakpoints", s.in_breakpoints},
-                                  {"out_breakpoints", s.out_breakpoints}, {"gain_min", s.gain_min}, {"gain_max", s.gain_max}};
+    return nlohmann::ordered_json{{"input_scale", s.input_scale},
+                                  {"in_breakpoints", s.in_breakpoints},
+                                  {"out_breakpoints", s.out_breakpoints},
+                                  {"gain_min", s.gain_min},
+                                  {"gain_max", s.gain_max}};
   };
   nlohmann::ordered_json bounds = nlohmann::ordered_json::object();
   for (const auto& [name, lu] : p.bounds) bounds[name] = {lu.first, lu.second};
-  j["parameters"] = {{"share_valves", p.share_valves}, {"eps", p.eps}, {"filter_hz", p.filter_hz}, {"beta", p.beta},
-                     {"equivalent", p.equivalent}, {"smc_alpha", p.smc_alpha}, {"fixed_gains", p.fixed_gains},
-                     {"min_gap", p.min_gap}, {"c1", system(p.c1)}, {"alpha1", system(p.alpha1)},
-                     {"alpha2", system(p.alpha2)}, {"lambda", system(p.lambda)}, {"bounds", bounds}};
+  j["parameters"] = {{"share_valves", p.share_valves},
+                     {"eps", p.eps},
+                     {"filter_hz", p.filter_hz},
+                     {"beta", p.beta},
+                     {"equivalent", p.equivalent},
+                     {"smc_alpha", p.smc_alpha},
+                     {"fixed_gains", p.fixed_gains},
+                     {"min_gap", p.min_gap},
+                     {"c1", system(p.c1)},
+                     {"alpha1", system(p.alpha1)},
+                     {"alpha2", system(p.alpha2)},
+                     {"lambda", system(p.lambda)},
+                     {"bounds", bounds}};
   const RobustOptions& r = o.robust;
-  j["robust"] = {{"variants", r.variants}, {"aggregate", to_string(r.aggregate)}, {"k_std", r.k_std},
-                 {"payloads_kg", r.payloads_kg}, {"sigma_scale", r.sigma_scale}, {"relative_std", r.relative_std},
+  j["robust"] = {{"variants", r.variants},
+                 {"aggregate", to_string(r.aggregate)},
+                 {"k_std", r.k_std},
+                 {"payloads_kg", r.payloads_kg},
+                 {"sigma_scale", r.sigma_scale},
+                 {"relative_std", r.relative_std},
                  {"seed", r.seed}};
   return j.dump();
 }

@@ -15,9 +15,12 @@ namespace pneuforce::tune {
 
 const char* to_string(ErrorMetric metric) {
   switch (metric) {
-    case ErrorMetric::iae: return "iae";
-    case ErrorMetric::ise: return "ise";
-    case ErrorMetric::itae: return "itae";
+    case ErrorMetric::iae:
+      return "iae";
+    case ErrorMetric::ise:
+      return "ise";
+    case ErrorMetric::itae:
+      return "itae";
   }
   return "?";
 }
@@ -28,27 +31,36 @@ const char* to_string(Normalisation normalisation) {
 
 const char* to_string(Aggregate aggregate) {
   switch (aggregate) {
-    case Aggregate::mean: return "mean";
-    case Aggregate::mean_plus_k_std: return "mean+k*std";
-    case Aggregate::worst: return "worst";
+    case Aggregate::mean:
+      return "mean";
+    case Aggregate::mean_plus_k_std:
+      return "mean+k*std";
+    case Aggregate::worst:
+      return "worst";
   }
   return "?";
 }
 
 const char* to_string(RigMode mode) {
   switch (mode) {
-    case RigMode::ideal: return "ideal";
-    case RigMode::model: return "model";
-    case RigMode::noisy: return "noisy";
+    case RigMode::ideal:
+      return "ideal";
+    case RigMode::model:
+      return "model";
+    case RigMode::noisy:
+      return "noisy";
   }
   return "?";
 }
 
 const char* to_string(CaseAggregate aggregate) {
   switch (aggregate) {
-    case CaseAggregate::mean: return "mean";
-    case CaseAggregate::regret: return "regret";
-    case CaseAggregate::soft_max: return "soft_max";
+    case CaseAggregate::mean:
+      return "mean";
+    case CaseAggregate::regret:
+      return "regret";
+    case CaseAggregate::soft_max:
+      return "soft_max";
   }
   return "?";
 }
@@ -70,8 +82,10 @@ double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, 
     top = std::max(top, r);
   }
   switch (aggregate) {
-    case CaseAggregate::mean: return mean;
-    case CaseAggregate::regret: return mean + regret_weight * regret;
+    case CaseAggregate::mean:
+      return mean;
+    case CaseAggregate::regret:
+      return mean + regret_weight * regret;
     case CaseAggregate::soft_max: {
       // Shifted by the maximum so that exp never overflows (ratios of failed cases reach 1e2+).
       const double t = soft_max_temperature;
@@ -85,9 +99,12 @@ double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, 
 
 double error_of(const sim::Metrics& m, ErrorMetric metric) {
   switch (metric) {
-    case ErrorMetric::iae: return m.iae_ns;
-    case ErrorMetric::ise: return m.ise_n2s;
-    case ErrorMetric::itae: return m.itae_ns2;
+    case ErrorMetric::iae:
+      return m.iae_ns;
+    case ErrorMetric::ise:
+      return m.ise_n2s;
+    case ErrorMetric::itae:
+      return m.itae_ns2;
   }
   return m.iae_ns;
 }
@@ -104,14 +121,16 @@ bool ObjectiveOptions::IsValid(std::string* error) const {
   for (auto [v, key] : {std::pair{error_weight, "error_weight"}, std::pair{chattering_weight, "chattering_weight"},
                         std::pair{air_weight, "air_weight"}})
     if (!(std::isfinite(v) && v >= 0.0)) return refuse(std::string(key) + ": must be a finite number >= 0");
-  if (!(error_weight + chattering_weight + air_weight > 0.0)) return refuse("error_weight: at least one weight must be > 0");
-  for (auto [v, key] : {std::pair{chattering_scale_per_s, "chattering_scale_per_s"},
-                        std::pair{air_scale_g_per_s, "air_scale_g_per_s"}, std::pair{failure_cost, "failure_cost"},
-                        std::pair{max_error_n, "max_error_n"}})
+  if (!(error_weight + chattering_weight + air_weight > 0.0))
+    return refuse("error_weight: at least one weight must be > 0");
+  for (auto [v, key] :
+       {std::pair{chattering_scale_per_s, "chattering_scale_per_s"}, std::pair{air_scale_g_per_s, "air_scale_g_per_s"},
+        std::pair{failure_cost, "failure_cost"}, std::pair{max_error_n, "max_error_n"}})
     if (!(std::isfinite(v) && v > 0.0)) return refuse(std::string(key) + ": must be a finite number > 0");
   if (threads < 0) return refuse("threads: must be >= 0 (0: every core)");
   if (!(std::isfinite(k_std) && k_std >= 0.0)) return refuse("k_std: must be a finite number >= 0");
-  if (!(std::isfinite(regret_weight) && regret_weight >= 0.0)) return refuse("regret_weight: must be a finite number >= 0");
+  if (!(std::isfinite(regret_weight) && regret_weight >= 0.0))
+    return refuse("regret_weight: must be a finite number >= 0");
   if (!(std::isfinite(soft_max_temperature) && soft_max_temperature >= 1e-4))
     return refuse("soft_max_temperature: must be a finite number >= 1e-4");
   std::string why;
@@ -146,9 +165,12 @@ double reference_range(const sim::Scenario& s, double period_s) {
 double range_error_scale(const sim::Scenario& s, ErrorMetric metric) {
   const double r = reference_range(s, 1.0e-3), t = s.duration_s;
   switch (metric) {
-    case ErrorMetric::iae: return r * t;
-    case ErrorMetric::ise: return r * r * t;
-    case ErrorMetric::itae: return r * t * t / 2.0;
+    case ErrorMetric::iae:
+      return r * t;
+    case ErrorMetric::ise:
+      return r * r * t;
+    case ErrorMetric::itae:
+      return r * t * t / 2.0;
   }
   return r * t;
 }
@@ -225,8 +247,8 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
       // Exact sensors: the controller reads the true state; the D/A so fine that its
       // quantization is below round-off.
       eo.exact_sensors = true;
-      for (plant::Channel* ch : {&eo.rig.sensors.force, &eo.rig.sensors.pressure, &eo.rig.sensors.position,
-                                 &eo.rig.sensors.command}) {
+      for (plant::Channel* ch :
+           {&eo.rig.sensors.force, &eo.rig.sensors.pressure, &eo.rig.sensors.position, &eo.rig.sensors.command}) {
         ch->noise_sigma = 0.0;
         ch->bits = 52;
       }
@@ -234,7 +256,8 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     // The seed depends on the job only: the same noise whatever thread runs it.
     eo.rig.seed = options_.seed * 1000003ULL + static_cast<std::uint64_t>(j);
     try {
-      const sim::EpisodeResult r = sim::run_closed_loop(variants_[v].params, *pool_->controllers[static_cast<std::size_t>(worker)], scenario, eo);
+      const sim::EpisodeResult r = sim::run_closed_loop(
+          variants_[v].params, *pool_->controllers[static_cast<std::size_t>(worker)], scenario, eo);
       e.metrics = r.metrics;
       e.ok = r.ok;
       e.failure = r.failure;
@@ -305,9 +328,15 @@ void Objective::aggregate(Evaluation& ev) const {
   for (double c : ev.variant_costs) var += (c - mean) * (c - mean);
   const double std_dev = std::sqrt(var / n);
   switch (options_.aggregate) {
-    case Aggregate::mean: ev.cost = mean; break;
-    case Aggregate::mean_plus_k_std: ev.cost = mean + options_.k_std * std_dev; break;
-    case Aggregate::worst: ev.cost = *std::max_element(ev.variant_costs.begin(), ev.variant_costs.end()); break;
+    case Aggregate::mean:
+      ev.cost = mean;
+      break;
+    case Aggregate::mean_plus_k_std:
+      ev.cost = mean + options_.k_std * std_dev;
+      break;
+    case Aggregate::worst:
+      ev.cost = *std::max_element(ev.variant_costs.begin(), ev.variant_costs.end());
+      break;
   }
 }
 

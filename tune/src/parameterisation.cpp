@@ -16,20 +16,28 @@ using controller::FuzzySystemConfig;
 
 const char* to_string(CoordinateScale scale) {
   switch (scale) {
-    case CoordinateScale::linear: return "linear";
-    case CoordinateScale::log: return "log";
-    case CoordinateScale::breakpoint_first: return "breakpoint b1";
-    case CoordinateScale::breakpoint_second: return "breakpoint b2";
-    case CoordinateScale::fraction: return "fraction of gain_max";
+    case CoordinateScale::linear:
+      return "linear";
+    case CoordinateScale::log:
+      return "log";
+    case CoordinateScale::breakpoint_first:
+      return "breakpoint b1";
+    case CoordinateScale::breakpoint_second:
+      return "breakpoint b2";
+    case CoordinateScale::fraction:
+      return "fraction of gain_max";
   }
   return "?";
 }
 
 const char* to_string(CoordinateGroup group) {
   switch (group) {
-    case CoordinateGroup::core: return "core";
-    case CoordinateGroup::scales: return "scales";
-    case CoordinateGroup::breakpoints: return "breakpoints";
+    case CoordinateGroup::core:
+      return "core";
+    case CoordinateGroup::scales:
+      return "scales";
+    case CoordinateGroup::breakpoints:
+      return "breakpoints";
   }
   return "?";
 }
@@ -53,11 +61,11 @@ constexpr SystemBounds kSystems[4] = {
     {"alpha2", "N", "1/N", 1.0, 500.0, 1.0e-5, 0.05},
     {"lambda", "N", "-", 1.0, 1000.0, 1.0e-4, 1.0},
 };
-constexpr double kEpsBounds[2] = {0.1, 500.0};        // N (s has the unit of force)
-constexpr double kFilterBounds[2] = {5.0, 300.0};      // Hz
-constexpr double kPiKp[2] = {1.0e-5, 0.1};            // 1/N
-constexpr double kPiKi[2] = {1.0e-4, 5.0};            // 1/(N s)
-constexpr double kSmcC1[2] = {0.1, 500.0};            // 1/s
+constexpr double kEpsBounds[2] = {0.1, 500.0};     // N (s has the unit of force)
+constexpr double kFilterBounds[2] = {5.0, 300.0};  // Hz
+constexpr double kPiKp[2] = {1.0e-5, 0.1};         // 1/N
+constexpr double kPiKi[2] = {1.0e-4, 5.0};         // 1/(N s)
+constexpr double kSmcC1[2] = {0.1, 500.0};         // 1/s
 // Equivalent control: gain and shares up to 1.5 (controller's kMaxEquivalentGain, kMaxShare);
 // the extra preview up to 20 ms, several valve lags (the controller accepts up to 50 ms).
 constexpr double kEqShare[2] = {0.0, 1.5};
@@ -65,19 +73,26 @@ constexpr double kEqPreviewS[2] = {0.0, 0.02};
 
 controller::EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
   switch (c.kind) {
-    case ControllerKind::pi: return c.pi.equivalent;
-    case ControllerKind::smc: return c.smc.equivalent;
-    case ControllerKind::smfc: break;
+    case ControllerKind::pi:
+      return c.pi.equivalent;
+    case ControllerKind::smc:
+      return c.smc.equivalent;
+    case ControllerKind::smfc:
+      break;
   }
   return c.smfc.equivalent;
 }
 
 FuzzySystemConfig& system_of(ControllerConfig& c, int valve, int system) {
   switch (system) {
-    case 0: return c.smfc.c1;
-    case 1: return c.smfc.valve[valve].alpha1;
-    case 2: return c.smfc.valve[valve].alpha2;
-    default: return c.smfc.valve[valve].lambda;
+    case 0:
+      return c.smfc.c1;
+    case 1:
+      return c.smfc.valve[valve].alpha1;
+    case 2:
+      return c.smfc.valve[valve].alpha2;
+    default:
+      return c.smfc.valve[valve].lambda;
   }
 }
 
@@ -201,15 +216,16 @@ void Parameterisation::add_equivalent() {
     return [m](ControllerConfig& c) -> double& { return equivalent_of(c).*m; };
   };
   add_scalar("equivalent.gain", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1], member(&EC::gain));
-  add_scalar("equivalent.preview_s", "s", CoordinateScale::linear, kEqPreviewS[0], kEqPreviewS[1], member(&EC::preview_s));
+  add_scalar("equivalent.preview_s", "s", CoordinateScale::linear, kEqPreviewS[0], kEqPreviewS[1],
+             member(&EC::preview_s));
   add_scalar("equivalent.friction_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
              member(&EC::friction_share));
   add_scalar("equivalent.deadband_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
              member(&EC::deadband_share));
 }
 
-void Parameterisation::add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale,
-                                  double lower, double upper, Field field, CoordinateGroup group) {
+void Parameterisation::add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale, double lower,
+                                  double upper, Field field, CoordinateGroup group) {
   items_.push_back(Item{Item::Kind::scalar, dimension(), std::move(field), {}});
   coordinates_.push_back(Coordinate{name, unit, scale, lower, upper, group});
 }
@@ -233,10 +249,10 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
                member(&FuzzySystemConfig::input_scale), CoordinateGroup::scales);
   auto add_pair = [&](const char* k1, const char* k2, double FuzzySystemConfig::*m1, double FuzzySystemConfig::*m2) {
     items_.push_back(Item{Item::Kind::breakpoints, dimension(), member(m1), member(m2)});
-    coordinates_.push_back(Coordinate{prefix + "." + k1, "-", CoordinateScale::breakpoint_first, 0.0, 1.0,
-                                      CoordinateGroup::breakpoints});
-    coordinates_.push_back(Coordinate{prefix + "." + k2, "-", CoordinateScale::breakpoint_second, 0.0, 1.0,
-                                      CoordinateGroup::breakpoints});
+    coordinates_.push_back(
+        Coordinate{prefix + "." + k1, "-", CoordinateScale::breakpoint_first, 0.0, 1.0, CoordinateGroup::breakpoints});
+    coordinates_.push_back(
+        Coordinate{prefix + "." + k2, "-", CoordinateScale::breakpoint_second, 0.0, 1.0, CoordinateGroup::breakpoints});
   };
   if (sel.in_breakpoints) add_pair("in_b1", "in_b2", &FuzzySystemConfig::in_b1, &FuzzySystemConfig::in_b2);
   if (sel.out_breakpoints) add_pair("out_b1", "out_b2", &FuzzySystemConfig::out_b1, &FuzzySystemConfig::out_b2);
@@ -254,8 +270,8 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
   if (sel.gain_min) {
     items_.push_back(Item{Item::Kind::fraction, dimension(), member(&FuzzySystemConfig::gain_min),
                           member(&FuzzySystemConfig::gain_max)});
-    coordinates_.push_back(Coordinate{prefix + ".gain_min", b.gain_unit, CoordinateScale::fraction, 0.0, 1.0,
-                                      CoordinateGroup::scales});
+    coordinates_.push_back(
+        Coordinate{prefix + ".gain_min", b.gain_unit, CoordinateScale::fraction, 0.0, 1.0, CoordinateGroup::scales});
   }
 }
 
@@ -265,21 +281,26 @@ void Parameterisation::add_beta(const std::string& prefix, int valve) {
   };
   const controller::BetaConfig start_beta = beta_of(start_);
   if (start_beta.mode == controller::BetaMode::ratio) {
-    add_scalar(prefix + ".ratio1", "-", CoordinateScale::linear, -1.0, 1.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio1; }, CoordinateGroup::scales);
-    add_scalar(prefix + ".ratio2", "-", CoordinateScale::linear, -1.0, 1.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio2; }, CoordinateGroup::scales);
+    add_scalar(
+        prefix + ".ratio1", "-", CoordinateScale::linear, -1.0, 1.0,
+        [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio1; }, CoordinateGroup::scales);
+    add_scalar(
+        prefix + ".ratio2", "-", CoordinateScale::linear, -1.0, 1.0,
+        [beta_of](ControllerConfig& c) -> double& { return beta_of(c).ratio2; }, CoordinateGroup::scales);
   } else {
-    add_scalar(prefix + ".value1", "1/(N s)", CoordinateScale::linear, -kSystems[1].gain_upper, 0.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value1; }, CoordinateGroup::scales);
-    add_scalar(prefix + ".value2", "1/N", CoordinateScale::linear, -kSystems[2].gain_upper, 0.0,
-               [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value2; }, CoordinateGroup::scales);
+    add_scalar(
+        prefix + ".value1", "1/(N s)", CoordinateScale::linear, -kSystems[1].gain_upper, 0.0,
+        [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value1; }, CoordinateGroup::scales);
+    add_scalar(
+        prefix + ".value2", "1/N", CoordinateScale::linear, -kSystems[2].gain_upper, 0.0,
+        [beta_of](ControllerConfig& c) -> double& { return beta_of(c).value2; }, CoordinateGroup::scales);
   }
 }
 
 void Parameterisation::apply_bound_overrides(const ParameterSelection& selection) {
   for (const auto& [name, bounds] : selection.bounds) {
-    auto it = std::find_if(coordinates_.begin(), coordinates_.end(), [&key = name](const Coordinate& k) { return k.name == key; });
+    auto it = std::find_if(coordinates_.begin(), coordinates_.end(),
+                           [&key = name](const Coordinate& k) { return k.name == key; });
     if (it == coordinates_.end())
       throw InputError("tune bounds: '" + name + "' is not a tuned coordinate of this " +
                        controller::kind_name(start_.kind) + " parameterisation");
@@ -292,9 +313,11 @@ void Parameterisation::apply_bound_overrides(const ParameterSelection& selection
         if (!(lower > 0.0)) throw InputError("tune bounds: '" + name + "': a log-scaled bound must be > 0");
         break;
       case CoordinateScale::fraction:
-        if (!(lower >= 0.0 && upper <= 1.0)) throw InputError("tune bounds: '" + name + "': a fraction of gain_max lies in [0, 1]");
+        if (!(lower >= 0.0 && upper <= 1.0))
+          throw InputError("tune bounds: '" + name + "': a fraction of gain_max lies in [0, 1]");
         break;
-      case CoordinateScale::linear: break;
+      case CoordinateScale::linear:
+        break;
     }
     if (!(lower < upper)) throw InputError("tune bounds: '" + name + "': expected lower < upper");
     it->lower = lower;
@@ -306,21 +329,28 @@ void Parameterisation::write(const Item& item, std::span<const double> t, Contro
   const Coordinate& k = coordinates_[static_cast<std::size_t>(item.first)];
   const double t0 = unit_clamp(t[static_cast<std::size_t>(item.first)]);
   switch (item.kind) {
-    case Item::Kind::scalar: item.a(c) = forward(k, t0); break;
+    case Item::Kind::scalar:
+      item.a(c) = forward(k, t0);
+      break;
     case Item::Kind::breakpoints: {
       const auto [b1, b2] = breakpoints_from_box(t0, t[static_cast<std::size_t>(item.first) + 1], min_gap_);
       item.a(c) = b1;
       item.b(c) = b2;
       break;
     }
-    case Item::Kind::fraction: item.a(c) = forward(k, t0) * item.b(c); break;
-    case Item::Kind::tied: item.a(c) = item.b(c) = forward(k, t0); break;
+    case Item::Kind::fraction:
+      item.a(c) = forward(k, t0) * item.b(c);
+      break;
+    case Item::Kind::tied:
+      item.a(c) = item.b(c) = forward(k, t0);
+      break;
   }
 }
 
 ControllerConfig Parameterisation::to_config(std::span<const double> t) const {
   if (static_cast<int>(t.size()) != dimension())
-    throw std::invalid_argument("Parameterisation::to_config: expected " + std::to_string(dimension()) + " coordinates");
+    throw std::invalid_argument("Parameterisation::to_config: expected " + std::to_string(dimension()) +
+                                " coordinates");
   ControllerConfig c = start_;
   for (const Item& item : items_) write(item, t, c);  // gain_max items precede their fractions
   if (c.kind == ControllerKind::smfc && c.smfc.share_valve_tuners) c.smfc.valve[1] = c.smfc.valve[0];
@@ -335,7 +365,9 @@ std::vector<double> Parameterisation::to_vector(const ControllerConfig& config) 
     const Coordinate& k = coordinates_[i];
     switch (item.kind) {
       case Item::Kind::scalar:
-      case Item::Kind::tied: t[i] = inverse(k, item.a(c)); break;
+      case Item::Kind::tied:
+        t[i] = inverse(k, item.a(c));
+        break;
       case Item::Kind::breakpoints: {
         const auto [t1, t2] = box_from_breakpoints(item.a(c), item.b(c), min_gap_);
         t[i] = t1;
@@ -366,7 +398,9 @@ std::vector<double> Parameterisation::physical_values(const ControllerConfig& co
 
 bool Parameterisation::contains(const ControllerConfig& config, std::string* why) const {
   if (config.kind != start_.kind) {
-    if (why) *why = std::string("controller kind ") + controller::kind_name(config.kind) + " is not " + controller::kind_name(start_.kind);
+    if (why)
+      *why = std::string("controller kind ") + controller::kind_name(config.kind) + " is not " +
+             controller::kind_name(start_.kind);
     return false;
   }
   ControllerConfig c = config;
@@ -375,12 +409,16 @@ bool Parameterisation::contains(const ControllerConfig& config, std::string* why
     const auto i = static_cast<std::size_t>(item.first);
     double t[2] = {0.5, 0.5};
     switch (item.kind) {
-      case Item::Kind::scalar: t[0] = inverse(coordinates_[i], item.a(c)); break;
+      case Item::Kind::scalar:
+        t[0] = inverse(coordinates_[i], item.a(c));
+        break;
       case Item::Kind::tied:
         t[0] = inverse(coordinates_[i], item.a(c));
         if (item.a(c) != item.b(c)) t[0] = -1.0;  // not a fixed-gain system
         break;
-      case Item::Kind::breakpoints: std::tie(t[0], t[1]) = box_from_breakpoints(item.a(c), item.b(c), min_gap_); break;
+      case Item::Kind::breakpoints:
+        std::tie(t[0], t[1]) = box_from_breakpoints(item.a(c), item.b(c), min_gap_);
+        break;
       case Item::Kind::fraction: {
         const double gain_max = item.b(c);
         t[0] = inverse(coordinates_[i], gain_max > 0.0 ? item.a(c) / gain_max : 0.0);

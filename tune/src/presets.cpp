@@ -13,11 +13,16 @@ using controller::FuzzySystemConfig;
 
 const char* to_string(Preset preset) {
   switch (preset) {
-    case Preset::pi: return "pi";
-    case Preset::smc: return "smc";
-    case Preset::model_based_smc: return "model-based-smc";
-    case Preset::smfc: return "smfc";
-    case Preset::smfc_fixed_gains: return "smfc-fixed-gains";
+    case Preset::pi:
+      return "pi";
+    case Preset::smc:
+      return "smc";
+    case Preset::model_based_smc:
+      return "model-based-smc";
+    case Preset::smfc:
+      return "smfc";
+    case Preset::smfc_fixed_gains:
+      return "smfc-fixed-gains";
   }
   return "?";
 }
@@ -53,15 +58,21 @@ TunePreset make_preset(Preset preset, const plant::Params& plant, bool equivalen
   TunePreset out;
   out.preset = preset;
   switch (preset) {
-    case Preset::pi: out.start = controller::builtin_controller_config("pi"); break;
-    case Preset::smc: out.start = controller::builtin_controller_config("smc"); break;
+    case Preset::pi:
+      out.start = controller::builtin_controller_config("pi");
+      break;
+    case Preset::smc:
+      out.start = controller::builtin_controller_config("smc");
+      break;
     case Preset::model_based_smc:
       out.start = controller::builtin_controller_config("smc");
       out.start.smc.alpha1 = out.start.smc.alpha2 = 0.0;
       out.parameters.smc_alpha = false;
       equivalent = true;  // the model is what makes it model-based
       break;
-    case Preset::smfc: out.start = controller::builtin_controller_config("smfc"); break;
+    case Preset::smfc:
+      out.start = controller::builtin_controller_config("smfc");
+      break;
     case Preset::smfc_fixed_gains:
       out.start = controller::builtin_controller_config("smfc");
       out.parameters.fixed_gains = true;
@@ -120,7 +131,9 @@ std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, c
 std::string controller_terms(const ControllerConfig& c) {
   std::string out;
   switch (c.kind) {
-    case ControllerKind::pi: out = "PI"; break;
+    case ControllerKind::pi:
+      out = "PI";
+      break;
     case ControllerKind::smc:
       out = c.smc.alpha1 == 0.0 && c.smc.alpha2 == 0.0 ? "SMC (pure switching: lambda*sat(s/eps))"
                                                        : "SMC (alpha, beta, lambda*sat(s/eps))";

@@ -40,24 +40,27 @@ std::string TuneSummary::FullReport() const {
   std::string out = "Tuning report\n=============\n";
   out += format("controller        %s (%d tuned coordinates)\n", controller_kind.c_str(), dimension);
   out += format("start terms       %s\ntuned terms       %s\n", start_terms.c_str(), tuned_terms.c_str());
-  out += format("objective         %s error, %s normalisation, %d scenarios x %d plants, %s over cases "
-                "(ratios to the start), %s over plants\n",
-                error_metric.c_str(), normalisation.c_str(), scenarios, variants, case_aggregate.c_str(), aggregate.c_str());
+  out += format(
+      "objective         %s error, %s normalisation, %d scenarios x %d plants, %s over cases "
+      "(ratios to the start), %s over plants\n",
+      error_metric.c_str(), normalisation.c_str(), scenarios, variants, case_aggregate.c_str(), aggregate.c_str());
   out += format("threads           %d\n", threads);
   out += format("evaluations       %lld\n", evaluations);
   out += format("time              %.2f s\n", time_s);
   out += format("termination       %s%s%s\n", to_string(status), message.empty() ? "" : ": ", message.c_str());
-  out += format("start cost        %.6g\nbest cost         %.6g (%.1f %% lower)\n", start_cost, best_cost, improvement_pct());
+  out += format("start cost        %.6g\nbest cost         %.6g (%.1f %% lower)\n", start_cost, best_cost,
+                improvement_pct());
   if (!tuned_holdout.empty())
-    out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n", start_holdout_cost,
-                  holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());
+    out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n",
+                  start_holdout_cost, holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());
   out += "\nStages\n";
   for (const auto& st : stages)
     out += format("  %-12s %-14s %3d coordinates %6lld evaluations %8.2f s  own best %-10.6g best %.6g  %s (%s)\n",
                   st.stage.c_str(), st.algorithm.c_str(), st.dimension, st.evaluations, st.time_s, st.stage_cost,
                   st.best_cost, to_string(st.status), st.result.c_str());
   out += "\nParameters\n";
-  out += format("  %-28s %-9s %-20s %12s %12s %12s %12s\n", "name", "unit", "scale", "lower", "upper", "start", "tuned");
+  out +=
+      format("  %-28s %-9s %-20s %12s %12s %12s %12s\n", "name", "unit", "scale", "lower", "upper", "start", "tuned");
   for (const auto& p : parameters) {
     const bool bounded = p.coordinate.scale == CoordinateScale::linear || p.coordinate.scale == CoordinateScale::log ||
                          p.coordinate.scale == CoordinateScale::fraction;

@@ -21,15 +21,19 @@ bool PlantUncertainty::IsValid(std::string* error) const {
     return refuse("covariance: expected " + std::to_string(n) + "x" + std::to_string(n) + " for the parameter list");
   if (!covariance.allFinite()) return refuse("covariance: not finite");
   for (Eigen::Index i = 0; i < n; ++i) {
-    if (covariance(i, i) < 0.0) return refuse("covariance: negative variance of " + std::string(plant::param_info(ids[static_cast<std::size_t>(i)]).name));
+    if (covariance(i, i) < 0.0)
+      return refuse("covariance: negative variance of " +
+                    std::string(plant::param_info(ids[static_cast<std::size_t>(i)]).name));
     for (Eigen::Index j = 0; j < i; ++j)
-      if (std::abs(covariance(i, j) - covariance(j, i)) > 1e-9 * std::sqrt(covariance(i, i) * covariance(j, j)) + 1e-300)
+      if (std::abs(covariance(i, j) - covariance(j, i)) >
+          1e-9 * std::sqrt(covariance(i, i) * covariance(j, j)) + 1e-300)
         return refuse("covariance: not symmetric");
   }
   return true;
 }
 
-PlantUncertainty PlantUncertainty::from_std_errors(const std::vector<plant::ParamId>& ids, const std::vector<double>& std_errors) {
+PlantUncertainty PlantUncertainty::from_std_errors(const std::vector<plant::ParamId>& ids,
+                                                   const std::vector<double>& std_errors) {
   PlantUncertainty u;
   u.ids = ids;
   u.covariance = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(ids.size()), static_cast<Eigen::Index>(ids.size()));
@@ -60,7 +64,8 @@ bool RobustOptions::IsValid(std::string* error) const {
   for (double p : payloads_kg)
     if (!(std::isfinite(p) && p >= 0.0)) return refuse("payloads_kg: every payload must be a finite number >= 0");
   if (!(std::isfinite(sigma_scale) && sigma_scale >= 0.0)) return refuse("sigma_scale: must be a finite number >= 0");
-  if (!(std::isfinite(relative_std) && relative_std >= 0.0)) return refuse("relative_std: must be a finite number >= 0");
+  if (!(std::isfinite(relative_std) && relative_std >= 0.0))
+    return refuse("relative_std: must be a finite number >= 0");
   return true;
 }
 

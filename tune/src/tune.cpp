@@ -24,9 +24,8 @@ namespace {
 
 const std::map<std::string, nlopt::algorithm>& global_algorithms() {
   static const std::map<std::string, nlopt::algorithm> m = {
-      {"GN_CRS2_LM", nlopt::GN_CRS2_LM}, {"crs2", nlopt::GN_CRS2_LM},
-      {"GN_ISRES", nlopt::GN_ISRES},     {"isres", nlopt::GN_ISRES},
-      {"GN_DIRECT_L", nlopt::GN_DIRECT_L}, {"direct-l", nlopt::GN_DIRECT_L},
+      {"GN_CRS2_LM", nlopt::GN_CRS2_LM}, {"crs2", nlopt::GN_CRS2_LM},         {"GN_ISRES", nlopt::GN_ISRES},
+      {"isres", nlopt::GN_ISRES},        {"GN_DIRECT_L", nlopt::GN_DIRECT_L}, {"direct-l", nlopt::GN_DIRECT_L},
       {"G_MLSL_LDS", nlopt::G_MLSL_LDS}, {"mlsl", nlopt::G_MLSL_LDS},
   };
   return m;
@@ -51,14 +50,22 @@ std::vector<std::string> names_of(const std::map<std::string, nlopt::algorithm>&
 
 std::string result_name(nlopt::result r) {
   switch (r) {
-    case nlopt::SUCCESS: return "success";
-    case nlopt::STOPVAL_REACHED: return "stopval reached";
-    case nlopt::FTOL_REACHED: return "ftol reached";
-    case nlopt::XTOL_REACHED: return "xtol reached";
-    case nlopt::MAXEVAL_REACHED: return "maxeval reached";
-    case nlopt::MAXTIME_REACHED: return "maxtime reached";
-    case nlopt::FORCED_STOP: return "forced stop";
-    default: return "nlopt result " + std::to_string(static_cast<int>(r));
+    case nlopt::SUCCESS:
+      return "success";
+    case nlopt::STOPVAL_REACHED:
+      return "stopval reached";
+    case nlopt::FTOL_REACHED:
+      return "ftol reached";
+    case nlopt::XTOL_REACHED:
+      return "xtol reached";
+    case nlopt::MAXEVAL_REACHED:
+      return "maxeval reached";
+    case nlopt::MAXTIME_REACHED:
+      return "maxtime reached";
+    case nlopt::FORCED_STOP:
+      return "forced stop";
+    default:
+      return "nlopt result " + std::to_string(static_cast<int>(r));
   }
 }
 
@@ -156,10 +163,14 @@ Termination stop_reason(const Search& search) {
 
 Termination status_of(nlopt::result r, const Search& search) {
   switch (r) {
-    case nlopt::MAXEVAL_REACHED: return Termination::budget;
-    case nlopt::MAXTIME_REACHED: return Termination::time_limit;
-    case nlopt::FORCED_STOP: return stop_reason(search);
-    default: return Termination::converged;
+    case nlopt::MAXEVAL_REACHED:
+      return Termination::budget;
+    case nlopt::MAXTIME_REACHED:
+      return Termination::time_limit;
+    case nlopt::FORCED_STOP:
+      return stop_reason(search);
+    default:
+      return Termination::converged;
   }
 }
 
@@ -167,8 +178,8 @@ struct StageSpec {
   std::string stage;
   std::string algorithm;  // a name of the global or the local table
   bool global = false;
-  std::vector<int> free;  // coordinates moved
-  std::vector<double> x0; // full point it starts from
+  std::vector<int> free;   // coordinates moved
+  std::vector<double> x0;  // full point it starts from
   long long budget = 0;
   double initial_step = 0.05;
 };
@@ -198,7 +209,8 @@ StageReport run_stage(Search& search, const StageSpec& spec) {
     opt.set_maxtime(std::max(search.options.time_limit_s - search.elapsed(), 1e-3));
   nlopt::opt local;  // MLSL's local searches
   if (spec.global && table.at(name) == nlopt::G_MLSL_LDS) {
-    const std::string local_name = search.options.local_algorithm == "none" ? "LN_BOBYQA" : search.options.local_algorithm;
+    const std::string local_name =
+        search.options.local_algorithm == "none" ? "LN_BOBYQA" : search.options.local_algorithm;
     local = nlopt::opt(local_algorithms().at(local_name), m);
     local.set_xtol_rel(1e-3);
     local.set_maxeval(std::max<int>(20, static_cast<int>(spec.budget / 10)));
@@ -267,7 +279,8 @@ std::vector<std::vector<double>> kronecker_points(int m, int count) {
   std::vector<std::vector<double>> out;
   for (int k = 1; k <= count; ++k) {
     std::vector<double> u(static_cast<std::size_t>(m));
-    for (int j = 0; j < m; ++j) u[static_cast<std::size_t>(j)] = std::fmod(0.5 + k * a[static_cast<std::size_t>(j)], 1.0);
+    for (int j = 0; j < m; ++j)
+      u[static_cast<std::size_t>(j)] = std::fmod(0.5 + k * a[static_cast<std::size_t>(j)], 1.0);
     out.push_back(std::move(u));
   }
   return out;
@@ -282,7 +295,7 @@ double box_distance(const std::vector<double>& a, const std::vector<double>& b, 
 void set_equivalent_plant(controller::ControllerConfig& c, const plant::Params& plant) {
   controller::EquivalentControlConfig& eq = c.kind == controller::ControllerKind::pi    ? c.pi.equivalent
                                             : c.kind == controller::ControllerKind::smc ? c.smc.equivalent
-                                                                                         : c.smfc.equivalent;
+                                                                                        : c.smfc.equivalent;
   if (eq.enabled) eq.plant = plant;
 }
 
@@ -290,11 +303,16 @@ void set_equivalent_plant(controller::ControllerConfig& c, const plant::Params& 
 
 const char* to_string(Termination termination) {
   switch (termination) {
-    case Termination::converged: return "converged";
-    case Termination::budget: return "budget";
-    case Termination::time_limit: return "time_limit";
-    case Termination::interrupted: return "interrupted";
-    case Termination::failed: return "failed";
+    case Termination::converged:
+      return "converged";
+    case Termination::budget:
+      return "budget";
+    case Termination::time_limit:
+      return "time_limit";
+    case Termination::interrupted:
+      return "interrupted";
+    case Termination::failed:
+      return "failed";
   }
   return "?";
 }
@@ -328,7 +346,8 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (!objective.IsValid(&why)) return refuse("objective." + why);
   if (!robust.IsValid(&why)) return refuse("robust." + why);
   if (global_algorithm != "none" && !global_algorithms().count(global_algorithm))
-    return refuse("global_algorithm: unknown '" + global_algorithm + "' (GN_CRS2_LM, GN_ISRES, GN_DIRECT_L, G_MLSL_LDS or none)");
+    return refuse("global_algorithm: unknown '" + global_algorithm +
+                  "' (GN_CRS2_LM, GN_ISRES, GN_DIRECT_L, G_MLSL_LDS or none)");
   if (local_algorithm != "none" && !local_algorithms().count(local_algorithm))
     return refuse("local_algorithm: unknown '" + local_algorithm + "' (LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or none)");
   if (budget < 1) return refuse("budget: must be >= 1 evaluation");
@@ -365,12 +384,13 @@ void local_stages(Search& search, std::vector<StageReport>& stages, const std::v
   const double multi_share = more_stages ? 0.35 : 0.5;
   const auto per_start = static_cast<long long>(multi_share * remaining / static_cast<double>(starts.size()));
   for (std::size_t k = 0; k < starts.size() && !failed(); ++k)
-    stages.push_back(run_stage(search, {"start-" + std::to_string(k + 1), o.local_algorithm, false, core, starts[k],
-                                        std::max<long long>(per_start, 2LL * static_cast<long long>(core.size()) + 2), 0.1}));
+    stages.push_back(
+        run_stage(search, {"start-" + std::to_string(k + 1), o.local_algorithm, false, core, starts[k],
+                           std::max<long long>(per_start, 2LL * static_cast<long long>(core.size()) + 2), 0.1}));
   for (auto [name, idx] : {std::pair{"scales", &scales}, std::pair{"breakpoints", &breaks}}) {
     if (failed() || idx->empty()) continue;
-    stages.push_back(run_stage(search, {name, o.local_algorithm, false, *idx, search.best_x,
-                                        static_cast<long long>(0.15 * remaining), 0.1}));
+    stages.push_back(run_stage(
+        search, {name, o.local_algorithm, false, *idx, search.best_x, static_cast<long long>(0.15 * remaining), 0.1}));
   }
   // The polish: everything from the best, restarted (a fresh trust region often goes further)
   // for as long as a restart improves the best by more than 1e-4 relative.
@@ -399,7 +419,8 @@ std::vector<std::vector<double>> start_points(Search& search, const std::vector<
     for (int i = 0; i < p.dimension(); ++i) idx.push_back(i);
   const int m = static_cast<int>(idx.size());
   const long long wanted = o.design_points > 0 ? o.design_points : 2LL * (m + 1);
-  const long long count = std::min<long long>(wanted, static_cast<long long>(0.15 * static_cast<double>(search.left())));
+  const long long count =
+      std::min<long long>(wanted, static_cast<long long>(0.15 * static_cast<double>(search.left())));
   search.stage = "design";
   const std::vector<double> centre = search.best_x;
   for (const auto& u : kronecker_points(m, static_cast<int>(std::max<long long>(count, 0)))) {
@@ -415,9 +436,8 @@ std::vector<std::vector<double>> start_points(Search& search, const std::vector<
   std::vector<std::vector<double>> out;
   for (const auto& [cost, t] : scored) {
     if (static_cast<int>(out.size()) >= o.starts) break;
-    const bool distinct = std::all_of(out.begin(), out.end(), [&](const auto& q) {
-      return box_distance(q, t, idx) > 0.25 * o.design_radius;
-    });
+    const bool distinct = std::all_of(out.begin(), out.end(),
+                                      [&](const auto& q) { return box_distance(q, t, idx) > 0.25 * o.design_radius; });
     if (distinct) out.push_back(t);
   }
   return out;
@@ -426,7 +446,8 @@ std::vector<std::vector<double>> start_points(Search& search, const std::vector<
 Termination run_status(const Search& search, const std::vector<StageReport>& stages, std::string* message) {
   for (const auto& st : stages)
     if (st.status == Termination::failed) {
-      *message = "stage " + st.stage + " (" + st.algorithm + ") failed: " + st.result + "; the best point so far is kept";
+      *message =
+          "stage " + st.stage + " (" + st.algorithm + ") failed: " + st.result + "; the best point so far is kept";
       return Termination::failed;
     }
   if (search.interrupted) {
@@ -455,7 +476,8 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   PlantUncertainty fallback;
   if (options.robust.variants > 0 && (!uncertainty || uncertainty->empty()))
     fallback = PlantUncertainty::relative(plant, options.robust.relative_std);
-  result.variants = draw_variants(plant, uncertainty && !uncertainty->empty() ? *uncertainty : fallback, options.robust);
+  result.variants =
+      draw_variants(plant, uncertainty && !uncertainty->empty() ? *uncertainty : fallback, options.robust);
   ObjectiveOptions objective_options = options.objective;
   if (options.robust.variants > 0) {
     objective_options.aggregate = options.robust.aggregate;
@@ -492,14 +514,16 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
       if (options.global_algorithm != "none") {
         std::vector<int> all(static_cast<std::size_t>(parameterisation.dimension()));
         for (int i = 0; i < parameterisation.dimension(); ++i) all[static_cast<std::size_t>(i)] = i;
-        const auto budget = static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(search.left())));
+        const auto budget =
+            static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(search.left())));
         s.stages.push_back(run_stage(search, {"global", options.global_algorithm, true, all, search.best_x,
                                               options.local_algorithm == "none" ? search.left() : budget, 0.0}));
       }
       if (s.stages.empty() || s.stages.back().status != Termination::failed) starts = start_points(search, warm);
     } catch (const std::exception& e) {  // a progress callback outside NLopt
       s.stages.push_back(StageReport{search.stage, "-", 0, 0, search.best_cost, search.best_cost, 0.0,
-                                     Termination::failed, search.callback_error.empty() ? e.what() : search.callback_error});
+                                     Termination::failed,
+                                     search.callback_error.empty() ? e.what() : search.callback_error});
     }
   }
   if (options.local_algorithm != "none" && !starts.empty() &&
@@ -569,10 +593,10 @@ std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
   };
   auto add = [&out](const std::string& prefix, const std::vector<EpisodeScore>& episodes) {
     for (const auto& e : episodes)
-      for (auto [name, value] : {std::pair{"cost", e.cost}, std::pair{"iae_ns", e.metrics.iae_ns},
-                                 std::pair{"rmse_n", e.metrics.rmse_n}, std::pair{"max_abs_n", e.metrics.max_abs_n},
-                                 std::pair{"tv_per_s", e.metrics.tv_per_s}, std::pair{"air_g", e.metrics.air_g},
-                                 std::pair{"ok", e.ok ? 1.0 : 0.0}})
+      for (auto [name, value] :
+           {std::pair{"cost", e.cost}, std::pair{"iae_ns", e.metrics.iae_ns}, std::pair{"rmse_n", e.metrics.rmse_n},
+            std::pair{"max_abs_n", e.metrics.max_abs_n}, std::pair{"tv_per_s", e.metrics.tv_per_s},
+            std::pair{"air_g", e.metrics.air_g}, std::pair{"ok", e.ok ? 1.0 : 0.0}})
         out.push_back(SummaryMetric{e.scenario, prefix + name, value});
   };
   add("in_sample.", s.tuned_episodes);

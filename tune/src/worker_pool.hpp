@@ -37,7 +37,7 @@ class WorkerPool {
   const Job* job_ = nullptr;
   int jobs_ = 0;
   std::atomic<int> next_{0};
-  int busy_ = 0;                  // workers still inside the current batch
+  int busy_ = 0;  // workers still inside the current batch
   unsigned long long generation_ = 0;
   bool stopping_ = false;
   std::exception_ptr error_;

@@ -75,8 +75,10 @@ std::string run_config_json(const Context& x, const sim::Scenario& s) {
                       {"ramp_out_s", rig.ramp_out_s},
                       {"safe", {rig.safe.u1, rig.safe.u2}},
                       {"limits",
-                       {{"force_min_n", rig.limits.force_min_n}, {"force_max_n", rig.limits.force_max_n},
-                        {"p1_max_pa", rig.limits.p1_max_pa}, {"p2_max_pa", rig.limits.p2_max_pa},
+                       {{"force_min_n", rig.limits.force_min_n},
+                        {"force_max_n", rig.limits.force_max_n},
+                        {"p1_max_pa", rig.limits.p1_max_pa},
+                        {"p2_max_pa", rig.limits.p2_max_pa},
                         {"command_rate_per_s", rig.limits.command_rate_per_s},
                         {"frozen_periods", rig.limits.frozen_periods},
                         {"max_consecutive_overruns", rig.limits.max_consecutive_overruns}}}};
@@ -92,7 +94,8 @@ std::vector<db::MetricRecord> run_metrics(const rig::DeploySummary& d) {
   add("missed_periods", static_cast<double>(t.missed_periods));
   add("overruns", static_cast<double>(t.overruns));
   add("longest_overrun_run", static_cast<double>(t.longest_overrun_run));
-  const std::pair<const char*, const rig::TimingStats*> stats[] = {{"latency", &t.wake_latency}, {"compute", &t.compute}};
+  const std::pair<const char*, const rig::TimingStats*> stats[] = {{"latency", &t.wake_latency},
+                                                                   {"compute", &t.compute}};
   for (const auto& [name, s] : stats) {
     if (s->count() == 0) continue;
     const std::string p(name);
@@ -153,7 +156,7 @@ db::NewRun new_run(const Context& x, const rig::DeploySummary& d, const sim::Sce
   nr.kind = db::RunKind::deployment;
   // The name says where the controller came from, so that a tuned and a built-in controller of
   // one kind stay apart in listings and comparisons.
-  const std::string origin = !d.tuning_run_id.empty()                  ? " tuned in " + d.tuning_run_id
+  const std::string origin = !d.tuning_run_id.empty()                   ? " tuned in " + d.tuning_run_id
                              : d.controller_source == d.controller_kind ? " built-in"
                                                                         : " from " + d.controller_source;
   nr.name = std::string(d.dry_run ? "dry-run " : "deploy ") + d.controller_kind + origin + " " + s.name + " on " +
@@ -174,9 +177,10 @@ rig::DeploySummary deploy_one(const Context& x, std::size_t index) {
   d.run_id = scope.id();
   scope.guard([&] {
     if (!d.tuning_run_id.empty()) add_parents(x.store, d.run_id, {{d.tuning_run_id, LineageRole::controller}});
-    x.store.add_artifact(d.run_id, {artifact::kController, artifact::kToml,
-                                    controller::controller_config_to_toml(x.controller.config)});
-    if (rig.source.front() != '(') x.store.add_artifact(d.run_id, {artifact::kRig, artifact::kToml, read_file(rig.source)});
+    x.store.add_artifact(
+        d.run_id, {artifact::kController, artifact::kToml, controller::controller_config_to_toml(x.controller.config)});
+    if (rig.source.front() != '(')
+      x.store.add_artifact(d.run_id, {artifact::kRig, artifact::kToml, read_file(rig.source)});
     auto writer = x.store.open_sample_writer(d.run_id, rig::sample_columns(backend->measures_supply()));
     say(x.progress, d.run_id + ": " + nr.name + " (" + rig::pace_name(d.pace) + ", " +
                         format_seconds(s.duration_s + rig.ramp_in_s + rig.ramp_out_s) + ")");

@@ -14,16 +14,24 @@ nlohmann::json config_json(const ExperimentRequest& q) {
   const identify::ExperimentOptions& o = q.options;
   nlohmann::json truth = nlohmann::json::object();
   for (const auto& row : plant::param_table()) truth[std::string(row.name)] = o.truth[row.id];
-  return {{"rig", q.rig}, {"design", o.design}, {"description", identify::describe_design(o.design)},
-          {"duration_s", o.duration_s}, {"payload_kg", o.payload_kg}, {"seed", o.seed},
-          {"noise_scale", o.noise_scale}, {"outlier_fraction", o.outlier_fraction},
-          {"truth_file", q.truth_path}, {"truth", truth}};
+  return {{"rig", q.rig},
+          {"design", o.design},
+          {"description", identify::describe_design(o.design)},
+          {"duration_s", o.duration_s},
+          {"payload_kg", o.payload_kg},
+          {"seed", o.seed},
+          {"noise_scale", o.noise_scale},
+          {"outlier_fraction", o.outlier_fraction},
+          {"truth_file", q.truth_path},
+          {"truth", truth}};
 }
 }  // namespace
 
 ExperimentOutcome run_experiment(db::Store& store, const ExperimentRequest& q, std::FILE* progress) {
   if (q.rig != "sim")
-    throw InputError("--rig: '" + q.rig + "' is not a rig this command drives (expected sim; logs from a real rig come in with `pneuforce import`)");
+    throw InputError(
+        "--rig: '" + q.rig +
+        "' is not a rig this command drives (expected sim; logs from a real rig come in with `pneuforce import`)");
   const identify::ExperimentOptions& o = q.options;
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
@@ -44,7 +52,8 @@ ExperimentOutcome run_experiment(db::Store& store, const ExperimentRequest& q, s
     store.add_samples(scope.id(), out.result.log);
     std::vector<db::ParameterRecord> truth;
     for (const auto& row : plant::param_table())
-      truth.push_back({std::string(row.name), o.truth[row.id], row.lower, row.upper, std::nullopt, true, std::string(row.unit)});
+      truth.push_back(
+          {std::string(row.name), o.truth[row.id], row.lower, row.upper, std::nullopt, true, std::string(row.unit)});
     store.add_parameters(scope.id(), truth);
     if (!q.out_csv.empty()) db::write_rig_log(out.result.log, q.out_csv);
   });

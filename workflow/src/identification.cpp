@@ -103,9 +103,9 @@ IdentificationRecord identification_record(const identify::IdentifyResult& r, co
   rec.ok = r.summary.ok;
   rec.failure = r.summary.message;
   for (const auto& e : r.estimates)
-    rec.parameters.push_back({e.name, e.unit, e.start, e.estimate, e.std_error, std::isfinite(e.ci_low) ? e.ci_low : kNaN,
-                              std::isfinite(e.ci_high) ? e.ci_high : kNaN, e.lower, e.upper, e.fixed, e.at_bound,
-                              e.undetermined});
+    rec.parameters.push_back({e.name, e.unit, e.start, e.estimate, e.std_error,
+                              std::isfinite(e.ci_low) ? e.ci_low : kNaN, std::isfinite(e.ci_high) ? e.ci_high : kNaN,
+                              e.lower, e.upper, e.fixed, e.at_bound, e.undetermined});
   for (const auto& f : r.summary.fits) {
     LogFitRow row{f.name, f.role, f.simulated_ok, {}};
     for (const auto& c : f.channels) row.channels.push_back({c.channel, c.fit_percent, c.rms, c.noise_sigma});
@@ -128,27 +128,49 @@ IdentificationRecord identification_record(const identify::IdentifyResult& r, co
 std::string to_json(const IdentificationRecord& rec) {
   json params = json::array();
   for (const auto& e : rec.parameters)
-    params.push_back({{"name", e.name}, {"unit", e.unit}, {"start", e.start}, {"estimate", e.estimate},
-                      {"std_error", e.std_error}, {"ci95", {finite(e.ci_low), finite(e.ci_high)}}, {"lower", e.lower},
-                      {"upper", e.upper}, {"fixed", e.fixed}, {"at_bound", e.at_bound}, {"undetermined", e.undetermined}});
+    params.push_back({{"name", e.name},
+                      {"unit", e.unit},
+                      {"start", e.start},
+                      {"estimate", e.estimate},
+                      {"std_error", e.std_error},
+                      {"ci95", {finite(e.ci_low), finite(e.ci_high)}},
+                      {"lower", e.lower},
+                      {"upper", e.upper},
+                      {"fixed", e.fixed},
+                      {"at_bound", e.at_bound},
+                      {"undetermined", e.undetermined}});
   json fits = json::array();
   for (const auto& f : rec.fits) {
     json ch = json::object();
     for (const auto& c : f.channels)
-      ch[c.channel] = {{"fit_percent", finite(c.fit_percent)}, {"rms", finite(c.rms)}, {"noise_sigma", finite(c.noise_sigma)}};
+      ch[c.channel] = {
+          {"fit_percent", finite(c.fit_percent)}, {"rms", finite(c.rms)}, {"noise_sigma", finite(c.noise_sigma)}};
     fits.push_back({{"log", f.log}, {"role", f.role}, {"simulated_ok", f.simulated_ok}, {"channels", ch}});
   }
   json stages = json::array();
   for (const auto& s : rec.stages)
-    stages.push_back({{"stage", s.stage}, {"iterations", s.iterations}, {"initial_cost", s.initial_cost},
-                      {"final_cost", s.final_cost}, {"time_s", s.time_s}, {"converged", s.converged},
+    stages.push_back({{"stage", s.stage},
+                      {"iterations", s.iterations},
+                      {"initial_cost", s.initial_cost},
+                      {"final_cost", s.final_cost},
+                      {"time_s", s.time_s},
+                      {"converged", s.converged},
                       {"termination", s.termination}});
   json residuals = json::array();
   for (const auto& s : rec.residuals)
-    residuals.push_back({{"channel", s.channel}, {"mean", s.mean}, {"std_dev", s.std_dev}, {"max_abs", s.max_abs},
+    residuals.push_back({{"channel", s.channel},
+                         {"mean", s.mean},
+                         {"std_dev", s.std_dev},
+                         {"max_abs", s.max_abs},
                          {"outlier_fraction", s.outlier_fraction}});
-  json doc = {{"run_id", rec.run_id}, {"ok", rec.ok}, {"message", rec.failure}, {"parameters", params},
-              {"fits", fits}, {"stages", stages}, {"residuals", residuals}, {"undetermined", rec.undetermined},
+  json doc = {{"run_id", rec.run_id},
+              {"ok", rec.ok},
+              {"message", rec.failure},
+              {"parameters", params},
+              {"fits", fits},
+              {"stages", stages},
+              {"residuals", residuals},
+              {"undetermined", rec.undetermined},
               {"residual_variance", rec.residual_variance},
               {"residual_correlation_samples", rec.residual_correlation_samples},
               {rec.covariance_is_correlation ? "correlation" : "covariance",
@@ -160,17 +182,29 @@ std::string to_json(const IdentificationRecord& rec) {
 
 IdentificationRecord parse_identification(std::string_view text_in, const std::string& source) {
   const json doc = json::parse(text_in, nullptr, false);
-  if (doc.is_discarded() || !doc.is_object()) throw InputError(source + ": expected an identification record (JSON object)");
+  if (doc.is_discarded() || !doc.is_object())
+    throw InputError(source + ": expected an identification record (JSON object)");
   IdentificationRecord rec;
   rec.run_id = text(doc, "run_id");
   rec.ok = flag(doc, "ok", false);
   rec.failure = text(doc, "message");
   for (const auto& p : array(doc, "parameters")) {
-    ParameterRow row{text(p, "name"), text(p, "unit"), number(p, "start"), number(p, "estimate"), number(p, "std_error", 0.0),
-                     kNaN, kNaN, number(p, "lower"), number(p, "upper"), flag(p, "fixed", false),
-                     flag(p, "at_bound", false), flag(p, "undetermined", false)};
+    ParameterRow row{text(p, "name"),
+                     text(p, "unit"),
+                     number(p, "start"),
+                     number(p, "estimate"),
+                     number(p, "std_error", 0.0),
+                     kNaN,
+                     kNaN,
+                     number(p, "lower"),
+                     number(p, "upper"),
+                     flag(p, "fixed", false),
+                     flag(p, "at_bound", false),
+                     flag(p, "undetermined", false)};
     const json& ci = array(p, "ci95");
-    if (ci.size() == 2) row.ci_low = ci[0].is_number() ? ci[0].get<double>() : kNaN, row.ci_high = ci[1].is_number() ? ci[1].get<double>() : kNaN;
+    if (ci.size() == 2)
+      row.ci_low = ci[0].is_number() ? ci[0].get<double>() : kNaN,
+      row.ci_high = ci[1].is_number() ? ci[1].get<double>() : kNaN;
     rec.parameters.push_back(std::move(row));
   }
   for (const auto& f : array(doc, "fits")) {
@@ -192,9 +226,11 @@ IdentificationRecord parse_identification(std::string_view text_in, const std::s
   rec.residual_variance = number(doc, "residual_variance", 0.0);
   rec.residual_correlation_samples = number(doc, "residual_correlation_samples", 1.0);
   rec.total_time_s = number(doc, "total_time_s", 0.0);
-  if (const auto it = doc.find("covariance"); it == doc.end() || !read_matrix(*it, &rec.covariance_names, &rec.covariance)) {
+  if (const auto it = doc.find("covariance");
+      it == doc.end() || !read_matrix(*it, &rec.covariance_names, &rec.covariance)) {
     rec.covariance_names.clear();
-    if (const auto c = doc.find("correlation"); c != doc.end() && read_matrix(*c, &rec.covariance_names, &rec.covariance))
+    if (const auto c = doc.find("correlation");
+        c != doc.end() && read_matrix(*c, &rec.covariance_names, &rec.covariance))
       rec.covariance_is_correlation = true;
     else
       rec.covariance_names.clear(), rec.covariance.resize(0, 0);
@@ -215,7 +251,8 @@ void store_identification(db::Store& store, const std::string& id, const identif
   std::vector<db::MetricRecord> metrics;
   for (const auto& f : r.summary.fits)
     for (const auto& c : f.channels)
-      if (std::isfinite(c.fit_percent)) metrics.push_back({f.role + ":" + f.name, "fit_" + c.channel + "_percent", c.fit_percent});
+      if (std::isfinite(c.fit_percent))
+        metrics.push_back({f.role + ":" + f.name, "fit_" + c.channel + "_percent", c.fit_percent});
   for (const auto& s : r.summary.residuals) {
     metrics.push_back({"", "residual_" + s.channel + "_std_sigma", s.std_dev});
     metrics.push_back({"", "residual_" + s.channel + "_outlier_fraction", s.outlier_fraction});

@@ -25,7 +25,8 @@ db::RigLog load_log(db::Store& store, const std::string& what, std::string* run_
   const auto run = store.find_run(what);
   if (!run) throw InputError("'" + what + "': neither a rig log file nor a run in " + store.path());
   if (run->kind != db::RunKind::experiment)
-    throw InputError("'" + what + "': run " + run->id + " is a " + db::to_string(run->kind) + " run, expected an experiment");
+    throw InputError("'" + what + "': run " + run->id + " is a " + db::to_string(run->kind) +
+                     " run, expected an experiment");
   *run_id = run->id;
   db::RigLog log = store.samples(run->id);
   log.set_meta("source", run->id);
@@ -38,8 +39,10 @@ db::NewRun new_run(const IdentifyRequest& q) {
   db::NewRun nr;
   nr.kind = db::RunKind::identification;
   nr.name = "identify " + std::to_string(q.estimation.size()) + " log(s)";
-  nr.config_json = nlohmann::json{{"inputs", inputs}, {"config_file", q.config_path},
-                                  {"config", identify::identify_config_to_toml(q.options)}}.dump();
+  nr.config_json =
+      nlohmann::json{
+          {"inputs", inputs}, {"config_file", q.config_path}, {"config", identify::identify_config_to_toml(q.options)}}
+          .dump();
   return nr;
 }
 
@@ -88,7 +91,8 @@ IdentifyOutcome run_identification(db::Store& store, const IdentifyRequest& q, s
   scope.guard([&] {
     std::vector<Parent> parents;
     std::vector<std::string> run_ids;  // per log, estimation then validation, as the fits are
-    const auto profile = q.profile_path.empty() ? std::optional<db::LogProfile>{} : db::load_log_profile(q.profile_path);
+    const auto profile =
+        q.profile_path.empty() ? std::optional<db::LogProfile>{} : db::load_log_profile(q.profile_path);
     const db::LogProfile* p = profile ? &*profile : nullptr;
     const auto est = load_logs(store, q.estimation, LineageRole::estimation, &parents, &run_ids, p);
     const auto val = load_logs(store, q.validation, LineageRole::validation, &parents, &run_ids, p);
@@ -100,7 +104,8 @@ IdentifyOutcome run_identification(db::Store& store, const IdentifyRequest& q, s
     store_identification(store, scope.id(), out.result, q.options, traces_of(out.result, run_ids));
     if (out.result.summary.ok && !q.out_path.empty()) {
       std::ofstream file(q.out_path);
-      file << "# identified by pneuforce identify, run " << scope.id() << "\n" << plant::params_to_toml(out.result.params);
+      file << "# identified by pneuforce identify, run " << scope.id() << "\n"
+           << plant::params_to_toml(out.result.params);
       if (!file) {
         scope.fail("cannot write " + q.out_path);
         throw InputError(q.out_path + ": cannot write the parameter file");

@@ -9,10 +9,14 @@ constexpr LineageRole kRoles[] = {LineageRole::estimation, LineageRole::validati
 
 const char* to_string(LineageRole role) {
   switch (role) {
-    case LineageRole::estimation: return "estimation";
-    case LineageRole::validation: return "validation";
-    case LineageRole::plant: return "plant";
-    case LineageRole::controller: return "controller";
+    case LineageRole::estimation:
+      return "estimation";
+    case LineageRole::validation:
+      return "validation";
+    case LineageRole::plant:
+      return "plant";
+    case LineageRole::controller:
+      return "controller";
   }
   return "?";
 }

@@ -56,7 +56,8 @@ class Record {
     scope_.emplace(*store_, run);
     if (!controller_file_.empty())
       store_->add_artifact(id(), {artifact::kController, artifact::kToml, read_file(controller_file_)});
-    if (!q_.params_path.empty()) store_->add_artifact(id(), {artifact::kPlant, artifact::kToml, read_file(q_.params_path)});
+    if (!q_.params_path.empty())
+      store_->add_artifact(id(), {artifact::kPlant, artifact::kToml, read_file(q_.params_path)});
     db::install_stop_handlers();
   }
   std::string id() const { return scope_ ? scope_->id() : ""; }
@@ -78,7 +79,8 @@ class Record {
     if (scope_) store_->add_samples(id(), log);
   }
   void finish() {
-    if (scope_ && !scope_->done()) scope_->finish(failures_.empty() ? db::RunStatus::finished : db::RunStatus::failed, failures_);
+    if (scope_ && !scope_->done())
+      scope_->finish(failures_.empty() ? db::RunStatus::finished : db::RunStatus::failed, failures_);
   }
   void fail(const std::string& why) {
     if (scope_) scope_->fail(why);
@@ -95,7 +97,8 @@ class Record {
 std::vector<sim::Scenario> selected_scenarios(const SimulateRequest& o) {
   std::vector<sim::Scenario> out;
   if (!o.reference_csv.empty())
-    out.push_back(sim::scenario_from_csv(o.reference_csv, o.f0_n >= 0.0 ? o.f0_n : 0.0, o.payload_kg >= 0.0 ? o.payload_kg : 0.0));
+    out.push_back(sim::scenario_from_csv(o.reference_csv, o.f0_n >= 0.0 ? o.f0_n : 0.0,
+                                         o.payload_kg >= 0.0 ? o.payload_kg : 0.0));
   try {
     for (auto& s : sim::scenarios_by_name(o.scenarios)) out.push_back(s);
   } catch (const InputError& e) {
@@ -126,7 +129,8 @@ void simulate(const SimulateRequest& o, Record& record, SimulateOutcome& out, st
   std::vector<sim::Scenario> scenarios;
   if (out.closed_loop) {
     scenarios = selected_scenarios(o);
-    if (scenarios.empty()) throw InputError("simulate: --controller needs --scenario NAME (or all) or --reference FILE.csv");
+    if (scenarios.empty())
+      throw InputError("simulate: --controller needs --scenario NAME (or all) or --reference FILE.csv");
     if (!o.out_csv.empty() && scenarios.size() != 1) throw InputError("--out: needs exactly one scenario");
     // One episode's trace is the run's samples; several scenarios store their metrics only.
     options.record = scenarios.size() == 1 && (!o.out_csv.empty() || !o.db_path.empty());
@@ -141,7 +145,8 @@ void simulate(const SimulateRequest& o, Record& record, SimulateOutcome& out, st
       if (record.stopped()) return void(out.termination = Termination::interrupted);
     }
   } else {
-    if (!o.scenarios.empty() || !o.reference_csv.empty()) throw InputError("--input: open loop takes no --scenario or --reference");
+    if (!o.scenarios.empty() || !o.reference_csv.empty())
+      throw InputError("--input: open loop takes no --scenario or --reference");
     if (o.payload_kg >= 0.0) truth[plant::ParamId::payload_kg] = o.payload_kg;
     const auto input = sim::open_loop_input_from_csv(o.input_csv);
     options.record = !o.out_csv.empty() || !o.db_path.empty();
@@ -173,7 +178,8 @@ void simulate(const SimulateRequest& o, Record& record, SimulateOutcome& out, st
 
 SimulateOutcome run_simulation(const SimulateRequest& o, std::FILE* progress) {
   if (o.input_csv.empty() == o.controller.empty())
-    throw InputError("simulate: give exactly one of --input FILE.csv (open loop) or --controller NAME|FILE.toml (closed loop)");
+    throw InputError(
+        "simulate: give exactly one of --input FILE.csv (open loop) or --controller NAME|FILE.toml (closed loop)");
   SimulateOutcome out;
   out.closed_loop = !o.controller.empty();
   std::error_code ec;

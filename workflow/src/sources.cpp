@@ -13,9 +13,12 @@ namespace pneuforce::workflow {
 
 const char* to_string(SourceKind kind) {
   switch (kind) {
-    case SourceKind::builtin: return "builtin";
-    case SourceKind::file: return "file";
-    case SourceKind::run: return "run";
+    case SourceKind::builtin:
+      return "builtin";
+    case SourceKind::file:
+      return "file";
+    case SourceKind::run:
+      return "run";
   }
   return "?";
 }
@@ -107,7 +110,8 @@ PlantSource resolve_plant(const std::string& argument, db::Store* store, const s
   if (names_a_file(argument))
     return {plant::load_params_toml(argument, plant::reference_params()), SourceKind::file, argument, "", ""};
   if (!store)
-    throw InputError(option + ": unknown plant '" + argument + "' (expected reference, simulated-rig or a parameter TOML file)");
+    throw InputError(option + ": unknown plant '" + argument +
+                     "' (expected reference, simulated-rig or a parameter TOML file)");
   const auto run = store->find_run(argument);
   if (!run)
     throw InputError(option + ": '" + argument + "' is neither a parameter TOML file nor a run id in " + store->path());
@@ -122,8 +126,7 @@ PlantSource resolve_plant(const std::string& argument, db::Store* store, const s
 ControllerSource resolve_controller(const std::string& argument, db::Store* store, const std::string& option) {
   if (controller::is_builtin_controller(argument))
     return {controller::builtin_controller_config(argument), SourceKind::builtin, argument, ""};
-  if (names_a_file(argument))
-    return {controller::load_controller_config(argument), SourceKind::file, argument, ""};
+  if (names_a_file(argument)) return {controller::load_controller_config(argument), SourceKind::file, argument, ""};
   if (!store)
     throw InputError("unknown controller '" + argument + "' (expected pi, smc, smfc or a controller TOML file)");
   const auto run = store->find_run(argument);

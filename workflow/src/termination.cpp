@@ -4,8 +4,10 @@ namespace pneuforce::workflow {
 
 const char* to_string(Termination t) {
   switch (t) {
-    case Termination::completed: return "completed";
-    case Termination::interrupted: return "interrupted";
+    case Termination::completed:
+      return "completed";
+    case Termination::interrupted:
+      return "interrupted";
   }
   return "?";
 }

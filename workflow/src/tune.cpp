@@ -27,8 +27,12 @@ std::string history_json(const tune::TuneResult& r) {
   j["best_cost"] = r.best_history;
   nlohmann::ordered_json stages = nlohmann::ordered_json::array();
   for (const auto& s : r.summary.stages)
-    stages.push_back({{"stage", s.stage}, {"algorithm", s.algorithm}, {"evaluations", s.evaluations},
-                      {"best_cost", s.best_cost}, {"time_s", s.time_s}, {"status", tune::to_string(s.status)},
+    stages.push_back({{"stage", s.stage},
+                      {"algorithm", s.algorithm},
+                      {"evaluations", s.evaluations},
+                      {"best_cost", s.best_cost},
+                      {"time_s", s.time_s},
+                      {"status", tune::to_string(s.status)},
                       {"result", s.result}});
   j["stages"] = stages;
   return j.dump();
@@ -41,7 +45,8 @@ void store_results(db::Store& store, const std::string& id, const tune::TuneResu
   store.add_artifact(id, {artifact::kTuneSummary, artifact::kText, s.FullReport()});
   std::vector<db::ParameterRecord> params;
   for (const auto& p : s.parameters) {
-    db::ParameterRecord rec{p.coordinate.name, p.tuned, std::nullopt, std::nullopt, std::nullopt, false, p.coordinate.unit};
+    db::ParameterRecord rec{p.coordinate.name, p.tuned, std::nullopt,     std::nullopt,
+                            std::nullopt,      false,   p.coordinate.unit};
     if (p.coordinate.scale == tune::CoordinateScale::linear || p.coordinate.scale == tune::CoordinateScale::log)
       rec.lower = p.coordinate.lower, rec.upper = p.coordinate.upper;
     params.push_back(rec);
@@ -51,9 +56,11 @@ void store_results(db::Store& store, const std::string& id, const tune::TuneResu
   // held-out cases (never seen by the search) the same way, under their own scenario names, and
   // the run-level held-out figures (cost.holdout.*, the generalisation gap) from
   // tune::summary_metrics.
-  std::vector<db::MetricRecord> metrics{{"", "cost", s.best_cost}, {"", "start_cost", s.start_cost},
+  std::vector<db::MetricRecord> metrics{{"", "cost", s.best_cost},
+                                        {"", "start_cost", s.start_cost},
                                         {"", "improvement_pct", s.improvement_pct()},
-                                        {"", "evaluations", static_cast<double>(s.evaluations)}, {"", "time_s", s.time_s}};
+                                        {"", "evaluations", static_cast<double>(s.evaluations)},
+                                        {"", "time_s", s.time_s}};
   for (const auto& m : tune::summary_metrics(s))
     if (m.scenario.empty() && (m.name.find("holdout") != std::string::npos || m.name == "generalisation_gap_pct"))
       metrics.push_back({"", m.name, m.value});
@@ -115,12 +122,12 @@ std::string outcome_json(const TuneOutcome& out) {
   j["outputs"] = out.written;
   nlohmann::ordered_json scen = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < s.tuned_episodes.size(); ++i)
-    scen.push_back({{"scenario", s.tuned_episodes[i].scenario}, {"start", metrics_json(s.start_episodes[i].metrics)},
+    scen.push_back({{"scenario", s.tuned_episodes[i].scenario},
+                    {"start", metrics_json(s.start_episodes[i].metrics)},
                     {"tuned", metrics_json(s.tuned_episodes[i].metrics)}});
   j["scenarios"] = scen;
   return j.dump(2);
 }
-
 
 std::vector<std::string> write_tuned_controller(const std::string& prefix, const controller::ControllerConfig& config) {
   std::vector<std::string> written;
@@ -161,12 +168,11 @@ TuneOutcome run_tuning(db::Store& store, TuneRequest q, std::FILE* notes) {
   });
   out.termination = termination_of(out.result.summary);
   if (out.result.summary.status == tune::Termination::failed)
-    scope.finish(db::RunStatus::failed, "the optimiser failed: " + out.result.summary.message +
-                                            "; the best of " + std::to_string(out.result.summary.evaluations) +
-                                            " evaluations is stored");
+    scope.finish(db::RunStatus::failed, "the optimiser failed: " + out.result.summary.message + "; the best of " +
+                                            std::to_string(out.result.summary.evaluations) + " evaluations is stored");
   else if (out.termination == Termination::interrupted)
-    scope.finish(db::RunStatus::aborted,
-                 db::stop_reason() + "; best of " + std::to_string(out.result.summary.evaluations) + " evaluations kept");
+    scope.finish(db::RunStatus::aborted, db::stop_reason() + "; best of " +
+                                             std::to_string(out.result.summary.evaluations) + " evaluations kept");
   else
     scope.finish(db::RunStatus::finished);
   return out;

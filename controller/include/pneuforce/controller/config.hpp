@@ -21,8 +21,8 @@ const char* kind_name(ControllerKind kind);
 
 struct ControllerConfig {
   ControllerKind kind = ControllerKind::pi;
-  PiConfig pi;    // used when kind == pi
-  SmcConfig smc;  // kind == smc
+  PiConfig pi;      // used when kind == pi
+  SmcConfig smc;    // kind == smc
   SmfcConfig smfc;  // kind == smfc (valve[1] == valve[0] when the tuners are shared)
   bool IsValid(std::string* error) const;
   friend bool operator==(const ControllerConfig&, const ControllerConfig&) = default;

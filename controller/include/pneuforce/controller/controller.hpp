@@ -20,17 +20,17 @@ inline bool is_valid_period_s(double period_s) {
 inline constexpr const char* kPeriodExpectation = "must be a number of seconds in [1e-06, 1]";
 
 struct Measurement {
-  double t = 0.0;   // s
-  double f = 0.0;   // measured contact force, N
+  double t = 0.0;             // s
+  double f = 0.0;             // measured contact force, N
   double p1 = 0.0, p2 = 0.0;  // chamber pressures, Pa abs (friction compensation uses them)
-  double x = 0.0;   // piston position, m
+  double x = 0.0;             // piston position, m
 };
 
 struct Reference {
-  double f = 0.0;        // Fr, N
-  double df = 0.0;       // dFr/dt, N/s (when known)
-  double ddf = 0.0;      // d2Fr/dt2, N/s^2 (when known)
-  double dddf = 0.0;     // d3Fr/dt3, N/s^3 (when known)
+  double f = 0.0;     // Fr, N
+  double df = 0.0;    // dFr/dt, N/s (when known)
+  double ddf = 0.0;   // d2Fr/dt2, N/s^2 (when known)
+  double dddf = 0.0;  // d3Fr/dt3, N/s^3 (when known)
   bool has_derivatives = false;
 };
 
@@ -40,11 +40,11 @@ struct Command {
 
 // What a controller computed this period, for logs and plots (unused fields stay 0).
 struct Internals {
-  double f_filt = 0.0;  // filtered force, N
-  double df = 0.0;      // force error Fr - F, N
-  double idf = 0.0;     // integral of the force error, N s
-  double s = 0.0;       // sliding variable
-  double c1 = 0.0;      // sliding-surface slope
+  double f_filt = 0.0;            // filtered force, N
+  double df = 0.0;                // force error Fr - F, N
+  double idf = 0.0;               // integral of the force error, N s
+  double s = 0.0;                 // sliding variable
+  double c1 = 0.0;                // sliding-surface slope
   double alpha1[2] = {0.0, 0.0};  // alpha_i1 per valve
   double alpha2[2] = {0.0, 0.0};  // alpha_i2 per valve
   double lambda[2] = {0.0, 0.0};  // relay gain per valve

@@ -21,7 +21,7 @@ namespace pneuforce::controller {
 struct EquivalentControlConfig {
   bool enabled = false;
   plant::Params plant = plant::simulated_rig_params();  // the plant it was built for (identified)
-  double gain = 1.0;            // share of the feedforward mass flows applied, [0, 1.5]
+  double gain = 1.0;                                    // share of the feedforward mass flows applied, [0, 1.5]
   double preview_s = 0.0;       // extra preview beyond the valve lag and the force filter's lag, [0, 0.05]
   double friction_share = 1.0;  // share of the identified friction compensated, [0, 1.5]
   double deadband_share = 1.0;  // share of the identified valve deadband inverted, [0, 1.5]
@@ -31,8 +31,7 @@ struct EquivalentControlConfig {
   bool IsValid(std::string* error) const;
   friend bool operator==(const EquivalentControlConfig& a, const EquivalentControlConfig& b) {
     return a.enabled == b.enabled && a.plant.values == b.plant.values && a.gain == b.gain &&
-           a.preview_s == b.preview_s && a.friction_share == b.friction_share &&
-           a.deadband_share == b.deadband_share;
+           a.preview_s == b.preview_s && a.friction_share == b.friction_share && a.deadband_share == b.deadband_share;
   }
 };
 
@@ -59,8 +58,8 @@ PreviewedReference preview_reference(double f, double df, double ddf, double ddd
 // give in that direction (filling at or above supply, exhausting at or below ambient) returns
 // the opening that does least harm: 1 when the flow is merely out of reach (p == ps), else 0.
 // Needs c_fill, c_exh > 0 (EquivalentControlConfig::IsValid refuses zero conductances).
-double spool_for_mass_flow(const plant::Model<double>& model, double mass_flow_kgps, double pressure_pa,
-                           double c_fill, double c_exh);
+double spool_for_mass_flow(const plant::Model<double>& model, double mass_flow_kgps, double pressure_pa, double c_fill,
+                           double c_exh);
 
 // The inverse of the valve deadband for spool opening xi: 0 for xi = 0, else
 // sign(xi)*(d + (1 - d)*|xi|), clamped to [-1, 1]; plant::Model::deadband undoes it when d is
@@ -70,14 +69,14 @@ double deadband_inverse(double xi, double deadband);
 // What the equivalent control computed in the last period (for logs and tests).
 struct EquivalentControlTerms {
   double horizon_s = 0.0;
-  PreviewedReference reference;           // at the horizon
+  PreviewedReference reference;                                         // at the horizon
   double velocity_mps = 0.0, acceleration_mps2 = 0.0, jerk_mps3 = 0.0;  // desired piston motion
-  double pressure_force_n = 0.0;          // A1 (p1 - pa) - A2 (p2 - pa) needed
-  double pressure_force_rate_nps = 0.0;   // its rate
-  double dp1_paps = 0.0, dp2_paps = 0.0;  // chamber pressure rates
+  double pressure_force_n = 0.0;                                        // A1 (p1 - pa) - A2 (p2 - pa) needed
+  double pressure_force_rate_nps = 0.0;                                 // its rate
+  double dp1_paps = 0.0, dp2_paps = 0.0;                                // chamber pressure rates
   double mdot1_kgps = 0.0, mdot2_kgps = 0.0;
-  double xi1 = 0.0, xi2 = 0.0;            // spool openings (after the gain)
-  double u1 = 0.0, u2 = 0.0;              // commands (deadband inverted)
+  double xi1 = 0.0, xi2 = 0.0;  // spool openings (after the gain)
+  double u1 = 0.0, u2 = 0.0;    // commands (deadband inverted)
 };
 
 class EquivalentControl {
@@ -102,7 +101,7 @@ class EquivalentControl {
   plant::Model<double> model_{plant::simulated_rig_params()};
   double horizon_s_ = 0.0, period_s_ = 1.0e-3, deadband_ = 0.0;
   double inv_stiffness_ = 1.0e-4, mass_kg_ = 0.6, half_inv_area1_ = 0.0, half_inv_area2_ = 0.0, flow_scale_ = 0.0;
-  double last_f_ = 0.0;                            // references without derivatives
+  double last_f_ = 0.0;                                  // references without derivatives
   double last_p1_ = 0.0, last_p2_ = 0.0, last_x_ = 0.0;  // held when a sample is not finite
   EquivalentControlTerms terms_{};
 };

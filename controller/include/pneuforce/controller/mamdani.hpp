@@ -45,7 +45,7 @@ namespace detail {
 // One output set clipped at its rule strength w: the trapezoid a, b', c', d of height w, where
 // b' = a + w*(b - a) and c' = d - w*(d - c) are the clip points; edge slopes precomputed.
 struct ClippedSet {
-  double a, b, c, d;      // the set's own corners
+  double a, b, c, d;  // the set's own corners
   double b_clip, c_clip;
   double w;
   double inv_rise, inv_fall;
@@ -65,9 +65,8 @@ class MamdaniSiso {
   MamdaniSiso() = default;
   // Refuses (false, with the reason) too many sets or rules, invalid sets, rule indices out of
   // range and empty ranges. Everything that depends only on the configuration is kept here.
-  bool configure(std::span<const Trapezoid> inputs, std::span<const Trapezoid> outputs,
-                 std::span<const Rule> rules, Range input_range, Range output_range,
-                 std::string* error);
+  bool configure(std::span<const Trapezoid> inputs, std::span<const Trapezoid> outputs, std::span<const Rule> rules,
+                 Range input_range, Range output_range, std::string* error);
 
   // The crisp output for input z (clamped to the input range; NaN gives the midpoint).
   // Allocates nothing.

@@ -10,8 +10,8 @@
 namespace pneuforce::controller {
 
 struct PiConfig {
-  double kp = 0.002;        // 1/N  (hand-set: stable on all six reference cases)
-  double ki = 0.05;         // 1/(N s)
+  double kp = 0.002;  // 1/N  (hand-set: stable on all six reference cases)
+  double ki = 0.05;   // 1/(N s)
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   EquivalentControlConfig equivalent;  // u = u_eq + u_pi (off by default)

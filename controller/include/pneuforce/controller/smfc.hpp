@@ -23,7 +23,7 @@ namespace pneuforce::controller {
 // the breakpoints (b1, b2) for z and for y; identity rules; centroid Y in [0, 1];
 // gain = gain_min + Y*(gain_max - gain_min).
 struct FuzzySystemConfig {
-  double input_scale = 1.0;          // unit of the input (N for dF, N s for IdF, s's unit for s)
+  double input_scale = 1.0;  // unit of the input (N for dF, N s for IdF, s's unit for s)
   double in_b1 = 1.0 / 3.0, in_b2 = 2.0 / 3.0;
   double out_b1 = 1.0 / 3.0, out_b2 = 2.0 / 3.0;
   double gain_min = 0.0, gain_max = 1.0;  // unit of the gain
@@ -86,11 +86,11 @@ struct FrictionCompensationConfig {
   double stribeck_mps = 0.01;
   double smoothing_mps = 0.002;
   double viscous_nspm = 40.0;
-  double stiffness_npm = 1.0e4;                // environment stiffness K (reference velocity)
-  double force_rate_per_command_nps = 1.5e4;   // b, N/s of pressure force per unit command
-  double gain = 1.0;                           // fraction of the predicted change compensated
+  double stiffness_npm = 1.0e4;               // environment stiffness K (reference velocity)
+  double force_rate_per_command_nps = 1.5e4;  // b, N/s of pressure force per unit command
+  double gain = 1.0;                          // fraction of the predicted change compensated
   VelocitySource velocity_source = VelocitySource::reference;
-  double velocity_filter_hz = 20.0;            // position source only
+  double velocity_filter_hz = 20.0;  // position source only
   bool IsValid(std::string* error) const;
   friend bool operator==(const FrictionCompensationConfig&, const FrictionCompensationConfig&) = default;
 };
@@ -130,7 +130,7 @@ struct SmfcConfig {
   FuzzySystemConfig c1{.input_scale = 5.0, .gain_min = 15.0, .gain_max = 25.0};  // 1/s, from |IdF|
   ValveTunerConfig valve[2] = {kHandSetDefaultValve, kHandSetDefaultValve};
   bool share_valve_tuners = true;
-  double eps = 50.0;             // boundary layer on s; 0 = sgn (the paper)
+  double eps = 50.0;  // boundary layer on s; 0 = sgn (the paper)
   SwitchingMode switching = SwitchingMode::boundary_layer;
   double filter_hz = 50.0;
   double period_s = 1.0e-3;

@@ -17,7 +17,7 @@ std::string toml_string(std::string_view text);
 // Appends key = value lines and [table] headers, in the order they are written.
 class TomlWriter {
  public:
-  TomlWriter& comment(std::string_view text);  // "# text" (one line per line of text)
+  TomlWriter& comment(std::string_view text);       // "# text" (one line per line of text)
   TomlWriter& table(std::string_view dotted_name);  // a blank line, then [dotted_name]
   TomlWriter& number(std::string_view key, double value, std::string_view unit = "");  // unit: a trailing comment
   TomlWriter& integer(std::string_view key, std::int64_t value);

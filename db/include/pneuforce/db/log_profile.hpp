@@ -34,13 +34,13 @@ bool is_required(Channel channel);  // t is required only as time: it may be abs
 
 struct ChannelMap {
   bool mapped = false;
-  std::string column;            // CSV header name or MAT variable name ("" when by index)
-  int index = 0;                 // 1-based CSV field or MAT matrix column; 0 = by name / whole vector
+  std::string column;  // CSV header name or MAT variable name ("" when by index)
+  int index = 0;       // 1-based CSV field or MAT matrix column; 0 = by name / whole vector
   Unit unit = Unit::s;
   double gain = 1.0, offset = 0.0;
   double sign = 1.0;
-  bool gauge = false;            // pressures only: ambient_pa is added
-  int line = 0;                  // where the channel's table is in the profile (for messages)
+  bool gauge = false;  // pressures only: ambient_pa is added
+  int line = 0;        // where the channel's table is in the profile (for messages)
 };
 
 enum class GapPolicy { refuse, split };
@@ -53,14 +53,14 @@ enum class GapPolicy { refuse, split };
 enum class HeldResample { per_row, average };
 
 struct LogProfile {
-  std::string source;            // the profile's file name, for messages
+  std::string source;  // the profile's file name, for messages
   LogFormat format = LogFormat::csv;
   char delimiter = ',';
   char decimal = '.';
-  int skip_lines = 0;            // lines before the header row (a LabVIEW header block)
-  bool header = true;            // false: columns by 1-based index only
-  std::string comment;           // lines starting with it are skipped ("" = none)
-  double ambient_pa = 101325.0;  // added to gauge pressures
+  int skip_lines = 0;              // lines before the header row (a LabVIEW header block)
+  bool header = true;              // false: columns by 1-based index only
+  std::string comment;             // lines starting with it are skipped ("" = none)
+  double ambient_pa = 101325.0;    // added to gauge pressures
   double jitter_tolerance = 0.25;  // a step may differ from the period by this fraction
   GapPolicy gaps = GapPolicy::refuse;
   HeldResample commands = HeldResample::per_row;
@@ -69,7 +69,7 @@ struct LogProfile {
   // rod_m, stroke_m, sample_period_s), in the profile's order.
   std::vector<std::pair<std::string, std::string>> metadata;
   std::optional<double> sample_period_s;
-  std::string metadata_struct;   // MAT only: a struct variable whose char fields are metadata
+  std::string metadata_struct;           // MAT only: a struct variable whose char fields are metadata
   bool metadata_struct_required = true;  // refuse a file without it (native_mat: optional)
 
   const ChannelMap& channel(Channel c) const { return channels[static_cast<std::size_t>(c)]; }
@@ -86,12 +86,12 @@ LogProfile log_profile_from_string(std::string_view text, const std::string& sou
 // Timing of a file as read (before resampling), per segment.
 struct TimingReport {
   std::size_t rows = 0;
-  double period_s = 0.0;          // the grid's period (sample_period_s, or the median step)
+  double period_s = 0.0;  // the grid's period (sample_period_s, or the median step)
   double mean_step_s = 0.0, std_step_s = 0.0;
-  double worst_step_s = 0.0;      // the step farthest from the period
-  std::string worst_step_at;      // "line 123" or "element 123"
-  bool resampled = false;         // false when the timestamps were already uniform
-  bool commands_averaged = false; // HeldResample::average
+  double worst_step_s = 0.0;       // the step farthest from the period
+  std::string worst_step_at;       // "line 123" or "element 123"
+  bool resampled = false;          // false when the timestamps were already uniform
+  bool commands_averaged = false;  // HeldResample::average
   // Per measured channel (p1, p2, x, f when mapped): how far resampling moved a value from the
   // raw value of the same row, and a bound on linear interpolation's own error
   // (T^2/8 * max |y''|, with y'' from the data's second differences, so noise included).
@@ -104,10 +104,10 @@ struct TimingReport {
 };
 
 struct ProfiledSegment {
-  RigLog log;                     // SI, uniform time grid, metadata of the profile
-  std::vector<double> raw_t;      // the file's own timestamps of the rows used, in s
+  RigLog log;                 // SI, uniform time grid, metadata of the profile
+  std::vector<double> raw_t;  // the file's own timestamps of the rows used, in s
   TimingReport timing;
-  int first_line = 0;             // where the segment starts in the file (line or element)
+  int first_line = 0;  // where the segment starts in the file (line or element)
 };
 
 struct ProfiledLog {

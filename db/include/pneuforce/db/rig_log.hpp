@@ -16,8 +16,8 @@ inline constexpr const char* kRigLogFormatLine = "pneuforce rig log 1";
 struct RigLog {
   // In file order, the format line excluded ("rig", "payload_kg", ... and unknown keys).
   std::vector<std::pair<std::string, std::string>> metadata;
-  std::vector<std::string> columns;          // in file order
-  std::vector<std::vector<double>> data;     // data[column][row]
+  std::vector<std::string> columns;       // in file order
+  std::vector<std::vector<double>> data;  // data[column][row]
 
   std::size_t rows() const { return data.empty() ? 0 : data.front().size(); }
   // Index of a column, or nullopt.

@@ -39,7 +39,8 @@ std::optional<ExportFormat> export_format_from_string(const std::string& text);
 
 // Writes a run's samples back as a rig log (or a .mat file, mat_file.hpp, with the run's id and
 // name added to its metadata); InputError when the run has none.
-void export_run(Store& store, const std::string& id, const std::string& out_path, ExportFormat format = ExportFormat::csv);
+void export_run(Store& store, const std::string& id, const std::string& out_path,
+                ExportFormat format = ExportFormat::csv);
 
 // One line of a comparison: a section ("run", "config", "parameter", "metric"), a key, and
 // each run's value as text (shortest round-trip for numbers; nullopt when the run lacks it).

@@ -25,13 +25,13 @@ std::optional<RunStatus> run_status_from_string(const std::string& text);
 struct NewRun {
   RunKind kind = RunKind::simulation;
   std::string name;
-  std::string config_json = "{}";   // the run's whole configuration
+  std::string config_json = "{}";  // the run's whole configuration
   std::optional<std::int64_t> seed;
   std::string notes;
 };
 
 struct RunInfo {
-  std::string id;            // short and stable: 8 lower-case base32 characters, e.g. "k7m2q9xz"
+  std::string id;  // short and stable: 8 lower-case base32 characters, e.g. "k7m2q9xz"
   RunKind kind{};
   std::string name;
   RunStatus status{};
@@ -59,20 +59,20 @@ struct ParameterRecord {
 };
 
 struct MetricRecord {
-  std::string scenario;      // "" for a run-wide metric
+  std::string scenario;  // "" for a run-wide metric
   std::string key;
   double value = 0.0;
 };
 
 struct ArtifactRecord {
-  std::string name;          // e.g. "controller.toml", "ceres-summary.txt", "report.html"
-  std::string media_type;    // e.g. "application/toml", "text/plain", "text/html"
+  std::string name;        // e.g. "controller.toml", "ceres-summary.txt", "report.html"
+  std::string media_type;  // e.g. "application/toml", "text/plain", "text/html"
   std::string content;
 };
 
 struct LineageRecord {
   std::string parent_id;
-  std::string role;          // e.g. "estimation", "validation", "plant", "controller"
+  std::string role;  // e.g. "estimation", "validation", "plant", "controller"
 };
 
 struct RunFilter {

@@ -21,15 +21,15 @@ struct ExperimentOptions {
   double payload_kg = 0.0;
   std::uint64_t seed = 1;
   plant::Params truth = plant::simulated_rig_params();  // the simulated rig's own parameters
-  double noise_scale = 1.0;       // multiplies the spec's sensor noise
-  double outlier_fraction = 0.0;  // fraction of rows with one corrupted channel (sensor glitches)
+  double noise_scale = 1.0;                             // multiplies the spec's sensor noise
+  double outlier_fraction = 0.0;                        // fraction of rows with one corrupted channel (sensor glitches)
   bool IsValid(std::string* error) const;
 };
 
 struct ExperimentResult {
-  db::RigLog log;                 // rig-log.md, with true states as extra columns
+  db::RigLog log;  // rig-log.md, with true states as extra columns
   bool ok = true;
-  std::string failure;            // why not, when !ok
+  std::string failure;  // why not, when !ok
 };
 
 std::vector<std::string> experiment_designs();
@@ -47,9 +47,9 @@ ExperimentResult run_experiment(const ExperimentOptions& options);
 struct SlideOptions {
   double duration_s = 20.0;
   std::uint64_t seed = 1;
-  plant::Params truth = default_truth();      // mass, friction, geometry (contact beyond the travel)
+  plant::Params truth = default_truth();  // mass, friction, geometry (contact beyond the travel)
   double encoder_resolution_m = 1.0e-6;
-  double pressure_noise_pa = 300.0;           // then 12-bit quantization over 0..1 MPa
+  double pressure_noise_pa = 300.0;  // then 12-bit quantization over 0..1 MPa
   double p2_pa = 3.0e5;
   bool IsValid(std::string* error) const;
   // A 12 kg slide, B = 60 N s/m, Fc = 18 N, Fs = 22 N, vs = 0.01 m/s on a 0.4 m stroke with a

@@ -44,7 +44,7 @@ const char* to_string(Loss loss);
 
 struct ParameterConfig {
   bool free = false;
-  double start = 0.0;            // also the value used when fixed
+  double start = 0.0;  // also the value used when fixed
   double lower = 0.0, upper = 0.0;
   Scale scale = Scale::linear;
 };
@@ -54,8 +54,8 @@ struct ProgressEvent {
   Stage stage = Stage::joint;
   int iteration = 0;
   double cost = 0.0;
-  double step_norm = 0.0;        // |dz| in the solver's scaled coordinates
-  double elapsed_s = 0.0;        // since identify() started
+  double step_norm = 0.0;  // |dz| in the solver's scaled coordinates
+  double elapsed_s = 0.0;  // since identify() started
 };
 
 struct IdentifyOptions {
@@ -63,16 +63,16 @@ struct IdentifyOptions {
   // the spec's "identified by default" set with the spec's bounds, starting at the reference rig.
   std::array<ParameterConfig, plant::kParamCount> parameters = default_parameters();
   std::vector<Stage> stages{Stage::mechanics, Stage::valves, Stage::joint};
-  int max_iterations = 50;                  // per stage
+  int max_iterations = 50;  // per stage
   double function_tolerance = 1e-8;
   // The statistical stopping rule: a stage also stops when an accepted step moved no parameter
   // by more than this fraction of its (model-based) standard error: further iterations change
   // the estimate by less than its uncertainty can resolve. 0 switches the rule off.
   double stop_fraction_of_std_error = 0.0;
-  double segment_s = 0.25;                  // multiple-shooting segment length
-  double continuity_weight = 10.0;          // continuity residual weight, in 1/sigma of the state
-  Loss loss = Loss::none;                   // robust loss for logs with outliers
-  double loss_scale = 3.0;                  // in noise standard deviations
+  double segment_s = 0.25;          // multiple-shooting segment length
+  double continuity_weight = 10.0;  // continuity residual weight, in 1/sigma of the state
+  Loss loss = Loss::none;           // robust loss for logs with outliers
+  double loss_scale = 3.0;          // in noise standard deviations
   int num_threads = 2;
   // The model is integrated by the plant's production integrator (the Rosenbrock method),
   // adaptive with its local error tolerances multiplied by integrator_tolerance_scale: tighter
@@ -104,38 +104,38 @@ struct ParameterEstimate {
   plant::ParamId id{};
   std::string name, unit;
   double start = 0.0, estimate = 0.0;
-  double lower = 0.0, upper = 0.0;          // bounds
-  double std_error = 0.0;                   // 0 when fixed or undetermined
+  double lower = 0.0, upper = 0.0;  // bounds
+  double std_error = 0.0;           // 0 when fixed or undetermined
   // The two estimates it is the larger of: sigma^2 H^-1 scaled by the residuals' correlation
   // time, and the cluster-robust sandwich with one cluster per segment.
   double std_error_model = 0.0, std_error_robust = 0.0;
-  double ci_low = 0.0, ci_high = 0.0;       // 95 % interval (estimate when fixed)
+  double ci_low = 0.0, ci_high = 0.0;  // 95 % interval (estimate when fixed)
   bool fixed = true, at_bound = false, undetermined = false;
 };
 
 // Fit of one channel of one log: 100*(1 - |y - yhat|/|y - mean y|).
 struct ChannelFit {
-  std::string channel;                      // f, p1, p2, x
+  std::string channel;  // f, p1, p2, x
   double fit_percent = 0.0;
-  double rms = 0.0;                         // of y - yhat, in the channel's unit
-  double noise_sigma = 0.0;                 // estimated from the log
+  double rms = 0.0;          // of y - yhat, in the channel's unit
+  double noise_sigma = 0.0;  // estimated from the log
 };
 
 // One channel of a free run at full resolution: what was measured, what the identified model
 // simulated, and the difference (measured - simulated), all in the channel's SI unit.
 struct ChannelTrace {
-  std::string channel;                      // f, p1, p2, x (N, Pa, Pa, m)
+  std::string channel;  // f, p1, p2, x (N, Pa, Pa, m)
   std::vector<double> measured, simulated, residual;
 };
 
 struct LogFit {
-  std::string name;                         // from the log's metadata (design/run) or index
-  std::string role;                         // "estimation" or "validation"
+  std::string name;                           // from the log's metadata (design/run) or index
+  std::string role;                           // "estimation" or "validation"
   Simulation simulation = Simulation::plant;  // what was simulated: which channels, from what
-  std::vector<ChannelFit> channels;         // plant: f, p1, p2, x; mechanics: f, x; valves: p1, p2
-  bool simulated_ok = true;                 // the free run stayed finite and inside the stroke
-  std::vector<double> t;                    // s, the log's time column
-  std::vector<ChannelTrace> traces;         // one per entry of `channels`, same order
+  std::vector<ChannelFit> channels;           // plant: f, p1, p2, x; mechanics: f, x; valves: p1, p2
+  bool simulated_ok = true;                   // the free run stayed finite and inside the stroke
+  std::vector<double> t;                      // s, the log's time column
+  std::vector<ChannelTrace> traces;           // one per entry of `channels`, same order
 };
 
 struct StageSummary {
@@ -146,16 +146,16 @@ struct StageSummary {
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;
   double time_s = 0.0;
-  bool converged = false;                   // termination_type == converged
+  bool converged = false;  // termination_type == converged
   Termination termination_type = Termination::failed;
-  std::string termination;                  // Ceres' message (or the statistical rule's)
-  std::string full_report;                  // ceres::Solver::Summary::FullReport()
+  std::string termination;  // Ceres' message (or the statistical rule's)
+  std::string full_report;  // ceres::Solver::Summary::FullReport()
 };
 
 struct ResidualStats {
-  std::string channel;                      // stage/channel: mechanics f, mechanics motion, valves p1, joint x ...
+  std::string channel;  // stage/channel: mechanics f, mechanics motion, valves p1, joint x ...
   double mean = 0.0, std_dev = 0.0, max_abs = 0.0;  // of the normalised residual (in sigmas)
-  double outlier_fraction = 0.0;            // |r| > 5 sigma
+  double outlier_fraction = 0.0;                    // |r| > 5 sigma
   // This channel's own scale of the covariance: its residual variance (in noise sigmas^2, dof
   // corrected) and integrated autocorrelation time (samples, Sokal's window). 0 variance: the
   // channel's residuals are exactly 0 (a constant channel the model matches): no information.
@@ -165,13 +165,13 @@ struct ResidualStats {
 
 struct IdentifySummary {
   bool ok = false;
-  std::string message;                      // why not, one line (or warnings when ok)
+  std::string message;  // why not, one line (or warnings when ok)
   std::vector<StageSummary> stages;
-  std::vector<LogFit> fits;                 // estimation logs then validation logs (free run)
+  std::vector<LogFit> fits;  // estimation logs then validation logs (free run)
   // The residuals the covariance is computed from (the joint stage's, or those of the stages
   // that ran when there is no joint stage), per stage and channel.
   std::vector<ResidualStats> residuals;
-  std::vector<std::string> undetermined;    // parameter names the data cannot determine
+  std::vector<std::string> undetermined;  // parameter names the data cannot determine
   // Pooled over the channels: cost*2/(m - n), and the largest integrated autocorrelation time
   // (samples). The covariance weights each channel by its own pair (ResidualStats): m
   // correlated residuals carry the information of about m / tau independent ones.
@@ -191,10 +191,10 @@ struct IdentifySummary {
 };
 
 struct IdentifyResult {
-  plant::Params params;                     // every parameter, identified or fixed
-  std::vector<ParameterEstimate> estimates; // every free parameter first, then the fixed ones
-  std::vector<plant::ParamId> free_ids;     // order of the rows and columns below
-  Eigen::MatrixXd covariance;               // of the free parameters, in their SI units
+  plant::Params params;                      // every parameter, identified or fixed
+  std::vector<ParameterEstimate> estimates;  // every free parameter first, then the fixed ones
+  std::vector<plant::ParamId> free_ids;      // order of the rows and columns below
+  Eigen::MatrixXd covariance;                // of the free parameters, in their SI units
   Eigen::MatrixXd correlation;
   IdentifySummary summary;
 };
@@ -204,7 +204,7 @@ struct IdentifyResult {
 // or channels, another geometry, options that are not valid, too little excitation) throws
 // InputError; a diverging simulation or a solver failure returns summary.ok = false with the
 // reason in summary.message.
-IdentifyResult identify(const std::vector<db::RigLog>& estimation,
-                        const std::vector<db::RigLog>& validation, const IdentifyOptions& options);
+IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::vector<db::RigLog>& validation,
+                        const IdentifyOptions& options);
 
 }  // namespace pneuforce::identify

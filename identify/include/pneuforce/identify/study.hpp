@@ -19,7 +19,7 @@ enum class StudyCase { mechanics, joint };
 struct StudyOptions {
   StudyCase study = StudyCase::mechanics;
   int seeds = 30;
-  double duration_s = 20.0;      // per log
+  double duration_s = 20.0;  // per log
   std::uint64_t first_seed = 1;
   int num_threads = 2;
   double stop_fraction_of_std_error = 0.0;  // passed to IdentifyOptions (joint)
@@ -30,10 +30,10 @@ struct CoverageRow {
   std::string name;
   double truth = 0.0;
   double mean_estimate = 0.0;
-  double empirical_std = 0.0;       // of the estimates over the seeds
-  double mean_std_error = 0.0;      // the reported standard error, averaged over the seeds
-  double ratio = 0.0;               // mean_std_error / empirical_std: 1 when the errors mean what they say
-  double coverage = 0.0;            // fraction of the seeds whose 95 % interval holds the truth
+  double empirical_std = 0.0;   // of the estimates over the seeds
+  double mean_std_error = 0.0;  // the reported standard error, averaged over the seeds
+  double ratio = 0.0;           // mean_std_error / empirical_std: 1 when the errors mean what they say
+  double coverage = 0.0;        // fraction of the seeds whose 95 % interval holds the truth
   // The IDIM-LS cross-check (mechanics only; 0 otherwise): plain least squares on the filtered
   // force balance, its mean estimate and mean (textbook) standard error.
   double ls_mean_estimate = 0.0, ls_mean_std_error = 0.0, ls_empirical_std = 0.0;
@@ -43,9 +43,9 @@ struct CoverageRow {
 
 struct StudyResult {
   std::vector<CoverageRow> rows;
-  int runs = 0, failed = 0;          // identifications run, and those that did not succeed
-  double mean_time_s = 0.0;          // per identification
-  std::string failure_messages;      // the first few
+  int runs = 0, failed = 0;      // identifications run, and those that did not succeed
+  double mean_time_s = 0.0;      // per identification
+  std::string failure_messages;  // the first few
   // The table in Markdown, with the command line that made it.
   std::string markdown(const std::string& command) const;
 };

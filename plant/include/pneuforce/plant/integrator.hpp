@@ -59,10 +59,10 @@ inline bool IntegratorOptions::IsValid(std::string* error) const {
 template <class T>
 struct Data {
   State<T> state;
-  T air_used_kg{};            // supply mass drawn so far
-  double next_step_s = 0.0;   // ros4: the step size to try first (0: start from max_step_s)
+  T air_used_kg{};           // supply mass drawn so far
+  double next_step_s = 0.0;  // ros4: the step size to try first (0: start from max_step_s)
   long long rhs_evaluations = 0;
-  long long steps = 0;        // accepted sub-steps
+  long long steps = 0;  // accepted sub-steps
   long long rejected_steps = 0;
 };
 
@@ -104,8 +104,8 @@ void rk4_step(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, cons
   next.p2 = s.p2 + w * (k1.d.p2 + 2.0 * k2.d.p2 + 2.0 * k3.d.p2 + k4.d.p2);
   next.xi1 = s.xi1 + w * (k1.d.xi1 + 2.0 * k2.d.xi1 + 2.0 * k3.d.xi1 + k4.d.xi1);
   next.xi2 = s.xi2 + w * (k1.d.xi2 + 2.0 * k2.d.xi2 + 2.0 * k3.d.xi2 + k4.d.xi2);
-  data.air_used_kg += w * (k1.supply_mass_flow + 2.0 * k2.supply_mass_flow +
-                           2.0 * k3.supply_mass_flow + k4.supply_mass_flow);
+  data.air_used_kg +=
+      w * (k1.supply_mass_flow + 2.0 * k2.supply_mass_flow + 2.0 * k3.supply_mass_flow + k4.supply_mass_flow);
   data.state = next;
   data.rhs_evaluations += 4;
   data.steps += 1;
@@ -126,11 +126,18 @@ struct Ros4Coefficients {
   double gamma, a21, a31, a32, c21, c31, c32, c41, c42, c43;
   double b[4], e[4];
 };
-inline constexpr Ros4Coefficients kGrk4t{
-    0.231, 2.0, 4.52470820736, 4.16352878860, -5.07167533877, 6.02015272865, 0.159750684673,
-    -1.856343618677, -8.50538085819, -2.08407513602,
-    {3.95750374663, 4.62489238836, 0.617477263873, 1.282612945268},
-    {-2.30215540292, -3.07363448539, 0.873280801802, 1.282612945268}};
+inline constexpr Ros4Coefficients kGrk4t{0.231,
+                                         2.0,
+                                         4.52470820736,
+                                         4.16352878860,
+                                         -5.07167533877,
+                                         6.02015272865,
+                                         0.159750684673,
+                                         -1.856343618677,
+                                         -8.50538085819,
+                                         -2.08407513602,
+                                         {3.95750374663, 4.62489238836, 0.617477263873, 1.282612945268},
+                                         {-2.30215540292, -3.07363448539, 0.873280801802, 1.282612945268}};
 
 // The stage vector: the state and the supply mass (a quadrature: a zero row of J).
 template <class T>
@@ -152,16 +159,25 @@ Stage<T> combine(const Stage<T>& a, double ca, const Stage<T>& b, double cb) {
   return r;
 }
 template <class T>
-Stage<T> plus(const Stage<T>& a, const Stage<T>& b) { return combine(a, 1.0, b, 1.0); }
+Stage<T> plus(const Stage<T>& a, const Stage<T>& b) {
+  return combine(a, 1.0, b, 1.0);
+}
 template <class T>
 Stage<T> scaled(const Stage<T>& a, double c) {
   Stage<T> r;
-  r.s.x = c * a.s.x; r.s.v = c * a.s.v; r.s.p1 = c * a.s.p1; r.s.p2 = c * a.s.p2;
-  r.s.xi1 = c * a.s.xi1; r.s.xi2 = c * a.s.xi2; r.air = c * a.air;
+  r.s.x = c * a.s.x;
+  r.s.v = c * a.s.v;
+  r.s.p1 = c * a.s.p1;
+  r.s.p2 = c * a.s.p2;
+  r.s.xi1 = c * a.s.xi1;
+  r.s.xi2 = c * a.s.xi2;
+  r.air = c * a.air;
   return r;
 }
 template <class T>
-Stage<T> as_stage(const Derivative<T>& d) { return {d.d, d.supply_mass_flow}; }
+Stage<T> as_stage(const Derivative<T>& d) {
+  return {d.d, d.supply_mass_flow};
+}
 
 // g = (I/(gamma*h) - J)^-1 r for the structure of StiffJacobian, as gamma*h*(I - g J)^-1 r:
 // the spools first (diagonal), then x and the pressures expressed through k_v, and one scalar
@@ -201,8 +217,10 @@ struct RosenbrockSystem {
 struct ErrorScale {
   double inv_x, inv_v, inv_p, inv_xi;
   explicit ErrorScale(const IntegratorOptions& o)
-      : inv_x(1.0 / o.position_tol_m), inv_v(1.0 / o.velocity_tol_mps),
-        inv_p(1.0 / o.pressure_tol_pa), inv_xi(1.0 / o.spool_tol) {}
+      : inv_x(1.0 / o.position_tol_m),
+        inv_v(1.0 / o.velocity_tol_mps),
+        inv_p(1.0 / o.pressure_tol_pa),
+        inv_xi(1.0 / o.spool_tol) {}
   // Largest error over its tolerance; NaN counts as infinitely large.
   template <class T>
   double norm(const State<T>& e) const {
@@ -218,8 +236,8 @@ struct ErrorScale {
 // One step of size h from y, given F(y) and J(y) (kept across a rejected try); returns the
 // error norm and the proposed stage in *next.
 template <class T>
-double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const StiffJacobian<T>& jac,
-                const T& xi1, const T& xi2, double h, const ErrorScale& scale, Stage<T>* next) {
+double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const StiffJacobian<T>& jac, const T& xi1,
+                const T& xi2, double h, const ErrorScale& scale, Stage<T>* next) {
   constexpr const Ros4Coefficients& c = kGrk4t;
   const RosenbrockSystem<T> system(jac, c.gamma * h);
   const double inv_h = 1.0 / h;
@@ -228,8 +246,8 @@ double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const 
   const Stage<T> g2 = system.solve(plus(f2, scaled(g1, c.c21 * inv_h)));
   const Stage<T> f3 = as_stage(m.rates(plus(y, combine(g1, c.a31, g2, c.a32)).s, xi1, xi2, nullptr));
   const Stage<T> g3 = system.solve(plus(f3, combine(g1, c.c31 * inv_h, g2, c.c32 * inv_h)));
-  const Stage<T> g4 = system.solve(
-      plus(f3, plus(combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h), scaled(g3, c.c43 * inv_h))));
+  const Stage<T> g4 =
+      system.solve(plus(f3, plus(combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h), scaled(g3, c.c43 * inv_h))));
   *next = plus(y, plus(combine(g1, c.b[0], g2, c.b[1]), combine(g3, c.b[2], g4, c.b[3])));
   const Stage<T> err = plus(combine(g1, c.e[0], g2, c.e[1]), combine(g3, c.e[2], g4, c.e[3]));
   return scale.norm(err.s);

@@ -9,10 +9,10 @@
 
 namespace pneuforce::plant {
 
-inline constexpr double kGasConstant = 287.05;   // R, J/(kg K)
-inline constexpr double kRho0 = 1.185;           // kg/m^3, ISO 6358 reference density
-inline constexpr double kT0 = 293.15;            // K, ISO 6358 reference temperature
-inline constexpr double kLaminarRatio = 0.999;   // pressure ratio where flow turns laminar
+inline constexpr double kGasConstant = 287.05;  // R, J/(kg K)
+inline constexpr double kRho0 = 1.185;          // kg/m^3, ISO 6358 reference density
+inline constexpr double kT0 = 293.15;           // K, ISO 6358 reference temperature
+inline constexpr double kLaminarRatio = 0.999;  // pressure ratio where flow turns laminar
 
 template <class T>
 struct State {
@@ -40,8 +40,14 @@ struct StiffJacobian {
 };
 
 namespace detail {
-template <class T> inline T max_of(const T& a, const T& b) { return a > b ? a : b; }
-template <class T> inline T min_of(const T& a, const T& b) { return a < b ? a : b; }
+template <class T>
+inline T max_of(const T& a, const T& b) {
+  return a > b ? a : b;
+}
+template <class T>
+inline T min_of(const T& a, const T& b) {
+  return a < b ? a : b;
+}
 }  // namespace detail
 
 template <class T>
@@ -167,8 +173,7 @@ struct Model {
   // The right-hand side for spool targets xi_cmd = deadband(u), which are constant over a period
   // (so that an integrator computes them once per period, not once per stage). With `jacobian`
   // it also returns the partial derivatives a linearly implicit method needs.
-  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
-                      StiffJacobian<T>* jacobian) const;
+  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jacobian) const;
 
   // psi(r) and dpsi/dr.
   T psi_with_slope(const T& r, T* slope) const {
@@ -222,8 +227,7 @@ struct Model {
 
   // Net mass flow into a chamber at `pressure` through its valve at spool xi, with its slopes
   // by the pressure and by the spool; `fill` gets the part drawn from supply.
-  T valve_flow(const T& pressure, const T& xi, const T& c_fill, const T& c_exh, T* fill, T* d_p,
-               T* d_xi) const {
+  T valve_flow(const T& pressure, const T& xi, const T& c_fill, const T& c_exh, T* fill, T* d_p, T* d_xi) const {
     T d_up, d_down;
     if (xi > 0.0) {
       const T unit = fill_flow(pressure, &d_down);
@@ -248,8 +252,7 @@ struct Model {
 };
 
 template <class T>
-Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
-                              StiffJacobian<T>* jac) const {
+Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jac) const {
   using std::exp;
   Derivative<T> out;
   T xi1 = xi_cmd1, xi2 = xi_cmd2;
@@ -273,7 +276,7 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   const T th = twice > 40.0 ? T(1.0) : twice < -40.0 ? T(-1.0) : T(1.0 - 2.0 / (exp(twice) + 1.0));
   const T friction = (fc + stribeck) * th;
   T k_x(0.0), c_v = p[ParamId::viscous_nspm];  // restoring stiffness and damping
-  T external(0.0);                              // -Fe + Fstop
+  T external(0.0);                             // -Fe + Fstop
   const T& xe = p[ParamId::contact_m];
   if (s.x > xe) {
     const T fe = p[ParamId::stiffness_npm] * (s.x - xe) + p[ParamId::env_damping_nspm] * s.v;
@@ -291,8 +294,7 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
     k_x += ks;
     c_v += cs;
   }
-  const T force = area1 * (s.p1 - pa) - area2 * (s.p2 - pa) - p[ParamId::viscous_nspm] * s.v -
-                  friction + external;
+  const T force = area1 * (s.p1 - pa) - area2 * (s.p2 - pa) - p[ParamId::viscous_nspm] * s.v - friction + external;
   out.d.x = s.v;
   out.d.v = force * inv_total_mass;
 
@@ -308,8 +310,8 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) * inv_v2;
   out.supply_mass_flow = fill1 + fill2;
   if (jac) {
-    const T friction_slope = (fc + stribeck) * (1.0 - th * th) * inv_smoothing -
-                             2.0 * stribeck * ratio * inv_stribeck * th;
+    const T friction_slope =
+        (fc + stribeck) * (1.0 - th * th) * inv_smoothing - 2.0 * stribeck * ratio * inv_stribeck * th;
     jac->vx = -k_x * inv_total_mass;
     jac->vv = -(c_v + friction_slope) * inv_total_mass;
     jac->vp1 = area1 * inv_total_mass;

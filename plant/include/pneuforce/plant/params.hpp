@@ -11,11 +11,34 @@
 namespace pneuforce::plant {
 
 enum class ParamId : int {
-  bore_m, rod_m, stroke_m, dead_volume1_m3, dead_volume2_m3,
-  supply_pa, ambient_pa, supply_temp_k, polytropic_n,
-  mass_kg, payload_kg, viscous_nspm, coulomb_n, static_n, stribeck_mps, friction_smoothing_mps,
-  stiffness_npm, contact_m, env_damping_nspm, stop_stiffness_npm, stop_damping_nspm,
-  c_fill1, c_exh1, c_fill2, c_exh2, critical_ratio, valve_deadband, valve_lag_s,
+  bore_m,
+  rod_m,
+  stroke_m,
+  dead_volume1_m3,
+  dead_volume2_m3,
+  supply_pa,
+  ambient_pa,
+  supply_temp_k,
+  polytropic_n,
+  mass_kg,
+  payload_kg,
+  viscous_nspm,
+  coulomb_n,
+  static_n,
+  stribeck_mps,
+  friction_smoothing_mps,
+  stiffness_npm,
+  contact_m,
+  env_damping_nspm,
+  stop_stiffness_npm,
+  stop_damping_nspm,
+  c_fill1,
+  c_exh1,
+  c_fill2,
+  c_exh2,
+  critical_ratio,
+  valve_deadband,
+  valve_lag_s,
   count
 };
 inline constexpr int kParamCount = static_cast<int>(ParamId::count);
@@ -32,9 +55,9 @@ struct ParamInfo {
   ParamId id;
   std::string_view name;
   std::string_view unit;
-  double reference;          // the reference rig's value
+  double reference;  // the reference rig's value
   bool identified_by_default;
-  double lower, upper;       // identification bounds (also the range of "physical" values)
+  double lower, upper;  // identification bounds (also the range of "physical" values)
 };
 
 // The table of the spec, in ParamId order.

@@ -15,8 +15,8 @@ namespace pneuforce::plant {
 class NormalSource {
  public:
   explicit NormalSource(std::uint64_t seed);
-  double uniform();   // in (0, 1)
-  double normal();    // standard normal
+  double uniform();  // in (0, 1)
+  double normal();   // standard normal
  private:
   std::uint64_t s_[4];
   double spare_ = 0.0;

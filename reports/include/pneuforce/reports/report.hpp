@@ -22,8 +22,8 @@ struct RunData {
 };
 
 struct ReportOptions {
-  std::string title;            // default: "pneuforce report: <ids>"
-  std::string generated_at;     // shown in the header, e.g. ISO 8601 UTC; empty = not shown
+  std::string title;         // default: "pneuforce report: <ids>"
+  std::string generated_at;  // shown in the header, e.g. ISO 8601 UTC; empty = not shown
   // Traces longer than this are drawn as the minimum and maximum of max_points/2 buckets of
   // consecutive samples (peaks survive; docs/reports.md), so that a page of many runs stays a
   // few MB. 2400 points are 1200 buckets, one per pixel of the widest chart (1200 px plot area
@@ -39,12 +39,12 @@ struct ReportOptions {
 // Counts of what a report holds, for the CLI's summary and the tests.
 struct ReportSummary {
   std::size_t runs = 0;
-  std::size_t charts = 0;         // uPlot charts the page draws
-  std::size_t heat_maps = 0;      // correlation tables
+  std::size_t charts = 0;     // uPlot charts the page draws
+  std::size_t heat_maps = 0;  // correlation tables
   std::size_t bytes = 0;
-  std::vector<std::string> notes; // what was missing ("r1: no samples"), one line each
-  std::string brief() const;      // one line
-  std::string full() const;       // the line plus the notes
+  std::vector<std::string> notes;  // what was missing ("r1: no samples"), one line each
+  std::string brief() const;       // one line
+  std::string full() const;        // the line plus the notes
 };
 
 // The whole HTML page. Throws InputError when the options are invalid or `runs` is empty.

@@ -27,13 +27,13 @@ enum SensorBit : unsigned {
 
 // What the sensors read at the start of one control period, in SI units.
 struct RigSample {
-  double t = 0.0;                    // s since activation
-  double f = 0.0;                    // contact force, N
-  double p1 = 0.0, p2 = 0.0;         // chamber pressures, Pa abs
-  double x = 0.0;                    // piston position, m
-  double ps = std::nan("");          // supply pressure, Pa abs (NaN when not measured)
-  double f_true = std::nan("");      // true contact force (simulated rigs only, for metrics)
-  unsigned saturated = 0;            // SensorBit set when that converter sat at a rail
+  double t = 0.0;                // s since activation
+  double f = 0.0;                // contact force, N
+  double p1 = 0.0, p2 = 0.0;     // chamber pressures, Pa abs
+  double x = 0.0;                // piston position, m
+  double ps = std::nan("");      // supply pressure, Pa abs (NaN when not measured)
+  double f_true = std::nan("");  // true contact force (simulated rigs only, for metrics)
+  unsigned saturated = 0;        // SensorBit set when that converter sat at a rail
 };
 
 // Normalized valve commands in [-1, 1], as docs/rig-log.md's u1, u2.
@@ -69,7 +69,7 @@ class Backend {
 // scripted backend replays arrays and is built directly by tests.
 std::vector<std::string> backend_names();
 // payload_kg < 0: the configuration's (sim: 0). Throws InputError for an unknown name.
-std::unique_ptr<Backend> make_backend(const std::string& name, const RigConfig& config,
-                                      double payload_kg, double initial_force_n);
+std::unique_ptr<Backend> make_backend(const std::string& name, const RigConfig& config, double payload_kg,
+                                      double initial_force_n);
 
 }  // namespace pneuforce::rig

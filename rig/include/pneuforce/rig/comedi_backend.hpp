@@ -17,7 +17,7 @@ namespace pneuforce::rig {
 std::unique_ptr<Backend> make_comedi_backend(const ComediConfig& config, const RigCommand& safe);
 
 // The calibration maps, exposed so that they can be checked without a card.
-double valve_volts(const ValveChannel& valve, double u);              // u in [-1, 1] -> volts
-double sensor_value(const SensorChannel& sensor, double volts);        // volts -> SI unit
+double valve_volts(const ValveChannel& valve, double u);         // u in [-1, 1] -> volts
+double sensor_value(const SensorChannel& sensor, double volts);  // volts -> SI unit
 
 }  // namespace pneuforce::rig

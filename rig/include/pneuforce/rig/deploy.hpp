@@ -32,10 +32,10 @@ std::optional<RigBackendKind> parse_rig_backend(std::string_view text);
 struct DeployOptions {
   controller::ControllerConfig controller;  // resolved (workflow::resolve_controller)
   RigBackendKind rig = RigBackendKind::sim;
-  std::string rig_config;          // rig TOML ("" = the built-in simulated rig; comedi needs one)
+  std::string rig_config;  // rig TOML ("" = the built-in simulated rig; comedi needs one)
   Pace pace = Pace::realtime;
-  bool dry_run = false;            // sensors read and recorded, valves held safe
-  bool realtime_scheduling = true; // mlockall + SCHED_FIFO when permitted (realtime pace)
+  bool dry_run = false;             // sensors read and recorded, valves held safe
+  bool realtime_scheduling = true;  // mlockall + SCHED_FIFO when permitted (realtime pace)
   // The model's prediction of each scenario must stay inside the rig's limits, or the
   // deployment is refused; this skips that check (the supervisor still trips on the rig).
   bool skip_prediction_check = false;
@@ -60,14 +60,14 @@ struct GapItem {
 struct DeploySummary {
   std::string run_id, scenario, rig_name, backend;
   std::string controller_kind, controller_source, tuning_run_id;
-  std::string plant_source;        // where the predicting model came from
+  std::string plant_source;  // where the predicting model came from
   Pace pace = Pace::realtime;
   bool dry_run = false;
   db::RunStatus status = db::RunStatus::running;
   DeployEnd end = DeployEnd::finished;
-  std::string failure;             // why it did not finish ("" when it did)
+  std::string failure;  // why it did not finish ("" when it did)
   LoopResult loop;
-  std::vector<GapItem> gap;        // empty for a dry run
+  std::vector<GapItem> gap;  // empty for a dry run
   bool memory_locked = false, fifo = false;
   std::vector<std::string> warnings;
   std::uint64_t samples_committed = 0, samples_dropped = 0;

@@ -11,15 +11,15 @@ namespace pneuforce::rig {
 
 enum class FaultKind {
   none,
-  frozen_force,    // the force reading stays at its value at start_s
-  nan_force,       // the force reads NaN
-  force_spike,     // the force reads `value` N for duration_s
-  pressure_over,   // p1 reads `value` Pa
-  supply_loss,     // ps (when measured) drops to ambient; p1, p2 decay to ambient (20 ms)
-  stuck_valve,     // valve 1 stays at `value` whatever it is told
-  read_error,      // read() answers error
-  write_error,     // write() answers error
-  compute_delay,   // each period from start_s for duration_s takes `value` s longer
+  frozen_force,   // the force reading stays at its value at start_s
+  nan_force,      // the force reads NaN
+  force_spike,    // the force reads `value` N for duration_s
+  pressure_over,  // p1 reads `value` Pa
+  supply_loss,    // ps (when measured) drops to ambient; p1, p2 decay to ambient (20 ms)
+  stuck_valve,    // valve 1 stays at `value` whatever it is told
+  read_error,     // read() answers error
+  write_error,    // write() answers error
+  compute_delay,  // each period from start_s for duration_s takes `value` s longer
 };
 
 struct Fault {

@@ -44,22 +44,22 @@ std::vector<std::string> sample_columns(bool with_supply);
 struct LoopResult {
   bool aborted = false;
   TripEvent trip;
-  std::string reason;              // describe(trip), "" when the run ended normally
+  std::string reason;  // describe(trip), "" when the run ended normally
   LoopTiming timing;
-  sim::Metrics metrics;            // over the scenario phase (sim: true force; rig: measured)
+  sim::Metrics metrics;  // over the scenario phase (sim: true force; rig: measured)
   long long scenario_periods = 0;
   long long samples_pushed = 0, samples_dropped = 0;
   RigCommand last_written{};
-  double start_force_n = 0.0;      // measured at activation
-  double end_t_s = 0.0;            // t of the last period executed
-  bool valves_safe = true;         // false: deactivate() could not write the safe values
+  double start_force_n = 0.0;  // measured at activation
+  double end_t_s = 0.0;        // t of the last period executed
+  bool valves_safe = true;     // false: deactivate() could not write the safe values
 };
 
 struct LoopIo {
-  Backend& backend;                // configured; run_loop activates and deactivates it
+  Backend& backend;                              // configured; run_loop activates and deactivates it
   controller::Controller* controller = nullptr;  // may be null with dry_run
   Supervisor& supervisor;
-  db::SampleWriter* sink = nullptr;    // null: nothing recorded
+  db::SampleWriter* sink = nullptr;  // null: nothing recorded
   // Polled every period: a non-zero signal number (SIGINT, SIGTERM) stops the run. Normally
   // db::stop_signal, whose handler only records the signal.
   int (*stop_signal)() noexcept = nullptr;

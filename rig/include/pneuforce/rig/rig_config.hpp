@@ -12,15 +12,15 @@ namespace pneuforce::rig {
 
 // The supervisor's trip limits ([limits]). A limit of 0 periods switches that check off.
 struct Limits {
-  double force_min_n = -20.0;        // below: the sensor or the contact is lost
+  double force_min_n = -20.0;  // below: the sensor or the contact is lost
   double force_max_n = 400.0;
   double p1_max_pa = 7.5e5;
   double p2_max_pa = 7.5e5;
   double command_rate_per_s = 1000.0;  // max |du/dt| of each command (rate limit, not a trip)
-  int frozen_periods = 50;           // force or a pressure repeating one value this long
-  double supply_min_pa = 4.5e5;      // measured supply below this: supply lost
-  double collapse_pa = 1.5e5;        // both chambers below this (supply not measured) ...
-  int collapse_periods = 20;         // ... for this many periods: supply lost
+  int frozen_periods = 50;             // force or a pressure repeating one value this long
+  double supply_min_pa = 4.5e5;        // measured supply below this: supply lost
+  double collapse_pa = 1.5e5;          // both chambers below this (supply not measured) ...
+  int collapse_periods = 20;           // ... for this many periods: supply lost
   int max_consecutive_overruns = 10;
   // A valve commanded past valve_check_command for valve_check_periods must move its chamber
   // pressure by valve_check_min_dp_pa the commanded way, unless the chamber is already within
@@ -40,8 +40,8 @@ struct Limits {
 struct SensorChannel {
   bool present = false;
   int subdevice = 0, channel = 0, range = 0;
-  int aref = 0;                      // AREF_GROUND, AREF_COMMON, AREF_DIFF or AREF_OTHER
-  double unit_per_volt = 1.0;        // SI value = unit_per_volt * volts + offset
+  int aref = 0;                // AREF_GROUND, AREF_COMMON, AREF_DIFF or AREF_OTHER
+  double unit_per_volt = 1.0;  // SI value = unit_per_volt * volts + offset
   double offset = 0.0;
   // Whether the converter at a rail (raw code 0 or maxdata) trips sensor-saturated: always for
   // force and pressures; for the position only with [comedi.x] rail_is_fault = true, since a
@@ -52,14 +52,14 @@ struct SensorChannel {
 struct ValveChannel {
   int subdevice = 1, channel = 0, range = 0;
   int aref = 0;
-  double volts_at_minus1 = 0.0;      // volts = linear map of the command u in [-1, 1]
+  double volts_at_minus1 = 0.0;  // volts = linear map of the command u in [-1, 1]
   double volts_at_plus1 = 10.0;
 };
 
 struct ComediConfig {
   std::string source = "(rig file)";  // the rig file, for messages that name its keys
   std::string device = "/dev/comedi0";
-  SensorChannel f, p1, p2, ps;       // ps optional
+  SensorChannel f, p1, p2, ps;  // ps optional
   SensorChannel x{.rail_is_fault = false};
   ValveChannel u1, u2;
 };
@@ -67,8 +67,8 @@ struct ComediConfig {
 struct SimConfig {
   std::uint64_t seed = 1;
   bool ideal = false;
-  std::string plant_toml;            // parameters over simulated_rig_params(); "" = nominal
-  bool measure_supply = false;       // report ps (the supply) like a rig with a supply sensor
+  std::string plant_toml;       // parameters over simulated_rig_params(); "" = nominal
+  bool measure_supply = false;  // report ps (the supply) like a rig with a supply sensor
 };
 
 struct RigConfig {
@@ -76,8 +76,8 @@ struct RigConfig {
   std::string name = "reference-sim";
   std::string backend = "sim";
   double period_s = 1.0e-3;
-  int rt_priority = 80;              // SCHED_FIFO priority when permitted
-  RigCommand safe{0.0, 0.0};         // [valves] u1_safe, u2_safe: both valves closed
+  int rt_priority = 80;       // SCHED_FIFO priority when permitted
+  RigCommand safe{0.0, 0.0};  // [valves] u1_safe, u2_safe: both valves closed
   double ramp_in_s = 0.5, ramp_out_s = 0.5;
   Limits limits;
   SimConfig sim;

@@ -11,9 +11,9 @@
 namespace pneuforce::rig {
 
 struct ScriptedInput {
-  std::vector<double> f, p1, p2, x;   // one value per period (equal lengths)
-  std::vector<double> ps;             // empty: supply not measured
-  std::vector<unsigned> saturated;    // empty: never saturated
+  std::vector<double> f, p1, p2, x;  // one value per period (equal lengths)
+  std::vector<double> ps;            // empty: supply not measured
+  std::vector<unsigned> saturated;   // empty: never saturated
 };
 
 // A script that reads the same values in every period.

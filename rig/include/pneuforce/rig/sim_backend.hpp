@@ -9,8 +9,8 @@ namespace pneuforce::rig {
 
 struct SimBackendOptions {
   plant::SimulatedRigOptions rig{};
-  double initial_force_n = 50.0;   // the piston starts at rest in contact with this force
-  bool measure_supply = false;     // report ps = supply_pa (+ the pressure sensor's noise)
+  double initial_force_n = 50.0;  // the piston starts at rest in contact with this force
+  bool measure_supply = false;    // report ps = supply_pa (+ the pressure sensor's noise)
   RigCommand safe{};
 };
 

@@ -13,22 +13,34 @@ namespace pneuforce::rig {
 
 enum class Trip {
   none,
-  force_high, force_low, p1_high, p2_high,
-  sensor_nan, sensor_frozen, sensor_saturated,
-  supply_loss, valve_stuck, overruns, command_nan,
-  read_error, write_error, exception, sigint, sigterm,
+  force_high,
+  force_low,
+  p1_high,
+  p2_high,
+  sensor_nan,
+  sensor_frozen,
+  sensor_saturated,
+  supply_loss,
+  valve_stuck,
+  overruns,
+  command_nan,
+  read_error,
+  write_error,
+  exception,
+  sigint,
+  sigterm,
 };
 
 struct TripEvent {
   Trip trip = Trip::none;
-  unsigned sensor = 0;    // SensorBit of the sensor at fault, or the valve number (1, 2)
-  double value = 0.0;     // the offending value (reading, command, overrun count)
-  double limit = 0.0;     // the limit it broke
-  double t_s = 0.0;       // period in which it tripped
+  unsigned sensor = 0;  // SensorBit of the sensor at fault, or the valve number (1, 2)
+  double value = 0.0;   // the offending value (reading, command, overrun count)
+  double limit = 0.0;   // the limit it broke
+  double t_s = 0.0;     // period in which it tripped
   explicit operator bool() const { return trip != Trip::none; }
 };
 
-const char* trip_name(Trip trip);      // "force-high", "sensor-frozen", ... (stable: stored)
+const char* trip_name(Trip trip);  // "force-high", "sensor-frozen", ... (stable: stored)
 // One line for the run's status reason, e.g. "force-high: f = 512.3 N over 400 N at t = 1.234 s".
 std::string describe(const TripEvent& event, const char* backend_error = "");
 
@@ -62,7 +74,7 @@ class Supervisor {
   double period_s_;
   bool supply_measured_;
   RigCommand last_{};
-  Frozen frozen_[3];       // f, p1, p2
+  Frozen frozen_[3];  // f, p1, p2
   int collapsed_periods_ = 0;
   ValveWindow valve_[2];
   bool first_ = true;

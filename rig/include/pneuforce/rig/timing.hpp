@@ -32,11 +32,11 @@ class TimingStats {
 };
 
 struct LoopTiming {
-  TimingStats wake_latency;   // how late the loop woke after each deadline (realtime pace only)
-  TimingStats compute;        // from wake-up to the command written
-  long long periods = 0;      // periods executed
-  long long missed_periods = 0;   // periods skipped after overruns (never caught up)
-  long long overruns = 0;     // periods whose work ended after the next deadline
+  TimingStats wake_latency;           // how late the loop woke after each deadline (realtime pace only)
+  TimingStats compute;                // from wake-up to the command written
+  long long periods = 0;              // periods executed
+  long long missed_periods = 0;       // periods skipped after overruns (never caught up)
+  long long overruns = 0;             // periods whose work ended after the next deadline
   long long longest_overrun_run = 0;  // most consecutive overrunning periods
   std::string to_json() const;
 };

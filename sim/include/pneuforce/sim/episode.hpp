@@ -40,22 +40,21 @@ struct EpisodeOptions {
 struct EpisodeResult {
   Metrics metrics;
   Trace trace;
-  bool ok = true;           // finite throughout and inside the stroke
-  std::string failure;      // why not, when !ok
+  bool ok = true;       // finite throughout and inside the stroke
+  std::string failure;  // why not, when !ok
   double simulated_s = 0.0;
 };
 
 // Closed loop: the truth parameters get the scenario's payload; f0 < 0 means the scenario's.
-EpisodeResult run_closed_loop(const plant::Params& truth, controller::Controller& controller,
-                              const Scenario& scenario, const EpisodeOptions& options,
-                              double f0_n = -1.0);
+EpisodeResult run_closed_loop(const plant::Params& truth, controller::Controller& controller, const Scenario& scenario,
+                              const EpisodeOptions& options, double f0_n = -1.0);
 
 struct OpenLoopInput {
   std::vector<double> t, u1, u2;  // commands held from t[k] to t[k+1]
 };
 OpenLoopInput open_loop_input_from_csv(const std::string& path);
 
-EpisodeResult run_open_loop(const plant::Params& truth, const OpenLoopInput& input,
-                            const EpisodeOptions& options, double f0_n);
+EpisodeResult run_open_loop(const plant::Params& truth, const OpenLoopInput& input, const EpisodeOptions& options,
+                            double f0_n);
 
 }  // namespace pneuforce::sim

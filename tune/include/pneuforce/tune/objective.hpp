@@ -79,17 +79,17 @@ struct ObjectiveOptions {
   double max_error_n = 300.0;
   int threads = 0;  // 0: every core
   Aggregate aggregate = Aggregate::mean;
-  double k_std = 1.0;  // mean_plus_k_std
+  double k_std = 1.0;                                      // mean_plus_k_std
   CaseAggregate case_aggregate = CaseAggregate::soft_max;  // chosen on measurements (docs/tuning.md)
-  double regret_weight = 4.0;          // regret: weight of the loss on a case made worse
-  double soft_max_temperature = 0.05;  // soft_max: T, in units of the ratio
+  double regret_weight = 4.0;                              // regret: weight of the loss on a case made worse
+  double soft_max_temperature = 0.05;                      // soft_max: T, in units of the ratio
 
   bool IsValid(std::string* error) const;
 };
 
 // One plant the objective simulates: the nominal model or a draw from its uncertainty.
 struct PlantVariant {
-  std::string name;               // "nominal", "draw-3"
+  std::string name;  // "nominal", "draw-3"
   plant::Params params;
   double payload_offset_kg = 0.0;  // added to every scenario's payload
 };
@@ -105,9 +105,9 @@ struct EpisodeScore {
 };
 
 struct Evaluation {
-  double cost = 0.0;                    // the aggregate over variants
-  std::vector<double> variant_costs;    // the case aggregate over scenarios, per variant
-  std::vector<EpisodeScore> episodes;   // variant-major, scenario order
+  double cost = 0.0;                   // the aggregate over variants
+  std::vector<double> variant_costs;   // the case aggregate over scenarios, per variant
+  std::vector<EpisodeScore> episodes;  // variant-major, scenario order
   int failures = 0;
 };
 

@@ -36,8 +36,8 @@ enum class CoordinateGroup { core, scales, breakpoints };
 const char* to_string(CoordinateGroup group);
 
 struct Coordinate {
-  std::string name;   // e.g. "valve1.alpha2.gain_max", "c1.in_b1", "kp"
-  std::string unit;   // of the physical value
+  std::string name;  // e.g. "valve1.alpha2.gain_max", "c1.in_b1", "kp"
+  std::string unit;  // of the physical value
   CoordinateScale scale = CoordinateScale::linear;
   double lower = 0.0, upper = 1.0;  // physical bounds (linear, log); fraction: of gain_max
   CoordinateGroup group = CoordinateGroup::core;
@@ -111,8 +111,8 @@ class Parameterisation {
     Field a, b;     // scalar: a; breakpoints: b1, b2; fraction: gain_min, gain_max; tied: gain_max, gain_min
   };
 
-  void add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale,
-                  double lower, double upper, Field field, CoordinateGroup group = CoordinateGroup::core);
+  void add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale, double lower, double upper,
+                  Field field, CoordinateGroup group = CoordinateGroup::core);
   void add_equivalent();
   void add_system(const std::string& prefix, const SystemSelection& sel, int valve, int system);
   void add_beta(const std::string& prefix, int valve);

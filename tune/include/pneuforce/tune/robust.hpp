@@ -22,19 +22,20 @@ struct PlantUncertainty {
   // Square, symmetric, matching ids, finite, non-negative diagonal.
   bool IsValid(std::string* error) const;
   // Independent parameters with these standard errors.
-  static PlantUncertainty from_std_errors(const std::vector<plant::ParamId>& ids, const std::vector<double>& std_errors);
+  static PlantUncertainty from_std_errors(const std::vector<plant::ParamId>& ids,
+                                          const std::vector<double>& std_errors);
   // Without an identification: relative_std times the value of every parameter the spec
   // identifies by default, independent.
   static PlantUncertainty relative(const plant::Params& nominal, double relative_std);
 };
 
 struct RobustOptions {
-  int variants = 0;                       // draws besides the nominal plant (0: nominal only)
+  int variants = 0;  // draws besides the nominal plant (0: nominal only)
   Aggregate aggregate = Aggregate::mean_plus_k_std;
   double k_std = 1.0;
-  std::vector<double> payloads_kg{0.0};   // extra payload of each draw, picked uniformly
-  double sigma_scale = 1.0;               // draws at sigma_scale standard deviations
-  double relative_std = 0.1;              // used when the plant comes without a covariance
+  std::vector<double> payloads_kg{0.0};  // extra payload of each draw, picked uniformly
+  double sigma_scale = 1.0;              // draws at sigma_scale standard deviations
+  double relative_std = 0.1;             // used when the plant comes without a covariance
   std::uint64_t seed = 1;
   bool IsValid(std::string* error) const;
 };

@@ -30,17 +30,17 @@ enum class Termination {
   interrupted,  // the stop flag was set (Ctrl-C); the best so far is kept
   failed,       // the optimiser threw (NLopt's message in `result` / `message`)
 };
-const char* to_string(Termination termination);  // "converged", "budget", "time_limit", ...
+const char* to_string(Termination termination);                       // "converged", "budget", "time_limit", ...
 std::optional<Termination> parse_termination(std::string_view name);  // also "time limit"
 
 struct TuneProgress {
-  std::string stage;        // "start", "design", "start-1", "scales", "breakpoints", "polish", ...
+  std::string stage;  // "start", "design", "start-1", "scales", "breakpoints", "polish", ...
   long long evaluations = 0;
   long long budget = 0;
-  double cost = 0.0;        // of this evaluation
+  double cost = 0.0;  // of this evaluation
   double best_cost = 0.0;
   double elapsed_s = 0.0;
-  double eta_s = 0.0;       // at the current rate, to the budget or the time limit
+  double eta_s = 0.0;  // at the current rate, to the budget or the time limit
 };
 
 // The algorithms by NLopt name (or the short names crs2, isres, direct-l, mlsl; bobyqa, sbplx,
@@ -61,8 +61,8 @@ struct TuneOptions {
   // in 30 dimensions CRS2's population of 10(n+1) uniform points wastes the budget).
   std::string global_algorithm = "none";
   std::string local_algorithm = "LN_BOBYQA";
-  long long budget = 2000;         // objective evaluations in all (the start's included)
-  double global_fraction = 0.25;   // of the budget for the global stage, when there is one
+  long long budget = 2000;        // objective evaluations in all (the start's included)
+  double global_fraction = 0.25;  // of the budget for the global stage, when there is one
   // Warm starts: tuned baselines (PI, SMC, another SMFC) embedded in the start's kind (see
   // embed_controller); each is scored exactly, like the start, before the search.
   std::vector<controller::ControllerConfig> warm_starts;
@@ -78,24 +78,24 @@ struct TuneOptions {
   // Scored at the start and at the end, never by the search: generalisation (docs/tuning.md,
   // "Held out"). Empty: none. The same plant variants, normalisation and case aggregate.
   std::vector<sim::Scenario> holdout = default_holdout_scenarios();
-  double time_limit_s = 0.0;       // 0: none
-  std::uint64_t seed = 1;          // nlopt::srand; the robust draws and the noise have their own
+  double time_limit_s = 0.0;                          // 0: none
+  std::uint64_t seed = 1;                             // nlopt::srand; the robust draws and the noise have their own
   std::function<void(const TuneProgress&)> progress;  // after every evaluation (optional)
-  const std::atomic<bool>* stop = nullptr;  // set (e.g. by SIGINT) to stop and keep the best
+  const std::atomic<bool>* stop = nullptr;            // set (e.g. by SIGINT) to stop and keep the best
 
   bool IsValid(std::string* error) const;
 };
 
 struct StageReport {
-  std::string stage;        // "design", "start-1", "core", "scales", "breakpoints", "polish", ...
+  std::string stage;  // "design", "start-1", "core", "scales", "breakpoints", "polish", ...
   std::string algorithm;
-  int dimension = 0;        // coordinates moved in this stage
+  int dimension = 0;  // coordinates moved in this stage
   long long evaluations = 0;
   double best_cost = 0.0;   // after the stage (the best over the whole search)
   double stage_cost = 0.0;  // the best this stage found itself
   double time_s = 0.0;
   Termination status = Termination::converged;
-  std::string result;       // NLopt's result ("xtol reached", ...) or, when failed, its message
+  std::string result;  // NLopt's result ("xtol reached", ...) or, when failed, its message
 };
 
 struct ParameterReport {
@@ -104,10 +104,10 @@ struct ParameterReport {
 };
 
 struct TuneSummary {
-  bool ok = false;                 // false when the optimiser failed (the best so far is kept)
-  std::string message;             // why not ok, or what the termination means
+  bool ok = false;      // false when the optimiser failed (the best so far is kept)
+  std::string message;  // why not ok, or what the termination means
   Termination status = Termination::converged;
-  std::string termination;         // to_string(status), for the JSON record
+  std::string termination;  // to_string(status), for the JSON record
   std::string controller_kind;
   std::string start_terms, tuned_terms;  // which terms the controller has (controller_terms)
   int dimension = 0;
@@ -122,7 +122,7 @@ struct TuneSummary {
   std::vector<EpisodeScore> start_episodes, tuned_episodes;  // on the nominal plant
   // Held out (never seen by the search), same plants and case aggregate; costs relative to the
   // start's held-out episodes, so the start scores 1 there as in sample.
-  std::vector<EpisodeScore> start_holdout, tuned_holdout;    // on the nominal plant
+  std::vector<EpisodeScore> start_holdout, tuned_holdout;  // on the nominal plant
   double start_holdout_cost = 0.0, holdout_cost = 0.0;
 
   double improvement_pct() const { return start_cost > 0.0 ? 100.0 * (1.0 - best_cost / start_cost) : 0.0; }
@@ -139,9 +139,9 @@ struct TuneSummary {
 struct TuneResult {
   controller::ControllerConfig start, best;
   std::vector<double> best_vector;
-  std::vector<double> cost_history;       // cost of each evaluation, in order
-  std::vector<double> best_history;       // best cost after each evaluation
-  std::vector<PlantVariant> variants;     // the plants the objective used (nominal first)
+  std::vector<double> cost_history;    // cost of each evaluation, in order
+  std::vector<double> best_history;    // best cost after each evaluation
+  std::vector<PlantVariant> variants;  // the plants the objective used (nominal first)
   Evaluation start_evaluation, best_evaluation;
   Evaluation start_holdout, best_holdout;  // empty when options.holdout is
   TuneSummary summary;

@@ -21,8 +21,8 @@ inline constexpr const char* kIdentifyConfig = "identify-config.toml";
 inline constexpr const char* kCeresSummary = "ceres-summary.txt";
 inline constexpr const char* kTuneHistory = "history.json";
 inline constexpr const char* kTuneSummary = "tune-summary.txt";
-inline constexpr const char* kRig = "rig.toml";          // the rig configuration a deployment used
-inline constexpr const char* kTiming = "timing.json";    // a deployment's loop timing
+inline constexpr const char* kRig = "rig.toml";        // the rig configuration a deployment used
+inline constexpr const char* kTiming = "timing.json";  // a deployment's loop timing
 
 inline constexpr const char* kToml = "application/toml";
 inline constexpr const char* kJson = "application/json";

@@ -14,11 +14,11 @@
 namespace pneuforce::workflow {
 
 struct DeployRequest {
-  std::string controller;               // "pi | smc | smfc | FILE.toml | RUN_ID"
-  std::vector<std::string> scenarios;   // sim::scenarios_by_name; or
-  std::string reference_csv;            // a reference t,f_ref
-  double payload_kg = -1.0;             // < 0: the scenario's
-  rig::DeployOptions rig;               // rig.controller is set from `controller`
+  std::string controller;              // "pi | smc | smfc | FILE.toml | RUN_ID"
+  std::vector<std::string> scenarios;  // sim::scenarios_by_name; or
+  std::string reference_csv;           // a reference t,f_ref
+  double payload_kg = -1.0;            // < 0: the scenario's
+  rig::DeployOptions rig;              // rig.controller is set from `controller`
 
   bool IsValid(std::string* error) const;
 };

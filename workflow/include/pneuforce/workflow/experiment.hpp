@@ -11,9 +11,9 @@ namespace pneuforce::workflow {
 
 struct ExperimentRequest {
   identify::ExperimentOptions options;
-  std::string rig = "sim";   // the only rig this drives; real rigs' logs are imported
-  std::string truth_path;    // where options.truth came from ("" = the spec's simulated rig)
-  std::string out_csv;       // also write the rig log here
+  std::string rig = "sim";  // the only rig this drives; real rigs' logs are imported
+  std::string truth_path;   // where options.truth came from ("" = the spec's simulated rig)
+  std::string out_csv;      // also write the rig log here
 };
 
 struct ExperimentOutcome {

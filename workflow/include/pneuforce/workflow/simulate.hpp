@@ -15,26 +15,26 @@
 namespace pneuforce::workflow {
 
 struct SimulateRequest {
-  std::string input_csv;       // open loop: t,u1,u2
-  std::string controller;      // closed loop: pi, smc, smfc, FILE.toml or a run id
-  std::vector<std::string> scenarios;  // sim::scenarios_by_name
-  std::string reference_csv;   // closed loop: a reference t,f_ref
-  std::string params_path;     // plant TOML over the simulated rig's
+  std::string input_csv;                  // open loop: t,u1,u2
+  std::string controller;                 // closed loop: pi, smc, smfc, FILE.toml or a run id
+  std::vector<std::string> scenarios;     // sim::scenarios_by_name
+  std::string reference_csv;              // closed loop: a reference t,f_ref
+  std::string params_path;                // plant TOML over the simulated rig's
   double payload_kg = -1.0, f0_n = -1.0;  // < 0: the scenario's
   double kp = -1.0, ki = -1.0;            // >= 0: PI gains (with controller "pi")
   bool ideal = false;
   std::uint64_t seed = 1;
-  std::string out_csv;         // write the one episode's rig log here
-  std::string db_path;         // "" = no run
+  std::string out_csv;  // write the one episode's rig log here
+  std::string db_path;  // "" = no run
 };
 
 struct SimulateOutcome {
-  std::string run_id;          // "" without a database
+  std::string run_id;  // "" without a database
   bool closed_loop = false;
-  std::string controller_kind; // "" in open loop
+  std::string controller_kind;                                      // "" in open loop
   std::vector<std::pair<std::string, sim::EpisodeResult>> results;  // by scenario
-  std::size_t rows_written = 0;   // to out_csv
-  Termination termination = Termination::completed;  // interrupted: the run is aborted, results partial
+  std::size_t rows_written = 0;                                     // to out_csv
+  Termination termination = Termination::completed;                 // interrupted: the run is aborted, results partial
 };
 
 // The run's configuration as stored (what `runs compare` puts side by side).

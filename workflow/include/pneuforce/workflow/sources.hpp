@@ -18,16 +18,16 @@ const char* to_string(SourceKind kind);
 struct PlantSource {
   plant::Params params;
   SourceKind kind = SourceKind::builtin;
-  std::string source;   // "simulated-rig", "file.toml" or "run r7k2m9"
-  std::string run_id;   // the run it came from ("" unless kind == run)
-  std::string artifact; // the run's artifact it was read from ("" for its parameter records)
+  std::string source;    // "simulated-rig", "file.toml" or "run r7k2m9"
+  std::string run_id;    // the run it came from ("" unless kind == run)
+  std::string artifact;  // the run's artifact it was read from ("" for its parameter records)
 };
 
 struct ControllerSource {
   controller::ControllerConfig config;
   SourceKind kind = SourceKind::builtin;
-  std::string source;   // "pi", "file.toml" or "run r7k2m9"
-  std::string run_id;   // the tuning run it came from ("" unless kind == run)
+  std::string source;  // "pi", "file.toml" or "run r7k2m9"
+  std::string run_id;  // the tuning run it came from ("" unless kind == run)
 };
 
 // Built-in plants: "reference" (the spec's reference rig) and "simulated-rig".

@@ -16,9 +16,9 @@
 namespace pneuforce::workflow {
 
 struct TuneRequest {
-  std::string plant;         // "NAME | FILE.toml | RUN_ID" (resolve_plant)
-  tune::TuneOptions options;  // progress and stop are set by run_tuning
-  std::string out_prefix;    // PREFIX.toml (+ PREFIX.<system>.fll/.fis); "" = no files
+  std::string plant;                                        // "NAME | FILE.toml | RUN_ID" (resolve_plant)
+  tune::TuneOptions options;                                // progress and stop are set by run_tuning
+  std::string out_prefix;                                   // PREFIX.toml (+ PREFIX.<system>.fll/.fis); "" = no files
   std::function<void(const tune::TuneProgress&)> progress;  // optional
 };
 
