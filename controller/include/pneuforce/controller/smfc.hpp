@@ -14,6 +14,7 @@
 #include <string>
 
 #include "pneuforce/controller/controller.hpp"
+#include "pneuforce/controller/equivalent_control.hpp"
 
 namespace pneuforce::controller {
 
@@ -56,6 +57,17 @@ struct ValveTunerConfig {
   friend bool operator==(const ValveTunerConfig&, const ValveTunerConfig&) = default;
 };
 
+// How eq. 9's switching terms behave near s = 0.
+enum class SwitchingMode {
+  // Every switching term smoothed over |s| < eps: phi*x = ((alpha + beta)/2)*x +
+  // ((alpha - beta)/2)*|x|*sat(s/eps) and Lambda*sat(s/eps); continuous in s, equal to the
+  // paper's law for |s| >= eps. eps = 0 is the paper's sgn. The default.
+  boundary_layer,
+  // The paper's form: phi = alpha if s*x > 0 else beta (a jump at s = 0 whatever eps is), and
+  // Lambda*sat(s/eps) (sgn for eps = 0).
+  sign,
+};
+
 // Where the friction compensation takes the piston velocity from.
 enum class VelocitySource {
   reference,  // v = dFr/dt / stiffness (predictive: needs no measurement, no lag)
@@ -93,38 +105,44 @@ struct SmcConfig {
   BetaConfig beta;         // ratio: beta = ratio*alpha; fixed: beta = value
   double lambda = 0.1;     // relay gain (dimensionless)
   double eps = 50.0;       // boundary layer on s (unit of s, N); 0 = sgn
+  SwitchingMode switching = SwitchingMode::boundary_layer;
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
+  EquivalentControlConfig equivalent;  // u = u_eq + u_smc (off by default)
   bool IsValid(std::string* error) const;
   friend bool operator==(const SmcConfig&, const SmcConfig&) = default;
 };
 
-// The paper-default tuners of one valve (docs/controller.md, "Defaults"): uniform partitions,
-// gain ranges centred on the SMC's fixed gains.
-inline constexpr ValveTunerConfig kPaperDefaultValve{
+// The hand-set default tuners of one valve (docs/controller.md, "Defaults"; the paper gives no
+// gains): uniform partitions, gain ranges centred on the SMC's fixed gains.
+inline constexpr ValveTunerConfig kHandSetDefaultValve{
     .alpha1 = {.input_scale = 5.0, .gain_min = 0.02, .gain_max = 0.06},
     .alpha2 = {.input_scale = 10.0, .gain_min = 0.0, .gain_max = 0.001},
     .lambda = {.input_scale = 150.0, .gain_min = 0.05, .gain_max = 0.15},
     .beta = {}};
 
-// The sliding mode fuzzy controller; its defaults are the paper-default SMFC. When share_valve_tuners is true valve 2 uses valve[0]'s
+// The sliding mode fuzzy controller; its defaults are the hand-set default SMFC. When
+// share_valve_tuners is true valve 2 uses valve[0]'s
 // tuners (and the loaders copy valve[0] into valve[1] so that the struct reads consistently);
 // otherwise valve[1] carries its own.
 struct SmfcConfig {
   FuzzySystemConfig c1{.input_scale = 5.0, .gain_min = 15.0, .gain_max = 25.0};  // 1/s, from |IdF|
-  ValveTunerConfig valve[2] = {kPaperDefaultValve, kPaperDefaultValve};
+  ValveTunerConfig valve[2] = {kHandSetDefaultValve, kHandSetDefaultValve};
   bool share_valve_tuners = true;
   double eps = 50.0;             // boundary layer on s; 0 = sgn (the paper)
+  SwitchingMode switching = SwitchingMode::boundary_layer;
   double filter_hz = 50.0;
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
+  EquivalentControlConfig equivalent;  // u = u_eq + u_fuzzy (off by default)
   bool IsValid(std::string* error) const;
   friend bool operator==(const SmfcConfig&, const SmfcConfig&) = default;
 };
 
-// The documented defaults, equal to SmcConfig{} and SmfcConfig{} (docs/controller.md): the
-// paper-default SMFC has every partition uniform (b1 = 1/3, b2 = 2/3); tuning starts from it.
+// The documented defaults, equal to SmcConfig{} and SmfcConfig{} (docs/controller.md): hand-set
+// from the plant's force rate per unit command, then grid-checked on the six reference cases. The
+// hand-set default SMFC has every partition uniform (b1 = 1/3, b2 = 2/3); tuning starts from it.
 SmcConfig default_smc_config();
 SmfcConfig default_smfc_config();
 
