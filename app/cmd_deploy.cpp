@@ -9,6 +9,7 @@
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/store.hpp"
 #include "pneuforce/workflow/deploy.hpp"
+#include "pneuforce/workflow/experiment.hpp"
 
 namespace pneuforce::app {
 namespace {
@@ -23,8 +24,14 @@ struct DeployCli {
 void run(DeployCli& cli) {
   const auto pace = rig::pace_from_string(cli.pace);
   if (!pace) throw InputError("--pace: expected realtime or fast, got '" + cli.pace + "'");
-  const auto backend = rig::parse_rig_backend(cli.rig);
-  if (!backend) throw InputError("--rig: expected sim or comedi, got '" + cli.rig + "'");
+  // sim:NAME is the simulated backend on a named rig (workflow::parse_sim_rig refuses others).
+  const bool named_sim = cli.rig.rfind("sim:", 0) == 0;
+  if (named_sim) {
+    workflow::parse_sim_rig(cli.rig, "--rig");
+    cli.request.rig.sim_rig = cli.rig.substr(4);
+  }
+  const auto backend = rig::parse_rig_backend(named_sim ? std::string("sim") : cli.rig);
+  if (!backend) throw InputError("--rig: expected sim, sim:lab or comedi, got '" + cli.rig + "'");
   cli.request.rig.pace = *pace;
   cli.request.rig.rig = *backend;
   cli.request.rig.realtime_scheduling = !cli.no_rt;
@@ -51,7 +58,7 @@ void setup(CLI::App& root) {
   rig::DeployOptions& o = q.rig;
   CLI::App* cmd = root.add_subcommand("deploy", "Run a controller on a rig (simulated or Comedi) in real time, safely, and record it");
   cmd->add_option("--controller", q.controller, "A tuning run id, a controller TOML file, or pi, smc, smfc")->required();
-  cmd->add_option("--rig", cli->rig, "Rig backend: sim or comedi")->capture_default_str();
+  cmd->add_option("--rig", cli->rig, "Rig backend: sim, sim:NAME (a named simulated rig, e.g. sim:lab) or comedi")->capture_default_str();
   cmd->add_option("--rig-config", o.rig_config, "Rig TOML: period, valves' safe values, limits, Comedi channel map (docs/rig.md)");
   cmd->add_option("--scenario", q.scenarios, "Scenario(s): all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, -p<kg> for a payload");
   cmd->add_option("--reference", q.reference_csv, "Reference from a CSV file with columns t,f_ref");

@@ -33,7 +33,8 @@ void run(const ExperimentCli& c) {
   o.seed = c.seed;
   o.noise_scale = c.noise_scale;
   o.outlier_fraction = c.outlier_fraction;
-  if (c.rig == "sim" && !c.truth_path.empty()) o.truth = plant::load_params_toml(c.truth_path, o.truth);
+  o.truth = workflow::parse_sim_rig(c.rig, "--rig");
+  if (!c.truth_path.empty()) o.truth = plant::load_params_toml(c.truth_path, o.truth);
   auto store = db::Store::open(c.db_path);
   const workflow::ExperimentOutcome out = workflow::run_experiment(*store, q, c.quiet ? nullptr : stderr);
   const identify::ExperimentResult& r = out.result;
@@ -50,7 +51,7 @@ void run(const ExperimentCli& c) {
 void setup(CLI::App& root) {
   auto c = std::make_shared<ExperimentCli>();
   CLI::App* cmd = root.add_subcommand("experiment", "Run an identification experiment on the simulated rig and store it as an experiment run");
-  cmd->add_option("--rig", c->rig, "Rig to drive (sim: the simulated rig of plant-model.md)")->capture_default_str();
+  cmd->add_option("--rig", c->rig, "Rig to drive: sim (the simulated rig of plant-model.md) or sim:lab (docs/plant.md, simulated rigs)")->capture_default_str();
   std::string designs;
   for (const auto& d : identify::experiment_designs()) designs += (designs.empty() ? "" : ", ") + d;
   cmd->add_option("--design", c->design, "Excitation: " + designs + " (docs/identification.md)")->required();

@@ -3,14 +3,28 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <limits>
 
 #include "child_process.hpp"
 #include "command.hpp"
+#include "pneuforce/controller/config.hpp"
+#include "pneuforce/db/store.hpp"
+#include "pneuforce/plant/params.hpp"
+#include "pneuforce/tune/presets.hpp"
+#include "pneuforce/workflow/experiment.hpp"
 #include "progress.hpp"
 
 namespace pneuforce::app {
+
+double ParameterCheck::error_pct() const { return truth != 0.0 ? 100.0 * (estimate / truth - 1.0) : 0.0; }
+bool ParameterCheck::covered() const { return std::isfinite(ci_low) && std::isfinite(ci_high) && ci_low <= truth && truth <= ci_high; }
+
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 nlohmann::json run_stage(const std::vector<std::string>& args, const std::string& what) {
   const ChildResult r = run_self(args);
@@ -26,10 +40,116 @@ std::string id_of(const nlohmann::json& doc) {
   throw CommandFailed(1, "demo: a stage's JSON result names no run id");
 }
 
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  if (!f) throw CommandFailed(1, "demo: cannot write " + path);
+}
+
+double number_or_nan(const nlohmann::json& v) { return v.is_number() ? v.get<double>() : kNaN; }
+
+// The identified parameters against the rig's truth, from identify's JSON record.
+std::vector<ParameterCheck> check_parameters(const nlohmann::json& record, const plant::Params& truth) {
+  std::vector<ParameterCheck> out;
+  for (const auto& p : record.value("parameters", nlohmann::json::array())) {
+    const auto id = plant::find_param(p.value("name", ""));
+    if (!id) continue;
+    ParameterCheck c{p.value("name", ""), p.value("unit", ""), truth[*id], p.value("estimate", 0.0), kNaN, kNaN,
+                     p.value("fixed", false)};
+    if (p.contains("ci95") && p["ci95"].is_array() && p["ci95"].size() == 2) {
+      c.ci_low = number_or_nan(p["ci95"][0]);
+      c.ci_high = number_or_nan(p["ci95"][1]);
+    }
+    out.push_back(c);
+  }
+  return out;
+}
+
+// The run-wide metrics of a tuning (improvement in and out of sample, on the model).
+void read_tuning_metrics(const std::string& db_path, Tuning* t) {
+  t->improvement_pct = t->holdout_improvement_pct = kNaN;
+  auto store = db::Store::open(db_path);
+  for (const auto& m : store->metrics(t->run_id)) {
+    if (!m.scenario.empty()) continue;
+    if (m.key == "improvement_pct") t->improvement_pct = m.value;
+    if (m.key == "holdout_improvement_pct") t->holdout_improvement_pct = m.value;
+  }
+}
+
+struct PresetRow {
+  tune::Preset preset;
+  const char* label;
+};
+constexpr PresetRow kTuned[] = {{tune::Preset::smfc, "SMFC+eq"},
+                                {tune::Preset::pi, "PI+eq"},
+                                {tune::Preset::smc, "SMC+eq"},
+                                {tune::Preset::model_based_smc, "MB-SMC"}};
+constexpr const char* kHandSet = "hand-set SMFC";
+
+double sum_of(const Deployment& d, const std::vector<std::string>& cases, const char* metric) {
+  double s = 0.0;
+  for (const auto& c : cases) s += d.by_scenario.at(c)["metrics"].value(metric, kNaN);
+  return s;
+}
+
+std::vector<Headline> headline_of(const DemoResult& r) {
+  std::vector<Headline> out;
+  const Deployment& reference = r.deployments.back();
+  const double ref_out = sum_of(reference, r.held_out, "iae_ns");
+  for (std::size_t i = 0; i < r.deployments.size(); ++i) {
+    const Deployment& d = r.deployments[i];
+    Headline h;
+    h.label = d.label;
+    h.in_iae_ns = sum_of(d, r.scenarios, "iae_ns");
+    h.in_rmse_n = sum_of(d, r.scenarios, "rmse_n") / static_cast<double>(r.scenarios.size());
+    h.out_iae_ns = sum_of(d, r.held_out, "iae_ns");
+    h.out_rmse_n = sum_of(d, r.held_out, "rmse_n") / static_cast<double>(r.held_out.size());
+    h.tuned_in_pct = i < r.tunings.size() ? r.tunings[i].improvement_pct : kNaN;
+    h.tuned_out_pct = i < r.tunings.size() ? r.tunings[i].holdout_improvement_pct : kNaN;
+    h.vs_default_out_pct = ref_out > 0.0 ? 100.0 * (h.out_iae_ns / ref_out - 1.0) : kNaN;
+    out.push_back(h);
+  }
+  return out;
+}
+
+// What won (the lowest held-out summed IAE: out of sample is what a user gets) and where it
+// lost (every case, in sample or held out, where another controller had a lower IAE).
+std::string verdict_of(const DemoResult& r) {
+  const auto best = std::min_element(r.headline.begin(), r.headline.end(),
+                                     [](const Headline& a, const Headline& b) { return a.out_iae_ns < b.out_iae_ns; });
+  const std::size_t w = static_cast<std::size_t>(best - r.headline.begin());
+  const Deployment& winner = r.deployments[w];
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "%s won: held-out summed IAE %.4g N s (%+.0f %% against the hand-set default SMFC), in sample %.4g N s",
+                best->label.c_str(), best->out_iae_ns, best->vs_default_out_pct, best->in_iae_ns);
+  std::string text = buf, losses;
+  int lost = 0;
+  std::vector<std::string> all = r.scenarios;
+  all.insert(all.end(), r.held_out.begin(), r.held_out.end());
+  for (const auto& c : all) {
+    const double mine = winner.by_scenario.at(c)["metrics"].value("iae_ns", kNaN);
+    std::size_t arg = w;
+    double low = mine;
+    for (std::size_t k = 0; k < r.deployments.size(); ++k) {
+      const double v = r.deployments[k].by_scenario.at(c)["metrics"].value("iae_ns", kNaN);
+      if (v < low) low = v, arg = k;
+    }
+    if (arg == w) continue;
+    ++lost;
+    std::snprintf(buf, sizeof buf, "%s%s to %s (%.3g vs %.3g N s)", losses.empty() ? "" : "; ", c.c_str(),
+                  r.deployments[arg].label.c_str(), low, mine);
+    losses += buf;
+  }
+  std::snprintf(buf, sizeof buf, "; it lost %d of %zu cases", lost, all.size());
+  text += lost ? std::string(buf) + ": " + losses + "." : "; it had the lowest IAE in every case.";
+  return text;
+}
+
 }  // namespace
 
 DemoResult run_demo(const DemoOptions& o) {
   mkdir(o.out_dir.c_str(), 0755);
+  const plant::Params truth = workflow::parse_sim_rig(o.rig, "--rig");
   const std::vector<std::string> common = {"--db", o.db, "--json", "--quiet"};
   auto with = [&](std::vector<std::string> args) {
     args.insert(args.end(), common.begin(), common.end());
@@ -39,22 +159,21 @@ DemoResult run_demo(const DemoOptions& o) {
   for (const auto& [design, payload] : o.designs) stages.push_back({"experiment " + design, 1.0});
   stages.push_back({"experiment " + o.validation_design.first + " (validation)", 1.0});
   stages.push_back({"identify", 6.0});
-  const std::vector<std::string> tuned_kinds = {"smfc", "pi", "smc"};
-  for (const auto& k : tuned_kinds) stages.push_back({"tune " + k, 4.0});
-  stages.push_back({"deploy", 3.0});
+  for (const auto& t : kTuned) stages.push_back({std::string("tune ") + t.label, 8.0});
+  stages.push_back({"deploy", 4.0});
   stages.push_back({"report", 1.0});
   StageProgress progress(stages, o.quiet);
   std::size_t stage = 0;
 
   DemoResult result;
-  std::vector<std::string>& estimation = result.estimation;
+  result.rig = o.rig;
   std::uint64_t seed = o.seed;
   auto experiment = [&](const std::pair<std::string, double>& design) {
-    char detail[128];
-    std::snprintf(detail, sizeof detail, "%s, %g s, payload %g kg on the simulated rig", design.first.c_str(), o.experiment_s,
-                  design.second);
+    char detail[160];
+    std::snprintf(detail, sizeof detail, "%s, %g s, payload %g kg on %s", design.first.c_str(), o.experiment_s, design.second,
+                  o.rig.c_str());
     progress.begin(stage, detail);
-    const auto doc = run_stage(with({"experiment", "--rig", "sim", "--design", design.first, "--duration",
+    const auto doc = run_stage(with({"experiment", "--rig", o.rig, "--design", design.first, "--duration",
                                      std::to_string(o.experiment_s), "--payload", std::to_string(design.second), "--seed",
                                      std::to_string(seed++)}),
                                "experiment " + design.first);
@@ -62,64 +181,88 @@ DemoResult run_demo(const DemoOptions& o) {
     ++stage;
     return id_of(doc);
   };
-  for (const auto& design : o.designs) estimation.push_back(experiment(design));
+  for (const auto& design : o.designs) result.estimation.push_back(experiment(design));
   result.validation = experiment(o.validation_design);
-  const std::string& validation = result.validation;
 
-  progress.begin(stage, std::to_string(estimation.size()) + " logs, validated on " + validation);
+  // The valve's lag and deadband are stated as known (a datasheet's values); the spec's
+  // identified-by-default set is free, starting at the built-in values.
+  progress.begin(stage, std::to_string(result.estimation.size()) + " logs, validated on " + result.validation);
+  const std::string identify_config = o.out_dir + "/identify.toml";
+  write_text(identify_config, "# The demo's identification: the valve's lag and deadband known, the rest as the defaults.\n[parameters]\nvalve_lag_s = " +
+                                  controller::exact_double(truth[plant::ParamId::valve_lag_s]) + "\nvalve_deadband = " +
+                                  controller::exact_double(truth[plant::ParamId::valve_deadband]) + "\n");
   std::vector<std::string> identify_args = {"identify"};
-  identify_args.insert(identify_args.end(), estimation.begin(), estimation.end());
-  identify_args.insert(identify_args.end(), {"--validate", validation, "--out", o.out_dir + "/plant.toml"});
+  identify_args.insert(identify_args.end(), result.estimation.begin(), result.estimation.end());
+  identify_args.insert(identify_args.end(), {"--validate", result.validation, "--config", identify_config, "--out", o.out_dir + "/plant.toml"});
   const auto identified = run_stage(with(identify_args), "identify");
   result.identification = id_of(identified);
-  const std::string& plant_id = result.identification;
-  progress.end("run " + plant_id + ", parameters in " + o.out_dir + "/plant.toml");
+  result.parameters = check_parameters(identified, truth);
+  const plant::Params model = plant::load_params_toml(o.out_dir + "/plant.toml", plant::simulated_rig_params());
+  progress.end("run " + result.identification + ", parameters in " + o.out_dir + "/plant.toml");
   ++stage;
 
-  std::vector<Deployment>& deployments = result.deployments;
-  for (const auto& kind : tuned_kinds) {
-    progress.begin(stage, "budget " + std::to_string(o.budget) + " on the identified model");
-    const auto doc = run_stage(with({"tune", "--plant", plant_id, "--controller", kind, "--budget", std::to_string(o.budget), "--global", o.global_algorithm,
-                                     "--seed", std::to_string(o.seed), "--out", o.out_dir + "/tuned-" + kind}),
-                               "tune " + kind);
-    deployments.push_back({"tuned " + kind, id_of(doc), {}});
-    char outcome[160];
-    std::snprintf(outcome, sizeof outcome, "run %s, cost %.4g -> %.4g", id_of(doc).c_str(), doc.value("start_cost", 0.0),
-                  doc.value("best_cost", 0.0));
+  for (const auto& row : kTuned) {
+    const std::string name = tune::to_string(row.preset);
+    progress.begin(stage, "budget " + std::to_string(o.budget) + " on the identified model, with equivalent control");
+    const tune::TunePreset preset = tune::make_preset(row.preset, model, true);
+    const std::string start = o.out_dir + "/start-" + name + ".toml", config = o.out_dir + "/tune-" + name + ".toml";
+    write_text(start, controller::controller_config_to_toml(preset.start));
+    write_text(config, std::string("# what is tuned for the ") + name + " preset (tune/presets.hpp)\n[parameters]\nsmc_alpha = " +
+                           (preset.parameters.smc_alpha ? "true" : "false") + "\nfixed_gains = " +
+                           (preset.parameters.fixed_gains ? "true" : "false") + "\n");
+    std::vector<std::string> args = {"tune", "--plant", result.identification, "--start", start, "--config", config, "--budget",
+                                     std::to_string(o.budget), "--seed", std::to_string(o.seed), "--out", o.out_dir + "/tuned-" + name};
+    if (!o.global_algorithm.empty()) args.insert(args.end(), {"--global", o.global_algorithm});
+    const auto doc = run_stage(with(args), "tune " + name);
+    Tuning t{row.label, name, id_of(doc), doc.value("start_cost", 0.0), doc.value("best_cost", 0.0), 0.0, 0.0,
+             doc.value("evaluations", 0LL), doc.value("termination", "")};
+    read_tuning_metrics(o.db, &t);
+    result.tunings.push_back(t);
+    result.deployments.push_back({row.label, t.run_id, {}});
+    char outcome[200];
+    std::snprintf(outcome, sizeof outcome, "run %s, cost %.4g -> %.4g (%s, %lld evaluations)", t.run_id.c_str(), t.start_cost,
+                  t.best_cost, t.termination.c_str(), t.evaluations);
     progress.end(outcome);
     ++stage;
   }
-  deployments.push_back({"paper smfc", "smfc", {}});
+  result.deployments.push_back({kHandSet, "smfc", {}});
 
-  progress.begin(stage, "4 controllers x 6 reference cases on the simulated rig");
+  progress.begin(stage, std::to_string(result.deployments.size()) + " controllers x (6 reference + " +
+                            std::to_string(o.held_out.size()) + " held-out cases) on " + o.rig);
   std::vector<std::string> deployment_ids;
-  std::vector<std::string>& scenarios = result.scenarios;
-  for (auto& d : deployments) {
-    const auto doc = run_stage(with({"deploy", "--controller", d.source, "--rig", "sim", "--scenario", "all", "--pace", "fast"}),
-                               "deploy " + d.label);
+  for (auto& d : result.deployments) {
+    std::vector<std::string> args = {"deploy", "--controller", d.source, "--rig", o.rig, "--pace", "fast", "--scenario", "all"};
+    for (const auto& h : o.held_out) args.insert(args.end(), {"--scenario", h});
+    const auto doc = run_stage(with(args), "deploy " + d.label);
     for (const auto& summary : doc) {
       const std::string scenario = summary.value("scenario", "");
-      if (std::find(scenarios.begin(), scenarios.end(), scenario) == scenarios.end()) scenarios.push_back(scenario);
+      const bool held = std::find(o.held_out.begin(), o.held_out.end(), scenario) != o.held_out.end();
+      auto& list = held ? result.held_out : result.scenarios;
+      if (std::find(list.begin(), list.end(), scenario) == list.end()) list.push_back(scenario);
       d.by_scenario[scenario] = summary;
       deployment_ids.push_back(summary.value("run_id", ""));
       if (summary.value("status", "") != "finished")
         throw CommandFailed(1, "demo: deployment of " + d.label + " on " + scenario + " ended " + summary.value("status", "") + ": " + summary.value("reason", ""));
     }
   }
+  if (result.held_out.size() != o.held_out.size() || result.scenarios.empty())
+    throw CommandFailed(1, "demo: deploy did not run every reference and held-out case");
   progress.end(std::to_string(deployment_ids.size()) + " deployment runs");
   ++stage;
+  result.headline = headline_of(result);
+  result.verdict = verdict_of(result);
 
   progress.begin(stage, "HTML");
   result.report_path = o.out_dir + "/report.html";
-  const std::string& report_path = result.report_path;
-  // The whole chain on one page: the identification, the three tunings, then the deployments.
-  std::vector<std::string> report_args = {"report", plant_id};
-  for (const auto& d : deployments)
-    if (d.source != "smfc") report_args.push_back(d.source);
+  // The whole chain on one page: the identification, the tunings, then the deployments. 50
+  // deployments at the report's default 2,400 points per trace make 12 MB; 1,200 (600
+  // min/max buckets, about one per pixel of a chart) keep the page under 8 MB and the peaks.
+  std::vector<std::string> report_args = {"report", result.identification, "--max-points", "1200"};
+  for (const auto& t : result.tunings) report_args.push_back(t.run_id);
   report_args.insert(report_args.end(), deployment_ids.begin(), deployment_ids.end());
-  report_args.insert(report_args.end(), {"--out", report_path});
+  report_args.insert(report_args.end(), {"--out", result.report_path});
   run_stage(with(report_args), "report");
-  progress.end(report_path);
+  progress.end(result.report_path);
   result.elapsed_s = progress.elapsed_s();
   return result;
 }

@@ -160,3 +160,29 @@ std::string params_to_toml(const Params& p) {
 }
 
 }  // namespace pneuforce::plant
+
+namespace pneuforce::plant {
+
+Params lab_rig_params() {
+  Params p = simulated_rig_params();
+  p[ParamId::mass_kg] = 0.9;             // +50 %
+  p[ParamId::viscous_nspm] = 65.0;       // +62 %
+  p[ParamId::coulomb_n] = 21.0;          // +40 %
+  p[ParamId::static_n] = 32.0;           // +28 %
+  p[ParamId::stiffness_npm] = 15000.0;   // +50 %
+  p[ParamId::c_fill1] = p[ParamId::c_fill2] = 0.95e-8;  // -21 %
+  p[ParamId::c_exh1] = p[ParamId::c_exh2] = 1.2e-8;     // -20 %
+  p[ParamId::valve_deadband] = 0.03;     // +50 %
+  p[ParamId::valve_lag_s] = 0.004;       // +33 %
+  return p;
+}
+
+std::vector<std::string> sim_rig_names() { return {"default", "lab"}; }
+
+std::optional<Params> sim_rig_params(std::string_view name) {
+  if (name == "default") return simulated_rig_params();
+  if (name == "lab") return lab_rig_params();
+  return std::nullopt;
+}
+
+}  // namespace pneuforce::plant

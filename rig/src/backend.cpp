@@ -13,6 +13,11 @@ using Maker = std::unique_ptr<Backend> (*)(const RigConfig&, double payload_kg, 
 
 std::unique_ptr<Backend> make_sim(const RigConfig& c, double payload_kg, double initial_force_n) {
   plant::Params truth = plant::simulated_rig_params();
+  if (!c.sim.named_rig.empty()) {
+    const auto named = plant::sim_rig_params(c.sim.named_rig);
+    if (!named) throw InputError("sim backend: no simulated rig named '" + c.sim.named_rig + "'");
+    truth = *named;
+  }
   if (!c.sim.plant_toml.empty()) truth = plant::load_params_toml(c.sim.plant_toml, truth);
   if (payload_kg >= 0.0) truth[plant::ParamId::payload_kg] = payload_kg;
   SimBackendOptions o;

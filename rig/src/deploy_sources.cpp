@@ -11,6 +11,10 @@ RigConfig rig_for(const DeployOptions& o) {
   if (o.rig == RigBackendKind::comedi && !rig.comedi.f.present)
     throw InputError(rig.source + ": no [comedi] table: --rig comedi needs the card's channel map and calibration");
   rig.backend = to_string(o.rig);
+  if (!o.sim_rig.empty() && o.rig == RigBackendKind::sim) {
+    rig.sim.named_rig = o.sim_rig;
+    if (o.rig_config.empty()) rig.name = "sim:" + o.sim_rig;
+  }
   return rig;
 }
 

@@ -17,13 +17,23 @@ nlohmann::json config_json(const ExperimentRequest& q) {
   return {{"rig", q.rig}, {"design", o.design}, {"description", identify::describe_design(o.design)},
           {"duration_s", o.duration_s}, {"payload_kg", o.payload_kg}, {"seed", o.seed},
           {"noise_scale", o.noise_scale}, {"outlier_fraction", o.outlier_fraction},
-          {"truth_file", q.truth_path}, {"truth", truth}};
+          {"truth_file", q.truth_path}, {"truth", truth}};  // rig: "sim" or "sim:NAME"
 }
 }  // namespace
 
+plant::Params parse_sim_rig(const std::string& rig, const std::string& option) {
+  std::string names;
+  for (const auto& n : plant::sim_rig_names()) names += (names.empty() ? "" : ", ") + ("sim:" + n);
+  if (rig == "sim") return plant::simulated_rig_params();
+  if (rig.rfind("sim:", 0) == 0)
+    if (auto p = plant::sim_rig_params(rig.substr(4))) return *p;
+  throw InputError(option + ": '" + rig + "' is not a simulated rig (expected sim or one of " + names + ")");
+}
+
 ExperimentOutcome run_experiment(db::Store& store, const ExperimentRequest& q, std::FILE* progress) {
-  if (q.rig != "sim")
-    throw InputError("--rig: '" + q.rig + "' is not a rig this command drives (expected sim; logs from a real rig come in with `pneuforce import`)");
+  if (q.rig != "sim" && q.rig.rfind("sim:", 0) != 0)
+    throw InputError("--rig: '" + q.rig + "' is not a rig this command drives (expected sim or sim:NAME; logs from a real rig come in with `pneuforce import`)");
+  parse_sim_rig(q.rig, "--rig");  // refuses an unknown name with the list
   const identify::ExperimentOptions& o = q.options;
   std::string why;
   if (!o.IsValid(&why)) throw InputError(why);
@@ -46,6 +56,8 @@ ExperimentOutcome run_experiment(db::Store& store, const ExperimentRequest& q, s
     for (const auto& row : plant::param_table())
       truth.push_back({std::string(row.name), o.truth[row.id], row.lower, row.upper, std::nullopt, true, std::string(row.unit)});
     store.add_parameters(scope.id(), truth);
+    // The truth as a plant file too, readable by identify/tune/simulate as it is.
+    store.add_artifact(scope.id(), {"truth.toml", "application/toml", plant::params_to_toml(o.truth)});
     if (!q.out_csv.empty()) db::write_rig_log(out.result.log, q.out_csv);
   });
   scope.finish(out.result.ok ? db::RunStatus::finished : db::RunStatus::failed, out.result.failure);

@@ -7,6 +7,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace pneuforce::plant {
 
@@ -57,5 +58,19 @@ Params load_params_toml(const std::string& path, const Params& base);
 Params params_from_toml_string(std::string_view text, const std::string& source, const Params& base);
 // Writes every parameter as `name = value  # unit`, exactly round-trippable.
 std::string params_to_toml(const Params& p);
+
+}  // namespace pneuforce::plant
+
+namespace pneuforce::plant {
+
+// A simulated lab rig unlike the built-in defaults (docs/plant.md, "Simulated rigs"): the
+// values of tests/data/lab_rig.toml (the tuning evidence's plant). Eight identified parameters
+// are 20-62 % away from simulated_rig_params(), and its valve has a 4 ms lag and a 0.03
+// deadband (the defaults: 3 ms, 0.02).
+Params lab_rig_params();
+// The named simulated rigs, for `--rig sim:NAME`: "default" (simulated_rig_params()) and "lab".
+std::vector<std::string> sim_rig_names();
+// nullopt for a name not in sim_rig_names().
+std::optional<Params> sim_rig_params(std::string_view name);
 
 }  // namespace pneuforce::plant

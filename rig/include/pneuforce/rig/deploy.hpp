@@ -33,6 +33,7 @@ struct DeployOptions {
   controller::ControllerConfig controller;  // resolved (workflow::resolve_controller)
   RigBackendKind rig = RigBackendKind::sim;
   std::string rig_config;          // rig TOML ("" = the built-in simulated rig; comedi needs one)
+  std::string sim_rig;             // a named simulated rig (plant::sim_rig_names()); "" = the default
   Pace pace = Pace::realtime;
   bool dry_run = false;            // sensors read and recorded, valves held safe
   bool realtime_scheduling = true; // mlockall + SCHED_FIFO when permitted (realtime pace)

@@ -68,6 +68,7 @@ struct SimConfig {
   std::uint64_t seed = 1;
   bool ideal = false;
   std::string plant_toml;            // parameters over simulated_rig_params(); "" = nominal
+  std::string named_rig;             // plant::sim_rig_params(name) under plant_toml; "" = default
   bool measure_supply = false;       // report ps (the supply) like a rig with a supply sensor
 };
 
