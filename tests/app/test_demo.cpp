@@ -109,6 +109,14 @@ TEST(Demo, RunsTheWholeChainTwiceAndItsReportRenders) {
   const auto runs = store->list_runs(limit_1000);
   EXPECT_EQ(runs.size(), 4u + 1u + 4u + 50u);
   for (const auto& r : runs) EXPECT_EQ(r.status, db::RunStatus::finished) << r.id << " " << r.name;
+  // The lab rig's truth is stored with each experiment, and the deployments name the rig.
+  const auto truth_file = store->artifact(first.doc["experiments"][0].get<std::string>(), "truth.toml");
+  ASSERT_TRUE(truth_file.has_value());
+  const plant::Params stored = plant::params_from_toml_string(truth_file->content, "truth.toml", plant::simulated_rig_params());
+  EXPECT_EQ(stored.values, plant::lab_rig_params().values);
+  const auto deployed = store->find_run(first.doc["deployments"][0]["scenarios"]["cycloid"]["run_id"].get<std::string>());
+  ASSERT_TRUE(deployed.has_value());
+  EXPECT_EQ(nlohmann::json::parse(deployed->config_json).value("rig", ""), "sim:lab");
   const auto tuned_deployment = store->parents(first.doc["deployments"][0]["scenarios"]["cycloid"]["run_id"]);
   ASSERT_EQ(tuned_deployment.size(), 1u);
   const auto tuning_parents = store->parents(tuned_deployment[0].parent_id);
@@ -139,6 +147,21 @@ TEST(Demo, RunsTheWholeChainTwiceAndItsReportRenders) {
   EXPECT_NE(text.find("\nVerdict: ", headline), std::string::npos) << text;
   EXPECT_EQ(store->list_runs(limit_1000).size(), 2 * runs.size());
   for (const auto& id : deployment_ids) EXPECT_TRUE(store->find_run(id).has_value()) << id;
+}
+
+TEST(Demo, RefusesAnUnknownSimulatedRigWithTheNames) {
+  const fs::path dir = browser::artefact_dir() / "demo-bad-rig";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const std::string cmd : {"experiment --design chirp", "deploy --controller pi --scenario cycloid"}) {
+    const std::string command = "cd '" + dir.string() + "' && '" + std::string(PNEUFORCE_BIN) + "' " + cmd +
+                                " --rig sim:bogus --db x.db 2> err.txt";
+    const int status = std::system(command.c_str());
+    EXPECT_NE(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 0) << cmd;
+    const std::string err = browser::read_file(dir / "err.txt");
+    EXPECT_NE(err.find("--rig: 'sim:bogus' is not a simulated rig"), std::string::npos) << err;
+    EXPECT_NE(err.find("sim:lab"), std::string::npos) << err;
+  }
 }
 
 }  // namespace
