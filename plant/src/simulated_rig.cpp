@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pneuforce/core/error.hpp"
+
 namespace pneuforce::plant {
 
 namespace {
@@ -22,7 +24,46 @@ Params rig_truth(const Params& truth, bool ideal) {
   }
   return p;
 }
+struct MismatchName {
+  Mismatch mismatch;
+  const char* name;
+};
+constexpr MismatchName kMismatchNames[] = {{Mismatch::none, "none"},
+                                           {Mismatch::lugre, "lugre"},
+                                           {Mismatch::heat_exchange, "heat-exchange"},
+                                           {Mismatch::supply_sag, "supply-sag"},
+                                           {Mismatch::sensor_offset, "sensor-offset"}};
+
+// The mismatches that change the dynamics (sensor-offset only changes what is read).
+bool has_extra_dynamics(Mismatch m) {
+  return m == Mismatch::lugre || m == Mismatch::heat_exchange || m == Mismatch::supply_sag;
+}
 }  // namespace
+
+const char* to_string(Mismatch mismatch) {
+  for (const auto& entry : kMismatchNames)
+    if (entry.mismatch == mismatch) return entry.name;
+  return "none";
+}
+
+std::vector<std::string> mismatch_names() {
+  std::vector<std::string> names;
+  for (const auto& entry : kMismatchNames) names.emplace_back(entry.name);
+  return names;
+}
+
+std::optional<Mismatch> parse_mismatch(std::string_view name) {
+  for (const auto& entry : kMismatchNames)
+    if (name == entry.name) return entry.mismatch;
+  return std::nullopt;
+}
+
+Mismatch parse_mismatch_or_throw(std::string_view name, std::string_view what) {
+  if (auto m = parse_mismatch(name)) return *m;
+  std::string list;
+  for (const auto& entry : kMismatchNames) list += (list.empty() ? "" : ", ") + std::string(entry.name);
+  throw InputError(std::string(what) + ": unknown mismatch '" + std::string(name) + "' (expected one of " + list + ")");
+}
 
 NormalSource::NormalSource(std::uint64_t seed) {
   std::uint64_t x = seed;
@@ -73,13 +114,149 @@ double quantize(double value, const Channel& channel) {
 SimulatedRig::SimulatedRig(const Params& truth, const SimulatedRigOptions& options)
     : options_(options), model_(rig_truth(truth, options.ideal)), noise_(options.seed) {
   options_.sensors.position.upper = truth[ParamId::stroke_m];
+  const Params& p = model_.p;
+  const MismatchConstants& k = options_.mismatch_constants;
+  sigma0_ = p[ParamId::static_n] / k.presliding_m;
+  sigma1_ = 2.0 * k.bristle_damping_ratio * std::sqrt(sigma0_ * (p[ParamId::mass_kg] + p[ParamId::payload_kg]));
+  // One valve's choked fill flow into ambient drops the line by sag_fraction of the gauge supply.
+  const double full_fill = model_.flow(p[ParamId::supply_pa], p[ParamId::ambient_pa],
+                                       std::max(p[ParamId::c_fill1], p[ParamId::c_fill2]));
+  line_conductance_ = full_fill / (k.sag_fraction * (p[ParamId::supply_pa] - p[ParamId::ambient_pa]));
   reset_to_contact(0.0);
+}
+
+void SimulatedRig::reset_extra() {
+  const Params& p = model_.p;
+  const double rt = kGasConstant * p[ParamId::supply_temp_k];
+  extra_.z = 0.0;
+  extra_.m1 = data_.state.p1 * model_.volume1(data_.state.x) / rt;
+  extra_.m2 = data_.state.p2 * model_.volume2(data_.state.x) / rt;
+  extra_.line_pa = p[ParamId::supply_pa];
+}
+
+// The model's right-hand side with the mismatch's change; `de` gets the extra states' rates.
+Derivative<double> SimulatedRig::extended_rates(const State<double>& s, const Extra& e, double xi_cmd1,
+                                                double xi_cmd2, Extra* de) const {
+  const Model<double>& m = model_;
+  const Params& p = m.p;
+  Derivative<double> d = m.rates(s, xi_cmd1, xi_cmd2, nullptr);
+  *de = Extra{};
+  const MismatchConstants& k = options_.mismatch_constants;
+  const double xi1 = m.has_lag ? s.xi1 : xi_cmd1, xi2 = m.has_lag ? s.xi2 : xi_cmd2;
+  const double vol1 = m.volume1(s.x), vol2 = m.volume2(s.x);
+  switch (options_.mismatch) {
+    case Mismatch::lugre: {
+      // LuGre (Canudas de Wit et al. 1995): dz/dt = v - sigma0 |v| z / g(v), F = sigma0 z +
+      // sigma1 dz/dt + sigma2 v; steady state F = g(v) sgn(v) + sigma2 v, the model's map.
+      const double fc = p[ParamId::coulomb_n], fs = p[ParamId::static_n];
+      const double ratio = s.v / p[ParamId::stribeck_mps];
+      const double g = std::max(fc + (fs - fc) * std::exp(-ratio * ratio), 1e-9);
+      de->z = s.v - sigma0_ * std::abs(s.v) * e.z / g;
+      const double lugre = sigma0_ * e.z + sigma1_ * de->z;  // sigma2 v is the model's viscous term
+      d.d.v += (m.friction_force(s.v) - lugre) * m.inv_total_mass;
+      break;
+    }
+    case Mismatch::heat_exchange: {
+      // The energy balance of each chamber with the gas temperature T = pV/(mR): inflow at the
+      // supply temperature, outflow at T, heat m cv (Tw - T)/tau from the walls at Tw = supply.
+      const double n = p[ParamId::polytropic_n], gamma = k.adiabatic_index, tw = p[ParamId::supply_temp_k];
+      const double vol[2] = {vol1, vol2}, mass[2] = {e.m1, e.m2};
+      const double pres[2] = {s.p1, s.p2}, dvol[2] = {m.area1 * s.v, -m.area2 * s.v};
+      double* dp[2] = {&d.d.p1, &d.d.p2};
+      double* dm[2] = {&de->m1, &de->m2};
+      for (int i = 0; i < 2; ++i) {
+        const double mdot = (*dp[i] * vol[i] + n * pres[i] * dvol[i]) / m.gas_gain;  // the model's flow
+        const double temp = pres[i] * vol[i] / (std::max(mass[i], 1e-12) * kGasConstant);
+        const double enthalpy_temp = mdot > 0.0 ? tw : temp;
+        *dp[i] = (gamma * kGasConstant * enthalpy_temp * mdot - gamma * pres[i] * dvol[i]) / vol[i] +
+                 pres[i] * (tw - temp) / (temp * k.wall_time_constant_s);
+        *dm[i] = mdot;
+      }
+      break;
+    }
+    case Mismatch::supply_sag: {
+      // The valves fill from the line pressure instead of the supply; the line fills from the
+      // supply through a linear resistance.
+      const double ps = p[ParamId::supply_pa];
+      double fills = 0.0;
+      const double pres[2] = {s.p1, s.p2}, xi[2] = {xi1, xi2}, vol[2] = {vol1, vol2};
+      const double c_fill[2] = {p[ParamId::c_fill1], p[ParamId::c_fill2]};
+      double* dp[2] = {&d.d.p1, &d.d.p2};
+      for (int i = 0; i < 2; ++i) {
+        if (!(xi[i] > 0.0)) continue;
+        const double nominal = m.flow(ps, pres[i], c_fill[i] * xi[i]);
+        const double sagged = m.flow(e.line_pa, pres[i], c_fill[i] * xi[i]);
+        *dp[i] += m.gas_gain * (sagged - nominal) / vol[i];
+        fills += sagged;
+      }
+      const double source = line_conductance_ * (ps - e.line_pa);
+      de->line_pa = kGasConstant * p[ParamId::supply_temp_k] / k.line_volume_m3 * (source - fills);
+      d.supply_mass_flow = source;
+      break;
+    }
+    case Mismatch::none:
+    case Mismatch::sensor_offset:
+      break;
+  }
+  return d;
+}
+
+// Classical RK4 over the period with fixed sub-steps (the spec's reference method) on the model
+// state and the mismatch's states together.
+void SimulatedRig::advance_extended(double xi1, double xi2) {
+  const double period = options_.period_s;
+  const int n = std::max(1, static_cast<int>(std::ceil(period / options_.mismatch_constants.substep_s - 1e-9)));
+  const double h = period / n;
+  auto add = [](const State<double>& s, const Extra& e, const Derivative<double>& d, const Extra& de,
+                double w, State<double>* so, Extra* eo) {
+    so->x = s.x + w * d.d.x;
+    so->v = s.v + w * d.d.v;
+    so->p1 = s.p1 + w * d.d.p1;
+    so->p2 = s.p2 + w * d.d.p2;
+    so->xi1 = s.xi1 + w * d.d.xi1;
+    so->xi2 = s.xi2 + w * d.d.xi2;
+    eo->z = e.z + w * de.z;
+    eo->m1 = e.m1 + w * de.m1;
+    eo->m2 = e.m2 + w * de.m2;
+    eo->line_pa = e.line_pa + w * de.line_pa;
+  };
+  for (int i = 0; i < n; ++i) {
+    const State<double> s = data_.state;
+    const Extra e = extra_;
+    Extra e1, e2, e3, e4, et;
+    State<double> st;
+    const Derivative<double> k1 = extended_rates(s, e, xi1, xi2, &e1);
+    add(s, e, k1, e1, 0.5 * h, &st, &et);
+    const Derivative<double> k2 = extended_rates(st, et, xi1, xi2, &e2);
+    add(s, e, k2, e2, 0.5 * h, &st, &et);
+    const Derivative<double> k3 = extended_rates(st, et, xi1, xi2, &e3);
+    add(s, e, k3, e3, h, &st, &et);
+    const Derivative<double> k4 = extended_rates(st, et, xi1, xi2, &e4);
+    Derivative<double> sum;
+    Extra esum;
+    auto acc = [&](double a, double b, double c, double dd) { return (a + 2.0 * b + 2.0 * c + dd) / 6.0; };
+    sum.d.x = acc(k1.d.x, k2.d.x, k3.d.x, k4.d.x);
+    sum.d.v = acc(k1.d.v, k2.d.v, k3.d.v, k4.d.v);
+    sum.d.p1 = acc(k1.d.p1, k2.d.p1, k3.d.p1, k4.d.p1);
+    sum.d.p2 = acc(k1.d.p2, k2.d.p2, k3.d.p2, k4.d.p2);
+    sum.d.xi1 = acc(k1.d.xi1, k2.d.xi1, k3.d.xi1, k4.d.xi1);
+    sum.d.xi2 = acc(k1.d.xi2, k2.d.xi2, k3.d.xi2, k4.d.xi2);
+    esum.z = acc(e1.z, e2.z, e3.z, e4.z);
+    esum.m1 = acc(e1.m1, e2.m1, e3.m1, e4.m1);
+    esum.m2 = acc(e1.m2, e2.m2, e3.m2, e4.m2);
+    esum.line_pa = acc(e1.line_pa, e2.line_pa, e3.line_pa, e4.line_pa);
+    add(s, e, sum, esum, h, &data_.state, &extra_);
+    data_.air_used_kg += h * acc(k1.supply_mass_flow, k2.supply_mass_flow, k3.supply_mass_flow, k4.supply_mass_flow);
+    data_.rhs_evaluations += 4;
+    data_.steps += 1;
+  }
 }
 
 void SimulatedRig::reset_to_contact(double f0_n) { reset_to_state(initial_state(model_, f0_n)); }
 
 void SimulatedRig::reset_to_state(const State<double>& state) {
   reset(data_, state);
+  reset_extra();
   time_s_ = 0.0;
   period_index_ = 0;
 }
@@ -97,9 +274,16 @@ RigSample SimulatedRig::read() {
   RigSample s;
   s.t = time_s_;
   const SensorSpec& spec = options_.sensors;
-  s.f = measure(true_contact_force(), spec.force);
-  s.p1 = measure(data_.state.p1, spec.pressure);
-  s.p2 = measure(data_.state.p2, spec.pressure);
+  double df = 0.0, dp1 = 0.0, dp2 = 0.0;
+  if (options_.mismatch == Mismatch::sensor_offset) {
+    const MismatchConstants& k = options_.mismatch_constants;
+    df = k.force_offset_n + k.force_drift_nps * time_s_;
+    dp1 = k.p1_offset_pa + k.p1_drift_paps * time_s_;
+    dp2 = k.p2_offset_pa + k.p2_drift_paps * time_s_;
+  }
+  s.f = measure(true_contact_force() + df, spec.force);
+  s.p1 = measure(data_.state.p1 + dp1, spec.pressure);
+  s.p2 = measure(data_.state.p2 + dp2, spec.pressure);
   s.x = measure(data_.state.x, spec.position);
   return s;
 }
@@ -114,7 +298,10 @@ void SimulatedRig::write_and_advance(double u1, double u2, double* u1_applied, d
   }
   if (u1_applied) *u1_applied = u1;
   if (u2_applied) *u2_applied = u2;
-  step(model_, data_, u1, u2, options_.period_s, options_.integrator);
+  if (has_extra_dynamics(options_.mismatch))
+    advance_extended(model_.deadband(u1), model_.deadband(u2));
+  else
+    step(model_, data_, u1, u2, options_.period_s, options_.integrator);
   ++period_index_;
   time_s_ = static_cast<double>(period_index_) * options_.period_s;
 }

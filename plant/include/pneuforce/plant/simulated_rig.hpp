@@ -4,6 +4,10 @@
 // that stands in for hardware. Deterministic for a given seed; `ideal` switches noise,
 // quantization, deadband and lag off. Nothing here allocates after construction.
 #include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "pneuforce/plant/integrator.hpp"
 #include "pneuforce/plant/params.hpp"
@@ -44,8 +48,46 @@ struct RigSample {
   double p1 = 0.0, p2 = 0.0, x = 0.0, f = 0.0;  // as measured
 };
 
+// Physics the model of plant-model.md does not have, for testing identification on a rig that is
+// not the model (docs/identification.md, "Model mismatch"). Each one is one change:
+//   lugre          LuGre friction with bristle dynamics instead of the static friction map: the
+//                  same steady-state (Stribeck) curve, but pre-sliding displacement, frictional
+//                  lag and hysteresis (sigma0 from a 20 um pre-sliding at static_n, sigma1
+//                  critically damping the bristle-mass mode, sigma2 = viscous_nspm).
+//   heat-exchange  the chamber gas exchanges heat with the walls (time constant 0.2 s): the
+//                  energy balance with the adiabatic index 1.4 and per-chamber gas temperature;
+//                  the effective polytropic index moves from 1 (slow) to 1.4 (fast).
+//   supply-sag     the supply reaches the valves through a line (0.1 L, linear resistance) that
+//                  drops 15 % of the supply gauge pressure at one valve's full fill flow.
+//   sensor-offset  force and pressure sensors with an offset and a slow drift (3 N + 0.15 N/s;
+//                  4 kPa + 0.2 kPa/s on p1, -3 kPa - 0.15 kPa/s on p2).
+enum class Mismatch { none, lugre, heat_exchange, supply_sag, sensor_offset };
+const char* to_string(Mismatch mismatch);
+// The names to_string gives, none first.
+std::vector<std::string> mismatch_names();
+std::optional<Mismatch> parse_mismatch(std::string_view name);
+// The same, throwing InputError "unknown mismatch 'x' (expected none, lugre, ...)" for `what`
+// (e.g. "--mismatch").
+Mismatch parse_mismatch_or_throw(std::string_view name, std::string_view what);
+
+// The constants of the mismatch physics (above), exposed so that tests and docs use the same.
+struct MismatchConstants {
+  double presliding_m = 2.0e-5;          // lugre: z at static_n (sigma0 = static_n / this)
+  double bristle_damping_ratio = 1.0;    // lugre: sigma1 = 2 ratio sqrt(sigma0 m)
+  double wall_time_constant_s = 0.2;     // heat-exchange
+  double adiabatic_index = 1.4;          // heat-exchange
+  double line_volume_m3 = 1.0e-4;        // supply-sag
+  double sag_fraction = 0.15;            // supply-sag: of (supply - ambient) at full fill flow
+  double force_offset_n = 3.0, force_drift_nps = 0.15;        // sensor-offset
+  double p1_offset_pa = 4.0e3, p1_drift_paps = 200.0;         // sensor-offset
+  double p2_offset_pa = -3.0e3, p2_drift_paps = -150.0;       // sensor-offset
+  double substep_s = 1.0e-5;             // RK4 sub-step of the extended state (the reference's)
+};
+
 struct SimulatedRigOptions {
   bool ideal = false;
+  Mismatch mismatch = Mismatch::none;
+  MismatchConstants mismatch_constants{};
   std::uint64_t seed = 1;
   double period_s = 1.0e-3;
   IntegratorOptions integrator{};
@@ -79,7 +121,18 @@ class SimulatedRig {
 
  private:
   double measure(double value, const Channel& channel);
+  // The mismatch's states beyond the model's: the bristle deflection, the chamber gas masses
+  // and the supply line pressure.
+  struct Extra {
+    double z = 0.0, m1 = 0.0, m2 = 0.0, line_pa = 0.0;
+  };
+  void reset_extra();
+  void advance_extended(double xi1, double xi2);
+  Derivative<double> extended_rates(const State<double>& s, const Extra& e, double xi1, double xi2,
+                                    Extra* de) const;
   SimulatedRigOptions options_;
+  Extra extra_;
+  double sigma0_ = 0.0, sigma1_ = 0.0, line_conductance_ = 0.0;
   Model<double> model_;
   Data<double> data_;
   NormalSource noise_;
