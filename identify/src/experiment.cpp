@@ -197,6 +197,7 @@ db::RigLog to_rig_log(const sim::Trace& tr, const ExperimentOptions& o, const pl
   log.set_meta("duration_s", number_text(o.duration_s));
   if (o.noise_scale != 1.0) log.set_meta("noise_scale", number_text(o.noise_scale));
   if (o.outlier_fraction > 0.0) log.set_meta("outlier_fraction", number_text(o.outlier_fraction));
+  if (o.mismatch != plant::Mismatch::none) log.set_meta("mismatch", plant::to_string(o.mismatch));
   auto add = [&](const char* name, const std::vector<double>& values) { log.add_column(name) = values; };
   add("t", tr.t);
   add("u1", tr.u1);
@@ -269,6 +270,7 @@ ExperimentResult run_experiment(const ExperimentOptions& o) {
   sim::EpisodeOptions eo;
   eo.rig.seed = o.seed;
   eo.rig.period_s = kPeriodS;
+  eo.rig.mismatch = o.mismatch;
   auto scale = [&](plant::Channel& c) { c.noise_sigma *= o.noise_scale; };
   scale(eo.rig.sensors.force);
   scale(eo.rig.sensors.pressure);

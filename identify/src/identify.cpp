@@ -192,6 +192,15 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
       for (const auto& log : est) s.fits.push_back(detail::free_run_fit(log, r.params, "estimation", sim));
       for (const auto& log : val) s.fits.push_back(detail::free_run_fit(log, r.params, "validation", sim));
     }
+    for (std::size_t i = 0; i < s.fits.size(); ++i) {
+      const std::size_t per_sim = est.size() + val.size();
+      const std::size_t j = i % per_sim;
+      const detail::LogData& log = j < est.size() ? est[j] : val[j - est.size()];
+      for (auto& d : detail::residual_diagnostics(log, s.fits[i], options.diagnostic_lags,
+                                                  options.diagnostic_decimation_s))
+        s.diagnostics.push_back(std::move(d));
+    }
+    s.explains = detail::explain_line(s.diagnostics);
     s.ok = true;
     std::string diverged;
     for (const auto& f : s.fits)

@@ -114,4 +114,11 @@ LogFit free_run_fit(const LogData& log, const plant::Params& model_params, const
 bool valves_free_run(const LogData& log, const plant::Params& params, std::vector<double>* p1,
                      std::vector<double>* p2);
 
+// The whiteness and cross-correlation tests of a free run's residuals (diagnostics.cpp), one per
+// channel of `fit`; none when the free run diverged.
+std::vector<ResidualDiagnostic> residual_diagnostics(const LogData& log, const LogFit& fit, int lags,
+                                                     double decimation_s);
+// Empty when every diagnostic passes, else the one line for the worst failing one.
+std::string explain_line(const std::vector<ResidualDiagnostic>& diagnostics);
+
 }  // namespace pneuforce::identify::detail

@@ -103,6 +103,9 @@ bool IdentifyOptions::IsValid(std::string* error) const {
   if (!(stop_fraction_of_std_error >= 0.0 && stop_fraction_of_std_error < 1.0))
     return refuse("solver.stop_fraction_of_std_error: must be in [0, 1) (0: off)");
   if (!(segment_s > 0.0)) return refuse("solver.segment_s: must be > 0");
+  if (diagnostic_lags < 1 || diagnostic_lags > 1000) return refuse("diagnostic_lags: must be in [1, 1000]");
+  if (!(diagnostic_decimation_s > 0.0 && diagnostic_decimation_s <= 1.0))
+    return refuse("diagnostic_decimation_s: must be in (0, 1] s");
   if (!(continuity_weight >= 0.0)) return refuse("solver.continuity_weight: must be >= 0");
   if (!(loss_scale > 0.0)) return refuse("solver.loss_scale: must be > 0");
   if (!(integrator_tolerance_scale > 0.0 && integrator_tolerance_scale <= 1000.0))

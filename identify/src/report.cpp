@@ -43,6 +43,7 @@ std::string IdentifySummary::BriefReport() const {
         break;
       }
   if (!message.empty()) out += ". " + message;
+  if (!explains.empty()) out += ". Warning: " + explains;
   return out + "\n";
 }
 
@@ -82,6 +83,19 @@ std::string IdentifySummary::FullReport() const {
   for (const auto& r : residuals)
     out += format("%-18s %9d %10.3f %10.3f %10.2f %11.3f%% %10.4g %10.1f\n", r.channel.c_str(), r.count, r.mean,
                   r.std_dev, r.max_abs, 100.0 * r.outlier_fraction, r.variance_factor, r.correlation_samples);
+  if (!diagnostics.empty()) {
+    out += "\nDoes the model explain the data (free-run residuals, 1 sample per lag; 99 % band; Ljung-Box at 99 %; "
+           "cross-correlation with the input leading)\n";
+    out += format("%-28s %-4s %6s %7s %7s %9s %6s %10s %10s %-4s %7s %6s  %s\n", "log", "ch", "lag ms", "count",
+                  "band", "worst r", "at", "beyond", "Q / limit", "in", "cross", "at", "verdict");
+    for (const auto& d : diagnostics)
+      out += format("%-28s %-4s %6.0f %7d %7.3f %9.3f %6d %7d/%-2d %5.0f/%-4.0f %-4s %7.3f %6d  %s\n", d.log.c_str(),
+                    d.channel.c_str(), 1e3 * d.lag_s, d.count, d.band, d.worst_autocorrelation, d.worst_lag,
+                    d.lags_beyond_band, d.lags, d.ljung_box_q, d.ljung_box_limit, d.worst_input.c_str(),
+                    d.worst_cross, d.worst_cross_lag,
+                    d.white && d.uncorrelated ? "explained" : !d.white ? "coloured" : "input-correlated");
+    out += explains.empty() ? "Every channel's residual is white and uncorrelated with the inputs.\n" : explains + "\n";
+  }
   if (!undetermined.empty()) {
     out += "\nNot determined by the data (rank-deficient Jacobian):";
     for (const auto& n : undetermined) out += " " + n;

@@ -12,6 +12,7 @@
 
 #include "pneuforce/db/rig_log.hpp"
 #include "pneuforce/plant/params.hpp"
+#include "pneuforce/plant/simulated_rig.hpp"
 
 namespace pneuforce::identify {
 
@@ -23,6 +24,9 @@ struct ExperimentOptions {
   plant::Params truth = plant::simulated_rig_params();  // the simulated rig's own parameters
   double noise_scale = 1.0;       // multiplies the spec's sensor noise
   double outlier_fraction = 0.0;  // fraction of rows with one corrupted channel (sensor glitches)
+  // Physics the model does not have (plant::Mismatch); recorded in the log's metadata as
+  // `mismatch` (its to_string name) when not none.
+  plant::Mismatch mismatch = plant::Mismatch::none;
   bool IsValid(std::string* error) const;
 };
 

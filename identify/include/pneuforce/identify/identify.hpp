@@ -88,6 +88,11 @@ struct IdentifyOptions {
   double geometry_tolerance = 0.01;
   // Free parameters the data cannot determine make identify() report failure (else a warning).
   bool fail_on_undetermined = true;
+  // Residual diagnostics of the free runs (nlgreyest's resid): autocorrelation and
+  // input-residual cross-correlation up to diagnostic_lags lags of the residuals taken every
+  // diagnostic_decimation_s (docs/identification.md, "Does the model explain the data").
+  int diagnostic_lags = 25;
+  double diagnostic_decimation_s = 0.01;
   std::function<void(const ProgressEvent&)> progress;  // optional
 
   static std::array<ParameterConfig, plant::kParamCount> default_parameters();
@@ -163,6 +168,29 @@ struct ResidualStats {
   int count = 0;
 };
 
+// Whiteness and input-residual cross-correlation of one channel's free-run residual (measured -
+// simulated) on one log, at one sample every `decimation` (lags in those samples). Under the
+// hypothesis that the model explains the data, the residual is white (sensor noise) and both
+// normalised correlations are within +-band = 2.58/sqrt(count) at 99 %; Ljung-Box's Q over `lags`
+// is then chi-square with `lags` degrees of freedom.
+struct ResidualDiagnostic {
+  std::string log, channel;                 // channel: f, p1, p2, x
+  int decimation = 1, lags = 0, count = 0;  // count: decimated samples
+  double lag_s = 0.0;                       // one lag in seconds
+  double band = 0.0;                        // 2.58 / sqrt(count)
+  double worst_autocorrelation = 0.0;       // the largest |r(k)|, k = 1..lags, signed
+  int worst_lag = 0;
+  int lags_beyond_band = 0;
+  double ljung_box_q = 0.0, ljung_box_limit = 0.0;  // limit: chi-square(lags) 99 % quantile
+  // Cross-correlation with the inputs at lags 0..lags (input leading: under feedback the
+  // residual drives later inputs, so negative lags say nothing about the model).
+  std::string worst_input;                  // u1, u2 (plant, valves) or p1, p2 (mechanics)
+  double worst_cross = 0.0;
+  int worst_cross_lag = 0;
+  bool white = true;                        // Q <= limit
+  bool uncorrelated = true;                 // |worst_cross| <= band
+};
+
 struct IdentifySummary {
   bool ok = false;
   std::string message;                      // why not, one line (or warnings when ok)
@@ -171,6 +199,13 @@ struct IdentifySummary {
   // The residuals the covariance is computed from (the joint stage's, or those of the stages
   // that ran when there is no joint stage), per stage and channel.
   std::vector<ResidualStats> residuals;
+  // The free runs' residual diagnostics, one per log and channel of `fits`; `explains` is empty
+  // when every one passes, else one line naming the worst channel, log and lag ("the model does
+  // not explain f on multisine-11: residual autocorrelation 0.62 at lag 120 ms, beyond the
+  // 99 % band +-0.058").
+  std::vector<ResidualDiagnostic> diagnostics;
+  std::string explains;
+  bool model_explains_data() const { return explains.empty(); }
   std::vector<std::string> undetermined;    // parameter names the data cannot determine
   // Pooled over the channels: cost*2/(m - n), and the largest integrated autocorrelation time
   // (samples). The covariance weights each channel by its own pair (ResidualStats): m

@@ -1,0 +1,146 @@
+// Does the model explain the data: the residual tests of nlgreyest's resid on the free runs.
+// The residual of a free run is measured - simulated. With the right model and white sensor
+// noise it is that noise: white, and uncorrelated with the inputs that drove the simulation. A
+// missing physical effect shows as a coloured residual (slow, structured) or one that follows
+// an input. The tests run on one sample every diagnostic_decimation_s (10 ms): the sensors'
+// noise is white at any decimation, while the colour that the converters' quantization and a
+// parameter estimate's own error leave in a correct model's 1 kHz residuals (a few % of its
+// variance, significant with 20,000 samples) stays inside the band of a few thousand samples;
+// and 25 lags of 10 ms reach the 250 ms a mechanical or thermal effect needs to show.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "internal.hpp"
+
+namespace pneuforce::identify::detail {
+
+namespace {
+constexpr double kBand99 = 2.576;  // two-sided 99 % quantile of the standard normal
+
+// Decimated, mean-removed copy of y (non-finite samples end the series: a free run that left
+// the data has no residual after that point).
+std::vector<double> decimated(const std::vector<double>& y, int step) {
+  std::vector<double> out;
+  for (std::size_t k = 0; k < y.size(); k += static_cast<std::size_t>(step)) {
+    if (!std::isfinite(y[k])) break;
+    out.push_back(y[k]);
+  }
+  double mean = 0.0;
+  for (double v : out) mean += v;
+  if (!out.empty()) mean /= static_cast<double>(out.size());
+  for (double& v : out) v -= mean;
+  return out;
+}
+
+double sum_squares(const std::vector<double>& y, std::size_t n) {
+  double s = 0.0;
+  for (std::size_t k = 0; k < n; ++k) s += y[k] * y[k];
+  return s;
+}
+
+// Normalised correlation sum_k a[k+lag] b[k] / sqrt(sum a^2 sum b^2) over the first n samples.
+double correlation(const std::vector<double>& a, const std::vector<double>& b, std::size_t n, int lag) {
+  const double denom = std::sqrt(sum_squares(a, n) * sum_squares(b, n));
+  if (!(denom > 0.0)) return 0.0;
+  double s = 0.0;
+  for (std::size_t k = 0; k + static_cast<std::size_t>(lag) < n; ++k) s += a[k + static_cast<std::size_t>(lag)] * b[k];
+  return s / denom;
+}
+
+// Wilson-Hilferty: the chi-square quantile with `dof` degrees of freedom at the normal quantile z
+// (within 0.1 % of the exact one for dof >= 10 at 99 %).
+double chi_square_quantile(int dof, double z) {
+  const double k = static_cast<double>(dof);
+  const double c = 1.0 - 2.0 / (9.0 * k) + z * std::sqrt(2.0 / (9.0 * k));
+  return k * c * c * c;
+}
+
+std::string format_ms(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.0f ms", 1e3 * s);
+  return buf;
+}
+}  // namespace
+
+std::vector<ResidualDiagnostic> residual_diagnostics(const LogData& log, const LogFit& fit, int lags,
+                                                     double decimation_s) {
+  std::vector<ResidualDiagnostic> out;
+  if (!fit.simulated_ok) return out;
+  const int step = std::max(1, static_cast<int>(std::lround(decimation_s / log.period_s)));
+  // The inputs the free run was driven by: the commands, or the measured pressures (mechanics).
+  const bool mechanics = fit.simulation == Simulation::mechanics;
+  const char* input_names[2] = {mechanics ? "p1" : "u1", mechanics ? "p2" : "u2"};
+  const std::vector<double> inputs[2] = {decimated(mechanics ? log.p1 : log.u1, step),
+                                         decimated(mechanics ? log.p2 : log.u2, step)};
+  for (const ChannelTrace& trace : fit.traces) {
+    const std::vector<double> e = decimated(trace.residual, step);
+    const std::size_t n = e.size();
+    if (n < static_cast<std::size_t>(4 * lags) || !(sum_squares(e, n) > 0.0)) continue;
+    ResidualDiagnostic d;
+    d.log = fit.name;
+    d.channel = trace.channel;
+    d.decimation = step;
+    d.lags = lags;
+    d.count = static_cast<int>(n);
+    d.lag_s = step * log.period_s;
+    d.band = kBand99 / std::sqrt(static_cast<double>(n));
+    const double nn = static_cast<double>(n);
+    for (int k = 1; k <= lags; ++k) {
+      const double r = correlation(e, e, n, k);
+      d.ljung_box_q += nn * (nn + 2.0) * r * r / (nn - k);
+      d.lags_beyond_band += std::abs(r) > d.band ? 1 : 0;
+      if (std::abs(r) > std::abs(d.worst_autocorrelation)) d.worst_autocorrelation = r, d.worst_lag = k;
+    }
+    d.ljung_box_limit = chi_square_quantile(lags, 2.326);  // one-sided 99 %
+    d.white = d.ljung_box_q <= d.ljung_box_limit;
+    // Input leading the residual. Under the hypothesis (white residual) each normalised
+    // cross-correlation has variance 1/n whatever the input's own colour (Bartlett), so the same
+    // band holds; the largest of 2 (lags + 1) values is compared with it.
+    for (int i = 0; i < 2; ++i) {
+      const std::size_t m = std::min(n, inputs[i].size());
+      if (m < n || !(sum_squares(inputs[i], m) > 0.0)) continue;  // a constant input explains nothing
+      for (int k = 0; k <= lags; ++k) {
+        const double r = correlation(e, inputs[i], n, k);
+        if (std::abs(r) > std::abs(d.worst_cross)) d.worst_cross = r, d.worst_cross_lag = k, d.worst_input = input_names[i];
+      }
+    }
+    d.uncorrelated = std::abs(d.worst_cross) <= d.band;
+    out.push_back(d);
+  }
+  return out;
+}
+
+std::string explain_line(const std::vector<ResidualDiagnostic>& diagnostics) {
+  // The worst: the largest excess of Ljung-Box's Q over its limit, else of a cross-correlation
+  // over the band.
+  const ResidualDiagnostic* worst = nullptr;
+  double worst_excess = 1.0;
+  bool worst_is_white = true;
+  for (const auto& d : diagnostics) {
+    const double excess = !d.white ? d.ljung_box_q / d.ljung_box_limit : std::abs(d.worst_cross) / d.band;
+    if (d.white && d.uncorrelated) continue;
+    // A coloured residual outranks a correlated one (it is the primary test).
+    if (!worst || (!d.white && worst_is_white) || ((!d.white) == (!worst_is_white) && excess > worst_excess)) {
+      worst = &d, worst_excess = excess, worst_is_white = d.white;
+    }
+  }
+  if (!worst) return "";
+  char buf[320];
+  if (!worst->white)
+    std::snprintf(buf, sizeof buf,
+                  "the model does not explain %s on %s: residual autocorrelation %.2f at lag %s, beyond the 99 %% "
+                  "band +-%.3f (Ljung-Box Q %.0f > %.1f over %d lags of %s)",
+                  worst->channel.c_str(), worst->log.c_str(), worst->worst_autocorrelation,
+                  format_ms(worst->worst_lag * worst->lag_s).c_str(), worst->band, worst->ljung_box_q,
+                  worst->ljung_box_limit, worst->lags, format_ms(worst->lag_s).c_str());
+  else
+    std::snprintf(buf, sizeof buf,
+                  "the model does not explain %s on %s: residual correlated with %s (%.2f with the input leading by "
+                  "%s), beyond the 99 %% band +-%.3f",
+                  worst->channel.c_str(), worst->log.c_str(), worst->worst_input.c_str(), worst->worst_cross,
+                  format_ms(worst->worst_cross_lag * worst->lag_s).c_str(), worst->band);
+  return buf;
+}
+
+}  // namespace pneuforce::identify::detail
