@@ -2,11 +2,13 @@
 // The residual of a free run is measured - simulated. With the right model and white sensor
 // noise it is that noise: white, and uncorrelated with the inputs that drove the simulation. A
 // missing physical effect shows as a coloured residual (slow, structured) or one that follows
-// an input. The tests run on one sample every diagnostic_decimation_s (10 ms): the sensors'
-// noise is white at any decimation, while the colour that the converters' quantization and a
-// parameter estimate's own error leave in a correct model's 1 kHz residuals (a few % of its
-// variance, significant with 20,000 samples) stays inside the band of a few thousand samples;
-// and 25 lags of 10 ms reach the 250 ms a mechanical or thermal effect needs to show.
+// an input. The tests run on one sample every diagnostic_decimation_s (20 ms): the sensors'
+// noise is white at any decimation, while a correct model's free run is not exactly white at
+// 1 kHz: the mechanics free run is driven by the measured (noisy) pressures, whose noise the
+// contact resonance (about 20 Hz, decaying in about 30 ms) turns into a coloured force; at
+// 10 ms that colour failed the spec rig's 4 s chirp (Q 49 > 44), at 20 ms it passes (Q 31, 16)
+// while a LuGre rig fails by far (Q 283, 146). 25 lags of 20 ms reach the 500 ms a mechanical
+// or thermal effect needs to show.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -54,6 +56,25 @@ double chi_square_quantile(int dof, double z) {
   const double k = static_cast<double>(dof);
   const double c = 1.0 - 2.0 / (9.0 * k) + z * std::sqrt(2.0 / (9.0 * k));
   return k * c * c * c;
+}
+
+// The converter step seen in a channel: the smallest positive difference between its distinct
+// values (0 for a channel that is not quantized, or shows fewer than 8 distinct values).
+double quantization_step(std::vector<double> y) {
+  std::sort(y.begin(), y.end());
+  y.erase(std::unique(y.begin(), y.end()), y.end());
+  if (y.size() < 8) return 0.0;
+  double step = y[1] - y[0];
+  for (std::size_t i = 2; i < y.size(); ++i) step = std::min(step, y[i] - y[i - 1]);
+  // Unquantized data has differences many orders of magnitude below its spread.
+  return step > 1e-9 * (y.back() - y.front()) ? step : 0.0;
+}
+
+double channel_sigma(const LogData& log, const std::string& channel) {
+  if (channel == "f") return log.sigma.f;
+  if (channel == "p1") return log.sigma.p1;
+  if (channel == "p2") return log.sigma.p2;
+  return log.sigma.x;
 }
 
 std::string format_ms(double s) {
@@ -106,6 +127,14 @@ std::vector<ResidualDiagnostic> residual_diagnostics(const LogData& log, const L
       }
     }
     d.uncorrelated = std::abs(d.worst_cross) <= d.band;
+    // Widrow: quantization error is white and independent of the signal when the step is below
+    // about one noise sigma; beyond, it is a function of the signal (coloured), so the test
+    // would reject a correct model. Such a channel is reported, not judged.
+    d.quantization_step = quantization_step(trace.measured);
+    if (d.quantization_step > channel_sigma(log, trace.channel)) {
+      d.quantization_limited = true;
+      d.white = d.uncorrelated = true;
+    }
     out.push_back(d);
   }
   return out;

@@ -93,7 +93,8 @@ std::string IdentifySummary::FullReport() const {
                     d.channel.c_str(), 1e3 * d.lag_s, d.count, d.band, d.worst_autocorrelation, d.worst_lag,
                     d.lags_beyond_band, d.lags, d.ljung_box_q, d.ljung_box_limit, d.worst_input.c_str(),
                     d.worst_cross, d.worst_cross_lag,
-                    d.white && d.uncorrelated ? "explained" : !d.white ? "coloured" : "input-correlated");
+                    d.quantization_limited ? "not judged (quantization step > noise)"
+                    : d.white && d.uncorrelated ? "explained" : !d.white ? "coloured" : "input-correlated");
     out += explains.empty() ? "Every channel's residual is white and uncorrelated with the inputs.\n" : explains + "\n";
   }
   if (!undetermined.empty()) {

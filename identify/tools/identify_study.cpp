@@ -2,17 +2,116 @@
 //   build/identify/identify_study mechanics [SEEDS] [DURATION_S]
 //   build/identify/identify_study joint [SEEDS] [DURATION_S] [STOP_FRACTION]
 // prints the coverage table in Markdown.
+//   build/identify/identify_study mismatch [DURATION_S] [SEED]
+// identifies the default three-stage fit on simulated-rig logs with each mismatch of
+// plant::Mismatch (docs/identification.md, "Model mismatch") and prints the bias of every
+// identified parameter, the validation fit % and the residual diagnostics' verdict.
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 #include "pneuforce/core/error.hpp"
+#include "pneuforce/identify/experiment.hpp"
 #include "pneuforce/identify/study.hpp"
 
+namespace {
+namespace id = pneuforce::identify;
+namespace pl = pneuforce::plant;
+
+pneuforce::db::RigLog make_log(const std::string& design, double duration_s, double payload_kg, std::uint64_t seed,
+                               pl::Mismatch mismatch) {
+  id::ExperimentOptions o;
+  o.design = design;
+  o.duration_s = duration_s;
+  o.payload_kg = payload_kg;
+  o.seed = seed;
+  o.mismatch = mismatch;
+  id::ExperimentResult r = id::run_experiment(o);
+  if (!r.ok) throw pneuforce::InputError(design + " with " + pl::to_string(mismatch) + ": " + r.failure);
+  r.log.set_meta("source", design + "-" + std::to_string(seed));
+  return r.log;
+}
+
+// The logs of the CI accuracy case (multisine, random-steps with 3 kg, chirp; validation: a
+// multisine with 1 kg), the truth the simulated rig's own parameters, the start the reference
+// rig's (the same identified values): a bias is the mismatch's, not the start's.
+int mismatch_study(double duration_s, std::uint64_t seed, const std::string& command) {
+  const pl::Params truth = pl::simulated_rig_params();
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> cells;
+  std::string verdicts, notes;
+  for (const std::string& name : pl::mismatch_names()) {
+    const pl::Mismatch m = *pl::parse_mismatch(name);
+    const std::vector<pneuforce::db::RigLog> est = {make_log("multisine", duration_s, 0.0, seed, m),
+                                                    make_log("random-steps", duration_s, 3.0, seed + 1, m),
+                                                    make_log("chirp", duration_s, 0.0, seed + 2, m)};
+    const std::vector<pneuforce::db::RigLog> val = {make_log("multisine", duration_s, 1.0, seed + 3, m)};
+    id::IdentifyOptions o;
+    o.max_iterations = 60;
+    const auto t0 = std::chrono::steady_clock::now();
+    const id::IdentifyResult r = id::identify(est, val, o);
+    const double time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::vector<std::string> column;
+    std::vector<std::string> rows;
+    for (const auto& e : r.estimates) {
+      if (e.fixed) continue;
+      rows.push_back(e.name);
+      char buf[64];
+      const double bias = 100.0 * (e.estimate / truth[e.id] - 1.0);
+      const bool covered = truth[e.id] >= e.ci_low && truth[e.id] <= e.ci_high;
+      std::snprintf(buf, sizeof buf, "%+.1f %%%s", bias, covered ? "" : " *");
+      column.push_back(buf);
+    }
+    for (const auto& fit : r.summary.fits) {
+      if (fit.role != "validation") continue;
+      for (const auto& c : fit.channels) {
+        rows.push_back("validation fit " + c.channel);
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.1f %%", c.fit_percent);
+        column.push_back(buf);
+      }
+    }
+    if (header.empty()) header = rows;
+    cells.push_back(column);
+    char line[96];
+    std::snprintf(line, sizeof line, "%s (%.0f s, %s)", name.c_str(), time_s, r.summary.ok ? "ok" : "FAILED");
+    verdicts += std::string("- **") + line + "**: " +
+                (r.summary.ok ? (r.summary.explains.empty() ? "every residual explained" : r.summary.explains)
+                              : r.summary.message) + "\n";
+    std::fprintf(stderr, "%s\n", line);
+  }
+  std::printf("Command: `%s`\n\n| parameter |", command.c_str());
+  for (const std::string& name : pl::mismatch_names()) std::printf(" %s |", name.c_str());
+  std::printf("\n|---|");
+  for (std::size_t i = 0; i < pl::mismatch_names().size(); ++i) std::printf("---:|");
+  std::printf("\n");
+  for (std::size_t r = 0; r < header.size(); ++r) {
+    std::printf("| %s |", header[r].c_str());
+    for (const auto& column : cells) std::printf(" %s |", r < column.size() ? column[r].c_str() : "");
+    std::printf("\n");
+  }
+  std::printf("\nBias = estimate / truth - 1; * = the 95 %% interval misses the truth.\n\n%s", verdicts.c_str());
+  return 0;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
-  namespace id = pneuforce::identify;
+  if (argc >= 2 && std::string(argv[1]) == "mismatch") {
+    std::string command = "build/identify/identify_study";
+    for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+    try {
+      return mismatch_study(argc > 2 ? std::atof(argv[2]) : 5.0,
+                            argc > 3 ? static_cast<std::uint64_t>(std::atoll(argv[3])) : 31, command);
+    } catch (const pneuforce::InputError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      return 1;
+    }
+  }
   if (argc < 2 || (std::string(argv[1]) != "mechanics" && std::string(argv[1]) != "joint")) {
-    std::fprintf(stderr, "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION]\n");
+    std::fprintf(stderr, "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] | mismatch [DURATION_S] [SEED]\n");
     return 1;
   }
   id::StudyOptions o;

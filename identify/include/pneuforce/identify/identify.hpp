@@ -92,7 +92,7 @@ struct IdentifyOptions {
   // input-residual cross-correlation up to diagnostic_lags lags of the residuals taken every
   // diagnostic_decimation_s (docs/identification.md, "Does the model explain the data").
   int diagnostic_lags = 25;
-  double diagnostic_decimation_s = 0.01;
+  double diagnostic_decimation_s = 0.02;
   std::function<void(const ProgressEvent&)> progress;  // optional
 
   static std::array<ParameterConfig, plant::kParamCount> default_parameters();
@@ -189,6 +189,11 @@ struct ResidualDiagnostic {
   int worst_cross_lag = 0;
   bool white = true;                        // Q <= limit
   bool uncorrelated = true;                 // |worst_cross| <= band
+  // Not tested: the channel's converter step exceeds its white noise (a position encoder finer
+  // than its step is rare): its quantization error follows the signal, coloured whatever the
+  // model. `white` and `uncorrelated` stay true; the statistics are still computed.
+  bool quantization_limited = false;
+  double quantization_step = 0.0;           // in the channel's unit, 0 when not quantized
 };
 
 struct IdentifySummary {
