@@ -71,6 +71,8 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   o->min_reciprocal_condition_number = s.number("min_reciprocal_condition_number", o->min_reciprocal_condition_number);
   o->geometry_tolerance = s.number("geometry_tolerance", o->geometry_tolerance);
   o->fail_on_undetermined = s.boolean("fail_on_undetermined", o->fail_on_undetermined);
+  o->diagnostic_lags = whole_number(s, "diagnostic_lags", o->diagnostic_lags);
+  o->diagnostic_decimation_s = s.number("diagnostic_decimation_s", o->diagnostic_decimation_s);
   s.finish();
 }
 
@@ -132,7 +134,9 @@ std::string identify_config_to_toml(const IdentifyOptions& o) {
       << "\nintegrator_tolerance_scale = " << number_text(o.integrator_tolerance_scale)
       << "\nmin_reciprocal_condition_number = " << number_text(o.min_reciprocal_condition_number)
       << "\ngeometry_tolerance = " << number_text(o.geometry_tolerance)
-      << "\nfail_on_undetermined = " << (o.fail_on_undetermined ? "true" : "false") << "\n\n[parameters]\n";
+      << "\nfail_on_undetermined = " << (o.fail_on_undetermined ? "true" : "false")
+      << "\ndiagnostic_lags = " << o.diagnostic_lags
+      << "\ndiagnostic_decimation_s = " << number_text(o.diagnostic_decimation_s) << "\n\n[parameters]\n";
   for (const auto& row : plant::param_table()) {
     const ParameterConfig& c = o.parameters[static_cast<int>(row.id)];
     out << row.name << " = { free = " << (c.free ? "true" : "false") << ", start = " << number_text(c.start)
