@@ -6,6 +6,7 @@
 // identifies the default three-stage fit on simulated-rig logs with each mismatch of
 // plant::Mismatch (docs/identification.md, "Model mismatch") and prints the bias of every
 // identified parameter, the validation fit % and the residual diagnostics' verdict.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -43,6 +44,9 @@ int mismatch_study(double duration_s, std::uint64_t seed, const std::string& com
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> cells;
   std::string verdicts, notes;
+  // Per log: the judged channels' Ljung-Box Q (and the largest's channel) for each mismatch.
+  std::vector<std::string> q_logs;
+  std::vector<std::vector<std::string>> q_cells;
   for (const std::string& name : pl::mismatch_names()) {
     const pl::Mismatch m = *pl::parse_mismatch(name);
     const std::vector<pneuforce::db::RigLog> est = {make_log("multisine", duration_s, 0.0, seed, m),
@@ -74,6 +78,20 @@ int mismatch_study(double duration_s, std::uint64_t seed, const std::string& com
         column.push_back(buf);
       }
     }
+    std::vector<std::string> q_column;
+    std::vector<std::string> logs;
+    for (const auto& d : r.summary.diagnostics) {
+      if (d.quantization_limited) continue;
+      auto at = std::find(logs.begin(), logs.end(), d.log);
+      if (at == logs.end()) logs.push_back(d.log), q_column.emplace_back(), at = logs.end() - 1;
+      std::string& cell = q_column[static_cast<std::size_t>(at - logs.begin())];
+      char buf[48];
+      std::snprintf(buf, sizeof buf, "%s%s %.0f%s", cell.empty() ? "" : ", ", d.channel.c_str(), d.ljung_box_q,
+                    d.white && d.uncorrelated ? "" : d.white ? " x" : " *");
+      cell += buf;
+    }
+    if (q_logs.empty()) q_logs = logs;
+    q_cells.push_back(q_column);
     if (header.empty()) header = rows;
     cells.push_back(column);
     char line[96];
@@ -93,7 +111,19 @@ int mismatch_study(double duration_s, std::uint64_t seed, const std::string& com
     for (const auto& column : cells) std::printf(" %s |", r < column.size() ? column[r].c_str() : "");
     std::printf("\n");
   }
-  std::printf("\nBias = estimate / truth - 1; * = the 95 %% interval misses the truth.\n\n%s", verdicts.c_str());
+  std::printf("\nBias = estimate / truth - 1; * = the 95 %% interval misses the truth.\n\n");
+  std::printf("Ljung-Box Q of the judged channels' free-run residuals (25 lags of 20 ms; limit 44.3; * coloured, x "
+              "white but input-correlated)\n\n| log |");
+  for (const std::string& name : pl::mismatch_names()) std::printf(" %s |", name.c_str());
+  std::printf("\n|---|");
+  for (std::size_t i = 0; i < pl::mismatch_names().size(); ++i) std::printf("---|");
+  std::printf("\n");
+  for (std::size_t r = 0; r < q_logs.size(); ++r) {
+    std::printf("| %s |", q_logs[r].c_str());
+    for (const auto& column : q_cells) std::printf(" %s |", r < column.size() ? column[r].c_str() : "");
+    std::printf("\n");
+  }
+  std::printf("\n%s", verdicts.c_str());
   return 0;
 }
 }  // namespace
