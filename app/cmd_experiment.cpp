@@ -9,13 +9,14 @@
 #include "command.hpp"
 #include "pneuforce/db/store.hpp"
 #include "pneuforce/plant/params.hpp"
+#include "pneuforce/plant/simulated_rig.hpp"
 #include "pneuforce/workflow/experiment.hpp"
 
 namespace pneuforce::app {
 namespace {
 
 struct ExperimentCli {
-  std::string rig = "sim", design, truth_path, out, db_path;
+  std::string rig = "sim", design, truth_path, out, db_path, mismatch = "none";
   double duration_s = 20.0, payload_kg = 0.0, noise_scale = 1.0, outlier_fraction = 0.0;
   std::uint64_t seed = 1;
   bool json = false, quiet = false;
@@ -33,6 +34,7 @@ void run(const ExperimentCli& c) {
   o.seed = c.seed;
   o.noise_scale = c.noise_scale;
   o.outlier_fraction = c.outlier_fraction;
+  o.mismatch = plant::parse_mismatch_or_throw(c.mismatch, "--mismatch");
   o.truth = workflow::parse_sim_rig(c.rig, "--rig");
   if (!c.truth_path.empty()) o.truth = plant::load_params_toml(c.truth_path, o.truth);
   auto store = db::Store::open(c.db_path);
@@ -69,7 +71,12 @@ void setup(CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--outliers", c->outlier_fraction, "Fraction of rows with a corrupted channel (robustness studies)")
       ->capture_default_str();
-  cmd->add_option("--out", c->out, "Also write the rig log (rig-log.md) to this CSV file");
+  std::string mismatches;
+  for (const auto& name : plant::mismatch_names()) mismatches += (mismatches.empty() ? "" : ", ") + std::string(name);
+  cmd->add_option("--mismatch", c->mismatch,
+                  "Physics the model lacks, for robustness studies: " + mismatches + " (docs/identification.md)")
+      ->capture_default_str();
+  cmd->add_option("--out", c->out, "Also write the rig log (docs/rig-log.md) to this CSV file");
   add_db_option(cmd, &c->db_path);
   add_json_option(cmd, &c->json);
   add_quiet_option(cmd, &c->quiet);

@@ -5,6 +5,7 @@
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/store.hpp"
 #include "pneuforce/plant/params.hpp"
+#include "pneuforce/plant/simulated_rig.hpp"
 #include "pneuforce/workflow/run_scope.hpp"
 
 namespace pneuforce::workflow {
@@ -22,6 +23,7 @@ nlohmann::json config_json(const ExperimentRequest& q) {
           {"seed", o.seed},
           {"noise_scale", o.noise_scale},
           {"outlier_fraction", o.outlier_fraction},
+          {"mismatch", plant::to_string(o.mismatch)},  // physics the model lacks (docs/identification.md)
           {"truth_file", q.truth_path},
           {"truth", truth}};  // rig: "sim" or "sim:NAME"
 }
