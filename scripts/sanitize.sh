@@ -29,10 +29,12 @@ status=0
 #   IdentifyAccuracy.*: one full three-stage Ceres fit of long simulated logs; over 15 minutes
 #     under ASan. The same fit code runs here in the other identify tests, and this test runs
 #     in scripts/test.sh.
-#   tests labelled no_asan (test_ingest): four identifications through db/ into identify/,
-#     minutes under ASan; the db code they exercise runs in test_db, which this suite runs.
+#   IngestIdentify.* (and tests labelled no_asan): identifications of imported logs through db/
+#     into identify/, minutes under ASan; the db code they exercise runs in test_db and in the
+#     other Ingest tests, which this suite runs. (The label alone did not reach the discovered
+#     tests, so the name is listed too.)
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS" --timeout 900 \
-  -E '^(Demo|IdentifyAccuracy)\.' -LE no_asan "$@" || status=$?
+  -E '^(Demo|IdentifyAccuracy|IngestIdentify)\.' -LE no_asan "$@" || status=$?
 end=$(date +%s)
 echo "sanitize: build $((built - start)) s, tests $((end - built)) s, exit $status" >&2
 exit "$status"
