@@ -6,21 +6,11 @@
 
 #include "pneuforce/identify/experiment.hpp"
 #include "pneuforce/identify/identify.hpp"
+#include "pneuforce/identify/study.hpp"
 
 namespace {
 using pneuforce::plant::ParamId;
 namespace id = pneuforce::identify;
-
-pneuforce::plant::Params far_truth() {
-  auto t = pneuforce::plant::simulated_rig_params();
-  for (ParamId p : {ParamId::stiffness_npm, ParamId::contact_m, ParamId::mass_kg, ParamId::coulomb_n, ParamId::static_n,
-                    ParamId::stribeck_mps, ParamId::c_fill1, ParamId::c_exh2})
-    t[p] *= 1.3;
-  for (ParamId p : {ParamId::viscous_nspm, ParamId::c_exh1, ParamId::c_fill2}) t[p] *= 0.7;
-  t[ParamId::critical_ratio] = 0.39;
-  t[ParamId::polytropic_n] = 1.36;
-  return t;
-}
 
 std::vector<pneuforce::db::RigLog> logs(double duration_s) {
   std::vector<pneuforce::db::RigLog> out;
@@ -31,7 +21,7 @@ std::vector<pneuforce::db::RigLog> logs(double duration_s) {
     o.duration_s = duration_s;
     o.payload_kg = i == 1 ? 3.0 : 0.0;
     o.seed = 21 + i;
-    o.truth = far_truth();
+    o.truth = id::far_truth();
     out.push_back(id::run_experiment(o).log);
   }
   return out;

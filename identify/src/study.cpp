@@ -66,17 +66,6 @@ void idim_ls(const db::RigLog& rig_log, const plant::Params& truth, double est[3
   for (int i = 0; i < 3; ++i) est[i] = beta(i), se[i] = std::sqrt(cov(i, i));
 }
 
-plant::Params far_truth() {
-  plant::Params t = plant::simulated_rig_params();
-  for (ParamId p : {ParamId::stiffness_npm, ParamId::contact_m, ParamId::mass_kg, ParamId::coulomb_n, ParamId::static_n,
-                    ParamId::stribeck_mps, ParamId::c_fill1, ParamId::c_exh2})
-    t[p] *= 1.3;
-  for (ParamId p : {ParamId::viscous_nspm, ParamId::c_exh1, ParamId::c_fill2}) t[p] *= 0.7;
-  t[ParamId::critical_ratio] = 0.39;
-  t[ParamId::polytropic_n] = 1.36;
-  return t;
-}
-
 std::vector<db::RigLog> joint_logs(const plant::Params& truth, double duration_s, std::uint64_t seed) {
   std::vector<db::RigLog> out;
   const char* designs[3] = {"multisine", "random-steps", "chirp"};
@@ -218,6 +207,18 @@ std::string StudyResult::markdown(const std::string& command) const {
   }
   if (!failure_messages.empty()) out += "\nFailures:\n" + failure_messages;
   return out;
+}
+
+// The accuracy test's hidden rig (identify/study.hpp).
+plant::Params far_truth() {
+  plant::Params t = plant::simulated_rig_params();
+  for (ParamId p : {ParamId::stiffness_npm, ParamId::contact_m, ParamId::mass_kg, ParamId::coulomb_n, ParamId::static_n,
+                    ParamId::stribeck_mps, ParamId::c_fill1, ParamId::c_exh2})
+    t[p] *= 1.3;
+  for (ParamId p : {ParamId::viscous_nspm, ParamId::c_exh1, ParamId::c_fill2}) t[p] *= 0.7;
+  t[ParamId::critical_ratio] = 0.39;
+  t[ParamId::polytropic_n] = 1.36;
+  return t;
 }
 
 }  // namespace pneuforce::identify

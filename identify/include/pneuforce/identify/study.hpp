@@ -52,4 +52,8 @@ struct StudyResult {
 
 StudyResult run_study(const StudyOptions& options);
 
+// A hidden rig far from the identification's start: most parameters 30 % off, the critical ratio
+// and polytropic index moved (the truth of the study, the benchmark and the accuracy test).
+plant::Params far_truth();
+
 }  // namespace pneuforce::identify
