@@ -20,8 +20,8 @@ namespace pneuforce::app {
 namespace {
 
 struct TuneCommandOptions {
-  std::string plant, controller = "smfc", start, config, out, db_path, global, local;
-  std::vector<std::string> scenarios, holdout;
+  std::string plant, controller = "smfc", start, config, out, db_path, global, local, yardstick;
+  std::vector<std::string> scenarios, holdout, warm_starts;
   long long budget = -1;
   int robust = -1;
   double time_limit_s = -1.0;
@@ -37,6 +37,11 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
       tune::make_preset(*tune::parse_preset(o.controller), plant::simulated_rig_params(), !o.no_equivalent);
   t.start = o.start.empty() ? preset.start : controller::load_controller_config(o.start);
   t.parameters = preset.parameters;
+  // One yardstick for every controller (docs/tuning.md, "One yardstick"): each case's cost against
+  // the hand-set SMFC with equivalent control on the plant tuned on, so that tunings of different
+  // controllers minimise the same function. A configuration file may set its own.
+  t.objective.reference = tune::make_preset(tune::Preset::smfc, plant::simulated_rig_params(), true).start;
+  t.yardstick = tune::Yardstick::reference;
   if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
     throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " +
                      o.controller);
@@ -55,6 +60,8 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
     t.holdout.clear();
   else if (!o.holdout.empty())
     t.holdout = scenarios(o.holdout, "--holdout");
+  for (const auto& w : o.warm_starts) t.warm_starts.push_back(controller::load_controller_config(w));
+  if (!o.yardstick.empty()) t.yardstick = *tune::parse_yardstick(o.yardstick);
   if (o.budget >= 0) t.budget = o.budget;
   if (o.robust >= 0) t.robust.variants = o.robust;
   if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
@@ -104,6 +111,14 @@ void setup(CLI::App& root) {
   cmd->add_option("--plant", o->plant,
                   "Identification run id, a plant parameter TOML file, or reference, simulated-rig")
       ->required();
+  cmd->add_option("--warm-start", o->warm_starts,
+                  "A tuned controller TOML to start from too, embedded in this kind (repeatable; an SMC is an SMFC "
+                  "with fixed gains)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--yardstick", o->yardstick,
+                  "Each case's cost against: reference (default: the hand-set SMFC with equivalent control, the "
+                  "same for every controller) or start (the start scores 1)")
+      ->check(CLI::IsMember({"reference", "start"}));
   cmd->add_option("--controller", o->controller,
                   "What to tune (docs/tuning.md, \"Presets\"): smfc, pi, smc, model-based-smc or smfc-fixed-gains")
       ->check(CLI::IsMember({"smfc", "pi", "smc", "model-based-smc", "smfc-fixed-gains"}))

@@ -84,10 +84,11 @@ struct PresetRow {
   tune::Preset preset;
   const char* label;
 };
-constexpr PresetRow kTuned[] = {{tune::Preset::smfc, "SMFC+eq"},
-                                {tune::Preset::pi, "PI+eq"},
+// In the order they are tuned: the SMFC last, warm-started from the three tuned baselines.
+constexpr PresetRow kTuned[] = {{tune::Preset::pi, "PI+eq"},
                                 {tune::Preset::smc, "SMC+eq"},
-                                {tune::Preset::model_based_smc, "MB-SMC"}};
+                                {tune::Preset::model_based_smc, "MB-SMC"},
+                                {tune::Preset::smfc, "SMFC+eq"}};
 constexpr const char* kHandSet = "hand-set SMFC";
 
 double sum_of(const Deployment& d, const std::vector<std::string>& cases, const char* metric) {
@@ -233,6 +234,11 @@ DemoResult run_demo(const DemoOptions& o) {
                                      "--out",
                                      o.out_dir + "/tuned-" + name};
     if (!o.global_algorithm.empty()) args.insert(args.end(), {"--global", o.global_algorithm});
+    // The demo's rig is simulated, so its sensor noise is known: tune with it (docs/tuning.md).
+    args.push_back("--noise");
+    if (row.preset == tune::Preset::smfc)
+      for (const auto& done : result.tunings)
+        args.insert(args.end(), {"--warm-start", o.out_dir + "/tuned-" + done.preset + ".toml"});
     const auto doc = run_stage(with(args), "tune " + name);
     Tuning t{row.label,
              name,

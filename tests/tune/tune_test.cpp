@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/tune/presets.hpp"
@@ -203,6 +204,44 @@ TEST(Tune, HeldOutSetIsScoredAndExposedAsMetrics) {
   EXPECT_EQ(find("cycloid", "in_sample.rmse_n"), s.tuned_episodes[0].metrics.rmse_n);
   EXPECT_EQ(find("cycloid", "start.in_sample.iae_ns"), s.start_episodes[0].metrics.iae_ns);
   EXPECT_NE(s.FullReport().find("held out"), std::string::npos);
+}
+
+// One yardstick: against the reference, a controller's cost does not depend on where its
+// tuning started (the same function for every start), and the reference itself scores 1 per case.
+TEST(Tune, ReferenceYardstickIsOneFunctionForEveryStart) {
+  auto poor = short_pi_tuning(1);  // the start only: its cost is the function's value there
+  poor.yardstick = Yardstick::reference;
+  auto fair = poor;
+  fair.start = controller::builtin_controller_config("pi");  // another start, same function
+  const TuneResult a = tune(plant::simulated_rig_params(), poor);
+  const TuneResult b = tune(plant::simulated_rig_params(), fair);
+  EXPECT_NE(a.summary.start_cost, 1.0);  // not its own yardstick
+  EXPECT_LT(b.summary.start_cost, a.summary.start_cost) << "the poor PI must score worse on the shared scale";
+  auto self = poor;
+  self.start = poor.objective.reference;  // the reference scored against itself: every ratio 1
+  EXPECT_NEAR(tune(plant::simulated_rig_params(), self).summary.start_cost, 1.0, 1e-12);
+}
+
+// Several baselines: each case's yardstick is the lowest cost any of them has on it, so a
+// controller that is one of them scores at least 1 (soft max of ratios >= 1 on the cases it does
+// not win) and the per-case best of two scores below both of their own yardsticks.
+TEST(Tune, BaselinesTakeThePerCaseBest) {
+  auto o = short_pi_tuning(1);
+  const auto poor = o.start;
+  const auto good = controller::builtin_controller_config("pi");
+  o.baselines = {poor, good};
+  o.start = good;
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  EXPECT_GE(r.summary.start_cost, 1.0 - 1e-12);
+  auto against_good = o;
+  against_good.baselines = {good};
+  EXPECT_NEAR(tune(plant::simulated_rig_params(), against_good).summary.start_cost, 1.0, 1e-12);
+  auto bad = o;
+  bad.baselines = {controller::ControllerConfig{}};
+  bad.baselines[0].pi.kp = std::nan("");
+  std::string why;
+  EXPECT_FALSE(bad.IsValid(&why));
+  EXPECT_NE(why.find("baselines[0]"), std::string::npos) << why;
 }
 
 TEST(Tune, RobustTuningUsesTheVariants) {

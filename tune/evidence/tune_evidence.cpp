@@ -1,6 +1,7 @@
 // The tuning evidence of docs/tuning.md ("Evidence"), from one command:
-//   build-tune/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
-//                                 [--budget 2000] [--threads 2] [--compare-aggregates 1]
+//   build/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
+//                            [--budget 2000] [--threads 2] [--compare-aggregates 1]
+//                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -143,6 +144,11 @@ int main(int argc, char** argv) {
   long long budget = 2000;
   int threads = 2;
   bool aggregates = false;
+  // The defaults are the documented evidence run (docs/tuning.md); each switch is an ablation.
+  bool common_baseline = true;  // every controller's case ratios against the hand-set SMFC + eq
+  bool reference_eq = true;     // every term normalised by the hand-set SMFC + eq's same term
+  int rounds = 1;               // 2: again from each result, against the per-case best of round 1
+  bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--plant"))
       plant_file = argv[i + 1];
@@ -152,6 +158,14 @@ int main(int argc, char** argv) {
       budget = std::stoll(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--threads"))
       threads = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--common-baseline"))
+      common_baseline = std::stoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--reference-eq"))
+      reference_eq = std::stoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--rounds"))
+      rounds = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--tune-noisy"))
+      tune_noisy = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--compare-aggregates"))
       aggregates = std::stoi(argv[i + 1]) != 0;
     else {
@@ -168,23 +182,61 @@ int main(int argc, char** argv) {
   const auto held_out = tune::default_holdout_scenarios();
 
   std::map<Preset, tune::TuneResult> tuned;
-  auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm) {
+  // Round 1: every controller from its hand-set start against the common yardstick. Round 2
+  // (--rounds 2): every controller again from its own round-1 result, the yardstick now the
+  // per-case best of all round-1 results (one function for all: "as close to the best known on
+  // every case as it can get"); each controller's two rounds together stay within the budget.
+  std::map<Preset, long long> used;
+  std::map<Preset, double> seconds;
+  std::vector<controller::ControllerConfig> yardstick = {tune::make_preset(Preset::smfc, model, true).start};
+  auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
+                 const controller::ControllerConfig* from) {
     const tune::TunePreset pr = tune::make_preset(p, model, true);
     tune::TuneOptions o;
-    o.start = pr.start;
+    o.start = from ? *from : pr.start;
     o.parameters = pr.parameters;
-    o.budget = budget;
+    o.budget = b;
     o.objective.threads = threads;
     o.warm_starts = std::move(warm);
+    if (common_baseline) o.baselines = yardstick;
+    if (reference_eq) o.objective.reference = tune::make_preset(Preset::smfc, model, true).start;
+    if (tune_noisy) {
+      o.objective.rig = tune::RigMode::noisy;
+      o.objective.seed = 7;  // not the judging seed
+    }
     tuned[p] = tune::tune(model, o);
+    used[p] += tuned[p].summary.evaluations;
+    seconds[p] += tuned[p].summary.time_s;
     std::fprintf(stderr, "%s: %s\n", tune::to_string(p), tuned[p].summary.BriefReport().c_str());
   };
-  run(Preset::pi, {});
-  run(Preset::smc, {tuned[Preset::pi].best});
-  run(Preset::model_based_smc, {});
-  run(Preset::smfc_fixed_gains, {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best});
-  run(Preset::smfc, {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best, tuned[Preset::pi].best,
-                     tuned[Preset::smfc_fixed_gains].best});
+  const Preset order[] = {Preset::pi, Preset::smc, Preset::model_based_smc, Preset::smfc_fixed_gains, Preset::smfc};
+  auto warm_of = [&](Preset p) -> std::vector<controller::ControllerConfig> {
+    switch (p) {
+      case Preset::smc:
+        return {tuned[Preset::pi].best};
+      case Preset::smfc_fixed_gains:
+        return {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best};
+      case Preset::smfc:
+        return {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best, tuned[Preset::pi].best,
+                tuned[Preset::smfc_fixed_gains].best};
+      default:
+        return {};
+    }
+  };
+  for (Preset p : order) run(p, warm_of(p), rounds > 1 ? budget / 2 : budget, nullptr);
+  if (rounds > 1) {
+    for (Preset p : order) yardstick.push_back(tuned[p].best);
+    std::map<Preset, controller::ControllerConfig> first;
+    for (Preset p : order) first[p] = tuned[p].best;
+    for (Preset p : order) {
+      std::vector<controller::ControllerConfig> warm = warm_of(p);
+      if (budget - used[p] > 0) run(p, std::move(warm), budget - used[p], &first[p]);
+    }
+  }
+  for (Preset p : order) {
+    tuned[p].summary.evaluations = used[p];
+    tuned[p].summary.time_s = seconds[p];
+  }
 
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");

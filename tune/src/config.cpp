@@ -10,6 +10,8 @@
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/core/toml_reader.hpp"
 #include "pneuforce/controller/factory.hpp"
+#include "pneuforce/plant/params.hpp"
+#include "pneuforce/tune/presets.hpp"
 
 namespace pneuforce::tune {
 
@@ -77,6 +79,12 @@ void read_search(TableReader r, TuneOptions& o) {
                                         "expected a whole number in [0, 2^31) (0: 2*(core dimension + 1))");
   o.design_radius = r.number("design_radius", o.design_radius);
   o.staged = r.boolean("staged", o.staged);
+  if (auto y = r.optional_string("yardstick")) {
+    if (auto parsed = parse_yardstick(*y))
+      o.yardstick = *parsed;
+    else
+      r.fail("yardstick", "expected \"start\" or \"reference\", got \"" + *y + "\"");
+  }
   r.finish();
   std::string why;
   if (!o.IsValid(&why)) {
@@ -90,10 +98,12 @@ void read_search(TableReader r, TuneOptions& o) {
 controller::ControllerConfig reference_controller(TableReader& r, const std::string& value,
                                                   const std::string& config_dir) {
   if (controller::is_builtin_controller(value)) return controller::builtin_controller_config(value);
+  // The hand-set SMFC with equivalent control; tune() builds its model term on the plant tuned on.
+  if (value == "smfc+eq") return make_preset(Preset::smfc, plant::simulated_rig_params(), true).start;
   std::filesystem::path p(value);
   if (p.is_relative() && !config_dir.empty()) p = std::filesystem::path(config_dir) / p;
   if (!std::filesystem::is_regular_file(p))
-    r.fail("reference", "expected pi, smc, smfc or a controller TOML file, got '" + value + "'");
+    r.fail("reference", "expected pi, smc, smfc, smfc+eq or a controller TOML file, got '" + value + "'");
   return controller::load_controller_config(p.string());
 }
 
@@ -277,6 +287,8 @@ std::string tune_options_to_json(const TuneOptions& o) {
                  {"design_points", o.design_points},
                  {"design_radius", o.design_radius},
                  {"staged", o.staged},
+                 {"yardstick", to_string(o.yardstick)},
+                 {"baselines", o.baselines.size()},
                  {"warm_starts", o.warm_starts.size()}};
   nlohmann::ordered_json holdout = nlohmann::ordered_json::array();
   for (const auto& s : o.holdout) holdout.push_back(s.name);
@@ -288,6 +300,7 @@ std::string tune_options_to_json(const TuneOptions& o) {
                     {"error_metric", to_string(b.error_metric)},
                     {"normalisation", to_string(b.normalisation)},
                     {"reference", controller::kind_name(b.reference.kind)},
+                    {"reference_terms", controller_terms(b.reference)},
                     {"error_weight", b.error_weight},
                     {"chattering_weight", b.chattering_weight},
                     {"air_weight", b.air_weight},

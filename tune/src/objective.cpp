@@ -226,7 +226,17 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     // Each worker owns its controller: clones are made here, on one thread, not per episode.
     for (auto& c : pool_->controllers) c = prototype->clone();
   }
-  const WorkerPool::Job job = [&](int worker, int j) {
+  // Longest episodes first: the six reference cases last 4 to 10 s, and handed out in their own
+  // order two threads finish 1 s apart (20 s against 19 s of work each). The slot, and so the
+  // noise seed and the sums, stay those of the job's own index.
+  std::vector<int> order(static_cast<std::size_t>(jobs));
+  for (int j = 0; j < jobs; ++j) order[static_cast<std::size_t>(j)] = j;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return options_.scenarios[static_cast<std::size_t>(a) % n_scen].duration_s >
+           options_.scenarios[static_cast<std::size_t>(b) % n_scen].duration_s;
+  });
+  const WorkerPool::Job job = [&](int worker, int k) {
+    const int j = order[static_cast<std::size_t>(k)];
     const auto v = static_cast<std::size_t>(j) / n_scen, s = static_cast<std::size_t>(j) % n_scen;
     EpisodeScore& e = out[static_cast<std::size_t>(j)];
     e.scenario = options_.scenarios[s].name;

@@ -292,6 +292,17 @@ double box_distance(const std::vector<double>& a, const std::vector<double>& b, 
   return d;
 }
 
+// The yardstick of TuneOptions::baselines: per episode, the lowest cost of any of them.
+Evaluation best_per_case(Objective& objective, const std::vector<controller::ControllerConfig>& baselines) {
+  Evaluation best = objective.evaluate(baselines.front());
+  for (std::size_t i = 1; i < baselines.size(); ++i) {
+    const Evaluation ev = objective.evaluate(baselines[i]);
+    for (std::size_t k = 0; k < best.episodes.size(); ++k)
+      if (ev.episodes[k].cost < best.episodes[k].cost) best.episodes[k] = ev.episodes[k];
+  }
+  return best;
+}
+
 void set_equivalent_plant(controller::ControllerConfig& c, const plant::Params& plant) {
   controller::EquivalentControlConfig& eq = c.kind == controller::ControllerKind::pi    ? c.pi.equivalent
                                             : c.kind == controller::ControllerKind::smc ? c.smc.equivalent
@@ -315,6 +326,14 @@ const char* to_string(Termination termination) {
       return "failed";
   }
   return "?";
+}
+
+const char* to_string(Yardstick yardstick) { return yardstick == Yardstick::start ? "start" : "reference"; }
+
+std::optional<Yardstick> parse_yardstick(std::string_view name) {
+  if (name == "start") return Yardstick::start;
+  if (name == "reference") return Yardstick::reference;
+  return std::nullopt;
 }
 
 std::optional<Termination> parse_termination(std::string_view name) {
@@ -358,6 +377,8 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (!(design_radius > 0.0 && design_radius <= 0.5)) return refuse("design_radius: must lie in (0, 0.5]");
   for (std::size_t i = 0; i < warm_starts.size(); ++i)
     if (!warm_starts[i].IsValid(&why)) return refuse("warm_starts[" + std::to_string(i) + "]: " + why);
+  for (std::size_t i = 0; i < baselines.size(); ++i)
+    if (!baselines[i].IsValid(&why)) return refuse("baselines[" + std::to_string(i) + "]: " + why);
   for (const auto& s : holdout)
     if (!(s.duration_s > 0.0 && std::isfinite(s.duration_s)))
       return refuse("holdout: '" + s.name + "' has no positive duration");
@@ -434,8 +455,9 @@ std::vector<std::vector<double>> start_points(Search& search, const std::vector<
   }
   std::stable_sort(scored.begin(), scored.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<std::vector<double>> out;
-  for (const auto& [cost, t] : scored) {
+  for (const auto& entry : scored) {
     if (static_cast<int>(out.size()) >= o.starts) break;
+    const std::vector<double>& t = entry.second;  // named, not a structured binding: clang 14 cannot capture those
     const bool distinct = std::all_of(out.begin(), out.end(),
                                       [&](const auto& q) { return box_distance(q, t, idx) > 0.25 * o.design_radius; });
     if (distinct) out.push_back(t);
@@ -479,6 +501,7 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   result.variants =
       draw_variants(plant, uncertainty && !uncertainty->empty() ? *uncertainty : fallback, options.robust);
   ObjectiveOptions objective_options = options.objective;
+  set_equivalent_plant(objective_options.reference, plant);  // a model-based yardstick is built on this plant too
   if (options.robust.variants > 0) {
     objective_options.aggregate = options.robust.aggregate;
     objective_options.k_std = options.robust.k_std;
@@ -493,7 +516,10 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   // a case made worse than the start is what the case aggregate penalises.
   const std::vector<double> x0 = parameterisation.to_vector(result.start);
   result.start_evaluation = objective.evaluate(result.start);
-  objective.set_baselines(result.start_evaluation);
+  std::vector<controller::ControllerConfig> baselines = options.baselines;
+  if (baselines.empty() && options.yardstick == Yardstick::reference) baselines.push_back(objective_options.reference);
+  for (auto& b : baselines) set_equivalent_plant(b, plant);
+  objective.set_baselines(baselines.empty() ? result.start_evaluation : best_per_case(objective, baselines));
   objective.aggregate(result.start_evaluation);
   try {
     search.record(x0, result.start_evaluation.cost, &result.start);
@@ -542,7 +568,7 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
     holdout_options.scenarios = options.holdout;
     Objective holdout(result.variants, holdout_options);
     result.start_holdout = holdout.evaluate(result.start);
-    holdout.set_baselines(result.start_holdout);
+    holdout.set_baselines(baselines.empty() ? result.start_holdout : best_per_case(holdout, baselines));
     holdout.aggregate(result.start_holdout);
     result.best_holdout = holdout.evaluate(result.best);
     s.start_holdout_cost = result.start_holdout.cost;

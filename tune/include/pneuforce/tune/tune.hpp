@@ -33,6 +33,15 @@ enum class Termination {
 const char* to_string(Termination termination);                       // "converged", "budget", "time_limit", ...
 std::optional<Termination> parse_termination(std::string_view name);  // also "time limit"
 
+// What each case's cost is divided by before the cases are combined (docs/tuning.md, "One
+// yardstick"):
+//   start      the start's cost on that case: the start scores 1, each tuning has its own scale;
+//   reference  the objective's reference controller's cost on that case: every controller tuned
+//              on one plant minimises the same function (what a comparison needs).
+enum class Yardstick { start, reference };
+const char* to_string(Yardstick yardstick);  // "start", "reference"
+std::optional<Yardstick> parse_yardstick(std::string_view name);
+
 struct TuneProgress {
   std::string stage;  // "start", "design", "start-1", "scales", "breakpoints", "polish", ...
   long long evaluations = 0;
@@ -66,6 +75,13 @@ struct TuneOptions {
   // Warm starts: tuned baselines (PI, SMC, another SMFC) embedded in the start's kind (see
   // embed_controller); each is scored exactly, like the start, before the search.
   std::vector<controller::ControllerConfig> warm_starts;
+  // The case ratios' denominators. `baselines`, when given, decide: each case's yardstick is the
+  // lowest cost any of them has on it (in sample and held out); give every controller of a
+  // comparison the same list and they all minimise one function. Otherwise `yardstick` does.
+  // Equivalent-control plants (of these, and of the objective's reference) are set to the
+  // plant tuned on.
+  Yardstick yardstick = Yardstick::start;
+  std::vector<controller::ControllerConfig> baselines;
   // Multi-start: design_points low-discrepancy points (0: 2*(core dimension + 1)) within
   // design_radius (box units) of the best warm start are scored; local searches on the core
   // coordinates then run from the `starts` best distinct points (starts >= 1).
