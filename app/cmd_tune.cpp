@@ -21,7 +21,7 @@ namespace {
 
 struct TuneCommandOptions {
   std::string plant, controller = "smfc", start, config, out, db_path, global, local, yardstick;
-  std::vector<std::string> scenarios, holdout, warm_starts;
+  std::vector<std::string> scenarios, holdout, validation, warm_starts;
   long long budget = -1;
   int robust = -1;
   double time_limit_s = -1.0;
@@ -42,6 +42,7 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
   // controllers minimise the same function. A configuration file may set its own.
   t.objective.reference = tune::make_preset(tune::Preset::smfc, plant::simulated_rig_params(), true).start;
   t.yardstick = tune::Yardstick::reference;
+  t.validation = tune::default_validation_scenarios();  // candidates chosen on it (docs/tuning.md, "Validation")
   if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
     throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " +
                      o.controller);
@@ -56,6 +57,10 @@ tune::TuneOptions build_options(const TuneCommandOptions& o) {
     }
   };
   if (!o.scenarios.empty()) t.objective.scenarios = scenarios(o.scenarios, "--scenarios");
+  if (o.validation == std::vector<std::string>{"none"})
+    t.validation.clear();
+  else if (!o.validation.empty())
+    t.validation = scenarios(o.validation, "--validation");
   if (o.holdout == std::vector<std::string>{"none"})
     t.holdout.clear();
   else if (!o.holdout.empty())
@@ -129,6 +134,10 @@ void setup(CLI::App& root) {
   cmd->add_option("--holdout", o->holdout,
                   "Held-out scenarios scored at the start and the end, never searched "
                   "(comma separated, or none; default sine-1hz, sine-3hz, multisine, smooth-steps at 1.5 kg)")
+      ->delimiter(',');
+  cmd->add_option("--validation", o->validation,
+                  "Validation scenarios that choose among the local searches' results, never searched "
+                  "(comma separated, or none; default smooth-steps-p0.5, multisine-p2.5, sine-1.5hz-p2.5)")
       ->delimiter(',');
   cmd->add_option("--start", o->start, "Start from this controller TOML (default: the kind's built-in defaults)");
   cmd->add_option("--scenarios", o->scenarios,

@@ -2,6 +2,7 @@
 //   build/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
 //                            [--budget 2000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
+//                            [--validation 0|1]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -148,6 +149,7 @@ int main(int argc, char** argv) {
   bool common_baseline = true;  // every controller's case ratios against the hand-set SMFC + eq
   bool reference_eq = true;     // every term normalised by the hand-set SMFC + eq's same term
   int rounds = 1;               // 2: again from each result, against the per-case best of round 1
+  bool validation = true;       // candidates chosen on the default validation set (pneuforce tune's default)
   bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--plant"))
@@ -164,6 +166,8 @@ int main(int argc, char** argv) {
       reference_eq = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--rounds"))
       rounds = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--validation"))
+      validation = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--tune-noisy"))
       tune_noisy = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--compare-aggregates"))
@@ -199,6 +203,7 @@ int main(int argc, char** argv) {
     o.objective.threads = threads;
     o.warm_starts = std::move(warm);
     if (common_baseline) o.baselines = yardstick;
+    if (validation) o.validation = tune::default_validation_scenarios();
     if (reference_eq) o.objective.reference = tune::make_preset(Preset::smfc, model, true).start;
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;

@@ -237,6 +237,17 @@ TuneOptions read(const toml::table& root, const std::string& source, const std::
       }
     }
   }
+  if (auto t = r.table("validation")) {
+    refuse_unknown(*t, {"scenarios"});
+    if (t->has("scenarios")) {
+      const auto names = string_array(*t, "scenarios");
+      try {
+        o.validation = names.empty() ? std::vector<sim::Scenario>{} : scenarios_by_name(names);  // []: none
+      } catch (const InputError& e) {
+        t->fail("scenarios", e.what());
+      }
+    }
+  }
   if (auto t = r.table("objective")) read_objective(*t, o.objective, config_dir);
   if (auto t = r.table("parameters")) read_parameters(*t, o.parameters);
   if (auto t = r.table("robust")) read_robust(*t, o.robust);
@@ -293,6 +304,9 @@ std::string tune_options_to_json(const TuneOptions& o) {
   nlohmann::ordered_json holdout = nlohmann::ordered_json::array();
   for (const auto& s : o.holdout) holdout.push_back(s.name);
   j["holdout"] = holdout;
+  nlohmann::ordered_json validation = nlohmann::ordered_json::array();
+  for (const auto& s : o.validation) validation.push_back(s.name);
+  j["validation"] = validation;
   const ObjectiveOptions& b = o.objective;
   nlohmann::ordered_json scen = nlohmann::ordered_json::array();
   for (const auto& s : b.scenarios) scen.push_back(s.name);

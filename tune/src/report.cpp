@@ -32,6 +32,7 @@ std::string TuneSummary::BriefReport() const {
   if (!tuned_holdout.empty())
     out += format("; held out %.6g -> %.6g (%.1f %% lower, gap %.1f points)", start_holdout_cost, holdout_cost,
                   holdout_improvement_pct(), generalisation_gap_pct());
+  if (candidates > 0) out += "; chosen on validation: " + chosen;
   if (status == Termination::failed) out += ": " + message;
   return out;
 }
@@ -42,14 +43,20 @@ std::string TuneSummary::FullReport() const {
   out += format("start terms       %s\ntuned terms       %s\n", start_terms.c_str(), tuned_terms.c_str());
   out += format(
       "objective         %s error, %s normalisation, %d scenarios x %d plants, %s over cases "
-      "(ratios to the start), %s over plants\n",
-      error_metric.c_str(), normalisation.c_str(), scenarios, variants, case_aggregate.c_str(), aggregate.c_str());
+      "(ratios to %s), %s over plants\n",
+      error_metric.c_str(), normalisation.c_str(), scenarios, variants, case_aggregate.c_str(), yardstick.c_str(),
+      aggregate.c_str());
   out += format("threads           %d\n", threads);
   out += format("evaluations       %lld\n", evaluations);
   out += format("time              %.2f s\n", time_s);
   out += format("termination       %s%s%s\n", to_string(status), message.empty() ? "" : ": ", message.c_str());
   out += format("start cost        %.6g\nbest cost         %.6g (%.1f %% lower)\n", start_cost, best_cost,
                 improvement_pct());
+  if (candidates > 0)
+    out += format(
+        "validation        %d candidates; chosen: %s (cost %.6g over in-sample + validation cases; the "
+        "best in sample cost %.6g)\n",
+        candidates, chosen.c_str(), validation_cost, best_in_sample_cost);
   if (!tuned_holdout.empty())
     out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n",
                   start_holdout_cost, holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());

@@ -87,6 +87,7 @@ struct Search {
   std::optional<controller::ControllerConfig> best_exact;  // when the best is a start scored as itself
   double best_cost = std::numeric_limits<double>::infinity();
   double stage_best = std::numeric_limits<double>::infinity();
+  std::vector<double> stage_best_x;  // where stage_best was
   std::vector<int> free;
   std::vector<double> base;
   bool interrupted = false, out_of_time = false;
@@ -106,7 +107,7 @@ struct Search {
   // can tell).
   void record(const std::vector<double>& t, double cost, const controller::ControllerConfig* exact) {
     cost_history.push_back(cost);
-    stage_best = std::min(stage_best, cost);
+    if (cost < stage_best) stage_best = cost, stage_best_x = t;
     if (cost < best_cost) {
       best_cost = cost;
       best_x = t;
@@ -230,6 +231,7 @@ StageReport run_stage(Search& search, const StageSpec& spec) {
   search.current = &opt;
   search.stage = spec.stage;
   search.stage_best = std::numeric_limits<double>::infinity();
+  search.stage_best_x.clear();
   try {
     const nlopt::result r = opt.optimize(y, f);
     report.result = result_name(r);
@@ -250,6 +252,7 @@ StageReport run_stage(Search& search, const StageSpec& spec) {
   report.evaluations = search.evaluations() - before;
   report.best_cost = search.best_cost;
   report.stage_cost = search.stage_best;
+  report.best_x = search.stage_best_x;
   report.time_s = search.elapsed() - t0;
   return report;
 }
@@ -347,6 +350,10 @@ std::optional<Termination> parse_termination(std::string_view name) {
 std::vector<std::string> global_algorithm_names() { return names_of(global_algorithms()); }
 std::vector<std::string> local_algorithm_names() { return names_of(local_algorithms()); }
 
+std::vector<sim::Scenario> default_validation_scenarios() {
+  return sim::scenarios_by_name({"smooth-steps-p0.5", "multisine-p2.5", "sine-1.5hz-p2.5"});
+}
+
 std::vector<sim::Scenario> default_holdout_scenarios() {
   std::vector<sim::Scenario> out;
   for (const char* name : {"sine-1hz-p1.5", "sine-3hz-p1.5", "multisine-p1.5", "smooth-steps-p1.5"})
@@ -386,6 +393,35 @@ bool TuneOptions::IsValid(std::string* error) const {
 }
 
 namespace {
+
+// Validation (TuneOptions::validation): the best of every multi-start local search and the best
+// overall, scored on the objective's cases and the validation cases together, against the same
+// yardstick; the lowest aggregate wins. Nothing here is seen by the search.
+void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisation& p,
+                          const ObjectiveOptions& objective_options,
+                          const std::vector<controller::ControllerConfig>& baselines, const TuneOptions& options) {
+  ObjectiveOptions vo = objective_options;
+  vo.scenarios.insert(vo.scenarios.end(), options.validation.begin(), options.validation.end());
+  Objective validation(result.variants, vo);
+  validation.set_baselines(baselines.empty() ? validation.evaluate(result.start)
+                                             : best_per_case(validation, baselines));
+  std::vector<std::pair<std::string, controller::ControllerConfig>> candidates = {{"best in sample", result.best}};
+  for (const auto& st : s.stages)
+    if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty())
+      candidates.emplace_back("best of " + st.stage, p.to_config(st.best_x));
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [name, config] : candidates) {
+    const double c = validation.cost(config);
+    if (c < best) {
+      best = c;
+      s.chosen = name;
+      result.best = config;
+    }
+  }
+  s.candidates = static_cast<int>(candidates.size());
+  s.validation_cost = best;
+  result.best_vector = p.to_vector(result.best);
+}
 
 // The local stages after the start points: multi-start on the core coordinates, then scales,
 // breakpoints and a polish of everything, restarted while it pays.
@@ -524,8 +560,8 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   try {
     search.record(x0, result.start_evaluation.cost, &result.start);
   } catch (const std::exception& e) {
-    s.stages.push_back(StageReport{"start", "-", 0, 1, search.best_cost, search.best_cost, 0.0, Termination::failed,
-                                   search.callback_error});
+    s.stages.push_back(StageReport{
+        "start", "-", 0, 1, search.best_cost, search.best_cost, 0.0, Termination::failed, search.callback_error, {}});
   }
 
   std::vector<controller::ControllerConfig> warm;
@@ -547,9 +583,16 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
       }
       if (s.stages.empty() || s.stages.back().status != Termination::failed) starts = start_points(search, warm);
     } catch (const std::exception& e) {  // a progress callback outside NLopt
-      s.stages.push_back(StageReport{search.stage, "-", 0, 0, search.best_cost, search.best_cost, 0.0,
+      s.stages.push_back(StageReport{search.stage,
+                                     "-",
+                                     0,
+                                     0,
+                                     search.best_cost,
+                                     search.best_cost,
+                                     0.0,
                                      Termination::failed,
-                                     search.callback_error.empty() ? e.what() : search.callback_error});
+                                     search.callback_error.empty() ? e.what() : search.callback_error,
+                                     {}});
     }
   }
   if (options.local_algorithm != "none" && !starts.empty() &&
@@ -559,6 +602,9 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   s.status = run_status(search, s.stages, &s.message);
   result.best_vector = search.best_x;
   result.best = search.best_exact ? *search.best_exact : parameterisation.to_config(search.best_x);
+  s.best_in_sample_cost = search.best_cost;
+  if (!options.validation.empty())
+    choose_on_validation(result, s, parameterisation, objective_options, baselines, options);
   result.cost_history = std::move(search.cost_history);
   result.best_history = std::move(search.best_history);
   result.best_evaluation = objective.evaluate(result.best);
@@ -592,6 +638,10 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   s.threads = objective.threads();
   s.aggregate = to_string(objective_options.aggregate);
   s.case_aggregate = to_string(objective_options.case_aggregate);
+  if (!options.baselines.empty())
+    s.yardstick = "the per-case best of " + std::to_string(options.baselines.size()) + " baseline controllers";
+  else if (options.yardstick == Yardstick::reference)
+    s.yardstick = "the reference, " + controller_terms(objective_options.reference);
   s.error_metric = to_string(objective_options.error_metric);
   s.normalisation = to_string(objective_options.normalisation);
   const auto start_values = parameterisation.physical_values(result.start);
@@ -615,6 +665,8 @@ std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
       {"", "holdout_improvement_pct", s.holdout_improvement_pct()},
       {"", "generalisation_gap_pct", s.generalisation_gap_pct()},
       {"", "evaluations", static_cast<double>(s.evaluations)},
+      {"", "cost.validation", s.validation_cost},
+      {"", "candidates", static_cast<double>(s.candidates)},
       {"", "time_s", s.time_s},
   };
   auto add = [&out](const std::string& prefix, const std::vector<EpisodeScore>& episodes) {

@@ -60,6 +60,9 @@ std::vector<std::string> local_algorithm_names();
 // The default held-out set: sine-1hz, sine-3hz, multisine and smooth-steps at 1.5 kg, a
 // payload the six reference cases (0 and 3 kg) do not have.
 std::vector<sim::Scenario> default_holdout_scenarios();
+// The default validation set (TuneOptions::validation): smooth steps at 0.5 kg (a held force:
+// integral action), a multisine and a 1.5 Hz sine at 2.5 kg; neither in sample nor held out.
+std::vector<sim::Scenario> default_validation_scenarios();
 
 struct TuneOptions {
   controller::ControllerConfig start = controller::builtin_controller_config("smfc");
@@ -94,6 +97,11 @@ struct TuneOptions {
   // Scored at the start and at the end, never by the search: generalisation (docs/tuning.md,
   // "Held out"). Empty: none. The same plant variants, normalisation and case aggregate.
   std::vector<sim::Scenario> holdout = default_holdout_scenarios();
+  // Candidates chosen on a validation set (docs/tuning.md, "Validation"): the best point of each
+  // multi-start local search and the best overall are scored on the objective's cases and these
+  // together, and the lowest case aggregate over both is the result (the search never sees
+  // them; the held-out set, which judges, is never used to choose). Empty: the best in sample.
+  std::vector<sim::Scenario> validation;
   double time_limit_s = 0.0;                          // 0: none
   std::uint64_t seed = 1;                             // nlopt::srand; the robust draws and the noise have their own
   std::function<void(const TuneProgress&)> progress;  // after every evaluation (optional)
@@ -111,7 +119,8 @@ struct StageReport {
   double stage_cost = 0.0;  // the best this stage found itself
   double time_s = 0.0;
   Termination status = Termination::converged;
-  std::string result;  // NLopt's result ("xtol reached", ...) or, when failed, its message
+  std::string result;          // NLopt's result ("xtol reached", ...) or, when failed, its message
+  std::vector<double> best_x;  // where the stage's best was (box coordinates; empty: none)
 };
 
 struct ParameterReport {
@@ -132,6 +141,7 @@ struct TuneSummary {
   double time_s = 0.0;
   int variants = 1, scenarios = 0, threads = 1;
   std::string aggregate, error_metric, normalisation;
+  std::string yardstick = "the start";  // what each case's cost is divided by
   std::vector<StageReport> stages;
   std::vector<ParameterReport> parameters;
   std::string case_aggregate;
@@ -140,6 +150,12 @@ struct TuneSummary {
   // start's held-out episodes, so the start scores 1 there as in sample.
   std::vector<EpisodeScore> start_holdout, tuned_holdout;  // on the nominal plant
   double start_holdout_cost = 0.0, holdout_cost = 0.0;
+  // With a validation set: the candidates scored, which one was chosen (0: the best in
+  // sample; k: the best of local search start-k), and its cost over in-sample + validation.
+  int candidates = 0;
+  std::string chosen = "best in sample";
+  double best_in_sample_cost = 0.0;  // of the best point in sample (= best_cost unless validation chose another)
+  double validation_cost = 0.0;
 
   double improvement_pct() const { return start_cost > 0.0 ? 100.0 * (1.0 - best_cost / start_cost) : 0.0; }
   double holdout_improvement_pct() const {
