@@ -6,80 +6,19 @@
 #include <memory>
 
 #include "command.hpp"
-#include "pneuforce/controller/config.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/db/stop_signal.hpp"
 #include "pneuforce/db/store.hpp"
-#include "pneuforce/plant/params.hpp"
-#include "pneuforce/sim/scenario.hpp"
-#include "pneuforce/tune/config.hpp"
-#include "pneuforce/tune/presets.hpp"
 #include "pneuforce/workflow/tune.hpp"
 
 namespace pneuforce::app {
 namespace {
 
 struct TuneCommandOptions {
-  std::string plant, controller = "smfc", start, config, out, db_path, global, local, yardstick;
-  std::vector<std::string> scenarios, holdout, validation, warm_starts;
-  long long budget = -1;
-  int robust = -1;
-  double time_limit_s = -1.0;
-  std::uint64_t seed = 0;
-  bool seed_given = false, controller_given = false, noise = false, ideal = false, json = false, quiet = false;
-  bool no_equivalent = false;
+  workflow::TuneChoices choices;
+  std::string plant, out, db_path;
+  bool json = false, quiet = false;
 };
-
-tune::TuneOptions build_options(const TuneCommandOptions& o) {
-  tune::TuneOptions t;
-  // The preset's start and coordinates; its equivalent control is rebuilt on the plant tuned on.
-  const tune::TunePreset preset =
-      tune::make_preset(*tune::parse_preset(o.controller), plant::simulated_rig_params(), !o.no_equivalent);
-  t.start = o.start.empty() ? preset.start : controller::load_controller_config(o.start);
-  t.parameters = preset.parameters;
-  // One yardstick for every controller (docs/tuning.md, "One yardstick"): each case's cost against
-  // the hand-set SMFC with equivalent control on the plant tuned on, so that tunings of different
-  // controllers minimise the same function. A configuration file may set its own.
-  t.objective.reference = tune::make_preset(tune::Preset::smfc, plant::simulated_rig_params(), true).start;
-  t.yardstick = tune::Yardstick::reference;
-  t.validation = tune::default_validation_scenarios();  // candidates chosen on it (docs/tuning.md, "Validation")
-  if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
-    throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " +
-                     o.controller);
-  if (!o.config.empty()) t = tune::load_tune_options(o.config, t);
-  auto scenarios = [](const std::vector<std::string>& names, const char* option) {
-    try {
-      auto list = sim::scenarios_by_name(names);
-      if (list.empty()) throw InputError("expected at least one scenario");
-      return list;
-    } catch (const InputError& e) {
-      throw InputError(std::string(option) + ": " + e.what());
-    }
-  };
-  if (!o.scenarios.empty()) t.objective.scenarios = scenarios(o.scenarios, "--scenarios");
-  if (o.validation == std::vector<std::string>{"none"})
-    t.validation.clear();
-  else if (!o.validation.empty())
-    t.validation = scenarios(o.validation, "--validation");
-  if (o.holdout == std::vector<std::string>{"none"})
-    t.holdout.clear();
-  else if (!o.holdout.empty())
-    t.holdout = scenarios(o.holdout, "--holdout");
-  for (const auto& w : o.warm_starts) t.warm_starts.push_back(controller::load_controller_config(w));
-  if (!o.yardstick.empty()) t.yardstick = *tune::parse_yardstick(o.yardstick);
-  if (o.budget >= 0) t.budget = o.budget;
-  if (o.robust >= 0) t.robust.variants = o.robust;
-  if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
-  if (o.seed_given) t.seed = t.objective.seed = t.robust.seed = o.seed;
-  if (o.noise && o.ideal) throw InputError("--noise and --ideal: choose one");
-  if (o.noise) t.objective.rig = tune::RigMode::noisy;
-  if (o.ideal) t.objective.rig = tune::RigMode::ideal;
-  if (!o.global.empty()) t.global_algorithm = o.global;
-  if (!o.local.empty()) t.local_algorithm = o.local;
-  std::string why;
-  if (!t.IsValid(&why)) throw InputError("tune: " + why);
-  return t;
-}
 
 void print_progress(const tune::TuneProgress& p) {
   std::fprintf(stderr, "tune: %-6s %6lld/%lld evaluations  best %.6g  elapsed %.1f s  ETA %.1f s\n", p.stage.c_str(),
@@ -88,7 +27,7 @@ void print_progress(const tune::TuneProgress& p) {
 
 void run(const TuneCommandOptions& o) {
   std::unique_ptr<db::Store> store = db::Store::open(o.db_path);
-  workflow::TuneRequest request{o.plant, build_options(o), o.out, {}};
+  workflow::TuneRequest request{o.plant, workflow::tune_options(o.choices), o.out, {}};
   auto last = std::chrono::steady_clock::now() - std::chrono::seconds(10);
   if (!o.quiet)
     request.progress = [&](const tune::TuneProgress& p) {
@@ -116,45 +55,49 @@ void setup(CLI::App& root) {
   cmd->add_option("--plant", o->plant,
                   "Identification run id, a plant parameter TOML file, or reference, simulated-rig")
       ->required();
-  cmd->add_option("--warm-start", o->warm_starts,
+  cmd->add_option("--warm-start", o->choices.warm_starts,
                   "A tuned controller TOML to start from too, embedded in this kind (repeatable; an SMC is an SMFC "
                   "with fixed gains)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--yardstick", o->yardstick,
+  cmd->add_option("--yardstick", o->choices.yardstick,
                   "Each case's cost against: reference (default: the hand-set SMFC with equivalent control, the "
                   "same for every controller) or start (the start scores 1)")
       ->check(CLI::IsMember({"reference", "start"}));
-  cmd->add_option("--controller", o->controller,
+  cmd->add_option("--controller", o->choices.controller,
                   "What to tune (docs/tuning.md, \"Presets\"): smfc, pi, smc, model-based-smc or smfc-fixed-gains")
       ->check(CLI::IsMember({"smfc", "pi", "smc", "model-based-smc", "smfc-fixed-gains"}))
       ->capture_default_str()
-      ->each([o](const std::string&) { o->controller_given = true; });
-  cmd->add_flag("--no-equivalent", o->no_equivalent,
+      ->each([o](const std::string&) { o->choices.controller_given = true; });
+  cmd->add_flag("--no-equivalent", o->choices.no_equivalent,
                 "Feedback only: no equivalent control from the plant (the model-based SMC always has it)");
-  cmd->add_option("--holdout", o->holdout,
+  cmd->add_option("--holdout", o->choices.holdout,
                   "Held-out scenarios scored at the start and the end, never searched "
                   "(comma separated, or none; default sine-1hz, sine-3hz, multisine, smooth-steps at 1.5 kg)")
       ->delimiter(',');
-  cmd->add_option("--validation", o->validation,
+  cmd->add_option("--validation", o->choices.validation,
                   "Validation scenarios that choose among the local searches' results, never searched "
                   "(comma separated, or none; default smooth-steps-p0.5, multisine-p2.5, sine-1.5hz-p2.5)")
       ->delimiter(',');
-  cmd->add_option("--start", o->start, "Start from this controller TOML (default: the kind's built-in defaults)");
-  cmd->add_option("--scenarios", o->scenarios,
+  cmd->add_option("--start", o->choices.start,
+                  "Start from this controller TOML (default: the kind's built-in defaults)");
+  cmd->add_option("--scenarios", o->choices.scenarios,
                   "Scenarios of the objective (comma separated; default the six reference cases)")
       ->delimiter(',');
-  cmd->add_option("--budget", o->budget, "Objective evaluations in all (default 2000)");
-  cmd->add_option("--robust", o->robust, "Plant variants drawn from the identification covariance (0: nominal only)");
-  cmd->add_option("--time-limit", o->time_limit_s, "Stop after this many seconds, keeping the best (0: none)");
-  cmd->add_option("--global", o->global, "Global algorithm: GN_CRS2_LM, GN_ISRES, GN_DIRECT_L, G_MLSL_LDS or none");
-  cmd->add_option("--local", o->local, "Local polish: LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or none");
-  cmd->add_flag("--noise", o->noise, "Simulate with the rig's sensor noise and 12-bit converters (seeded)");
-  cmd->add_flag("--ideal", o->ideal, "Simulate the plant alone: no valve deadband or lag, exact sensors");
-  cmd->add_option("--config", o->config, "Tuning configuration TOML ([search], [objective], [parameters], [robust])");
+  cmd->add_option("--budget", o->choices.budget, "Objective evaluations in all (default 2000)");
+  cmd->add_option("--robust", o->choices.robust,
+                  "Plant variants drawn from the identification covariance (0: nominal only)");
+  cmd->add_option("--time-limit", o->choices.time_limit_s, "Stop after this many seconds, keeping the best (0: none)");
+  cmd->add_option("--global", o->choices.global,
+                  "Global algorithm: GN_CRS2_LM, GN_ISRES, GN_DIRECT_L, G_MLSL_LDS or none");
+  cmd->add_option("--local", o->choices.local, "Local polish: LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or none");
+  cmd->add_flag("--noise", o->choices.noise, "Simulate with the rig's sensor noise and 12-bit converters (seeded)");
+  cmd->add_flag("--ideal", o->choices.ideal, "Simulate the plant alone: no valve deadband or lag, exact sensors");
+  cmd->add_option("--config", o->choices.config,
+                  "Tuning configuration TOML ([search], [objective], [parameters], [robust])");
   cmd->add_option("--out", o->out,
                   "Write the tuned controller to PREFIX.toml (and each fuzzy system to PREFIX.<system>.fll/.fis)");
-  cmd->add_option("--seed", o->seed, "Seed of the search, the noise and the robust draws")
-      ->each([o](const std::string&) { o->seed_given = true; });
+  cmd->add_option("--seed", o->choices.seed, "Seed of the search, the noise and the robust draws")
+      ->each([o](const std::string&) { o->choices.seed_given = true; });
   add_db_option(cmd, &o->db_path);
   add_json_option(cmd, &o->json);
   add_quiet_option(cmd, &o->quiet);

@@ -15,6 +15,23 @@
 
 namespace pneuforce::workflow {
 
+// What the command line chose, before it becomes TuneOptions (tune_options): the names and
+// files as given, -1 / empty for "not given".
+struct TuneChoices {
+  std::string controller = "smfc", start, config, global, local, yardstick;
+  std::vector<std::string> scenarios, holdout, validation, warm_starts;
+  long long budget = -1;
+  int robust = -1;
+  double time_limit_s = -1.0;
+  std::uint64_t seed = 0;
+  bool seed_given = false, controller_given = false, noise = false, ideal = false, no_equivalent = false;
+};
+
+// The options of `pneuforce tune`: the preset's start and coordinates, one yardstick (the hand-set
+// SMFC with equivalent control, docs/tuning.md), the default validation set, then the
+// configuration file, then the flags. Bad choices throw InputError naming the option.
+tune::TuneOptions tune_options(const TuneChoices& choices);
+
 struct TuneRequest {
   std::string plant;                                        // "NAME | FILE.toml | RUN_ID" (resolve_plant)
   tune::TuneOptions options;                                // progress and stop are set by run_tuning
