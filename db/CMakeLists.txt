@@ -4,7 +4,7 @@ pneuforce_library(db
   SOURCES
     src/rig_log_write.cpp src/rig_log_read.cpp
     src/sqlite.cpp src/schema.cpp src/run_id.cpp
-    src/store.cpp src/store_records.cpp src/store_samples.cpp src/sample_rows.cpp src/sample_writer.cpp
+    src/store.cpp src/store_records.cpp src/store_samples.cpp src/sample_blocks.cpp src/sample_writer.cpp
     src/stop_signal.cpp src/run_io.cpp src/compare.cpp
     src/log_profile.cpp src/log_profile_read.cpp src/log_read_csv.cpp src/log_timing.cpp src/mat_file.cpp
   DEPS pneuforce::core SQLite::SQLite3 Threads::Threads nlohmann_json::nlohmann_json

@@ -1,6 +1,11 @@
 // The streaming sample writer: the caller's thread pushes rows into a lock-free ring; one
 // writer thread with its own connection drains it in transactions that commit at least every
 // 100 ms, so a rig loop never waits on the disk.
+//
+// Rows gather per channel in an open block of kBlockRows. Each commit stores what the open
+// block gained since the last commit as small blocks; when the block is full, the small ones are
+// replaced by one full block in the same transaction. So a committed row is in the file within
+// one commit, and a long run still ends up in full blocks.
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -8,7 +13,7 @@
 #include <thread>
 
 #include "sample_ring.hpp"
-#include "sample_rows.hpp"
+#include "sample_blocks.hpp"
 #include "sqlite_store.hpp"
 
 namespace pneuforce::db {
@@ -24,13 +29,17 @@ class RingSampleWriter final : public SampleWriter {
  public:
   RingSampleWriter(const std::string& path, std::int64_t run_no, const std::vector<std::string>& columns,
                    std::size_t ring_rows)
-      : ring_(columns.size(), ring_rows), db_(path), run_no_(run_no) {
+      : ring_(columns.size(), ring_rows),
+        db_(path),
+        run_no_(run_no),
+        width_(columns.size()),
+        open_(columns.size() * kBlockRows) {
     db_.apply_policy();
     // A bulk writer: a larger page cache, and checkpoints (the only fsyncs in WAL with
     // synchronous=NORMAL) every 32 MB of log rather than every 4 MB.
     db_.exec("PRAGMA cache_size=-16384");
     db_.exec("PRAGMA wal_autocheckpoint=8192");
-    inserter_ = std::make_unique<SampleRowInserter>(db_, run_no, columns);
+    blocks_ = std::make_unique<BlockInserter>(db_, run_no);
     begin_ = std::make_unique<sql::Statement>(db_.raw(), "BEGIN IMMEDIATE");
     commit_ = std::make_unique<sql::Statement>(db_.raw(), "COMMIT");
     rollback_ = std::make_unique<sql::Statement>(db_.raw(), "ROLLBACK");
@@ -103,29 +112,47 @@ class RingSampleWriter final : public SampleWriter {
         const auto start = Clock::now();
         do {
           const std::uint64_t head = ring_.head();
-          const double* block[SampleRowInserter::kBlockRows];
-          for (; head - tail >= SampleRowInserter::kBlockRows; tail += SampleRowInserter::kBlockRows) {
-            for (int r = 0; r < SampleRowInserter::kBlockRows; ++r)
-              block[r] = ring_.row(tail + static_cast<std::uint64_t>(r));
-            inserter_->insert_block(next_k_, block);
-            next_k_ += SampleRowInserter::kBlockRows;
+          for (; tail != head; ++tail) {
+            const double* row = ring_.row(tail);
+            for (std::size_t c = 0; c < width_; ++c) open_[c * kBlockRows + open_rows_] = row[c];
+            if (++open_rows_ == kBlockRows) close_block();
           }
-          for (; tail != head; ++tail) inserter_->insert(next_k_++, ring_.row(tail));
           ring_.consume(tail);
         } while (ring_.head() != tail && Clock::now() - start < kMaxTransaction);
+        store_open_block();
         record_drops();
         commit_->run();
-        committed_rows_ = static_cast<std::uint64_t>(next_k_);
+        committed_rows_ = static_cast<std::uint64_t>(open_k0_) + open_rows_;
       }
     } catch (const std::exception& e) {
       rollback_->run();
       failed_ = true;
-      next_k_ = static_cast<std::int64_t>(committed_rows_);
       ring_.consume(ring_.head());
       std::lock_guard lock(mutex_);
       error_ = std::string("sample writer: ") + e.what();
     }
     return committed_rows_;
+  }
+
+  // The open block is full: one block per channel in place of the small ones stored so far.
+  void close_block() {
+    for (std::size_t c = 0; c < width_; ++c) {
+      const auto position = static_cast<std::int64_t>(c);
+      if (open_stored_ > 0) blocks_->erase(position, open_k0_, open_k0_ + static_cast<std::int64_t>(kBlockRows));
+      blocks_->insert(position, open_k0_, &open_[c * kBlockRows], kBlockRows);
+    }
+    open_k0_ += static_cast<std::int64_t>(kBlockRows);
+    open_rows_ = 0;
+    open_stored_ = 0;
+  }
+
+  // The rows of the open block not yet in the file, as one small block per channel.
+  void store_open_block() {
+    if (open_rows_ == open_stored_) return;
+    for (std::size_t c = 0; c < width_; ++c)
+      blocks_->insert(static_cast<std::int64_t>(c), open_k0_ + static_cast<std::int64_t>(open_stored_),
+                      &open_[c * kBlockRows + open_stored_], open_rows_ - open_stored_);
+    open_stored_ = open_rows_;
   }
 
   void record_drops() {
@@ -138,11 +165,16 @@ class RingSampleWriter final : public SampleWriter {
   SampleRing ring_;
   sql::Connection db_;
   std::int64_t run_no_;
-  std::unique_ptr<SampleRowInserter> inserter_;
+  std::size_t width_;
+  std::unique_ptr<BlockInserter> blocks_;
   std::unique_ptr<sql::Statement> begin_, commit_, rollback_, dropped_tag_;
 
-  // Writer-thread state.
-  std::int64_t next_k_ = 0;
+  // Writer-thread state: the open block (channel c's rows at open_[c * kBlockRows ...]) starts
+  // at row open_k0_, holds open_rows_ rows, of which open_stored_ are in the file as small blocks.
+  std::vector<double> open_;
+  std::int64_t open_k0_ = 0;
+  std::size_t open_rows_ = 0;
+  std::size_t open_stored_ = 0;
   std::uint64_t committed_rows_ = 0;
   std::uint64_t dropped_recorded_ = 0;
   bool failed_ = false;

@@ -1,9 +1,11 @@
 #include "schema.hpp"
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
 #include "pneuforce/core/error.hpp"
+#include "sample_blocks.hpp"
 
 namespace pneuforce::db {
 namespace {
@@ -121,7 +123,39 @@ CREATE VIEW run_extras AS
   JOIN runs r ON r.run_no = e.run_no;
 )sql";
 
-constexpr const char* kMigrations[] = {kMigration1};
+// Version 2: samples as blocks (sample_blocks.hpp). Version 1's one row per sample cost about
+// 2 us of SQLite per row: a one-hour 1 kHz log took 7 s to store. Blocks are rows of a rowid
+// table (a BLOB of 8 KB belongs in overflow pages, not in a WITHOUT ROWID key), found by the
+// unique (run_no, channel, k0).
+constexpr const char* kMigration2 = R"sql(
+CREATE TABLE sample_blocks (
+  run_no  INTEGER NOT NULL,
+  channel INTEGER NOT NULL,
+  k0      INTEGER NOT NULL CHECK (k0 >= 0),
+  n       INTEGER NOT NULL CHECK (n BETWEEN 1 AND 1024),
+  data    BLOB NOT NULL CHECK (length(data) = 8 * n),
+  UNIQUE (run_no, channel, k0),
+  FOREIGN KEY (run_no, channel) REFERENCES channels (run_no, position) ON DELETE CASCADE
+) STRICT;
+)sql";
+
+static_assert(kBlockRows == 1024, "the CHECK of sample_blocks.n in kMigration2 says 1024");
+
+void migrate_1(sql::Connection& db) { db.exec(kMigration1); }
+
+void migrate_2(sql::Connection& db) {
+  db.exec(kMigration2);
+  const BlockMigration moved = move_row_samples_to_blocks(db);
+  // A database made by an older pneuforce: say once what happened to its samples.
+  if (moved.runs > 0)
+    std::fprintf(stderr,
+                 "pneuforce: %s: schema version 1 -> 2: moved the samples of %lld runs (%lld rows) from the tables "
+                 "samples and sample_extras into sample_blocks (docs/schema.md)\n",
+                 db.path().c_str(), static_cast<long long>(moved.runs), static_cast<long long>(moved.rows));
+}
+
+using Migration = void (*)(sql::Connection&);
+constexpr Migration kMigrations[] = {migrate_1, migrate_2};
 static_assert(sizeof(kMigrations) / sizeof(kMigrations[0]) == kSchemaVersion);
 
 bool is_not_a_database(const std::exception& e) {
@@ -179,7 +213,7 @@ void check_and_migrate(sql::Connection& db) {
   sql::Transaction tx(db);
   const Header h = read_header(db);
   refuse_foreign(db, h);
-  for (auto v = h.user_version; v < kSchemaVersion; ++v) db.exec(kMigrations[v]);
+  for (auto v = h.user_version; v < kSchemaVersion; ++v) kMigrations[v](db);
   if (h.user_version < kSchemaVersion) {
     db.exec("PRAGMA application_id=" + std::to_string(kApplicationId));
     db.exec("PRAGMA user_version=" + std::to_string(kSchemaVersion));

@@ -4,7 +4,7 @@
 
 namespace pneuforce::db {
 
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 // PRAGMA application_id of a pneuforce run database ("pnfr").
 inline constexpr int kApplicationId = 0x706E6672;
 

@@ -44,6 +44,11 @@ Statement& Statement::bind_blob(int index, std::string_view bytes) {
     throw_error(db_, "bind");
   return *this;
 }
+Statement& Statement::bind_blob_static(int index, const void* bytes, std::size_t size) {
+  if (sqlite3_bind_blob64(stmt_, index, size == 0 ? "" : bytes, size, SQLITE_STATIC) != SQLITE_OK)
+    throw_error(db_, "bind");
+  return *this;
+}
 Statement& Statement::bind_null(int index) {
   if (sqlite3_bind_null(stmt_, index) != SQLITE_OK) throw_error(db_, "bind");
   return *this;
@@ -81,6 +86,10 @@ std::string Statement::text(int column) const {
 std::string Statement::blob(int column) const {
   const auto* p = static_cast<const char*>(sqlite3_column_blob(stmt_, column));
   return p ? std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column))) : std::string();
+}
+std::string_view Statement::blob_view(int column) const {
+  const auto* p = static_cast<const char*>(sqlite3_column_blob(stmt_, column));
+  return p ? std::string_view(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column))) : std::string_view();
 }
 std::optional<double> Statement::optional_real(int column) const {
   if (is_null(column)) return std::nullopt;

@@ -32,6 +32,8 @@ class Statement {
   Statement& bind(int index, const char* text) { return bind(index, std::string_view(text)); }
   Statement& bind(int index, const std::string& text) { return bind(index, std::string_view(text)); }
   Statement& bind_blob(int index, std::string_view bytes);
+  // Without a copy: `bytes` must stay valid until the statement is reset (run() resets).
+  Statement& bind_blob_static(int index, const void* bytes, std::size_t size);
   Statement& bind_null(int index);
   template <class T>
   Statement& bind(int index, const std::optional<T>& value) {
@@ -47,6 +49,8 @@ class Statement {
   std::int64_t integer(int column) const;
   std::string text(int column) const;
   std::string blob(int column) const;
+  // The bytes in place, valid until the next step() or reset().
+  std::string_view blob_view(int column) const;
   std::optional<double> optional_real(int column) const;
   std::optional<std::int64_t> optional_integer(int column) const;
 

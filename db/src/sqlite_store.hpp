@@ -81,11 +81,10 @@ class SqliteStore final : public Store {
 // Shared by the store and its writers.
 std::string utc_now_iso();
 std::string this_host();
-// Registers the columns of a run's samples (channels table); returns the standard-column
-// name for each (or "" for an extra, stored in sample_extras at its position).
-std::vector<std::string> register_channels(sql::Connection& db, std::int64_t run_no, const std::string& id,
-                                           const std::vector<std::string>& columns);
-bool is_standard_channel(const std::string& name);
+// Registers the columns of a run's samples (channels table), in order; their samples are
+// stored in sample_blocks under each column's position.
+void register_channels(sql::Connection& db, std::int64_t run_no, const std::string& id,
+                       const std::vector<std::string>& columns);
 std::unique_ptr<SampleWriter> make_sample_writer(const std::string& path, std::int64_t run_no,
                                                  const std::vector<std::string>& columns, std::size_t ring_rows);
 

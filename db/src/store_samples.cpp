@@ -1,9 +1,8 @@
-// Samples of a run as a whole log: stored in one transaction (add_samples, import_rig_log) and
-// read back as a rig log with the columns and metadata in their original order.
-#include <limits>
-
+// Samples of a run as a whole log: stored in one transaction (add_samples, import_rig_log) as
+// blocks of each column, and read back as a rig log with the columns and metadata in their
+// original order.
 #include "pneuforce/core/error.hpp"
-#include "sample_rows.hpp"
+#include "sample_blocks.hpp"
 #include "sqlite_store.hpp"
 
 namespace pneuforce::db {
@@ -19,23 +18,8 @@ void SqliteStore::insert_samples(std::int64_t run, const std::string& id, const 
         .bind(3, log.metadata[i].first)
         .bind(4, log.metadata[i].second)
         .run();
-  SampleRowInserter rows(db_, run, log.columns);
-  // Rows are gathered from the log's columns in blocks of the inserter's size.
-  constexpr std::size_t kBlock = SampleRowInserter::kBlockRows;
-  const std::size_t width = log.columns.size();
-  std::vector<double> buffer(kBlock * width);
-  const double* block[kBlock];
-  for (std::size_t r = 0; r < kBlock; ++r) block[r] = &buffer[r * width];
-  std::size_t k = 0;
-  for (; k + kBlock <= log.rows(); k += kBlock) {
-    for (std::size_t r = 0; r < kBlock; ++r)
-      for (std::size_t c = 0; c < width; ++c) buffer[r * width + c] = log.data[c][k + r];
-    rows.insert_block(static_cast<std::int64_t>(k), block);
-  }
-  for (; k < log.rows(); ++k) {
-    for (std::size_t c = 0; c < width; ++c) buffer[c] = log.data[c][k];
-    rows.insert(static_cast<std::int64_t>(k), buffer.data());
-  }
+  BlockInserter blocks(db_, run);
+  insert_sample_columns(blocks, log.data, log.rows());
 }
 
 void SqliteStore::add_samples(const std::string& id, const RigLog& log) {
@@ -71,9 +55,7 @@ std::unique_ptr<SampleWriter> SqliteStore::open_sample_writer(const std::string&
   return make_sample_writer(db_.path(), run, columns, ring_rows);
 }
 
-std::int64_t SqliteStore::sample_count(const std::string& id) {
-  return db_.scalar_integer("SELECT count(*) FROM samples WHERE run_no = " + std::to_string(run_no(id)));
-}
+std::int64_t SqliteStore::sample_count(const std::string& id) { return stored_rows(db_, run_no(id)); }
 
 RigLog SqliteStore::samples(const std::string& id) {
   const std::string full = resolve(id);
@@ -90,35 +72,7 @@ RigLog SqliteStore::samples(const std::string& id) {
     channels.bind(1, run);
     while (channels.step()) log.add_column(channels.text(0));
     channels.reset();
-
-    std::string names = "k";
-    std::vector<std::size_t> standard;
-    for (const auto& channel : standard_channels())
-      if (auto c = log.column_index(channel)) {
-        names += ", " + channel;
-        standard.push_back(*c);
-      }
-    auto& rows = db_.prepare("SELECT " + names + " FROM samples WHERE run_no = ? ORDER BY k");
-    rows.bind(1, run);
-    while (rows.step())
-      for (std::size_t i = 0; i < standard.size(); ++i)
-        log.data[standard[i]].push_back(rows.real(static_cast<int>(i) + 1));
-    rows.reset();
-    const std::size_t n =
-        standard.empty() ? static_cast<std::size_t>(db_.scalar_integer(
-                               "SELECT count(DISTINCT k) FROM sample_extras WHERE run_no = " + std::to_string(run)))
-                         : log.data[standard.front()].size();
-    auto& extra = db_.prepare("SELECT k, value FROM sample_extras WHERE run_no = ? AND channel = ? ORDER BY k");
-    for (std::size_t c = 0; c < log.columns.size(); ++c) {
-      if (is_standard_channel(log.columns[c])) continue;
-      log.data[c].assign(n, std::numeric_limits<double>::quiet_NaN());
-      extra.bind(1, run).bind(2, static_cast<std::int64_t>(c));
-      while (extra.step()) {
-        const auto k = static_cast<std::size_t>(extra.integer(0));
-        if (k < n) log.data[c][k] = extra.real(1);
-      }
-      extra.reset();
-    }
+    log.data = read_sample_columns(db_, run, full, log.columns);
     db_.exec("COMMIT");
   } catch (...) {
     db_.exec("ROLLBACK");

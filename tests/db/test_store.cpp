@@ -150,8 +150,6 @@ TEST_F(StoreTest, ImportExportReproducesTheFile) {
   for (const char* n : {"x", "t", "u1", "u2", "p1", "p2", "f", "x_true"}) log.add_column(n);
   for (int k = 0; k < 500; ++k) {
     const double t = k * 1e-3;
-    // No -0.0: SQLite stores integral REALs as integers, so -0 reads back as 0 (an equal value
-    // but another text); see docs/schema.md.
     const double row[] = {
         0.01 + 1e-9 * k,  t,      std::sin(t) / 3, -std::sin(t + 1e-3) / 7, 3e5 + k / 3.0, 2e5 + k / 7.0,
         50 + std::exp(t), 0.1 / 3};
