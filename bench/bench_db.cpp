@@ -1,6 +1,6 @@
 // The run database: how fast 1 kHz rig samples stream in through the writer, what one push
 // costs the rig loop, how long comparing 100 runs takes, importing a one-minute log, and
-// reading and importing a one-hour log through a log profile.
+// reading, storing and importing a one-hour log through a log profile.
 #include <time.h>
 #include <unistd.h>
 
@@ -226,7 +226,29 @@ void BM_ReadOneHourLogThroughProfile(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * kHourRows);
 }
-BENCHMARK(BM_ReadOneHourLogThroughProfile)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(3);
+BENCHMARK(BM_ReadOneHourLogThroughProfile)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5);
+
+// Storing alone: the one-hour log, already read, as one run in a fresh database (channels,
+// metadata and 3.6 M rows of 8 channels in one transaction), as import_log_file does it.
+void BM_StoreOneHourLog(benchmark::State& state) {
+  const LogProfile profile = log_profile_from_string(kHourProfile, "hour.toml");
+  const ProfiledLog read = read_profiled_log(hour_log_file(), profile);
+  const RigLog& log = read.segments.at(0).log;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const std::string path = fresh_db("hour-store");
+    auto store = Store::open(path);
+    state.ResumeTiming();
+    const std::string id = store->import_rig_log(log, {RunKind::experiment, "hour", "{}", {}, ""});
+    state.PauseTiming();
+    if (store->sample_count(id) != kHourRows) state.SkipWithError("rows lost");
+    store.reset();
+    remove_db(path);
+    state.ResumeTiming();
+  }
+  state.SetItemsProcessed(state.iterations() * kHourRows);
+}
+BENCHMARK(BM_StoreOneHourLog)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5);
 
 // `pneuforce import --profile` of the same file: reading plus storing the run (samples in one
 // transaction, the metrics, the raw timestamps as an artifact) in a fresh database.
@@ -251,7 +273,7 @@ BENCHMARK(BM_ImportOneHourLogThroughProfile)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)
-    ->Repetitions(3);
+    ->Repetitions(5);
 
 }  // namespace
 

@@ -64,21 +64,19 @@ double to_si(const ChannelMap& map, double raw, double ambient_pa, double period
 }
 
 std::string value_problem(Channel channel, double si) {
+  if (value_ok(channel, si)) return "";
   char buf[160];
   switch (channel) {
     case Channel::p1:
     case Channel::p2:
     case Channel::ps:
-      if (si > 0.0) return "";
       std::snprintf(buf, sizeof buf, "expected an absolute pressure above 0 Pa, found %.6g Pa after conversion", si);
       return buf;
     case Channel::u1:
     case Channel::u2:
-      if (std::abs(si) <= 1.05) return "";
       std::snprintf(buf, sizeof buf, "expected a command in [-1.05, 1.05] after conversion, found %.6g", si);
       return buf;
     default:
-      if (std::isfinite(si)) return "";
       return "expected a finite value after conversion";
   }
 }

@@ -139,6 +139,9 @@ class CsvReader {
     split(line.text, profile_.delimiter, fields_, starts_);
     width_ = fields_.size();
     header_line_ = line.number;
+    wanted_.assign(width_, 0);
+    picked_.assign(width_, {});
+    picked_start_.assign(width_, 0);
     for (std::size_t c = 0; c < kChannelCount; ++c) {
       const ChannelMap& map = profile_.channels[c];
       if (!map.mapped) continue;
@@ -158,6 +161,7 @@ class CsvReader {
         field = static_cast<std::size_t>(map.index) - 1;
       }
       field_of_[c] = field;
+      wanted_[field] = 1;
       mapped_.push_back(c);
       table_.si[c].reserve(expected_rows(line));
       table_.label[c] = profile_.header ? "column '" + std::string(unquote(fields_[field])) + "'"
@@ -194,9 +198,26 @@ class CsvReader {
     return found;
   }
 
+  // One pass over the line that only remembers the mapped fields (a one-hour log is 3.6 M
+  // lines); a line with the wrong field count is split again, the slow way, for the message.
   void row(const Line& line) {
-    split(line.text, profile_.delimiter, fields_, starts_);
-    if (fields_.size() != width_) {
+    const char* const begin = line.text.data();
+    const char* const end = begin + line.text.size();
+    const char delimiter = profile_.delimiter;
+    std::size_t count = 0;
+    const char* field = begin;
+    for (const char* p = begin;; ++p) {
+      if (p != end && *p != delimiter) continue;
+      if (count < width_ && wanted_[count]) {
+        picked_[count] = std::string_view(field, static_cast<std::size_t>(p - field));
+        picked_start_[count] = static_cast<int>(field - begin) + 1;
+      }
+      ++count;
+      if (p == end) break;
+      field = p + 1;
+    }
+    if (count != width_) {
+      split(line.text, delimiter, fields_, starts_);
       const int column = fields_.size() > width_ ? starts_[width_] : static_cast<int>(line.text.size()) + 1;
       fail(line.number, column,
            "expected " + std::to_string(width_) + " fields as on line " + std::to_string(header_line_) + ", found " +
@@ -206,16 +227,16 @@ class CsvReader {
     for (const std::size_t c : mapped_) {
       const std::size_t f = field_of_[c];
       double raw = 0.0;
-      if (!parse_number(fields_[f], profile_.decimal, raw))
-        fail(line.number, starts_[f],
+      if (!parse_number(picked_[f], profile_.decimal, raw))
+        fail(line.number, picked_start_[f],
              table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): expected a finite number" +
-                 (profile_.decimal == ',' ? " with a decimal comma" : "") + ", found '" + visible(fields_[f]) + "'");
+                 (profile_.decimal == ',' ? " with a decimal comma" : "") + ", found '" + visible(picked_[f]) + "'");
       const ChannelMap& map = profile_.channels[c];
       const double si = to_si(map, raw, profile_.ambient_pa, period);
-      if (const std::string why = value_problem(static_cast<Channel>(c), si); !why.empty())
-        fail(line.number, starts_[f],
-             table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " + why + " (the file has " +
-                 describe_raw(map, raw) + ")");
+      if (!value_ok(static_cast<Channel>(c), si))
+        fail(line.number, picked_start_[f],
+             table_.label[c] + " (channel '" + to_string(static_cast<Channel>(c)) + "'): " +
+                 value_problem(static_cast<Channel>(c), si) + " (the file has " + describe_raw(map, raw) + ")");
       table_.si[c].push_back(si);
     }
     if (table_.row_line.empty()) table_.row_line.reserve(expected_rows(line));
@@ -233,6 +254,10 @@ class CsvReader {
   std::vector<std::size_t> mapped_;
   std::vector<std::string_view> fields_;
   std::vector<int> starts_;
+  // Per field of a row: whether a channel reads it, and where it was on the last line.
+  std::vector<char> wanted_;
+  std::vector<std::string_view> picked_;
+  std::vector<int> picked_start_;
 };
 
 }  // namespace

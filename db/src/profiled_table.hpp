@@ -3,6 +3,7 @@
 // (each value checked where it was read, so a refusal can name its line and column), then
 // timing and resampling into rig logs.
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -26,8 +27,22 @@ struct ProfiledTable {
 
 // The value in SI of a raw number of the file (time in `sample` units needs the period).
 double to_si(const ChannelMap& map, double raw, double ambient_pa, double period_s);
-// Why an SI value cannot be stored in its channel, or "" (pressures above 0, commands in
-// [-1.05, 1.05]).
+// Whether an SI value can be stored in its channel: pressures above 0, commands in
+// [-1.05, 1.05], anything finite.
+inline bool value_ok(Channel channel, double si) {
+  switch (channel) {
+    case Channel::p1:
+    case Channel::p2:
+    case Channel::ps:
+      return si > 0.0;
+    case Channel::u1:
+    case Channel::u2:
+      return si >= -1.05 && si <= 1.05;
+    default:
+      return si >= -std::numeric_limits<double>::max() && si <= std::numeric_limits<double>::max();
+  }
+}
+// Why an SI value cannot be stored in its channel, or "" when value_ok.
 std::string value_problem(Channel channel, double si);
 // "P1 [bar] = -2 bar gauge" for the messages: what the file said and how it was converted.
 std::string describe_raw(const ChannelMap& map, double raw);
