@@ -88,10 +88,13 @@ std::vector<ImportedRun> import_log_file(Store& store, const std::string& path, 
   for (std::size_t i = 0; i < n; ++i) {
     const ProfiledSegment& seg = read.segments[i];
     const std::string suffix = n > 1 ? "-seg" + std::to_string(i + 1) : "";
+    // The run, its samples, the timing metrics and the raw times in one transaction: a segment is
+    // stored whole or not at all.
+    std::vector<ArtifactRecord> artifacts;
+    if (seg.timing.resampled) artifacts.push_back({"raw-times.csv", "text/csv", raw_times_csv(seg.raw_t)});
     const std::string id =
-        store.import_rig_log(seg.log, experiment_run(seg.log, path, profile ? source_path(p.source) : "", suffix));
-    store.add_metrics(id, timing_metrics(seg.timing));
-    if (seg.timing.resampled) store.add_artifact(id, {"raw-times.csv", "text/csv", raw_times_csv(seg.raw_t)});
+        store.import_rig_log(seg.log, experiment_run(seg.log, path, profile ? source_path(p.source) : "", suffix),
+                             timing_metrics(seg.timing), artifacts);
     out.push_back({id, seg.log.rows(), seg.timing.BriefReport()});
   }
   return out;

@@ -50,7 +50,9 @@ class SqliteStore final : public Store {
   void add_samples(const std::string& id, const RigLog& log) override;
   std::unique_ptr<SampleWriter> open_sample_writer(const std::string& id, const std::vector<std::string>& columns,
                                                    std::size_t ring_rows) override;
-  std::string import_rig_log(const RigLog& log, const NewRun& run) override;
+  using Store::import_rig_log;
+  std::string import_rig_log(const RigLog& log, const NewRun& run, const std::vector<MetricRecord>& metrics,
+                             const std::vector<ArtifactRecord>& artifacts) override;
 
   std::optional<RunInfo> find_run(const std::string& id_or_prefix) override;
   std::vector<RunInfo> list_runs(const RunFilter& filter) override;
@@ -71,6 +73,8 @@ class SqliteStore final : public Store {
   // Inside an open transaction.
   std::string insert_run(const NewRun& run);
   void insert_samples(std::int64_t run_no, const std::string& id, const RigLog& log);
+  void insert_metrics(const std::string& id, const std::vector<MetricRecord>& metrics);
+  void insert_artifact(const std::string& id, const ArtifactRecord& artifact);
   std::int64_t run_no(const std::string& id);  // throws InputError for an unknown id
   std::string resolve(const std::string& id_or_prefix);
 

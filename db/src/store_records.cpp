@@ -20,29 +20,39 @@ void SqliteStore::add_parameters(const std::string& id, const std::vector<Parame
   tx.commit();
 }
 
-void SqliteStore::add_metrics(const std::string& id, const std::vector<MetricRecord>& metrics) {
-  const std::string run = resolve(id);
-  sql::Transaction tx(db_);
+void SqliteStore::insert_metrics(const std::string& id, const std::vector<MetricRecord>& metrics) {
   auto& s = db_.prepare(
       "INSERT INTO metrics (run_id, scenario, key, value) VALUES (?, ?, ?, ?) "
       "ON CONFLICT (run_id, scenario, key) DO UPDATE SET value = excluded.value");
-  for (const auto& m : metrics) s.bind(1, run).bind(2, m.scenario).bind(3, m.key).bind(4, m.value).run();
+  for (const auto& m : metrics) s.bind(1, id).bind(2, m.scenario).bind(3, m.key).bind(4, m.value).run();
+}
+
+void SqliteStore::add_metrics(const std::string& id, const std::vector<MetricRecord>& metrics) {
+  const std::string run = resolve(id);
+  sql::Transaction tx(db_);
+  insert_metrics(run, metrics);
   tx.commit();
 }
 
-void SqliteStore::add_artifact(const std::string& id, const ArtifactRecord& artifact) {
+void SqliteStore::insert_artifact(const std::string& id, const ArtifactRecord& artifact) {
   if (artifact.name.empty()) throw InputError("artifact: a name is required");
-  const std::string run = resolve(id);
   auto& s = db_.prepare(
       "INSERT INTO artifacts (run_id, name, media_type, content, created_at) VALUES (?, ?, ?, ?, ?) "
       "ON CONFLICT (run_id, name) DO UPDATE SET media_type = excluded.media_type, content = excluded.content, "
       "created_at = excluded.created_at");
-  s.bind(1, run)
+  // The content is bound in place (run() is done with it before returning): an import's raw
+  // timestamps are 30 MB.
+  s.bind(1, id)
       .bind(2, artifact.name)
       .bind(3, artifact.media_type)
-      .bind_blob(4, artifact.content)
+      .bind_blob_static(4, artifact.content.data(), artifact.content.size())
       .bind(5, utc_now_iso());
   s.run();
+}
+
+void SqliteStore::add_artifact(const std::string& id, const ArtifactRecord& artifact) {
+  if (artifact.name.empty()) throw InputError("artifact: a name is required");
+  insert_artifact(resolve(id), artifact);
 }
 
 void SqliteStore::add_lineage(const std::string& id, const std::vector<LineageRecord>& parents) {

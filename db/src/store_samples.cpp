@@ -30,10 +30,13 @@ void SqliteStore::add_samples(const std::string& id, const RigLog& log) {
   tx.commit();
 }
 
-std::string SqliteStore::import_rig_log(const RigLog& log, const NewRun& run) {
+std::string SqliteStore::import_rig_log(const RigLog& log, const NewRun& run, const std::vector<MetricRecord>& metrics,
+                                        const std::vector<ArtifactRecord>& artifacts) {
   sql::Transaction tx(db_);
   std::string id = insert_run(run);
   insert_samples(run_no(id), id, log);
+  insert_metrics(id, metrics);
+  for (const auto& artifact : artifacts) insert_artifact(id, artifact);
   const std::string now = utc_now_iso();
   db_.prepare("UPDATE runs SET status = 'finished', ended_at = ?, heartbeat_at = ? WHERE id = ?")
       .bind(1, now)

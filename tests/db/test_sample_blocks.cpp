@@ -196,6 +196,28 @@ TEST_F(SampleBlocksTest, AFailedImportStoresNothing) {
     EXPECT_EQ(query_integer(path, std::string("SELECT count(*) FROM ") + table), 0) << table;
 }
 
+TEST_F(SampleBlocksTest, AnImportWithItsMetricsAndArtifactsIsOneTransaction) {
+  const RigLog log = awkward_log(kColumns, 3000);
+  NewRun run;
+  run.kind = RunKind::experiment;
+  run.name = "whole";
+  const std::vector<MetricRecord> metrics = {{"import", "jitter_std_s", 2.9e-5}, {"import", "resampled", 1.0}};
+  const std::vector<ArtifactRecord> artifacts = {{"raw-times.csv", "text/csv", std::string(100000, '7')}};
+  const std::string id = store->import_rig_log(log, run, metrics, artifacts);
+  expect_same_bits(store->samples(id), log);
+  ASSERT_EQ(store->metrics(id).size(), 2u);
+  EXPECT_EQ(store->metrics(id)[0].value, 2.9e-5);
+  EXPECT_EQ(store->artifact(id, "raw-times.csv")->content, artifacts[0].content);
+  EXPECT_EQ(store->find_run(id)->status, RunStatus::finished);
+  // The artifact, stored last, fails: the run, its samples and metrics go with it.
+  exec_sql(path,
+           "CREATE TRIGGER fail_art BEFORE INSERT ON artifacts BEGIN SELECT RAISE(ABORT, 'disk full (test)'); END;");
+  EXPECT_THROW(store->import_rig_log(log, run, metrics, artifacts), std::runtime_error);
+  EXPECT_EQ(store->list_runs({}).size(), 1u);
+  EXPECT_EQ(query_integer(path, "SELECT count(*) FROM metrics"), 2);
+  EXPECT_EQ(query_integer(path, "SELECT count(DISTINCT run_no) FROM sample_blocks"), 1);
+}
+
 TEST_F(SampleBlocksTest, AWriterThatFailsKeepsEveryCommittedRow) {
   exec_sql(path,
            "CREATE TRIGGER fail_late AFTER INSERT ON sample_blocks WHEN NEW.k0 + NEW.n > 1500 "

@@ -30,7 +30,8 @@ struct ImportedRun {
 // "import" (jitter_mean_step_s, jitter_std_s, jitter_worst_step_s, resampled, and per measured
 // channel change_max_CH, change_rms_CH, interp_error_bound_CH) and, when the rows were
 // resampled, the file's own timestamps as the artifact "raw-times.csv". The file is read
-// whole before anything is stored: a refused file leaves the database as it was.
+// whole before anything is stored: a refused file leaves the database as it was; each run
+// (with its samples, metrics and artifact) is stored in one transaction.
 std::vector<ImportedRun> import_log_file(Store& store, const std::string& path, const LogProfile* profile);
 
 enum class ExportFormat { csv, mat, mat73 };

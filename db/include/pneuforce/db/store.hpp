@@ -137,9 +137,12 @@ class Store {
   // The samples of a run as a rig log (metadata restored from the run's stored metadata).
   virtual RigLog samples(const std::string& id) = 0;
 
-  // A rig log as one finished experiment run (metadata, channels, samples) in one
-  // transaction: either all of it is stored or none. Returns the new run's id.
-  virtual std::string import_rig_log(const RigLog& log, const NewRun& run) = 0;
+  // A rig log as one finished experiment run (metadata, channels, samples, and the metrics and
+  // artifacts given) in one transaction: either all of it is stored or none. Returns the new
+  // run's id.
+  virtual std::string import_rig_log(const RigLog& log, const NewRun& run, const std::vector<MetricRecord>& metrics,
+                                     const std::vector<ArtifactRecord>& artifacts) = 0;
+  std::string import_rig_log(const RigLog& log, const NewRun& run) { return import_rig_log(log, run, {}, {}); }
   virtual std::vector<std::pair<std::string, std::string>> tags(const std::string& id) = 0;
   virtual std::int64_t sample_count(const std::string& id) = 0;
   // Marks aborted the running runs whose owner died; Store::open calls it. Returns how many.
