@@ -16,7 +16,7 @@ static_assert(sizeof(double) == 8 && std::numeric_limits<double>::is_iec559, "bl
 constexpr bool kLittleEndian = std::endian::native == std::endian::little;
 
 // On a big-endian host the bytes of each double are reversed on the way in and out.
-void reverse_each_double(unsigned char* bytes, std::size_t n) {
+[[maybe_unused]] void reverse_each_double(unsigned char* bytes, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) std::reverse(bytes + 8 * i, bytes + 8 * i + 8);
 }
 

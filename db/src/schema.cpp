@@ -10,7 +10,8 @@
 namespace pneuforce::db {
 namespace {
 
-// Version 1. Every table is STRICT; children die with their run (ON DELETE CASCADE) except
+// Version 1 (its samples, sample_extras and the views over them are replaced by version 2).
+// Every table is STRICT; children die with their run (ON DELETE CASCADE) except
 // lineage parents, which RESTRICT so that plain SQL cannot orphan a derived run either.
 constexpr const char* kMigration1 = R"sql(
 CREATE TABLE runs (
