@@ -163,7 +163,7 @@ class CsvReader {
       field_of_[c] = field;
       wanted_[field] = 1;
       mapped_.push_back(c);
-      table_.si[c].reserve(expected_rows(line));
+      reserve_column(table_.si[c], expected_rows(line));
       table_.label[c] = profile_.header ? "column '" + std::string(unquote(fields_[field])) + "'"
                                         : "column " + std::to_string(field + 1);
     }

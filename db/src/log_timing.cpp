@@ -111,6 +111,7 @@ TimingReport step_statistics(const ProfiledTable& table, const std::vector<doubl
 // last interval extended for a grid time just outside the rows).
 void interpolate(const std::vector<double>& t, const double* y, const std::vector<double>& grid,
                  std::vector<double>& out) {
+  reserve_column(out, grid.size());
   out.resize(grid.size());
   std::size_t k = 0;
   for (std::size_t j = 0; j < grid.size(); ++j) {
@@ -123,6 +124,7 @@ void interpolate(const std::vector<double>& t, const double* y, const std::vecto
 // The time average of a signal held from each row's time to the next over [grid_j, grid_j + T).
 void hold_average(const std::vector<double>& t, const double* u, const std::vector<double>& grid, double period,
                   std::vector<double>& out) {
+  reserve_column(out, grid.size());
   out.resize(grid.size());
   std::size_t k = 0;
   double area = 0.0;  // integral of u from t[0] to t[k]
@@ -166,15 +168,19 @@ void measure_change(const char* name, const std::vector<double>& t, const double
 ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profile, Range range, double period) {
   ProfiledSegment seg;
   seg.first_line = table.line(range.begin);
-  std::vector<double> t(table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.begin),
-                        table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.end));
+  std::vector<double> t;
+  reserve_column(t, range.end - range.begin);
+  t.assign(table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.begin),
+           table.si[kT].begin() + static_cast<std::ptrdiff_t>(range.end));
   seg.timing = step_statistics(table, t, range.begin, period);
   double worst = 0.0;
   for (std::size_t k = 1; k < t.size(); ++k) worst = std::max(worst, std::abs(t[k] - t[k - 1] - period));
   // Timestamps uniform to the precision a file prints them with are kept as they are.
   seg.timing.resampled = t.size() > 1 && worst > 1e-6 * period;
   seg.timing.commands_averaged = profile.commands == HeldResample::average;
-  std::vector<double> grid = t;
+  std::vector<double> grid;
+  reserve_column(grid, t.size() + 1);
+  grid = t;
   if (seg.timing.resampled) {
     // The grid's origin is fitted to the first second of timestamps (their mean offset from
     // k * period), not the first timestamp alone, which is itself off by up to the jitter. It
@@ -195,10 +201,12 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
     if (c == kT) continue;  // filled last, from the grid
     const double* raw = table.si[c].data() + range.begin;
     if (!seg.timing.resampled) {
+      reserve_column(column, t.size());
       column.assign(raw, raw + t.size());
     } else if (is_held(c) && profile.commands == HeldResample::average) {
       hold_average(t, raw, grid, period, column);
     } else if (is_held(c)) {
+      reserve_column(column, grid.size());
       column.resize(grid.size());
       for (std::size_t j = 0; j < grid.size(); ++j) column[j] = raw[std::min(j, t.size() - 1)];
     } else {

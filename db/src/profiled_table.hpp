@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "column_memory.hpp"
 #include "pneuforce/db/log_profile.hpp"
 
 namespace pneuforce::db::detail {

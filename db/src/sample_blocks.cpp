@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "column_memory.hpp"
 #include "pneuforce/core/error.hpp"
 #include "sqlite_store.hpp"
 
@@ -85,7 +86,7 @@ std::vector<std::vector<double>> read_sample_columns(sql::Connection& db, std::i
     if (c < 0 || static_cast<std::size_t>(c) >= columns.size())
       throw std::runtime_error(db.path() + ": run " + id + ": blocks of channel " + std::to_string(c) +
                                ", which the run does not have; the samples are damaged");
-    columns[static_cast<std::size_t>(c)].reserve(static_cast<std::size_t>(sizes.integer(1)));
+    reserve_column(columns[static_cast<std::size_t>(c)], static_cast<std::size_t>(sizes.integer(1)));
   }
   sizes.reset();
   auto& blocks = db.prepare("SELECT channel, k0, n, data FROM sample_blocks WHERE run_no = ? ORDER BY channel, k0");
