@@ -207,6 +207,27 @@ TEST(PlainCsv, ValueFaultsNameLineAndColumn) {
   EXPECT_THAT(refusal(bad, labview()), HasSubstr("expected 8 fields as on line 3, found 7"));
 }
 
+TEST(PlainCsv, AFieldCountFaultIsNamedBeforeTheValuesOfItsRow) {
+  const std::string text = labview_text({0, 1, 2});
+  // One field too many: the message points at where the extra field starts.
+  std::string bad = text;
+  const std::size_t row = bad.find("\n1,0000") + 1;
+  const std::size_t end = bad.find("\r\n", row);
+  bad.insert(end, ";extra");
+  EXPECT_THAT(refusal(bad, labview()),
+              HasSubstr("bench.csv:5:" + std::to_string(end - row + 2) + ": expected 8 fields as on line 3, found 9"));
+  // A row that is short and has a bad number: the field count is what the reader says, as the
+  // reader that split every line did.
+  bad = text;
+  bad.replace(bad.find(";ok", row), 3, "");
+  bad.replace(bad.find("2,5", row), 3, "2.5");
+  EXPECT_THAT(refusal(bad, labview()), HasSubstr("expected 8 fields as on line 3, found 7"));
+  // A column no channel reads is not parsed at all.
+  bad = text;
+  bad.replace(bad.find(";ok", row), 3, ";not a number");
+  EXPECT_EQ(refusal(bad, labview()), "accepted");
+}
+
 TEST(PlainCsv, EmptyLinesInsideTheDataAreRefusedTrailingOnesAccepted) {
   const std::string text = labview_text({0, 1, 2});
   EXPECT_EQ(refusal(text + "\r\n\r\n", labview()), "accepted");
