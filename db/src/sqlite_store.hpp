@@ -50,7 +50,9 @@ class SqliteStore final : public Store {
   void add_samples(const std::string& id, const RigLog& log) override;
   std::unique_ptr<SampleWriter> open_sample_writer(const std::string& id, const std::vector<std::string>& columns,
                                                    std::size_t ring_rows) override;
-  std::string import_rig_log(const RigLog& log, const NewRun& run) override;
+  using Store::import_rig_log;
+  std::string import_rig_log(const RigLog& log, const NewRun& run, const std::vector<MetricRecord>& metrics,
+                             const std::vector<ArtifactRecord>& artifacts) override;
 
   std::optional<RunInfo> find_run(const std::string& id_or_prefix) override;
   std::vector<RunInfo> list_runs(const RunFilter& filter) override;
@@ -71,6 +73,8 @@ class SqliteStore final : public Store {
   // Inside an open transaction.
   std::string insert_run(const NewRun& run);
   void insert_samples(std::int64_t run_no, const std::string& id, const RigLog& log);
+  void insert_metrics(const std::string& id, const std::vector<MetricRecord>& metrics);
+  void insert_artifact(const std::string& id, const ArtifactRecord& artifact);
   std::int64_t run_no(const std::string& id);  // throws InputError for an unknown id
   std::string resolve(const std::string& id_or_prefix);
 
@@ -81,11 +85,10 @@ class SqliteStore final : public Store {
 // Shared by the store and its writers.
 std::string utc_now_iso();
 std::string this_host();
-// Registers the columns of a run's samples (channels table); returns the standard-column
-// name for each (or "" for an extra, stored in sample_extras at its position).
-std::vector<std::string> register_channels(sql::Connection& db, std::int64_t run_no, const std::string& id,
-                                           const std::vector<std::string>& columns);
-bool is_standard_channel(const std::string& name);
+// Registers the columns of a run's samples (channels table), in order; their samples are
+// stored in sample_blocks under each column's position.
+void register_channels(sql::Connection& db, std::int64_t run_no, const std::string& id,
+                       const std::vector<std::string>& columns);
 std::unique_ptr<SampleWriter> make_sample_writer(const std::string& path, std::int64_t run_no,
                                                  const std::vector<std::string>& columns, std::size_t ring_rows);
 
