@@ -276,7 +276,8 @@ std::vector<Scenario> scenarios_by_name(const std::vector<std::string>& names) {
       if (!s)
         throw InputError(
             "unknown scenario '" + name +
-            "' (expected all, cycloid, sine-low, sine-high, multisine, sine-<F>hz, optionally with -p<kg>)");
+            "' (expected all, cycloid, sine-low, sine-high, multisine, smooth-steps, sine-<F>hz, optionally with "
+            "-p<kg>)");
       out.push_back(*s);
     } while (start <= entry.size());
   }

@@ -17,6 +17,13 @@ namespace pneuforce::tune {
 
 namespace {
 
+// A TOML list of scenario names (sim::scenarios_by_name), at least one.
+std::vector<sim::Scenario> scenarios_by_name(const std::vector<std::string>& names) {
+  auto out = sim::scenarios_by_name(names);
+  if (out.empty()) throw InputError("expected at least one scenario");
+  return out;
+}
+
 // Tables that hold arrays are walked key by key (TableReader reads scalars only), so the
 // unknown-key check is done here against the list of known keys.
 void refuse_unknown(TableReader& r, std::initializer_list<const char*> known) {
@@ -256,24 +263,6 @@ TuneOptions read(const toml::table& root, const std::string& source, const std::
 }
 
 }  // namespace
-
-std::vector<sim::Scenario> scenarios_by_name(const std::vector<std::string>& names) {
-  std::vector<sim::Scenario> out;
-  for (const auto& name : names) {
-    if (name == "all") {
-      for (auto& s : sim::reference_scenarios()) out.push_back(s);
-      continue;
-    }
-    auto s = sim::find_scenario(name);
-    if (!s)
-      throw InputError("unknown scenario '" + name +
-                       "' (expected all, cycloid, sine-low, sine-high, multisine, smooth-steps, sine-<F>hz, optionally "
-                       "with -p<kg>)");
-    out.push_back(*s);
-  }
-  if (out.empty()) throw InputError("expected at least one scenario");
-  return out;
-}
 
 TuneOptions load_tune_options(const std::string& path, const TuneOptions& base) {
   const toml::table root = parse_toml_file(path);
