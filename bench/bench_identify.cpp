@@ -1,5 +1,8 @@
 // Wall time of a whole identification (the three stages, covariance, free-run fits) on
 // simulated-rig logs from a truth 30 % away from the start values, with Ceres on 2 threads.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include <benchmark/benchmark.h>
@@ -28,12 +31,27 @@ std::vector<pneuforce::db::RigLog> logs(double duration_s) {
 }
 
 // range(1): the statistical stopping rule's fraction of a standard error, in thousandths (0: off).
+// range(2): the speed options, a bit mask: 1 the valves stage as equation error, 2 the friction
+// grid, 4 start at the truth (a diagnostic), 8 the joint state pass; range(3): the joint stage's coarse segment stride
+// (1: off). PNEUFORCE_BENCH_REPORT=1 prints each result's brief report and its errors against the truth on stderr.
 void BM_IdentifyThreeLogs(benchmark::State& state) {
   const auto estimation = logs(static_cast<double>(state.range(0)));
   id::IdentifyOptions options;
   options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
   options.num_threads = 2;
   options.stop_fraction_of_std_error = static_cast<double>(state.range(1)) / 1000.0;
+  options.valves_equation_error = (state.range(2) & 1) != 0;
+  options.friction_grid = (state.range(2) & 2) != 0;
+  options.joint_state_pass = (state.range(2) & 8) != 0;
+  options.coarse_segment_stride = static_cast<int>(state.range(3));
+  if ((state.range(2) & 4) != 0)  // diagnostic: start every free parameter at the truth
+    for (int i = 0; i < pneuforce::plant::kParamCount; ++i)
+      if (options.parameters[i].free) options.parameters[i].start = id::far_truth().values[i];
+  if (std::getenv("PNEUFORCE_BENCH_PROGRESS"))
+    options.progress = [](const id::ProgressEvent& e) {
+      std::fprintf(stderr, "%s %d cost %.6g step %.3g at %.1f s\n", id::to_string(e.stage), e.iteration, e.cost,
+                   e.step_norm, e.elapsed_s);
+    };
   int capped = 0;
   int iterations = 0;
   bool ok = true;
@@ -45,8 +63,41 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
     for (const auto& s : r.summary.stages) {
       iterations += s.iterations;
       capped += s.termination_type == id::Termination::iteration_cap ? 1 : 0;
-      state.counters[std::string(id::to_string(s.stage)) + "_s"] = s.time_s;
-      state.counters[std::string(id::to_string(s.stage)) + "_iterations"] = s.iterations;
+      std::string name = id::to_string(s.stage);
+      if (s.method == "equation error") name += "_ee";
+      if (s.method.find("states only") != std::string::npos) name += "_states";
+      if (s.method.find("first 1/") != std::string::npos) name += "_coarse";
+      state.counters[name + "_s"] = s.time_s;
+      state.counters[name + "_iterations"] = s.iterations;
+    }
+    if (std::getenv("PNEUFORCE_BENCH_REPORT")) {
+      const auto truth = id::far_truth();
+      int covered = 0, free = 0;
+      std::fprintf(stderr, "%s\n", r.summary.BriefReport().c_str());
+      for (const auto& e : r.estimates) {
+        if (e.fixed) continue;
+        ++free;
+        const double t = truth[e.id];
+        const bool in = t >= e.ci_low && t <= e.ci_high;
+        covered += in ? 1 : 0;
+        std::fprintf(stderr, "  %-16s error %+8.3f %%  se %7.3f %%  (error/se %+6.2f) %s\n", e.name.c_str(),
+                     100.0 * (e.estimate / t - 1.0), 100.0 * e.std_error / t, (e.estimate - t) / e.std_error,
+                     in ? "" : "MISS");
+      }
+      std::fprintf(stderr, "  covered %d / %d\n", covered, free);
+      for (const auto& s : r.summary.stages) {
+        std::fprintf(stderr, "  -- %s (%s)\n", id::to_string(s.stage), s.method.c_str());
+        std::size_t at = 0;
+        while (at < s.full_report.size()) {
+          const std::size_t eol = s.full_report.find('\n', at);
+          const std::string line = s.full_report.substr(at, eol - at);
+          if (line.find("evaluation") != std::string::npos || line.find("steps") != std::string::npos ||
+              line.find("Linear solver  ") != std::string::npos || line.find("Total") != std::string::npos)
+            std::fprintf(stderr, "  %s\n", line.c_str());
+          if (eol == std::string::npos) break;
+          at = eol + 1;
+        }
+      }
     }
     benchmark::DoNotOptimize(r.params);
   }
@@ -56,10 +107,19 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
   state.counters["samples"] = 3.0 * static_cast<double>(state.range(0)) * 1000.0;
 }
 BENCHMARK(BM_IdentifyThreeLogs)
-    ->Args({5, 0})
-    ->Args({5, 100})
-    ->Args({20, 0})
-    ->Args({20, 100})
+    ->ArgNames({"s", "stop", "opts", "stride"})
+    ->Args({5, 0, 0, 1})
+    ->Args({20, 0, 0, 1})
+    ->Args({5, 100, 1, 1})
+    ->Args({5, 100, 9, 1})
+    ->Args({5, 100, 9, 4})
+    ->Args({5, 100, 11, 4})
+    ->Args({20, 100, 1, 1})
+    ->Args({20, 100, 9, 1})
+    ->Args({20, 100, 9, 4})
+    ->Args({20, 100, 11, 4})
+    ->Args({20, 100, 3, 4})
+    ->Args({20, 100, 5, 1})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();

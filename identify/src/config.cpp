@@ -65,6 +65,10 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   o->max_iterations = whole_number(s, "max_iterations", o->max_iterations);
   o->function_tolerance = s.number("function_tolerance", o->function_tolerance);
   o->stop_fraction_of_std_error = s.number("stop_fraction_of_std_error", o->stop_fraction_of_std_error);
+  o->valves_equation_error = s.boolean("valves_equation_error", o->valves_equation_error);
+  o->friction_grid = s.boolean("friction_grid", o->friction_grid);
+  o->joint_state_pass = s.boolean("joint_state_pass", o->joint_state_pass);
+  o->coarse_segment_stride = whole_number(s, "coarse_segment_stride", o->coarse_segment_stride);
   o->segment_s = s.number("segment_s", o->segment_s);
   o->continuity_weight = s.number("continuity_weight", o->continuity_weight);
   const std::string loss = s.string("loss", to_string(o->loss));
@@ -139,9 +143,13 @@ std::string identify_config_to_toml(const IdentifyOptions& o) {
   for (std::size_t i = 0; i < o.stages.size(); ++i) out << (i ? ", " : "") << to_string(o.stages[i]);
   out << "\"\nmax_iterations = " << o.max_iterations << "\nfunction_tolerance = " << number_text(o.function_tolerance)
       << "\nstop_fraction_of_std_error = " << number_text(o.stop_fraction_of_std_error)
-      << "\nsegment_s = " << number_text(o.segment_s) << "\ncontinuity_weight = " << number_text(o.continuity_weight)
-      << "\nloss = \"" << to_string(o.loss) << "\"\nloss_scale = " << number_text(o.loss_scale)
-      << "\nnum_threads = " << o.num_threads << "\nintegrator_fixed_step_s = " << number_text(o.integrator_fixed_step_s)
+      << "\nvalves_equation_error = " << (o.valves_equation_error ? "true" : "false")
+      << "\nfriction_grid = " << (o.friction_grid ? "true" : "false")
+      << "\njoint_state_pass = " << (o.joint_state_pass ? "true" : "false")
+      << "\ncoarse_segment_stride = " << o.coarse_segment_stride << "\nsegment_s = " << number_text(o.segment_s)
+      << "\ncontinuity_weight = " << number_text(o.continuity_weight) << "\nloss = \"" << to_string(o.loss)
+      << "\"\nloss_scale = " << number_text(o.loss_scale) << "\nnum_threads = " << o.num_threads
+      << "\nintegrator_fixed_step_s = " << number_text(o.integrator_fixed_step_s)
       << "\nintegrator_tolerance_scale = " << number_text(o.integrator_tolerance_scale)
       << "\nmin_reciprocal_condition_number = " << number_text(o.min_reciprocal_condition_number)
       << "\ngeometry_tolerance = " << number_text(o.geometry_tolerance)

@@ -47,7 +47,13 @@ struct Context {
   int preroll = 0;  // periods of command history that set the spools
   plant::IntegratorOptions integrator;
   std::vector<double> motion_x, motion_v;  // the valves stage's input (from the mechanics)
+  // The valves equation error's regressors: the pressures smoothed by a local quadratic fit
+  // (Savitzky-Golay, +-kValvesSgHalfWidth samples), their slopes and the slopes' noise.
+  std::vector<double> p1s, dp1s, p2s, dp2s;
+  double sigma_dp1 = 1.0, sigma_dp2 = 1.0;
 };
+// Short: the pressures follow the valves within milliseconds and the commands carry tones to 45 Hz.
+constexpr int kValvesSgHalfWidth = 4;
 
 template <class T>
 plant::ParameterSet<T> make_params(const T* z, const Context& c) {
@@ -383,6 +389,48 @@ struct MechanicsEquationResidual {
   }
 };
 
+// The valves stage as equation error (the start of a joint stage): on every sample the pressure
+// equations dp/dt = (gas_gain mdot(p, xi) -+ n p A v) / V(x) with the smoothed measured
+// pressures and their Savitzky-Golay slopes, the smoothed motion, and the spools from the
+// logged commands through the lag (the recursion of preroll_spools). No simulation: a few
+// milliseconds per iteration where the output error simulated every segment. Its bias (the
+// smoothing, the noisy regressors) is removed by the joint stage, as the mechanics'.
+struct ValvesEquationResidual {
+  const Context* c;
+  int begin, end;
+
+  template <class T>
+  bool operator()(const T* z, T* r) const {
+    using std::exp;
+    const plant::Model<T> m(make_params(z, *c));
+    const LogData& log = *c->log;
+    T xi1, xi2;
+    preroll_spools(m, *c, begin, &xi1, &xi2);
+    const T a = m.has_lag ? T(1.0 - exp(-log.period_s / m.p[ParamId::valve_lag_s])) : T(1.0);
+    const T& n = m.p[ParamId::polytropic_n];
+    const Loss loss = c->options->loss;
+    const double ls = c->options->loss_scale;
+    T* out = r;
+    for (int k = begin; k < end; ++k) {
+      const T db1 = m.deadband(T(log.u1[k])), db2 = m.deadband(T(log.u2[k]));
+      const T s1 = m.has_lag ? xi1 : db1, s2 = m.has_lag ? xi2 : db2;
+      const T x(c->motion_x[k]), v(c->motion_v[k]), p1(c->p1s[k]), p2(c->p2s[k]);
+      T fill;
+      const T mdot1 = m.chamber_mass_flow(p1, s1, m.p[ParamId::c_fill1], m.p[ParamId::c_exh1], &fill);
+      const T mdot2 = m.chamber_mass_flow(p2, s2, m.p[ParamId::c_fill2], m.p[ParamId::c_exh2], &fill);
+      const T rate1 = (m.gas_gain * mdot1 - n * p1 * m.area1 * v) / m.volume1(x);
+      const T rate2 = (m.gas_gain * mdot2 + n * p2 * m.area2 * v) / m.volume2(x);
+      *out++ = robust(T((c->dp1s[k] - rate1) / c->sigma_dp1), loss, ls);
+      *out++ = robust(T((c->dp2s[k] - rate2) / c->sigma_dp2), loss, ls);
+      if (m.has_lag) {
+        xi1 += a * (db1 - xi1);
+        xi2 += a * (db2 - xi2);
+      }
+    }
+    return std::isfinite(value_of(r[0]));
+  }
+};
+
 using SegmentCost2 = ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, 2>;
 using SegmentCost4 = ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, 4>;
 
@@ -415,6 +463,47 @@ class ContinuedSegmentCost final : public ceres::CostFunction {
   ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, kState> inner_;
 };
 
+// The segment states alone, the parameters held at z (doubles): Jets of the state's size (4)
+// instead of the parameters' and the state's (20), for the joint stage's state pass.
+struct StateOnlyResidual {
+  const SegmentResidual* inner;
+  const double* z;
+  template <class T>
+  bool operator()(const T* s, T* r) const {
+    T zt[kZ];
+    for (int i = 0; i < kZ; ++i) zt[i] = T(z[i]);
+    return inner->eval(zt, s, inner->next, r);
+  }
+};
+
+class StateOnlyCost final : public ceres::CostFunction {
+ public:
+  StateOnlyCost(SegmentResidual* functor, const double* z)
+      : functor_(functor), inner_(new StateOnlyResidual{functor, z}, functor->num_residuals()) {
+    set_num_residuals(functor->num_residuals());
+    if (functor->seg->has_next)
+      mutable_parameter_block_sizes()->assign({4, 4});
+    else
+      mutable_parameter_block_sizes()->assign({4});
+  }
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    const bool next = functor_->seg->has_next;
+    functor_->next = next ? p[1] : nullptr;
+    double* inner_j[1] = {jac ? jac[0] : nullptr};
+    if (!inner_.Evaluate(p, r, jac ? inner_j : nullptr)) return false;
+    if (next && jac && jac[1]) {
+      const int n = num_residuals();
+      std::fill(jac[1], jac[1] + static_cast<std::ptrdiff_t>(n) * 4, 0.0);
+      for (int i = 0; i < 4; ++i) jac[1][static_cast<std::ptrdiff_t>(n - 4 + i) * 4 + i] = functor_->next_slope(i);
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<SegmentResidual> functor_;
+  ceres::AutoDiffCostFunction<StateOnlyResidual, ceres::DYNAMIC, 4> inner_;
+};
+
 // The marginal information of the free parameters as a linear residual L (z - z0), so that
 // ceres::Covariance (DENSE_SVD, rank-deficiency aware) runs on a problem of the parameters'
 // size instead of the full Jacobian with every segment state.
@@ -437,6 +526,10 @@ class MarginalPrior final : public ceres::CostFunction {
   Eigen::MatrixXd l_;
 };
 
+// Levenberg-Marquardt's damping is 1 / radius (relative to the scaled diagonal): at this radius
+// the step is Gauss-Newton's to a part in 10^5.
+constexpr double kUndampedRadius = 1e5;
+
 class ProgressCallback final : public ceres::IterationCallback {
  public:
   ProgressCallback(const IdentifyOptions& o, Stage stage, std::chrono::steady_clock::time_point t0, int data_rows)
@@ -449,8 +542,14 @@ class ProgressCallback final : public ceres::IterationCallback {
     // The statistical stopping rule. Near the minimum a step that lowers the cost by dC moved
     // the estimate by d standard errors with d^2 = 2 dC / (s2 tau) (the covariance being
     // s2 tau H^-1); tau >= 1 and s2 = 2 C / m, so 2 dC / s2 < f^2 bounds d below f.
-    const double f = options_.stop_fraction_of_std_error;
-    if (f > 0.0 && s.iteration > 0 && s.step_is_successful && s.cost > 0.0) {
+    // The joint stage only: the mechanics' output error (no joint stage) starts several standard
+    // errors away and converges slowly; stopped by the rule, it left coloured residuals on the
+    // spec rig (Ljung-Box Q 67 where it converges to 31, tests/identify/diagnostics_test.cpp).
+    const double f = stage_ == Stage::joint ? options_.stop_fraction_of_std_error : 0.0;
+    // Only a full step says so: a step the trust region (LM's damping) or the bounds' line
+    // search shortened lowers the cost little however far the minimum is.
+    if (f > 0.0 && s.iteration > 0 && s.step_is_successful && s.cost > 0.0 &&
+        s.trust_region_radius >= kUndampedRadius && s.line_search_iterations <= 1) {
       const double s2 = 2.0 * s.cost / data_rows_;
       if (2.0 * s.cost_change / s2 < f * f) {
         char buf[160];
@@ -499,7 +598,69 @@ class Fitter {
       }
       contexts_.push_back(std::move(c));
       segments_.push_back(make_segments(log));
+      // The coarse pass: the first 1/stride of each log's segments, tied by their continuity
+      // residuals as in the full problem (a shorter log), the last one ending on its own.
+      const std::vector<Segment>& all = segments_.back();
+      const std::size_t stride = static_cast<std::size_t>(std::max(1, o.coarse_segment_stride));
+      std::vector<Segment> coarse(
+          all.begin(), all.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                         all.size(), std::max<std::size_t>(2, (all.size() + stride - 1) / stride))));
+      coarse.back().has_next = false;
+      coarse_segments_.push_back(std::move(coarse));
     }
+  }
+
+  bool use_coarse() const {
+    if (options_.coarse_segment_stride <= 1) return false;
+    std::size_t total = 0;
+    for (const auto& segs : coarse_segments_) total += segs.size();
+    return total >= 4;  // too few segments: nothing to gain
+  }
+
+  // The low-speed friction (static_n, stribeck_mps) is the joint stage's multi-minimum pair and
+  // the mechanics stage does not fit it when a joint stage follows: start the joint stage from
+  // the best point of a small grid around the start, scored by the joint cost in double (no
+  // Jacobian) on the coarse segments, the segment states at the measurements.
+  void friction_grid() {
+    int is = -1, iv = -1;
+    for (std::size_t i = 0; i < free_.size(); ++i) {
+      if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
+      if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
+    }
+    if (is < 0 && iv < 0) return;
+    const bool was_coarse = coarse_;
+    coarse_ = use_coarse();
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    // Value factors around the current value: static in 0.6-1.6x, Stribeck in 0.4-2.5x.
+    const double fs[5] = {0.6, 0.8, 1.0, 1.25, 1.6};
+    const double fv[5] = {0.4, 0.63, 1.0, 1.6, 2.5};
+    auto z_at = [&](int i, double base_z, double factor) {
+      const FreeParameter& fp = free_[i];
+      const double v = fp.value(base_z) * factor;
+      const double z = fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale;
+      return std::clamp(z, fp.z_lower, fp.z_upper);
+    };
+    const double z_static = is >= 0 ? z_[is] : 0.0, z_stribeck = iv >= 0 ? z_[iv] : 0.0;
+    double best = HUGE_VAL, best_s = z_static, best_v = z_stribeck;
+    for (int a = 0; a < (is >= 0 ? 5 : 1); ++a)
+      for (int b = 0; b < (iv >= 0 ? 5 : 1); ++b) {
+        if (is >= 0) z_[is] = z_at(is, z_static, fs[a]);
+        if (iv >= 0) z_[iv] = z_at(iv, z_stribeck, fv[b]);
+        double cost = HUGE_VAL;
+        if (problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr) && std::isfinite(cost) && cost < best) {
+          best = cost;
+          best_s = is >= 0 ? z_[is] : 0.0;
+          best_v = iv >= 0 ? z_[iv] : 0.0;
+        }
+      }
+    if (is >= 0) z_[is] = best_s;
+    if (iv >= 0) z_[iv] = best_v;
+    coarse_ = was_coarse;
   }
 
   FitOutput run() {
@@ -507,6 +668,28 @@ class Fitter {
     for (Stage stage : options_.stages) {
       if (stage == Stage::valves) compute_motion();
       if (!active_slots(stage)) continue;
+      if (stage == Stage::joint) {
+        if (options_.friction_grid) friction_grid();
+        if (use_coarse()) {
+          coarse_ = true;
+          StageSummary cs;
+          const bool ok = solve(stage, &cs, &out.message);
+          coarse_ = false;
+          out.stages.push_back(cs);
+          if (!ok) return out;
+          // The coarse segments' fitted states start the full problem's (the others start from
+          // the measurements, as before).
+          for (std::size_t l = 0; l < segments_.size(); ++l)
+            for (const Segment& cseg : coarse_segments_[l])
+              for (Segment& seg : segments_[l])
+                if (seg.begin == cseg.begin) std::copy(cseg.state, cseg.state + 4, seg.state);
+        }
+      }
+      if (stage == Stage::joint && options_.joint_state_pass) {
+        StageSummary ss;
+        solve_states(&ss);
+        out.stages.push_back(ss);
+      }
       StageSummary summary;
       if (!solve(stage, &summary, &out.message)) {
         out.stages.push_back(summary);
@@ -598,7 +781,22 @@ class Fitter {
     for (auto& c : contexts_) {
       c->motion_x = c->log->x_smooth;
       c->motion_v = c->log->v_smooth;
+      if (!valves_equation_error()) continue;
+      std::vector<double> curvature;
+      savitzky_golay(c->log->p1, c->log->period_s, kValvesSgHalfWidth, &c->p1s, &c->dp1s, &curvature);
+      savitzky_golay(c->log->p2, c->log->period_s, kValvesSgHalfWidth, &c->p2s, &c->dp2s, &curvature);
+      // The slope of a local quadratic fit is sum_j j y_j / sum_j j^2 / h: white noise sigma gives
+      // sigma / (h sqrt(sum_j j^2)).
+      double s2 = 0.0;
+      for (int j = -kValvesSgHalfWidth; j <= kValvesSgHalfWidth; ++j) s2 += double(j) * j;
+      c->sigma_dp1 = c->log->sigma.p1 / (c->log->period_s * std::sqrt(s2));
+      c->sigma_dp2 = c->log->sigma.p2 / (c->log->period_s * std::sqrt(s2));
     }
+  }
+  // The valves stage runs as equation error only as the start of a joint stage: without one it
+  // is the last word on its parameters and keeps the output error (and its covariance).
+  bool valves_equation_error() const {
+    return options_.valves_equation_error && has_stage(options_.stages, Stage::joint);
   }
 
   double* state_block(Segment& s, Stage stage) { return stage == Stage::valves ? s.state + 2 : s.state; }
@@ -645,9 +843,25 @@ class Fitter {
       }
       return;
     }
+    if (stage == Stage::valves && valves_equation_error()) {
+      constexpr int kChunk = 500;
+      for (const auto& c : contexts_) {
+        const int n = static_cast<int>(c->log->rows());
+        for (int begin = 0; begin < n; begin += kChunk) {
+          const int end = std::min(n, begin + kChunk);
+          auto* functor = new ValvesEquationResidual{c.get(), begin, end};
+          problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ValvesEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
+              nullptr, z_.data());
+          layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
+          *row += 2 * (end - begin);
+        }
+      }
+      return;
+    }
     const int ss = SegmentResidual::state_size(stage);
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
-      auto& segs = segments_[l];
+      auto& segs = stage == Stage::joint && coarse_ ? coarse_segments_[l] : segments_[l];
       for (auto& seg : segs) {
         problem->AddParameterBlock(state_block(seg, stage), ss);
         blocks->push_back(state_block(seg, stage));
@@ -671,6 +885,47 @@ class Fitter {
         }
       }
     }
+  }
+
+  // The joint stage's segment states with the parameters held: a cheap start for the states
+  // the fit would otherwise move over its first, full-width iterations (the measured x, p1,
+  // p2 and the smoothed v leave large continuity jumps). Never a failure: a state pass that
+  // does not help leaves the states where they were.
+  void solve_states(StageSummary* summary) {
+    ceres::Problem::Options po;
+    ceres::Problem problem(po);
+    for (std::size_t l = 0; l < contexts_.size(); ++l) {
+      auto& segs = segments_[l];
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        auto* functor = new SegmentResidual{contexts_[l].get(), &segs[j], Stage::joint};
+        auto* cost = new StateOnlyCost(functor, z_.data());
+        if (segs[j].has_next)
+          problem.AddResidualBlock(cost, nullptr, segs[j].state, segs[j + 1].state);
+        else
+          problem.AddResidualBlock(cost, nullptr, segs[j].state);
+      }
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    so.max_num_iterations = 10;
+    so.function_tolerance = 1e-4;
+    so.num_threads = options_.num_threads;
+    so.max_num_consecutive_invalid_steps = 50;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary s;
+    ceres::Solve(so, &problem, &s);
+    summary->stage = Stage::joint;
+    summary->method = "output error, segment states only";
+    summary->iterations = static_cast<int>(s.iterations.size()) - 1;
+    summary->initial_cost = s.initial_cost;
+    summary->final_cost = s.final_cost;
+    summary->time_s = s.total_time_in_seconds;
+    summary->termination_type = s.termination_type == ceres::CONVERGENCE      ? Termination::converged
+                                : s.termination_type == ceres::NO_CONVERGENCE ? Termination::iteration_cap
+                                                                              : Termination::failed;
+    summary->converged = summary->termination_type == Termination::converged;
+    summary->termination = s.message;
+    summary->full_report = s.FullReport();
   }
 
   bool solve(Stage stage, StageSummary* summary, std::string* message) {
@@ -711,7 +966,12 @@ class Fitter {
     summary->converged = summary->termination_type == Termination::converged;
     summary->termination = s.termination_type == ceres::USER_SUCCESS ? callback.reason() : s.message;
     summary->full_report = s.FullReport();
-    summary->method = stage == Stage::mechanics && !mechanics_output_error_ ? "equation error" : "output error";
+    summary->method =
+        (stage == Stage::mechanics && !mechanics_output_error_) || (stage == Stage::valves && valves_equation_error())
+            ? "equation error"
+        : stage == Stage::joint && coarse_
+            ? "output error, first 1/" + std::to_string(options_.coarse_segment_stride) + " of each log"
+            : "output error";
     if (s.termination_type == ceres::FAILURE || !s.IsSolutionUsable() || !std::isfinite(s.final_cost)) {
       const bool at_start = s.iterations.size() <= 1;
       summary->termination_type = Termination::failed;
@@ -980,6 +1240,9 @@ class Fitter {
   std::vector<std::unique_ptr<Context>> contexts_;
   std::vector<std::vector<Segment>> segments_;
   bool mechanics_output_error_ = false;  // the mechanics stage's second pass (no joint stage)
+  // The joint stage's coarse pass: the first 1/coarse_segment_stride of each log's segments.
+  bool coarse_ = false;
+  std::vector<std::vector<Segment>> coarse_segments_;
 };
 
 }  // namespace

@@ -114,6 +114,8 @@ bool IdentifyOptions::IsValid(std::string* error) const {
   if (!(function_tolerance > 0.0)) return refuse("solver.function_tolerance: must be > 0");
   if (!(stop_fraction_of_std_error >= 0.0 && stop_fraction_of_std_error < 1.0))
     return refuse("solver.stop_fraction_of_std_error: must be in [0, 1) (0: off)");
+  if (coarse_segment_stride < 1 || coarse_segment_stride > 64)
+    return refuse("solver.coarse_segment_stride: must be in [1, 64] (1: off)");
   if (!(segment_s > 0.0)) return refuse("solver.segment_s: must be > 0");
   if (diagnostic_lags < 1 || diagnostic_lags > 1000) return refuse("diagnostic_lags: must be in [1, 1000]");
   if (!(diagnostic_decimation_s > 0.0 && diagnostic_decimation_s <= 1.0))

@@ -65,10 +65,22 @@ struct IdentifyOptions {
   std::vector<Stage> stages{Stage::mechanics, Stage::valves, Stage::joint};
   int max_iterations = 50;  // per stage
   double function_tolerance = 1e-8;
-  // The statistical stopping rule: a stage also stops when an accepted step moved no parameter
+  // The statistical stopping rule (the joint stage): it also stops when an accepted step moved no parameter
   // by more than this fraction of its (model-based) standard error: further iterations change
   // the estimate by less than its uncertainty can resolve. 0 switches the rule off.
-  double stop_fraction_of_std_error = 0.0;
+  double stop_fraction_of_std_error = 0.1;
+  // Speed of the default three-stage fit (docs/identification.md, "Speed"). With a joint stage
+  // following: the valves stage as equation error (the pressure equations on the measured,
+  // Savitzky-Golay smoothed pressures and their slopes; no simulation) instead of output error;
+  // a grid over static_n x stribeck_mps (the joint cost in double) as the joint stage's start;
+  // the joint stage first on every coarse_segment_stride-th segment (each on its own), then on
+  // all of them (1: off).
+  bool valves_equation_error = true;
+  bool friction_grid = false;
+  int coarse_segment_stride = 4;
+  // Before the joint stage's full problem: its segment states alone, the parameters held
+  // (Jets of 4 instead of 20).
+  bool joint_state_pass = true;
   double segment_s = 0.25;          // multiple-shooting segment length
   double continuity_weight = 10.0;  // continuity residual weight, in 1/sigma of the state
   Loss loss = Loss::none;           // robust loss for logs with outliers
