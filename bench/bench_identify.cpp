@@ -66,7 +66,8 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
       std::string name = id::to_string(s.stage);
       if (s.method == "equation error") name += "_ee";
       if (s.method.find("states only") != std::string::npos) name += "_states";
-      if (s.method.find("first 1/") != std::string::npos) name += "_coarse";
+      const std::size_t part = s.method.find("first 1/");
+      if (part != std::string::npos) name += "_1/" + s.method.substr(part + 8, s.method.find(' ', part + 8) - part - 8);
       state.counters[name + "_s"] = s.time_s;
       state.counters[name + "_iterations"] = s.iterations;
     }

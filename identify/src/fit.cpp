@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <memory>
@@ -598,23 +599,41 @@ class Fitter {
       }
       contexts_.push_back(std::move(c));
       segments_.push_back(make_segments(log));
-      // The coarse pass: the first 1/stride of each log's segments, tied by their continuity
-      // residuals as in the full problem (a shorter log), the last one ending on its own.
-      const std::vector<Segment>& all = segments_.back();
-      const std::size_t stride = static_cast<std::size_t>(std::max(1, o.coarse_segment_stride));
-      std::vector<Segment> coarse(
-          all.begin(), all.begin() + static_cast<std::ptrdiff_t>(std::min(
-                                         all.size(), std::max<std::size_t>(2, (all.size() + stride - 1) / stride))));
-      coarse.back().has_next = false;
-      coarse_segments_.push_back(std::move(coarse));
+    }
+    // The coarse passes: the first 1/stride^k of each log's segments (k = K..1), tied by their
+    // continuity residuals as in the full problem (shorter logs), the last one ending on its
+    // own; K the largest with at least kMinCoarseSegments segments in the shortest log.
+    constexpr std::size_t kMinCoarseSegments = 5;
+    const std::size_t stride = static_cast<std::size_t>(std::max(1, o.coarse_segment_stride));
+    std::size_t fewest = SIZE_MAX;
+    for (const auto& segs : segments_) fewest = std::min(fewest, segs.size());
+    std::vector<std::size_t> divisors;
+    if (stride > 1)
+      for (std::size_t d = stride; fewest != SIZE_MAX && (fewest + d - 1) / d >= kMinCoarseSegments; d *= stride)
+        divisors.insert(divisors.begin(), d);
+    for (std::size_t d : divisors) {
+      Level level;
+      level.divisor = static_cast<int>(d);
+      for (const auto& all : segments_) {
+        std::vector<Segment> part(
+            all.begin(), all.begin() + static_cast<std::ptrdiff_t>(std::min(all.size(), (all.size() + d - 1) / d)));
+        part.back().has_next = false;
+        level.segments.push_back(std::move(part));
+      }
+      levels_.push_back(std::move(level));
     }
   }
 
-  bool use_coarse() const {
-    if (options_.coarse_segment_stride <= 1) return false;
-    std::size_t total = 0;
-    for (const auto& segs : coarse_segments_) total += segs.size();
-    return total >= 4;  // too few segments: nothing to gain
+  // Copies the fitted states of one segment set into another's segments that start at the same
+  // sample (the others keep theirs: the measurements).
+  static void copy_states(const std::vector<std::vector<Segment>>& from, std::vector<std::vector<Segment>>* to) {
+    for (std::size_t l = 0; l < from.size(); ++l)
+      for (const Segment& a : from[l])
+        for (Segment& b : (*to)[l])
+          if (b.begin == a.begin) std::copy(a.state, a.state + 4, b.state);
+  }
+  std::vector<std::vector<Segment>>& joint_segments() {
+    return level_ >= 0 ? levels_[static_cast<std::size_t>(level_)].segments : segments_;
   }
 
   // The low-speed friction (static_n, stribeck_mps) is the joint stage's multi-minimum pair and
@@ -628,8 +647,8 @@ class Fitter {
       if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
     }
     if (is < 0 && iv < 0) return;
-    const bool was_coarse = coarse_;
-    coarse_ = use_coarse();
+    const int was_level = level_;
+    level_ = levels_.empty() ? -1 : 0;
     ceres::Problem problem;
     std::vector<double*> blocks;
     std::vector<BlockRows> layout;
@@ -660,7 +679,7 @@ class Fitter {
       }
     if (is >= 0) z_[is] = best_s;
     if (iv >= 0) z_[iv] = best_v;
-    coarse_ = was_coarse;
+    level_ = was_level;
   }
 
   FitOutput run() {
@@ -670,25 +689,31 @@ class Fitter {
       if (!active_slots(stage)) continue;
       if (stage == Stage::joint) {
         if (options_.friction_grid) friction_grid();
-        if (use_coarse()) {
-          coarse_ = true;
+        // Coarse to fine: each pass starts from the previous one's parameters and, where the
+        // segments are the same, its states; the new segments' states are fitted first with the
+        // parameters held (the state pass), except on the first pass (the parameters are far).
+        for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
+          level_ = static_cast<int>(lv);
+          if (lv > 0) {
+            copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
+            if (options_.joint_state_pass) {
+              StageSummary ss;
+              solve_states(&ss);
+              out.stages.push_back(ss);
+            }
+          }
           StageSummary cs;
           const bool ok = solve(stage, &cs, &out.message);
-          coarse_ = false;
           out.stages.push_back(cs);
           if (!ok) return out;
-          // The coarse segments' fitted states start the full problem's (the others start from
-          // the measurements, as before).
-          for (std::size_t l = 0; l < segments_.size(); ++l)
-            for (const Segment& cseg : coarse_segments_[l])
-              for (Segment& seg : segments_[l])
-                if (seg.begin == cseg.begin) std::copy(cseg.state, cseg.state + 4, seg.state);
         }
-      }
-      if (stage == Stage::joint && options_.joint_state_pass) {
-        StageSummary ss;
-        solve_states(&ss);
-        out.stages.push_back(ss);
+        level_ = -1;
+        if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
+        if (options_.joint_state_pass && !levels_.empty()) {
+          StageSummary ss;
+          solve_states(&ss);
+          out.stages.push_back(ss);
+        }
       }
       StageSummary summary;
       if (!solve(stage, &summary, &out.message)) {
@@ -861,7 +886,7 @@ class Fitter {
     }
     const int ss = SegmentResidual::state_size(stage);
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
-      auto& segs = stage == Stage::joint && coarse_ ? coarse_segments_[l] : segments_[l];
+      auto& segs = stage == Stage::joint ? joint_segments()[l] : segments_[l];
       for (auto& seg : segs) {
         problem->AddParameterBlock(state_block(seg, stage), ss);
         blocks->push_back(state_block(seg, stage));
@@ -895,7 +920,7 @@ class Fitter {
     ceres::Problem::Options po;
     ceres::Problem problem(po);
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
-      auto& segs = segments_[l];
+      auto& segs = joint_segments()[l];
       for (std::size_t j = 0; j < segs.size(); ++j) {
         auto* functor = new SegmentResidual{contexts_[l].get(), &segs[j], Stage::joint};
         auto* cost = new StateOnlyCost(functor, z_.data());
@@ -907,7 +932,7 @@ class Fitter {
     }
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.max_num_iterations = 10;
+    so.max_num_iterations = 30;
     so.function_tolerance = 1e-4;
     so.num_threads = options_.num_threads;
     so.max_num_consecutive_invalid_steps = 50;
@@ -915,7 +940,10 @@ class Fitter {
     ceres::Solver::Summary s;
     ceres::Solve(so, &problem, &s);
     summary->stage = Stage::joint;
-    summary->method = "output error, segment states only";
+    summary->method = level_ >= 0
+                          ? "output error, segment states only, first 1/" +
+                                std::to_string(levels_[static_cast<std::size_t>(level_)].divisor) + " of each log"
+                          : "output error, segment states only";
     summary->iterations = static_cast<int>(s.iterations.size()) - 1;
     summary->initial_cost = s.initial_cost;
     summary->final_cost = s.final_cost;
@@ -969,8 +997,9 @@ class Fitter {
     summary->method =
         (stage == Stage::mechanics && !mechanics_output_error_) || (stage == Stage::valves && valves_equation_error())
             ? "equation error"
-        : stage == Stage::joint && coarse_
-            ? "output error, first 1/" + std::to_string(options_.coarse_segment_stride) + " of each log"
+        : stage == Stage::joint && level_ >= 0
+            ? "output error, first 1/" + std::to_string(levels_[static_cast<std::size_t>(level_)].divisor) +
+                  " of each log"
             : "output error";
     if (s.termination_type == ceres::FAILURE || !s.IsSolutionUsable() || !std::isfinite(s.final_cost)) {
       const bool at_start = s.iterations.size() <= 1;
@@ -1240,9 +1269,14 @@ class Fitter {
   std::vector<std::unique_ptr<Context>> contexts_;
   std::vector<std::vector<Segment>> segments_;
   bool mechanics_output_error_ = false;  // the mechanics stage's second pass (no joint stage)
-  // The joint stage's coarse pass: the first 1/coarse_segment_stride of each log's segments.
-  bool coarse_ = false;
-  std::vector<std::vector<Segment>> coarse_segments_;
+  // The joint stage's coarse passes, coarsest first (the first 1/divisor of each log's
+  // segments), and the one being solved (-1: the full problem).
+  struct Level {
+    int divisor = 1;
+    std::vector<std::vector<Segment>> segments;  // per log
+  };
+  std::vector<Level> levels_;
+  int level_ = -1;
 };
 
 }  // namespace

@@ -22,7 +22,7 @@ struct StudyOptions {
   double duration_s = 20.0;  // per log
   std::uint64_t first_seed = 1;
   int num_threads = 2;
-  double stop_fraction_of_std_error = 0.0;  // passed to IdentifyOptions (joint)
+  double stop_fraction_of_std_error = IdentifyOptions{}.stop_fraction_of_std_error;  // passed to IdentifyOptions
   bool IsValid(std::string* error) const;
 };
 
