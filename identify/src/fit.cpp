@@ -464,6 +464,59 @@ class ContinuedSegmentCost final : public ceres::CostFunction {
   ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, kState> inner_;
 };
 
+// What the joint stage's last Jacobian evaluation of one segment gave, and where: the
+// covariance is computed at the final estimate, where the solver has just evaluated it, so it
+// reuses these instead of evaluating the whole Jacobian once more (a fifth of the time on three
+// 20 s logs).
+struct JacobianCache {
+  std::vector<double> residuals, jac_z, jac_own, jac_next;  // row-major, the blocks' full sizes
+  std::vector<double> at;                                   // z (kZ), own state, next state
+  bool valid = false;
+};
+
+// A joint-stage segment (4 states), continued or not, that keeps its last Jacobian in a cache.
+class CachedJointSegmentCost final : public ceres::CostFunction {
+ public:
+  CachedJointSegmentCost(SegmentResidual* functor, JacobianCache* cache)
+      : functor_(functor), cache_(cache), inner_(functor, functor->num_residuals()) {
+    set_num_residuals(functor->num_residuals());
+    if (functor->seg->has_next)
+      mutable_parameter_block_sizes()->assign({kZ, 4, 4});
+    else
+      mutable_parameter_block_sizes()->assign({kZ, 4});
+  }
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    const bool next = functor_->seg->has_next;
+    functor_->next = next ? p[2] : nullptr;  // Ceres evaluates one residual block on one thread at a time
+    const double* inner_p[2] = {p[0], p[1]};
+    double* inner_j[2] = {jac ? jac[0] : nullptr, jac ? jac[1] : nullptr};
+    if (!inner_.Evaluate(inner_p, r, jac ? inner_j : nullptr)) return false;
+    const int n = num_residuals();
+    if (next && jac && jac[2]) {
+      std::fill(jac[2], jac[2] + static_cast<std::ptrdiff_t>(n) * 4, 0.0);
+      for (int i = 0; i < 4; ++i) jac[2][static_cast<std::ptrdiff_t>(n - 4 + i) * 4 + i] = functor_->next_slope(i);
+    }
+    if (cache_ && jac) {
+      cache_->valid = jac[0] && jac[1] && (!next || jac[2]);
+      if (cache_->valid) {
+        cache_->residuals.assign(r, r + n);
+        cache_->jac_z.assign(jac[0], jac[0] + static_cast<std::ptrdiff_t>(n) * kZ);
+        cache_->jac_own.assign(jac[1], jac[1] + static_cast<std::ptrdiff_t>(n) * 4);
+        if (next) cache_->jac_next.assign(jac[2], jac[2] + static_cast<std::ptrdiff_t>(n) * 4);
+        cache_->at.assign(p[0], p[0] + kZ);
+        cache_->at.insert(cache_->at.end(), p[1], p[1] + 4);
+        if (next) cache_->at.insert(cache_->at.end(), p[2], p[2] + 4);
+      }
+    }
+    return true;
+  }
+
+ private:
+  SegmentResidual* functor_;  // owned by inner_
+  JacobianCache* cache_;      // owned by the Fitter; null: no cache
+  ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, 4> inner_;
+};
+
 // The segment states alone, the parameters held at z (doubles): Jets of the state's size (4)
 // instead of the parameters' and the state's (20), for the joint stage's state pass.
 struct StateOnlyResidual {
@@ -733,7 +786,9 @@ class Fitter {
       }
     }
     out.z.assign(z_.begin(), z_.begin() + static_cast<std::ptrdiff_t>(free_.size()));
-    if (!covariance(&out)) return out;
+    const bool ok = covariance(&out);
+    caches_.clear();
+    if (!ok) return out;
     out.ok = true;
     return out;
   }
@@ -899,7 +954,18 @@ class Fitter {
         layout->push_back(
             {*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true, static_cast<int>(l)});
         *row += nr;
-        if (segs[j].has_next) {
+        if (stage == Stage::joint) {
+          JacobianCache* cache = nullptr;
+          if (cache_jacobians_) {
+            caches_.push_back(std::make_unique<JacobianCache>());
+            cache = caches_.back().get();
+          }
+          auto* cost = new CachedJointSegmentCost(functor, cache);
+          if (segs[j].has_next)
+            problem->AddResidualBlock(cost, nullptr, z_.data(), own, state_block(segs[j + 1], stage));
+          else
+            problem->AddResidualBlock(cost, nullptr, z_.data(), own);
+        } else if (segs[j].has_next) {
           ceres::CostFunction* cost = ss == 4 ? static_cast<ceres::CostFunction*>(new ContinuedSegmentCost<4>(functor))
                                               : new ContinuedSegmentCost<2>(functor);
           problem->AddResidualBlock(cost, nullptr, z_.data(), own, state_block(segs[j + 1], stage));
@@ -960,7 +1026,10 @@ class Fitter {
     ceres::Problem problem;
     std::vector<double*> blocks;
     std::vector<BlockRows> layout;
+    caches_.clear();
+    cache_jacobians_ = stage == Stage::joint && level_ < 0;
     build({stage}, &problem, &blocks, &layout);
+    cache_jacobians_ = false;
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     // The first two stages only have to bring the joint stage near its optimum; a stage that
@@ -1082,7 +1151,7 @@ class Fitter {
     double cost = 0.0;
     ceres::CRSMatrix jac;
     std::vector<double> residuals;
-    if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
+    if (!jacobian_from_cache(&residuals, &jac) && !problem.Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
       out->message = "the simulation diverged at the estimate (Jacobian evaluation failed)";
       return false;
     }
@@ -1209,6 +1278,58 @@ class Fitter {
     return true;
   }
 
+  // The full joint problem's residuals and Jacobian (tangent columns: the free parameters, then
+  // every segment's 4 states, in the order build() adds them) from the solver's last
+  // evaluation, when it was at the current estimate; false otherwise (then Evaluate).
+  bool jacobian_from_cache(std::vector<double>* residuals, ceres::CRSMatrix* jac) const {
+    if (covariance_stages() != std::vector<Stage>{Stage::joint} || level_ >= 0) return false;
+    const int nf = static_cast<int>(free_.size());
+    std::size_t count = 0;
+    for (const auto& segs : segments_) count += segs.size();
+    if (caches_.size() != count) return false;
+    std::size_t k = 0;
+    for (const auto& segs : segments_)
+      for (std::size_t j = 0; j < segs.size(); ++j, ++k) {
+        const JacobianCache& c = *caches_[k];
+        if (!c.valid || !std::equal(z_.begin(), z_.end(), c.at.begin()) ||
+            !std::equal(segs[j].state, segs[j].state + 4, c.at.begin() + kZ) ||
+            (segs[j].has_next && !std::equal(segs[j + 1].state, segs[j + 1].state + 4, c.at.begin() + kZ + 4)))
+          return false;
+      }
+    residuals->clear();
+    jac->num_cols = nf + 4 * static_cast<int>(count);
+    jac->num_rows = 0;
+    jac->rows.assign(1, 0);
+    jac->cols.clear();
+    jac->values.clear();
+    k = 0;
+    int state_index = 0;  // of the segment's own state among all segments
+    for (const auto& segs : segments_)
+      for (std::size_t j = 0; j < segs.size(); ++j, ++k, ++state_index) {
+        const JacobianCache& c = *caches_[k];
+        const int n = static_cast<int>(c.residuals.size());
+        residuals->insert(residuals->end(), c.residuals.begin(), c.residuals.end());
+        for (int row = 0; row < n; ++row) {
+          for (int col = 0; col < nf; ++col) {
+            jac->cols.push_back(col);
+            jac->values.push_back(c.jac_z[static_cast<std::size_t>(row) * kZ + col]);
+          }
+          for (int i = 0; i < 4; ++i) {
+            jac->cols.push_back(nf + 4 * state_index + i);
+            jac->values.push_back(c.jac_own[static_cast<std::size_t>(row) * 4 + i]);
+          }
+          if (segs[j].has_next)
+            for (int i = 0; i < 4; ++i) {
+              jac->cols.push_back(nf + 4 * (state_index + 1) + i);
+              jac->values.push_back(c.jac_next[static_cast<std::size_t>(row) * 4 + i]);
+            }
+          jac->rows.push_back(static_cast<int>(jac->cols.size()));
+          ++jac->num_rows;
+        }
+      }
+    return true;
+  }
+
   // The cluster-robust ("sandwich") covariance with one cluster per residual block (a segment,
   // or a mechanics chunk of 0.5 s): the spread of the blocks' weighted score contributions,
   // mapped through the marginal inverse information. It stays honest when the residuals are
@@ -1277,6 +1398,9 @@ class Fitter {
   };
   std::vector<Level> levels_;
   int level_ = -1;
+  // The full joint problem's last Jacobian per segment (build order), for the covariance.
+  std::vector<std::unique_ptr<JacobianCache>> caches_;
+  bool cache_jacobians_ = false;
 };
 
 }  // namespace
