@@ -25,6 +25,11 @@ TEST(IdentifyCoverage, MechanicsIntervalsMeanWhatTheySay) {
     EXPECT_LT(row.ratio, 2.0) << row.name << ": standard errors too large for the spread of the estimates";
     EXPECT_GE(row.coverage, 0.75) << row.name;
     EXPECT_LT(std::abs(row.mean_estimate - row.truth), 3.0 * row.empirical_std) << row.name << ": biased";
+    // The IDIM-LS cross-check on the same data: intervals of comparable width (its estimates
+    // carry the errors-in-variables bias of the filtered regressors, docs/identification.md).
+    EXPECT_GT(row.ls_mean_std_error, row.mean_std_error / 3.0) << row.name << ": LS standard errors";
+    EXPECT_LT(row.ls_mean_std_error, row.mean_std_error * 3.0) << row.name << ": LS standard errors";
+    EXPECT_LT(std::abs(row.ls_mean_estimate - row.truth), 0.01 * row.truth) << row.name << ": LS estimate";
   }
 }
 
