@@ -109,18 +109,13 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
 }
 BENCHMARK(BM_IdentifyThreeLogs)
     ->ArgNames({"s", "stop", "opts", "stride"})
+    // Everything off (the fit before issue 14's speed work), the defaults, the defaults and the grid.
     ->Args({5, 0, 0, 1})
     ->Args({20, 0, 0, 1})
-    ->Args({5, 100, 1, 1})
-    ->Args({5, 100, 9, 1})
     ->Args({5, 100, 9, 4})
-    ->Args({5, 100, 11, 4})
-    ->Args({20, 100, 1, 1})
-    ->Args({20, 100, 9, 1})
     ->Args({20, 100, 9, 4})
+    ->Args({5, 100, 11, 4})
     ->Args({20, 100, 11, 4})
-    ->Args({20, 100, 3, 4})
-    ->Args({20, 100, 5, 1})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();

@@ -1037,6 +1037,11 @@ class Fitter {
     const bool last = stage == Stage::joint || !has_stage(options_.stages, Stage::joint);
     so.max_num_iterations = last ? options_.max_iterations : std::min(options_.max_iterations, 25);
     so.function_tolerance = last ? options_.function_tolerance : std::max(options_.function_tolerance, 1e-6);
+    // The valves equation error (a joint stage follows) reaches its minimum's neighbourhood in
+    // 3-4 iterations and then creeps along a weak direction by 1e-4 of the cost per iteration
+    // (20 more on three 20 s logs) that the joint stage decides anyway.
+    if (stage == Stage::valves && valves_equation_error())
+      so.function_tolerance = std::max(so.function_tolerance, 1e-4);
     so.num_threads = options_.num_threads;
     // A trial step far from the start can make a segment diverge: that step is refused and the
     // trust region shrinks; only a long run of them is a failure.

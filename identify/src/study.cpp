@@ -120,6 +120,7 @@ StudyResult run_study(const StudyOptions& so) {
   if (!mech) options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
   options.num_threads = so.num_threads;
   options.stop_fraction_of_std_error = so.stop_fraction_of_std_error;
+  options.friction_grid = so.friction_grid;
   std::vector<ParamId> ids;
   for (const auto& row : plant::param_table())
     if (options.parameters[static_cast<int>(row.id)].free) ids.push_back(row.id);

@@ -145,9 +145,9 @@ int main(int argc, char** argv) {
     }
   }
   if (argc < 2 || (std::string(argv[1]) != "mechanics" && std::string(argv[1]) != "joint")) {
-    std::fprintf(
-        stderr,
-        "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] | mismatch [DURATION_S] [SEED]\n");
+    std::fprintf(stderr,
+                 "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] | mismatch "
+                 "[DURATION_S] [SEED]\n");
     return 1;
   }
   id::StudyOptions o;
@@ -155,6 +155,7 @@ int main(int argc, char** argv) {
   if (argc > 2) o.seeds = std::atoi(argv[2]);
   if (argc > 3) o.duration_s = std::atof(argv[3]);
   if (argc > 4) o.stop_fraction_of_std_error = std::atof(argv[4]);
+  if (argc > 5) o.friction_grid = std::string(argv[5]) == "grid";
   std::string command = "build/identify/identify_study";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   try {

@@ -23,6 +23,7 @@ struct StudyOptions {
   std::uint64_t first_seed = 1;
   int num_threads = 2;
   double stop_fraction_of_std_error = IdentifyOptions{}.stop_fraction_of_std_error;  // passed to IdentifyOptions
+  bool friction_grid = IdentifyOptions{}.friction_grid;  // passed to IdentifyOptions (joint)
   bool IsValid(std::string* error) const;
 };
 
