@@ -1055,9 +1055,46 @@ class Fitter {
     ProgressCallback callback(options_, stage, t0_, data_rows);
     so.callbacks.push_back(&callback);
     ceres::Solver::Summary s;
-    ceres::Solve(so, &problem, &s);
+    int iterations = 0;
+    std::string reason;
+    const double f = options_.stop_fraction_of_std_error;
+    if (stage == Stage::joint && level_ < 0 && f > 0.0 && so.max_num_iterations > 1) {
+      // The full problem starts near its minimum (the coarse levels did the travelling). After
+      // one iteration the solver has evaluated the Jacobian at the new point (kept in the
+      // caches): the Gauss-Newton step from there, in standard errors, says whether a second
+      // iteration (another Jacobian, the most expensive thing here) would move the estimate.
+      ceres::Solver::Options first = so;
+      first.max_num_iterations = 1;
+      ceres::Solve(first, &problem, &s);
+      iterations = static_cast<int>(s.iterations.size()) - 1;
+      double d2 = HUGE_VAL;
+      if (s.termination_type == ceres::NO_CONVERGENCE && s.IsSolutionUsable() && gauss_newton_decrement(&d2) &&
+          d2 < f * f) {
+        s.termination_type = ceres::USER_SUCCESS;
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "statistical rule: the Gauss-Newton step at the estimate moves it by < %.3g standard errors "
+                      "(%.3g)",
+                      f, std::sqrt(d2));
+        reason = buf;
+      } else if (s.termination_type == ceres::NO_CONVERGENCE) {
+        ceres::Solver::Summary rest;
+        so.max_num_iterations -= 1;
+        ceres::Solve(so, &problem, &rest);
+        iterations += static_cast<int>(rest.iterations.size()) - 1;
+        rest.initial_cost = s.initial_cost;
+        rest.total_time_in_seconds += s.total_time_in_seconds;
+        const std::string first_report = s.FullReport();
+        s = rest;
+        reason = "";
+        summary->full_report = first_report + "\n";
+      }
+    } else {
+      ceres::Solve(so, &problem, &s);
+      iterations = static_cast<int>(s.iterations.size()) - 1;
+    }
     summary->stage = stage;
-    summary->iterations = static_cast<int>(s.iterations.size()) - 1;
+    summary->iterations = iterations;
     summary->initial_cost = s.initial_cost;
     summary->final_cost = s.final_cost;
     summary->time_s = s.total_time_in_seconds;
@@ -1066,8 +1103,9 @@ class Fitter {
                                 : s.termination_type == ceres::NO_CONVERGENCE ? Termination::iteration_cap
                                                                               : Termination::failed;
     summary->converged = summary->termination_type == Termination::converged;
-    summary->termination = s.termination_type == ceres::USER_SUCCESS ? callback.reason() : s.message;
-    summary->full_report = s.FullReport();
+    summary->termination =
+        s.termination_type == ceres::USER_SUCCESS ? (reason.empty() ? callback.reason() : reason) : s.message;
+    summary->full_report += s.FullReport();
     summary->method =
         (stage == Stage::mechanics && !mechanics_output_error_) || (stage == Stage::valves && valves_equation_error())
             ? "equation error"
@@ -1333,6 +1371,52 @@ class Fitter {
         }
       }
     return true;
+  }
+
+  // d^2 = g^T S^-1 g / s2 at the current point from the cached full joint Jacobian: the
+  // Gauss-Newton step of the parameters (the segment states eliminated, S the marginal
+  // information, g the marginal gradient) in units of the standard errors without the
+  // correlation time (s2 = 2 C / m, as the stop rule): no parameter would move by more than d.
+  bool gauss_newton_decrement(double* d2) const {
+    std::vector<double> r;
+    ceres::CRSMatrix jac;
+    if (!jacobian_from_cache(&r, &jac)) return false;
+    const int nf = static_cast<int>(free_.size());
+    const int n = jac.num_cols, ns = n - nf;
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+    double sum2 = 0.0;
+    for (int row = 0; row < jac.num_rows; ++row) {
+      sum2 += r[row] * r[row];
+      for (int i = jac.rows[row]; i < jac.rows[row + 1]; ++i) {
+        const double vi = jac.values[i];
+        if (vi == 0.0) continue;
+        g(jac.cols[i]) += vi * r[row];
+        for (int j = jac.rows[row]; j < jac.rows[row + 1]; ++j) h(jac.cols[i], jac.cols[j]) += vi * jac.values[j];
+      }
+    }
+    long long continuity = 0;
+    for (const auto& segs : segments_)
+      for (const Segment& seg : segs) continuity += seg.has_next ? 4 : 0;
+    const double m = static_cast<double>(jac.num_rows - continuity);
+    if (!(m > 0.0) || !(sum2 > 0.0)) return false;
+    Eigen::MatrixXd s_zz = h.topLeftCorner(nf, nf);
+    Eigen::VectorXd g_z = g.head(nf);
+    if (ns > 0) {
+      Eigen::MatrixXd hss = h.bottomRightCorner(ns, ns);
+      hss.diagonal().array() += 1e-12 * std::max(1.0, hss.diagonal().maxCoeff());
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(hss);
+      const Eigen::MatrixXd hsz = h.bottomLeftCorner(ns, nf);
+      const Eigen::MatrixXd w = ldlt.solve(hsz);
+      s_zz -= hsz.transpose() * w;
+      g_z -= w.transpose() * g.tail(ns);
+    }
+    s_zz = 0.5 * (s_zz + s_zz.transpose());
+    s_zz.diagonal().array() += 1e-12 * std::max(1.0, s_zz.diagonal().maxCoeff());
+    const Eigen::VectorXd step = Eigen::LDLT<Eigen::MatrixXd>(s_zz).solve(g_z);
+    const double s2 = sum2 / m;
+    *d2 = g_z.dot(step) / s2;
+    return std::isfinite(*d2);
   }
 
   // The cluster-robust ("sandwich") covariance with one cluster per residual block (a segment,
