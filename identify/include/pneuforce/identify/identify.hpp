@@ -157,8 +157,11 @@ struct LogFit {
 
 struct StageSummary {
   Stage stage{};
-  // "equation error" (mechanics: the filtered force balance) or "output error" (simulated
-  // channels). Without a joint stage the mechanics stage runs both, in that order.
+  // "equation error" (mechanics: the filtered force balance; valves before a joint stage: the
+  // pressure equations on the smoothed pressures) or "output error" (simulated channels).
+  // Without a joint stage the mechanics stage runs both, in that order. The joint stage runs
+  // as several entries: "output error, first 1/16 of each log", "..., segment states only, ..."
+  // (the state pass), ..., and last "output error" (all segments).
   std::string method;
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;
