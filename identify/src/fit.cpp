@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 #include <memory>
@@ -47,7 +48,13 @@ struct Context {
   int preroll = 0;  // periods of command history that set the spools
   plant::IntegratorOptions integrator;
   std::vector<double> motion_x, motion_v;  // the valves stage's input (from the mechanics)
+  // The valves equation error's regressors: the pressures smoothed by a local quadratic fit
+  // (Savitzky-Golay, +-kValvesSgHalfWidth samples), their slopes and the slopes' noise.
+  std::vector<double> p1s, dp1s, p2s, dp2s;
+  double sigma_dp1 = 1.0, sigma_dp2 = 1.0;
 };
+// Short: the pressures follow the valves within milliseconds and the commands carry tones to 45 Hz.
+constexpr int kValvesSgHalfWidth = 4;
 
 template <class T>
 plant::ParameterSet<T> make_params(const T* z, const Context& c) {
@@ -383,6 +390,48 @@ struct MechanicsEquationResidual {
   }
 };
 
+// The valves stage as equation error (the start of a joint stage): on every sample the pressure
+// equations dp/dt = (gas_gain mdot(p, xi) -+ n p A v) / V(x) with the smoothed measured
+// pressures and their Savitzky-Golay slopes, the smoothed motion, and the spools from the
+// logged commands through the lag (the recursion of preroll_spools). No simulation: a few
+// milliseconds per iteration where the output error simulated every segment. Its bias (the
+// smoothing, the noisy regressors) is removed by the joint stage, as the mechanics'.
+struct ValvesEquationResidual {
+  const Context* c;
+  int begin, end;
+
+  template <class T>
+  bool operator()(const T* z, T* r) const {
+    using std::exp;
+    const plant::Model<T> m(make_params(z, *c));
+    const LogData& log = *c->log;
+    T xi1, xi2;
+    preroll_spools(m, *c, begin, &xi1, &xi2);
+    const T a = m.has_lag ? T(1.0 - exp(-log.period_s / m.p[ParamId::valve_lag_s])) : T(1.0);
+    const T& n = m.p[ParamId::polytropic_n];
+    const Loss loss = c->options->loss;
+    const double ls = c->options->loss_scale;
+    T* out = r;
+    for (int k = begin; k < end; ++k) {
+      const T db1 = m.deadband(T(log.u1[k])), db2 = m.deadband(T(log.u2[k]));
+      const T s1 = m.has_lag ? xi1 : db1, s2 = m.has_lag ? xi2 : db2;
+      const T x(c->motion_x[k]), v(c->motion_v[k]), p1(c->p1s[k]), p2(c->p2s[k]);
+      T fill;
+      const T mdot1 = m.chamber_mass_flow(p1, s1, m.p[ParamId::c_fill1], m.p[ParamId::c_exh1], &fill);
+      const T mdot2 = m.chamber_mass_flow(p2, s2, m.p[ParamId::c_fill2], m.p[ParamId::c_exh2], &fill);
+      const T rate1 = (m.gas_gain * mdot1 - n * p1 * m.area1 * v) / m.volume1(x);
+      const T rate2 = (m.gas_gain * mdot2 + n * p2 * m.area2 * v) / m.volume2(x);
+      *out++ = robust(T((c->dp1s[k] - rate1) / c->sigma_dp1), loss, ls);
+      *out++ = robust(T((c->dp2s[k] - rate2) / c->sigma_dp2), loss, ls);
+      if (m.has_lag) {
+        xi1 += a * (db1 - xi1);
+        xi2 += a * (db2 - xi2);
+      }
+    }
+    return std::isfinite(value_of(r[0]));
+  }
+};
+
 using SegmentCost2 = ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, 2>;
 using SegmentCost4 = ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, 4>;
 
@@ -415,6 +464,100 @@ class ContinuedSegmentCost final : public ceres::CostFunction {
   ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, kState> inner_;
 };
 
+// What the joint stage's last Jacobian evaluation of one segment gave, and where: the
+// covariance is computed at the final estimate, where the solver has just evaluated it, so it
+// reuses these instead of evaluating the whole Jacobian once more (a fifth of the time on three
+// 20 s logs).
+struct JacobianCache {
+  std::vector<double> residuals, jac_z, jac_own, jac_next;  // row-major, the blocks' full sizes
+  std::vector<double> at;                                   // z (kZ), own state, next state
+  bool valid = false;
+};
+
+// A joint-stage segment (4 states), continued or not, that keeps its last Jacobian in a cache.
+class CachedJointSegmentCost final : public ceres::CostFunction {
+ public:
+  CachedJointSegmentCost(SegmentResidual* functor, JacobianCache* cache)
+      : functor_(functor), cache_(cache), inner_(functor, functor->num_residuals()) {
+    set_num_residuals(functor->num_residuals());
+    if (functor->seg->has_next)
+      mutable_parameter_block_sizes()->assign({kZ, 4, 4});
+    else
+      mutable_parameter_block_sizes()->assign({kZ, 4});
+  }
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    const bool next = functor_->seg->has_next;
+    functor_->next = next ? p[2] : nullptr;  // Ceres evaluates one residual block on one thread at a time
+    const double* inner_p[2] = {p[0], p[1]};
+    double* inner_j[2] = {jac ? jac[0] : nullptr, jac ? jac[1] : nullptr};
+    if (!inner_.Evaluate(inner_p, r, jac ? inner_j : nullptr)) return false;
+    const int n = num_residuals();
+    if (next && jac && jac[2]) {
+      std::fill(jac[2], jac[2] + static_cast<std::ptrdiff_t>(n) * 4, 0.0);
+      for (int i = 0; i < 4; ++i) jac[2][static_cast<std::ptrdiff_t>(n - 4 + i) * 4 + i] = functor_->next_slope(i);
+    }
+    if (cache_ && jac) {
+      cache_->valid = jac[0] && jac[1] && (!next || jac[2]);
+      if (cache_->valid) {
+        cache_->residuals.assign(r, r + n);
+        cache_->jac_z.assign(jac[0], jac[0] + static_cast<std::ptrdiff_t>(n) * kZ);
+        cache_->jac_own.assign(jac[1], jac[1] + static_cast<std::ptrdiff_t>(n) * 4);
+        if (next) cache_->jac_next.assign(jac[2], jac[2] + static_cast<std::ptrdiff_t>(n) * 4);
+        cache_->at.assign(p[0], p[0] + kZ);
+        cache_->at.insert(cache_->at.end(), p[1], p[1] + 4);
+        if (next) cache_->at.insert(cache_->at.end(), p[2], p[2] + 4);
+      }
+    }
+    return true;
+  }
+
+ private:
+  SegmentResidual* functor_;  // owned by inner_
+  JacobianCache* cache_;      // owned by the Fitter; null: no cache
+  ceres::AutoDiffCostFunction<SegmentResidual, ceres::DYNAMIC, kZ, 4> inner_;
+};
+
+// The segment states alone, the parameters held at z (doubles): Jets of the state's size (4)
+// instead of the parameters' and the state's (20), for the joint stage's state pass.
+struct StateOnlyResidual {
+  const SegmentResidual* inner;
+  const double* z;
+  template <class T>
+  bool operator()(const T* s, T* r) const {
+    T zt[kZ];
+    for (int i = 0; i < kZ; ++i) zt[i] = T(z[i]);
+    return inner->eval(zt, s, inner->next, r);
+  }
+};
+
+class StateOnlyCost final : public ceres::CostFunction {
+ public:
+  StateOnlyCost(SegmentResidual* functor, const double* z)
+      : functor_(functor), inner_(new StateOnlyResidual{functor, z}, functor->num_residuals()) {
+    set_num_residuals(functor->num_residuals());
+    if (functor->seg->has_next)
+      mutable_parameter_block_sizes()->assign({4, 4});
+    else
+      mutable_parameter_block_sizes()->assign({4});
+  }
+  bool Evaluate(double const* const* p, double* r, double** jac) const override {
+    const bool next = functor_->seg->has_next;
+    functor_->next = next ? p[1] : nullptr;
+    double* inner_j[1] = {jac ? jac[0] : nullptr};
+    if (!inner_.Evaluate(p, r, jac ? inner_j : nullptr)) return false;
+    if (next && jac && jac[1]) {
+      const int n = num_residuals();
+      std::fill(jac[1], jac[1] + static_cast<std::ptrdiff_t>(n) * 4, 0.0);
+      for (int i = 0; i < 4; ++i) jac[1][static_cast<std::ptrdiff_t>(n - 4 + i) * 4 + i] = functor_->next_slope(i);
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<SegmentResidual> functor_;
+  ceres::AutoDiffCostFunction<StateOnlyResidual, ceres::DYNAMIC, 4> inner_;
+};
+
 // The marginal information of the free parameters as a linear residual L (z - z0), so that
 // ceres::Covariance (DENSE_SVD, rank-deficiency aware) runs on a problem of the parameters'
 // size instead of the full Jacobian with every segment state.
@@ -437,6 +580,10 @@ class MarginalPrior final : public ceres::CostFunction {
   Eigen::MatrixXd l_;
 };
 
+// Levenberg-Marquardt's damping is 1 / radius (relative to the scaled diagonal): at this radius
+// the step is Gauss-Newton's to a part in 10^5.
+constexpr double kUndampedRadius = 1e5;
+
 class ProgressCallback final : public ceres::IterationCallback {
  public:
   ProgressCallback(const IdentifyOptions& o, Stage stage, std::chrono::steady_clock::time_point t0, int data_rows)
@@ -449,8 +596,14 @@ class ProgressCallback final : public ceres::IterationCallback {
     // The statistical stopping rule. Near the minimum a step that lowers the cost by dC moved
     // the estimate by d standard errors with d^2 = 2 dC / (s2 tau) (the covariance being
     // s2 tau H^-1); tau >= 1 and s2 = 2 C / m, so 2 dC / s2 < f^2 bounds d below f.
-    const double f = options_.stop_fraction_of_std_error;
-    if (f > 0.0 && s.iteration > 0 && s.step_is_successful && s.cost > 0.0) {
+    // The joint stage only: the mechanics' output error (no joint stage) starts several standard
+    // errors away and converges slowly; stopped by the rule, it left coloured residuals on the
+    // spec rig (Ljung-Box Q 67 where it converges to 31, tests/identify/diagnostics_test.cpp).
+    const double f = stage_ == Stage::joint ? options_.stop_fraction_of_std_error : 0.0;
+    // Only a full step says so: a step the trust region (LM's damping) or the bounds' line
+    // search shortened lowers the cost little however far the minimum is.
+    if (f > 0.0 && s.iteration > 0 && s.step_is_successful && s.cost > 0.0 &&
+        s.trust_region_radius >= kUndampedRadius && s.line_search_iterations <= 1) {
       const double s2 = 2.0 * s.cost / data_rows_;
       if (2.0 * s.cost_change / s2 < f * f) {
         char buf[160];
@@ -500,6 +653,86 @@ class Fitter {
       contexts_.push_back(std::move(c));
       segments_.push_back(make_segments(log));
     }
+    // The coarse passes: the first 1/stride^k of each log's segments (k = K..1), tied by their
+    // continuity residuals as in the full problem (shorter logs), the last one ending on its
+    // own; K the largest with at least kMinCoarseSegments segments in the shortest log.
+    constexpr std::size_t kMinCoarseSegments = 5;
+    const std::size_t stride = static_cast<std::size_t>(std::max(1, o.coarse_segment_stride));
+    std::size_t fewest = SIZE_MAX;
+    for (const auto& segs : segments_) fewest = std::min(fewest, segs.size());
+    std::vector<std::size_t> divisors;
+    if (stride > 1)
+      for (std::size_t d = stride; fewest != SIZE_MAX && (fewest + d - 1) / d >= kMinCoarseSegments; d *= stride)
+        divisors.insert(divisors.begin(), d);
+    for (std::size_t d : divisors) {
+      Level level;
+      level.divisor = static_cast<int>(d);
+      for (const auto& all : segments_) {
+        std::vector<Segment> part(
+            all.begin(), all.begin() + static_cast<std::ptrdiff_t>(std::min(all.size(), (all.size() + d - 1) / d)));
+        part.back().has_next = false;
+        level.segments.push_back(std::move(part));
+      }
+      levels_.push_back(std::move(level));
+    }
+  }
+
+  // Copies the fitted states of one segment set into another's segments that start at the same
+  // sample (the others keep theirs: the measurements).
+  static void copy_states(const std::vector<std::vector<Segment>>& from, std::vector<std::vector<Segment>>* to) {
+    for (std::size_t l = 0; l < from.size(); ++l)
+      for (const Segment& a : from[l])
+        for (Segment& b : (*to)[l])
+          if (b.begin == a.begin) std::copy(a.state, a.state + 4, b.state);
+  }
+  std::vector<std::vector<Segment>>& joint_segments() {
+    return level_ >= 0 ? levels_[static_cast<std::size_t>(level_)].segments : segments_;
+  }
+
+  // The low-speed friction (static_n, stribeck_mps) is the joint stage's multi-minimum pair and
+  // the mechanics stage does not fit it when a joint stage follows: start the joint stage from
+  // the best point of a small grid around the start, scored by the joint cost in double (no
+  // Jacobian) on the coarse segments, the segment states at the measurements.
+  void friction_grid() {
+    int is = -1, iv = -1;
+    for (std::size_t i = 0; i < free_.size(); ++i) {
+      if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
+      if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
+    }
+    if (is < 0 && iv < 0) return;
+    const int was_level = level_;
+    level_ = levels_.empty() ? -1 : 0;
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    // Value factors around the current value: static in 0.6-1.6x, Stribeck in 0.4-2.5x.
+    const double fs[5] = {0.6, 0.8, 1.0, 1.25, 1.6};
+    const double fv[5] = {0.4, 0.63, 1.0, 1.6, 2.5};
+    auto z_at = [&](int i, double base_z, double factor) {
+      const FreeParameter& fp = free_[i];
+      const double v = fp.value(base_z) * factor;
+      const double z = fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale;
+      return std::clamp(z, fp.z_lower, fp.z_upper);
+    };
+    const double z_static = is >= 0 ? z_[is] : 0.0, z_stribeck = iv >= 0 ? z_[iv] : 0.0;
+    double best = HUGE_VAL, best_s = z_static, best_v = z_stribeck;
+    for (int a = 0; a < (is >= 0 ? 5 : 1); ++a)
+      for (int b = 0; b < (iv >= 0 ? 5 : 1); ++b) {
+        if (is >= 0) z_[is] = z_at(is, z_static, fs[a]);
+        if (iv >= 0) z_[iv] = z_at(iv, z_stribeck, fv[b]);
+        double cost = HUGE_VAL;
+        if (problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr) && std::isfinite(cost) && cost < best) {
+          best = cost;
+          best_s = is >= 0 ? z_[is] : 0.0;
+          best_v = iv >= 0 ? z_[iv] : 0.0;
+        }
+      }
+    if (is >= 0) z_[is] = best_s;
+    if (iv >= 0) z_[iv] = best_v;
+    level_ = was_level;
   }
 
   FitOutput run() {
@@ -507,6 +740,34 @@ class Fitter {
     for (Stage stage : options_.stages) {
       if (stage == Stage::valves) compute_motion();
       if (!active_slots(stage)) continue;
+      if (stage == Stage::joint) {
+        if (options_.friction_grid) friction_grid();
+        // Coarse to fine: each pass starts from the previous one's parameters and, where the
+        // segments are the same, its states; the new segments' states are fitted first with the
+        // parameters held (the state pass), except on the first pass (the parameters are far).
+        for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
+          level_ = static_cast<int>(lv);
+          if (lv > 0) {
+            copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
+            if (options_.joint_state_pass) {
+              StageSummary ss;
+              solve_states(&ss);
+              out.stages.push_back(ss);
+            }
+          }
+          StageSummary cs;
+          const bool ok = solve(stage, &cs, &out.message);
+          out.stages.push_back(cs);
+          if (!ok) return out;
+        }
+        level_ = -1;
+        if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
+        if (options_.joint_state_pass && !levels_.empty()) {
+          StageSummary ss;
+          solve_states(&ss);
+          out.stages.push_back(ss);
+        }
+      }
       StageSummary summary;
       if (!solve(stage, &summary, &out.message)) {
         out.stages.push_back(summary);
@@ -525,7 +786,9 @@ class Fitter {
       }
     }
     out.z.assign(z_.begin(), z_.begin() + static_cast<std::ptrdiff_t>(free_.size()));
-    if (!covariance(&out)) return out;
+    const bool ok = covariance(&out);
+    caches_.clear();
+    if (!ok) return out;
     out.ok = true;
     return out;
   }
@@ -598,7 +861,22 @@ class Fitter {
     for (auto& c : contexts_) {
       c->motion_x = c->log->x_smooth;
       c->motion_v = c->log->v_smooth;
+      if (!valves_equation_error()) continue;
+      std::vector<double> curvature;
+      savitzky_golay(c->log->p1, c->log->period_s, kValvesSgHalfWidth, &c->p1s, &c->dp1s, &curvature);
+      savitzky_golay(c->log->p2, c->log->period_s, kValvesSgHalfWidth, &c->p2s, &c->dp2s, &curvature);
+      // The slope of a local quadratic fit is sum_j j y_j / sum_j j^2 / h: white noise sigma gives
+      // sigma / (h sqrt(sum_j j^2)).
+      double s2 = 0.0;
+      for (int j = -kValvesSgHalfWidth; j <= kValvesSgHalfWidth; ++j) s2 += double(j) * j;
+      c->sigma_dp1 = c->log->sigma.p1 / (c->log->period_s * std::sqrt(s2));
+      c->sigma_dp2 = c->log->sigma.p2 / (c->log->period_s * std::sqrt(s2));
     }
+  }
+  // The valves stage runs as equation error only as the start of a joint stage: without one it
+  // is the last word on its parameters and keeps the output error (and its covariance).
+  bool valves_equation_error() const {
+    return options_.valves_equation_error && has_stage(options_.stages, Stage::joint);
   }
 
   double* state_block(Segment& s, Stage stage) { return stage == Stage::valves ? s.state + 2 : s.state; }
@@ -645,9 +923,25 @@ class Fitter {
       }
       return;
     }
+    if (stage == Stage::valves && valves_equation_error()) {
+      constexpr int kChunk = 500;
+      for (const auto& c : contexts_) {
+        const int n = static_cast<int>(c->log->rows());
+        for (int begin = 0; begin < n; begin += kChunk) {
+          const int end = std::min(n, begin + kChunk);
+          auto* functor = new ValvesEquationResidual{c.get(), begin, end};
+          problem->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<ValvesEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
+              nullptr, z_.data());
+          layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
+          *row += 2 * (end - begin);
+        }
+      }
+      return;
+    }
     const int ss = SegmentResidual::state_size(stage);
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
-      auto& segs = segments_[l];
+      auto& segs = stage == Stage::joint ? joint_segments()[l] : segments_[l];
       for (auto& seg : segs) {
         problem->AddParameterBlock(state_block(seg, stage), ss);
         blocks->push_back(state_block(seg, stage));
@@ -660,7 +954,18 @@ class Fitter {
         layout->push_back(
             {*row, segs[j].end - segs[j].begin, channels, segs[j].has_next ? ss : 0, stage, true, static_cast<int>(l)});
         *row += nr;
-        if (segs[j].has_next) {
+        if (stage == Stage::joint) {
+          JacobianCache* cache = nullptr;
+          if (cache_jacobians_) {
+            caches_.push_back(std::make_unique<JacobianCache>());
+            cache = caches_.back().get();
+          }
+          auto* cost = new CachedJointSegmentCost(functor, cache);
+          if (segs[j].has_next)
+            problem->AddResidualBlock(cost, nullptr, z_.data(), own, state_block(segs[j + 1], stage));
+          else
+            problem->AddResidualBlock(cost, nullptr, z_.data(), own);
+        } else if (segs[j].has_next) {
           ceres::CostFunction* cost = ss == 4 ? static_cast<ceres::CostFunction*>(new ContinuedSegmentCost<4>(functor))
                                               : new ContinuedSegmentCost<2>(functor);
           problem->AddResidualBlock(cost, nullptr, z_.data(), own, state_block(segs[j + 1], stage));
@@ -673,11 +978,58 @@ class Fitter {
     }
   }
 
+  // The joint stage's segment states with the parameters held: a cheap start for the states
+  // the fit would otherwise move over its first, full-width iterations (the measured x, p1,
+  // p2 and the smoothed v leave large continuity jumps). Never a failure: a state pass that
+  // does not help leaves the states where they were.
+  void solve_states(StageSummary* summary) {
+    ceres::Problem::Options po;
+    ceres::Problem problem(po);
+    for (std::size_t l = 0; l < contexts_.size(); ++l) {
+      auto& segs = joint_segments()[l];
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        auto* functor = new SegmentResidual{contexts_[l].get(), &segs[j], Stage::joint};
+        auto* cost = new StateOnlyCost(functor, z_.data());
+        if (segs[j].has_next)
+          problem.AddResidualBlock(cost, nullptr, segs[j].state, segs[j + 1].state);
+        else
+          problem.AddResidualBlock(cost, nullptr, segs[j].state);
+      }
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    so.max_num_iterations = 30;
+    so.function_tolerance = 1e-4;
+    so.num_threads = options_.num_threads;
+    so.max_num_consecutive_invalid_steps = 50;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary s;
+    ceres::Solve(so, &problem, &s);
+    summary->stage = Stage::joint;
+    summary->method = level_ >= 0
+                          ? "output error, segment states only, first 1/" +
+                                std::to_string(levels_[static_cast<std::size_t>(level_)].divisor) + " of each log"
+                          : "output error, segment states only";
+    summary->iterations = static_cast<int>(s.iterations.size()) - 1;
+    summary->initial_cost = s.initial_cost;
+    summary->final_cost = s.final_cost;
+    summary->time_s = s.total_time_in_seconds;
+    summary->termination_type = s.termination_type == ceres::CONVERGENCE      ? Termination::converged
+                                : s.termination_type == ceres::NO_CONVERGENCE ? Termination::iteration_cap
+                                                                              : Termination::failed;
+    summary->converged = summary->termination_type == Termination::converged;
+    summary->termination = s.message;
+    summary->full_report = s.FullReport();
+  }
+
   bool solve(Stage stage, StageSummary* summary, std::string* message) {
     ceres::Problem problem;
     std::vector<double*> blocks;
     std::vector<BlockRows> layout;
+    caches_.clear();
+    cache_jacobians_ = stage == Stage::joint && level_ < 0;
     build({stage}, &problem, &blocks, &layout);
+    cache_jacobians_ = false;
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     // The first two stages only have to bring the joint stage near its optimum; a stage that
@@ -685,6 +1037,11 @@ class Fitter {
     const bool last = stage == Stage::joint || !has_stage(options_.stages, Stage::joint);
     so.max_num_iterations = last ? options_.max_iterations : std::min(options_.max_iterations, 25);
     so.function_tolerance = last ? options_.function_tolerance : std::max(options_.function_tolerance, 1e-6);
+    // The valves equation error (a joint stage follows) reaches its minimum's neighbourhood in
+    // 3-4 iterations and then creeps along a weak direction by 1e-4 of the cost per iteration
+    // (20 more on three 20 s logs) that the joint stage decides anyway.
+    if (stage == Stage::valves && valves_equation_error())
+      so.function_tolerance = std::max(so.function_tolerance, 1e-4);
     so.num_threads = options_.num_threads;
     // A trial step far from the start can make a segment diverge: that step is refused and the
     // trust region shrinks; only a long run of them is a failure.
@@ -698,9 +1055,46 @@ class Fitter {
     ProgressCallback callback(options_, stage, t0_, data_rows);
     so.callbacks.push_back(&callback);
     ceres::Solver::Summary s;
-    ceres::Solve(so, &problem, &s);
+    int iterations = 0;
+    std::string reason;
+    const double f = options_.stop_fraction_of_std_error;
+    if (stage == Stage::joint && level_ < 0 && f > 0.0 && so.max_num_iterations > 1) {
+      // The full problem starts near its minimum (the coarse levels did the travelling). After
+      // one iteration the solver has evaluated the Jacobian at the new point (kept in the
+      // caches): the Gauss-Newton step from there, in standard errors, says whether a second
+      // iteration (another Jacobian, the most expensive thing here) would move the estimate.
+      ceres::Solver::Options first = so;
+      first.max_num_iterations = 1;
+      ceres::Solve(first, &problem, &s);
+      iterations = static_cast<int>(s.iterations.size()) - 1;
+      double d2 = HUGE_VAL;
+      if (s.termination_type == ceres::NO_CONVERGENCE && s.IsSolutionUsable() && gauss_newton_decrement(&d2) &&
+          d2 < f * f) {
+        s.termination_type = ceres::USER_SUCCESS;
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "statistical rule: the Gauss-Newton step at the estimate moves it by < %.3g standard errors "
+                      "(%.3g)",
+                      f, std::sqrt(d2));
+        reason = buf;
+      } else if (s.termination_type == ceres::NO_CONVERGENCE) {
+        ceres::Solver::Summary rest;
+        so.max_num_iterations -= 1;
+        ceres::Solve(so, &problem, &rest);
+        iterations += static_cast<int>(rest.iterations.size()) - 1;
+        rest.initial_cost = s.initial_cost;
+        rest.total_time_in_seconds += s.total_time_in_seconds;
+        const std::string first_report = s.FullReport();
+        s = rest;
+        reason = "";
+        summary->full_report = first_report + "\n";
+      }
+    } else {
+      ceres::Solve(so, &problem, &s);
+      iterations = static_cast<int>(s.iterations.size()) - 1;
+    }
     summary->stage = stage;
-    summary->iterations = static_cast<int>(s.iterations.size()) - 1;
+    summary->iterations = iterations;
     summary->initial_cost = s.initial_cost;
     summary->final_cost = s.final_cost;
     summary->time_s = s.total_time_in_seconds;
@@ -709,9 +1103,16 @@ class Fitter {
                                 : s.termination_type == ceres::NO_CONVERGENCE ? Termination::iteration_cap
                                                                               : Termination::failed;
     summary->converged = summary->termination_type == Termination::converged;
-    summary->termination = s.termination_type == ceres::USER_SUCCESS ? callback.reason() : s.message;
-    summary->full_report = s.FullReport();
-    summary->method = stage == Stage::mechanics && !mechanics_output_error_ ? "equation error" : "output error";
+    summary->termination =
+        s.termination_type == ceres::USER_SUCCESS ? (reason.empty() ? callback.reason() : reason) : s.message;
+    summary->full_report += s.FullReport();
+    summary->method =
+        (stage == Stage::mechanics && !mechanics_output_error_) || (stage == Stage::valves && valves_equation_error())
+            ? "equation error"
+        : stage == Stage::joint && level_ >= 0
+            ? "output error, first 1/" + std::to_string(levels_[static_cast<std::size_t>(level_)].divisor) +
+                  " of each log"
+            : "output error";
     if (s.termination_type == ceres::FAILURE || !s.IsSolutionUsable() || !std::isfinite(s.final_cost)) {
       const bool at_start = s.iterations.size() <= 1;
       summary->termination_type = Termination::failed;
@@ -793,7 +1194,7 @@ class Fitter {
     double cost = 0.0;
     ceres::CRSMatrix jac;
     std::vector<double> residuals;
-    if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
+    if (!jacobian_from_cache(&residuals, &jac) && !problem.Evaluate(eo, &cost, &residuals, nullptr, &jac)) {
       out->message = "the simulation diverged at the estimate (Jacobian evaluation failed)";
       return false;
     }
@@ -920,6 +1321,104 @@ class Fitter {
     return true;
   }
 
+  // The full joint problem's residuals and Jacobian (tangent columns: the free parameters, then
+  // every segment's 4 states, in the order build() adds them) from the solver's last
+  // evaluation, when it was at the current estimate; false otherwise (then Evaluate).
+  bool jacobian_from_cache(std::vector<double>* residuals, ceres::CRSMatrix* jac) const {
+    if (covariance_stages() != std::vector<Stage>{Stage::joint} || level_ >= 0) return false;
+    const int nf = static_cast<int>(free_.size());
+    std::size_t count = 0;
+    for (const auto& segs : segments_) count += segs.size();
+    if (caches_.size() != count) return false;
+    std::size_t k = 0;
+    for (const auto& segs : segments_)
+      for (std::size_t j = 0; j < segs.size(); ++j, ++k) {
+        const JacobianCache& c = *caches_[k];
+        if (!c.valid || !std::equal(z_.begin(), z_.end(), c.at.begin()) ||
+            !std::equal(segs[j].state, segs[j].state + 4, c.at.begin() + kZ) ||
+            (segs[j].has_next && !std::equal(segs[j + 1].state, segs[j + 1].state + 4, c.at.begin() + kZ + 4)))
+          return false;
+      }
+    residuals->clear();
+    jac->num_cols = nf + 4 * static_cast<int>(count);
+    jac->num_rows = 0;
+    jac->rows.assign(1, 0);
+    jac->cols.clear();
+    jac->values.clear();
+    k = 0;
+    int state_index = 0;  // of the segment's own state among all segments
+    for (const auto& segs : segments_)
+      for (std::size_t j = 0; j < segs.size(); ++j, ++k, ++state_index) {
+        const JacobianCache& c = *caches_[k];
+        const int n = static_cast<int>(c.residuals.size());
+        residuals->insert(residuals->end(), c.residuals.begin(), c.residuals.end());
+        for (int row = 0; row < n; ++row) {
+          for (int col = 0; col < nf; ++col) {
+            jac->cols.push_back(col);
+            jac->values.push_back(c.jac_z[static_cast<std::size_t>(row) * kZ + col]);
+          }
+          for (int i = 0; i < 4; ++i) {
+            jac->cols.push_back(nf + 4 * state_index + i);
+            jac->values.push_back(c.jac_own[static_cast<std::size_t>(row) * 4 + i]);
+          }
+          if (segs[j].has_next)
+            for (int i = 0; i < 4; ++i) {
+              jac->cols.push_back(nf + 4 * (state_index + 1) + i);
+              jac->values.push_back(c.jac_next[static_cast<std::size_t>(row) * 4 + i]);
+            }
+          jac->rows.push_back(static_cast<int>(jac->cols.size()));
+          ++jac->num_rows;
+        }
+      }
+    return true;
+  }
+
+  // d^2 = g^T S^-1 g / s2 at the current point from the cached full joint Jacobian: the
+  // Gauss-Newton step of the parameters (the segment states eliminated, S the marginal
+  // information, g the marginal gradient) in units of the standard errors without the
+  // correlation time (s2 = 2 C / m, as the stop rule): no parameter would move by more than d.
+  bool gauss_newton_decrement(double* d2) const {
+    std::vector<double> r;
+    ceres::CRSMatrix jac;
+    if (!jacobian_from_cache(&r, &jac)) return false;
+    const int nf = static_cast<int>(free_.size());
+    const int n = jac.num_cols, ns = n - nf;
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+    double sum2 = 0.0;
+    for (int row = 0; row < jac.num_rows; ++row) {
+      sum2 += r[row] * r[row];
+      for (int i = jac.rows[row]; i < jac.rows[row + 1]; ++i) {
+        const double vi = jac.values[i];
+        if (vi == 0.0) continue;
+        g(jac.cols[i]) += vi * r[row];
+        for (int j = jac.rows[row]; j < jac.rows[row + 1]; ++j) h(jac.cols[i], jac.cols[j]) += vi * jac.values[j];
+      }
+    }
+    long long continuity = 0;
+    for (const auto& segs : segments_)
+      for (const Segment& seg : segs) continuity += seg.has_next ? 4 : 0;
+    const double m = static_cast<double>(jac.num_rows - continuity);
+    if (!(m > 0.0) || !(sum2 > 0.0)) return false;
+    Eigen::MatrixXd s_zz = h.topLeftCorner(nf, nf);
+    Eigen::VectorXd g_z = g.head(nf);
+    if (ns > 0) {
+      Eigen::MatrixXd hss = h.bottomRightCorner(ns, ns);
+      hss.diagonal().array() += 1e-12 * std::max(1.0, hss.diagonal().maxCoeff());
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(hss);
+      const Eigen::MatrixXd hsz = h.bottomLeftCorner(ns, nf);
+      const Eigen::MatrixXd w = ldlt.solve(hsz);
+      s_zz -= hsz.transpose() * w;
+      g_z -= w.transpose() * g.tail(ns);
+    }
+    s_zz = 0.5 * (s_zz + s_zz.transpose());
+    s_zz.diagonal().array() += 1e-12 * std::max(1.0, s_zz.diagonal().maxCoeff());
+    const Eigen::VectorXd step = Eigen::LDLT<Eigen::MatrixXd>(s_zz).solve(g_z);
+    const double s2 = sum2 / m;
+    *d2 = g_z.dot(step) / s2;
+    return std::isfinite(*d2);
+  }
+
   // The cluster-robust ("sandwich") covariance with one cluster per residual block (a segment,
   // or a mechanics chunk of 0.5 s): the spread of the blocks' weighted score contributions,
   // mapped through the marginal inverse information. It stays honest when the residuals are
@@ -980,6 +1479,17 @@ class Fitter {
   std::vector<std::unique_ptr<Context>> contexts_;
   std::vector<std::vector<Segment>> segments_;
   bool mechanics_output_error_ = false;  // the mechanics stage's second pass (no joint stage)
+  // The joint stage's coarse passes, coarsest first (the first 1/divisor of each log's
+  // segments), and the one being solved (-1: the full problem).
+  struct Level {
+    int divisor = 1;
+    std::vector<std::vector<Segment>> segments;  // per log
+  };
+  std::vector<Level> levels_;
+  int level_ = -1;
+  // The full joint problem's last Jacobian per segment (build order), for the covariance.
+  std::vector<std::unique_ptr<JacobianCache>> caches_;
+  bool cache_jacobians_ = false;
 };
 
 }  // namespace
