@@ -20,7 +20,9 @@ IdentificationRecord sample_record() {
                     {"supply_pa", "Pa", 6e5, 6e5, 0.0, std::nan(""), std::nan(""), 1e5, 1e6, true, false, false}};
   rec.fits = {{"chirp", "estimation", true, {{"f", 97.0, 0.8, 0.5}, {"p1", 98.4, 410.0, 200.0}}},
               {"steps", "validation", false, {{"f", 95.2, std::nan(""), 0.5}}}};
-  rec.stages = {{"mechanics", "Function tolerance reached.", 12, 5e4, 812.5, 2.5, true}};
+  rec.stages = {
+      {"mechanics", "Function tolerance reached.", 12, 5e4, 812.5, 2.5, true, "equation error", "converged"},
+      {"joint", "statistical stop", 3, 900.0, 812.0, 1.5, true, "output error, first 1/16 of each log", "converged"}};
   rec.residuals = {{"f", 0.02, 1.1, 4.2, 0.001}};
   rec.undetermined = {"coulomb_n"};
   rec.residual_variance = 1.3;
@@ -49,8 +51,10 @@ TEST(IdentificationRecord, RoundTripsThroughJson) {
   EXPECT_FALSE(b.fits[1].simulated_ok);
   ASSERT_EQ(b.fits[0].channels.size(), 2u);
   EXPECT_TRUE(std::isnan(b.fits[1].channels[0].rms));
-  ASSERT_EQ(b.stages.size(), 1u);
+  ASSERT_EQ(b.stages.size(), 2u);
   EXPECT_EQ(b.stages[0].iterations, 12);
+  EXPECT_EQ(b.stages[1].method, "output error, first 1/16 of each log");  // the joint stage's passes apart
+  EXPECT_EQ(b.stages[1].status, "converged");
   EXPECT_EQ(b.residuals[0].max_abs, 4.2);
   EXPECT_EQ(b.undetermined, a.undetermined);
   EXPECT_EQ(b.residual_correlation_samples, 4.5);

@@ -113,7 +113,7 @@ IdentificationRecord identification_record(const identify::IdentifyResult& r, co
   }
   for (const auto& s : r.summary.stages)
     rec.stages.push_back({identify::to_string(s.stage), s.termination, s.iterations, s.initial_cost, s.final_cost,
-                          s.time_s, s.converged});
+                          s.time_s, s.converged, s.method, identify::to_string(s.termination_type)});
   for (const auto& s : r.summary.residuals)
     rec.residuals.push_back({s.channel, s.mean, s.std_dev, s.max_abs, s.outlier_fraction});
   rec.undetermined = r.summary.undetermined;
@@ -155,6 +155,8 @@ std::string to_json(const IdentificationRecord& rec) {
                       {"final_cost", s.final_cost},
                       {"time_s", s.time_s},
                       {"converged", s.converged},
+                      {"method", s.method},
+                      {"status", s.status},
                       {"termination", s.termination}});
   json residuals = json::array();
   for (const auto& s : rec.residuals)
@@ -217,7 +219,7 @@ IdentificationRecord parse_identification(std::string_view text_in, const std::s
   for (const auto& s : array(doc, "stages"))
     rec.stages.push_back({text(s, "stage"), text(s, "termination"), static_cast<int>(number(s, "iterations", 0.0)),
                           number(s, "initial_cost"), number(s, "final_cost"), number(s, "time_s"),
-                          flag(s, "converged", false)});
+                          flag(s, "converged", false), text(s, "method"), text(s, "status")});
   for (const auto& s : array(doc, "residuals"))
     rec.residuals.push_back({text(s, "channel"), number(s, "mean"), number(s, "std_dev"), number(s, "max_abs"),
                              number(s, "outlier_fraction")});

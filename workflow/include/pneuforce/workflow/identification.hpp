@@ -38,6 +38,9 @@ struct StageRow {
   int iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0, time_s = 0.0;
   bool converged = false;
+  // Which pass of the stage (the joint stage runs several: coarse levels, state passes, all
+  // segments) and how it ended: "converged", "iteration cap" or "failed" (identify::to_string).
+  std::string method, status;
 };
 
 struct ResidualRow {
