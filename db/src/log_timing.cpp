@@ -107,8 +107,10 @@ TimingReport step_statistics(const ProfiledTable& table, const std::vector<doubl
   return r;
 }
 
-// y at the grid times by linear interpolation between the rows around each one (the first and
-// last interval extended for a grid time just outside the rows).
+// y at the grid times by linear interpolation between the rows around each one. A grid time
+// just outside the rows (by at most about the jitter) takes the end row's value: extrapolating
+// a steep last step could leave the measured range (a pressure below 0 Pa, found by
+// fuzz_log_profile), holding it cannot.
 void interpolate(const std::vector<double>& t, const double* y, const std::vector<double>& grid,
                  std::vector<double>& out) {
   reserve_column(out, grid.size());
@@ -116,7 +118,7 @@ void interpolate(const std::vector<double>& t, const double* y, const std::vecto
   std::size_t k = 0;
   for (std::size_t j = 0; j < grid.size(); ++j) {
     while (k + 2 < t.size() && t[k + 1] <= grid[j]) ++k;
-    const double w = (grid[j] - t[k]) / (t[k + 1] - t[k]);
+    const double w = std::clamp((grid[j] - t[k]) / (t[k + 1] - t[k]), 0.0, 1.0);
     out[j] = y[k] + w * (y[k + 1] - y[k]);
   }
 }
@@ -184,8 +186,8 @@ ProfiledSegment make_segment(const ProfiledTable& table, const LogProfile& profi
   if (seg.timing.resampled) {
     // The grid's origin is fitted to the first second of timestamps (their mean offset from
     // k * period), not the first timestamp alone, which is itself off by up to the jitter. It
-    // runs to the grid time nearest the last timestamp; the ends are extrapolated by at most
-    // about the jitter.
+    // runs to the grid time nearest the last timestamp; a grid time beyond either end (by at
+    // most about the jitter) holds the end row's value (interpolate).
     const std::size_t fit = std::min<std::size_t>(t.size(), static_cast<std::size_t>(std::ceil(1.0 / period)) + 1);
     double origin = 0.0;
     for (std::size_t k = 0; k < fit; ++k) origin += t[k] - static_cast<double>(k) * period;

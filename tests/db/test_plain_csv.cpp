@@ -100,8 +100,19 @@ TEST(PlainCsv, JitterIsMeasuredAndResampledOntoTheGrid) {
   const RigLog& log = seg.log;
   const auto& grid = log.column("t");
   for (std::size_t j = 1; j < grid.size(); ++j) ASSERT_NEAR(grid[j] - grid[j - 1], 1e-3, 1e-15);
-  // x is linear in the file's time, so linear interpolation is exact on it.
-  for (std::size_t j = 0; j < grid.size(); ++j) EXPECT_NEAR(log.column("x")[j], 0.010 + 2.0 * grid[j], 1e-9) << j;
+  // x is linear in the file's time, so linear interpolation is exact on it between the rows; a
+  // grid time beyond the first or last row holds that row's value (never leaves the measured
+  // range: a steep last step extrapolated gave a pressure below 0 Pa, fuzz_log_profile).
+  const double first = t.front() * 1e-3, last = std::round(t.back() * 1e4) / 1e7;
+  for (std::size_t j = 0; j < grid.size(); ++j) {
+    const double x = log.column("x")[j];
+    if (grid[j] < first)
+      EXPECT_NEAR(x, 0.010 + 2.0 * first, 1e-9) << j;
+    else if (grid[j] > last)
+      EXPECT_NEAR(x, 0.010 + 2.0 * last, 1e-9) << j;
+    else
+      EXPECT_NEAR(x, 0.010 + 2.0 * grid[j], 1e-9) << j;
+  }
   for (double u : log.column("u1")) EXPECT_NEAR(u, 0.2, 1e-12);  // a held constant stays itself
   EXPECT_EQ(seg.raw_t.size(), t.size());
   EXPECT_NEAR(seg.raw_t[5], t[5] * 1e-3, 0.5e-7);  // as printed, to 0.1 us
@@ -111,6 +122,27 @@ TEST(PlainCsv, JitterIsMeasuredAndResampledOntoTheGrid) {
   EXPECT_LE(seg.timing.changes[2].change_max,
             2.0 * (0.05e-3 + 5e-6));  // slope 2 m/s times the jitter and the origin fit
   EXPECT_THAT(log.meta("timing").value(), HasSubstr("resampled"));
+}
+
+// A steep step at the end of a jittered log (the fuzz_log_profile regression): the grid's last
+// time lies after the last row, and extrapolating 201 kPa -> 2 kPa went below 0 Pa. Every
+// resampled value stays within the rows' range.
+TEST(PlainCsv, ResamplingNeverLeavesTheMeasuredRange) {
+  std::string text = std::string(kHeader);
+  const double times_ms[] = {0.0, 1.05, 1.98};
+  const double p2_bar[] = {1.0, 1.01, -0.99};  // gauge: 201.3, 202.3 and 2.3 kPa absolute
+  for (int k = 0; k < 3; ++k)
+    text += comma("%.4f", times_ms[k]) + ";6,0;4,0;2,5;" + comma("%.4f", p2_bar[k]) + ";10,0;-0,5;ok\r\n";
+  LogProfile profile = labview("[timing]\n");
+  profile.sample_period_s = 1e-3;
+  const ProfiledLog read = profiled_log_from_string("header\n***End_of_Header***\n" + text, "steep.csv", profile);
+  ASSERT_EQ(read.segments.size(), 1u);
+  ASSERT_TRUE(read.segments[0].timing.resampled);
+  const auto& p2 = read.segments[0].log.column("p2");
+  for (double p : p2) {
+    EXPECT_GE(p, 101325.0 - 0.99e5 - 1e-6);
+    EXPECT_LE(p, 101325.0 + 1.01e5 + 1e-6);
+  }
 }
 
 TEST(PlainCsv, AHeldCommandIsKeptPerRowOrTimeAveraged) {
