@@ -70,7 +70,8 @@ std::string value_problem(Channel channel, double si) {
     case Channel::p1:
     case Channel::p2:
     case Channel::ps:
-      std::snprintf(buf, sizeof buf, "expected an absolute pressure above 0 Pa, found %.6g Pa after conversion", si);
+      std::snprintf(buf, sizeof buf, "expected a finite absolute pressure above 0 Pa, found %.6g Pa after conversion",
+                    si);
       return buf;
     case Channel::u1:
     case Channel::u2:

@@ -119,7 +119,9 @@ void interpolate(const std::vector<double>& t, const double* y, const std::vecto
   for (std::size_t j = 0; j < grid.size(); ++j) {
     while (k + 2 < t.size() && t[k + 1] <= grid[j]) ++k;
     const double w = std::clamp((grid[j] - t[k]) / (t[k + 1] - t[k]), 0.0, 1.0);
-    out[j] = y[k] + w * (y[k + 1] - y[k]);
+    // The convex form: exact at both rows and never below the smaller of two positive values
+    // (y0 + w*(y1 - y0) cancels to 0 next to a value 1e20 times larger, fuzz_log_profile).
+    out[j] = (1.0 - w) * y[k] + w * y[k + 1];
   }
 }
 

@@ -28,14 +28,15 @@ struct ProfiledTable {
 
 // The value in SI of a raw number of the file (time in `sample` units needs the period).
 double to_si(const ChannelMap& map, double raw, double ambient_pa, double period_s);
-// Whether an SI value can be stored in its channel: pressures above 0, commands in
-// [-1.05, 1.05], anything finite.
+// Whether an SI value can be stored in its channel: every value finite (a finite number of the
+// file can overflow in its unit conversion: 1.5e308 bar), pressures above 0, commands in
+// [-1.05, 1.05].
 inline bool value_ok(Channel channel, double si) {
   switch (channel) {
     case Channel::p1:
     case Channel::p2:
     case Channel::ps:
-      return si > 0.0;
+      return si > 0.0 && si <= std::numeric_limits<double>::max();
     case Channel::u1:
     case Channel::u2:
       return si >= -1.05 && si <= 1.05;

@@ -186,8 +186,9 @@ TEST(MatFile, RefusalsNameTheFileAndTheVariable) {
           "variable 'U' (the profile's channels.u1.variable, lab-mat.toml:11): a 50x2 matrix; expected a vector"));
   EXPECT_THAT(
       refusal(path, profile + "[channels.ps]\nvariable = \"P_kPa\"\ncolumn = 1\nunit = \"kPa\"\nsign = -1\n"),
-      HasSubstr(path +
-                ": variable 'P_kPa' column 1 element 1 (channel 'ps'): expected an absolute pressure above 0 Pa"));
+      HasSubstr(
+          path +
+          ": variable 'P_kPa' column 1 element 1 (channel 'ps'): expected a finite absolute pressure above 0 Pa"));
   EXPECT_THAT(refusal(path, std::string(kLabProfile)
                                 .replace(std::string(kLabProfile).find("format = \"mat\"\n") + 15, 0,
                                          "metadata_struct = \"info\"\n")),

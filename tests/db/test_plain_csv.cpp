@@ -145,6 +145,17 @@ TEST(PlainCsv, ResamplingNeverLeavesTheMeasuredRange) {
   }
 }
 
+// A finite number of the file that overflows in its unit (1.5e308 bar): refused, not stored as
+// infinity (fuzz_log_profile).
+TEST(PlainCsv, AValueThatOverflowsInItsUnitIsRefused) {
+  std::string text = labview_text({0, 1, 2});
+  const std::string row = "1,0000;6,0;4,0;2,5;";
+  const auto at = text.find(row);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, row.size(), "1,0000;6,0;4,0;1,5e308;");
+  EXPECT_THAT(refusal(text, labview()), HasSubstr("expected a finite absolute pressure above 0 Pa, found inf Pa"));
+}
+
 TEST(PlainCsv, AHeldCommandIsKeptPerRowOrTimeAveraged) {
   const std::string channels =
       "[channels.t]\ncolumn = \"t\"\n[channels.u1]\ncolumn = \"u\"\n[channels.u2]\ncolumn = \"u\"\n"
@@ -226,8 +237,9 @@ TEST(PlainCsv, ValueFaultsNameLineAndColumn) {
                                                  "number with a decimal comma, found '2.5'"));
   bad = text;
   bad.replace(bad.find("2,5", bad.find("\n2,0000")), 3, "-1,5");
-  EXPECT_THAT(refusal(bad, labview()),
-              HasSubstr("bench.csv:6:16: column 'P1 (bar)' (channel 'p1'): expected an absolute pressure above 0 Pa"));
+  EXPECT_THAT(
+      refusal(bad, labview()),
+      HasSubstr("bench.csv:6:16: column 'P1 (bar)' (channel 'p1'): expected a finite absolute pressure above 0 Pa"));
   EXPECT_THAT(refusal(bad, labview()), HasSubstr("(the file has -1.5 bar gauge)"));
   bad = text;
   bad.replace(bad.find("6,0", bad.find("\n1,0000")), 3, "12,0");
