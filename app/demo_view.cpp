@@ -139,7 +139,6 @@ nlohmann::ordered_json demo_json(const DemoResult& r, const DemoOptions& o) {
   return j;
 }
 
-
 void print_demo(const DemoResult& r, const DemoOptions& o) {
   std::printf("pneuforce demo on %s: identified plant %s from %zu experiments (validated on %s)\n", r.rig.c_str(),
               r.identification.c_str(), r.estimation.size(), r.validation.c_str());
