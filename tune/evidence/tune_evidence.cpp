@@ -192,7 +192,9 @@ int main(int argc, char** argv) {
   // every case as it can get"); each controller's two rounds together stay within the budget.
   std::map<Preset, long long> used;
   std::map<Preset, double> seconds;
-  std::vector<controller::ControllerConfig> yardstick = {tune::make_preset(Preset::smfc, model, true).start};
+  // The hand-set SMFC with equivalent control on the model: the yardstick, the reference and a row.
+  const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, true).start;
+  std::vector<controller::ControllerConfig> yardstick = {handset_eq};
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
                  const controller::ControllerConfig* from) {
     const tune::TunePreset pr = tune::make_preset(p, model, true);
@@ -204,7 +206,7 @@ int main(int argc, char** argv) {
     o.warm_starts = std::move(warm);
     if (common_baseline) o.baselines = yardstick;
     if (validation) o.validation = tune::default_validation_scenarios();
-    if (reference_eq) o.objective.reference = tune::make_preset(Preset::smfc, model, true).start;
+    if (reference_eq) o.objective.reference = handset_eq;
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;
       o.objective.seed = 7;  // not the judging seed
@@ -246,8 +248,7 @@ int main(int argc, char** argv) {
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr});
-  entries.push_back(
-      {"hand-set SMFC + equivalent control", tune::make_preset(Preset::smfc, model, true).start, {}, {}, nullptr});
+  entries.push_back({"hand-set SMFC + equivalent control", handset_eq, {}, {}, nullptr});
   const std::pair<Preset, const char*> names[] = {{Preset::pi, "tuned PI + eq"},
                                                   {Preset::smc, "tuned SMC + eq"},
                                                   {Preset::model_based_smc, "tuned model-based SMC"},

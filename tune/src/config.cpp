@@ -207,6 +207,18 @@ void read_parameters(TableReader r, ParameterSelection& p) {
   validate(r, p, "min_gap");
 }
 
+// [holdout] / [validation]: `scenarios = [...]` replaces the set ([]: none).
+void read_scenario_table(TableReader& t, std::vector<sim::Scenario>& out) {
+  refuse_unknown(t, {"scenarios"});
+  if (!t.has("scenarios")) return;
+  const auto names = string_array(t, "scenarios");
+  try {
+    out = names.empty() ? std::vector<sim::Scenario>{} : scenarios_by_name(names);
+  } catch (const InputError& e) {
+    t.fail("scenarios", e.what());
+  }
+}
+
 void read_robust(TableReader r, RobustOptions& o) {
   refuse_unknown(r, {"variants", "aggregate", "k_std", "payloads_kg", "sigma_scale", "relative_std", "seed"});
   o.variants = r.whole_number<int>("variants", o.variants, 0.0, kTwoTo31, "expected a whole number in [0, 2^31)");
@@ -233,28 +245,8 @@ TuneOptions read(const toml::table& root, const std::string& source, const std::
   TuneOptions o = base;
   TableReader r(root, source);
   if (auto t = r.table("search")) read_search(*t, o);
-  if (auto t = r.table("holdout")) {
-    refuse_unknown(*t, {"scenarios"});
-    if (t->has("scenarios")) {
-      const auto names = string_array(*t, "scenarios");
-      try {
-        o.holdout = names.empty() ? std::vector<sim::Scenario>{} : scenarios_by_name(names);  // []: no held-out set
-      } catch (const InputError& e) {
-        t->fail("scenarios", e.what());
-      }
-    }
-  }
-  if (auto t = r.table("validation")) {
-    refuse_unknown(*t, {"scenarios"});
-    if (t->has("scenarios")) {
-      const auto names = string_array(*t, "scenarios");
-      try {
-        o.validation = names.empty() ? std::vector<sim::Scenario>{} : scenarios_by_name(names);  // []: none
-      } catch (const InputError& e) {
-        t->fail("scenarios", e.what());
-      }
-    }
-  }
+  if (auto t = r.table("holdout")) read_scenario_table(*t, o.holdout);
+  if (auto t = r.table("validation")) read_scenario_table(*t, o.validation);
   if (auto t = r.table("objective")) read_objective(*t, o.objective, config_dir);
   if (auto t = r.table("parameters")) read_parameters(*t, o.parameters);
   if (auto t = r.table("robust")) read_robust(*t, o.robust);

@@ -214,6 +214,22 @@ Objective::~Objective() = default;
 
 int Objective::threads() const { return pool_->workers.size(); }
 
+// Longest episodes first: the six reference cases last 4 to 10 s, and handed out in their own
+// order two threads finish 1 s apart (20 s against 19 s of work each). The slot, and so the
+// noise seed and the sums, stay those of the job's own index. Sorted once per job count (the
+// reference's nominal-only run has fewer jobs than an evaluation).
+const std::vector<int>& Objective::ordered_jobs(int jobs) {
+  if (static_cast<int>(job_order_.size()) == jobs) return job_order_;
+  const std::size_t n_scen = options_.scenarios.size();
+  job_order_.resize(static_cast<std::size_t>(jobs));
+  for (int j = 0; j < jobs; ++j) job_order_[static_cast<std::size_t>(j)] = j;
+  std::stable_sort(job_order_.begin(), job_order_.end(), [&](int a, int b) {
+    return options_.scenarios[static_cast<std::size_t>(a) % n_scen].duration_s >
+           options_.scenarios[static_cast<std::size_t>(b) % n_scen].duration_s;
+  });
+  return job_order_;
+}
+
 void Objective::run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out) {
   const std::size_t n_scen = options_.scenarios.size();
   const int jobs = static_cast<int>(variants_.size() * n_scen);
@@ -226,15 +242,7 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     // Each worker owns its controller: clones are made here, on one thread, not per episode.
     for (auto& c : pool_->controllers) c = prototype->clone();
   }
-  // Longest episodes first: the six reference cases last 4 to 10 s, and handed out in their own
-  // order two threads finish 1 s apart (20 s against 19 s of work each). The slot, and so the
-  // noise seed and the sums, stay those of the job's own index.
-  std::vector<int> order(static_cast<std::size_t>(jobs));
-  for (int j = 0; j < jobs; ++j) order[static_cast<std::size_t>(j)] = j;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return options_.scenarios[static_cast<std::size_t>(a) % n_scen].duration_s >
-           options_.scenarios[static_cast<std::size_t>(b) % n_scen].duration_s;
-  });
+  const std::vector<int>& order = ordered_jobs(jobs);
   const WorkerPool::Job job = [&](int worker, int k) {
     const int j = order[static_cast<std::size_t>(k)];
     const auto v = static_cast<std::size_t>(j) / n_scen, s = static_cast<std::size_t>(j) % n_scen;

@@ -355,10 +355,7 @@ std::vector<sim::Scenario> default_validation_scenarios() {
 }
 
 std::vector<sim::Scenario> default_holdout_scenarios() {
-  std::vector<sim::Scenario> out;
-  for (const char* name : {"sine-1hz-p1.5", "sine-3hz-p1.5", "multisine-p1.5", "smooth-steps-p1.5"})
-    if (auto s = sim::find_scenario(name)) out.push_back(*s);
-  return out;
+  return sim::scenarios_by_name({"sine-1hz-p1.5", "sine-3hz-p1.5", "multisine-p1.5", "smooth-steps-p1.5"});
 }
 
 bool TuneOptions::IsValid(std::string* error) const {

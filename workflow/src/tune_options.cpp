@@ -1,4 +1,6 @@
 // pneuforce tune's options from the command line's choices (workflow/tune.hpp).
+#include <tuple>
+
 #include "pneuforce/controller/config.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/plant/params.hpp"
@@ -36,14 +38,14 @@ tune::TuneOptions tune_options(const TuneChoices& o) {
     }
   };
   if (!o.scenarios.empty()) t.objective.scenarios = scenarios(o.scenarios, "--scenarios");
-  if (o.validation == std::vector<std::string>{"none"})
-    t.validation.clear();
-  else if (!o.validation.empty())
-    t.validation = scenarios(o.validation, "--validation");
-  if (o.holdout == std::vector<std::string>{"none"})
-    t.holdout.clear();
-  else if (!o.holdout.empty())
-    t.holdout = scenarios(o.holdout, "--holdout");
+  // --validation / --holdout: a list replaces the set, "none" empties it, nothing keeps it.
+  for (auto [names, set, option] :
+       {std::tuple{&o.validation, &t.validation, "--validation"}, std::tuple{&o.holdout, &t.holdout, "--holdout"}}) {
+    if (*names == std::vector<std::string>{"none"})
+      set->clear();
+    else if (!names->empty())
+      *set = scenarios(*names, option);
+  }
   for (const auto& w : o.warm_starts) t.warm_starts.push_back(controller::load_controller_config(w));
   if (!o.yardstick.empty()) t.yardstick = *tune::parse_yardstick(o.yardstick);
   if (o.budget >= 0) t.budget = o.budget;

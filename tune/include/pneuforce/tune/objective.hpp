@@ -143,10 +143,12 @@ class Objective {
   };
   void run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out);
   double score(const EpisodeScore& e, std::size_t scenario) const;
+  const std::vector<int>& ordered_jobs(int jobs);
 
   ObjectiveOptions options_;
   std::vector<PlantVariant> variants_;
-  std::vector<Scale> scales_;  // per scenario
+  std::vector<Scale> scales_;   // per scenario
+  std::vector<int> job_order_;  // jobs, longest episode first (ordered_jobs)
   std::vector<EpisodeScore> reference_scores_;
   std::vector<double> baselines_;  // per episode (variant-major), empty: raw costs
   struct Pool;
