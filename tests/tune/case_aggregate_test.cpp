@@ -24,6 +24,7 @@ TEST(CaseAggregate, RegretRefusesToTradeOneCaseForFive) {
   EXPECT_LT(trade(CaseAggregate::mean, 0.10, 0.20), 1.0);
   EXPECT_GT(trade(CaseAggregate::regret, 0.10, 0.20), 1.0);
   EXPECT_GT(trade(CaseAggregate::soft_max, 0.10, 0.20), 1.0);
+  EXPECT_GT(trade(CaseAggregate::geometric, 0.10, 0.20), 1.0);
   // The exact boundary of the regret aggregate: 5 gain = (1 + w) loss.
   for (double w : {1.0, 4.0, 9.0})
     for (double gain : {0.02, 0.1, 0.3}) {
@@ -33,6 +34,25 @@ TEST(CaseAggregate, RegretRefusesToTradeOneCaseForFive) {
     }
   // Nothing worse than the start: regret is the mean, and a uniform improvement is preferred.
   EXPECT_DOUBLE_EQ(trade(CaseAggregate::regret, 0.1, -0.1), trade(CaseAggregate::mean, 0.1, -0.1));
+}
+
+// Below the yardstick the geometric aggregate counts a relative gain the same on every case: the
+// soft max (T = 0.05) sees only the case nearest the yardstick, and the mean weighs a case by how
+// far below the yardstick it already is. Measured in docs/tuning.md: with the hand-set reference
+// as yardstick the ratios spread from 0.2 to 0.8, and the soft max left all but one case free.
+TEST(CaseAggregate, GeometricCountsARelativeGainTheSameOnEveryCase) {
+  const std::array<double, 3> r = {0.2, 0.5, 0.8};
+  auto with_gain = [&](CaseAggregate a, std::size_t k) {
+    std::array<double, 3> g = r;
+    g[k] *= 0.9;
+    return aggregate_cases(r, a, 4.0, 0.05) - aggregate_cases(g, a, 4.0, 0.05);
+  };
+  EXPECT_NEAR(with_gain(CaseAggregate::geometric, 0), with_gain(CaseAggregate::geometric, 2), 1e-15);
+  EXPECT_GT(with_gain(CaseAggregate::geometric, 0), 0.0);
+  EXPECT_LT(with_gain(CaseAggregate::soft_max, 0), 1e-5 * with_gain(CaseAggregate::soft_max, 2));
+  EXPECT_NEAR(with_gain(CaseAggregate::mean, 2) / with_gain(CaseAggregate::mean, 0), 4.0, 1e-12);
+  // The geometric mean of the ratios, exactly, while no case is worse than the yardstick.
+  EXPECT_NEAR(aggregate_cases(r, CaseAggregate::geometric, 4.0, 0.05), std::cbrt(0.2 * 0.5 * 0.8), 1e-15);
 }
 
 TEST(CaseAggregate, SoftMaxIsBetweenTheMeanAndTheWorstCase) {
@@ -50,7 +70,8 @@ TEST(CaseAggregate, SoftMaxIsBetweenTheMeanAndTheWorstCase) {
 }
 
 TEST(CaseAggregate, WithTheStartAsBaselineTheStartScoresOne) {
-  for (CaseAggregate a : {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max}) {
+  for (CaseAggregate a :
+       {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max, CaseAggregate::geometric}) {
     ObjectiveOptions o = testing::short_objective();
     o.case_aggregate = a;
     Objective objective(testing::nominal_plant(), o);

@@ -244,10 +244,10 @@ TEST(Tune, BaselinesTakeThePerCaseBest) {
   EXPECT_NE(why.find("baselines[0]"), std::string::npos) << why;
 }
 
-// Validation: the candidates (the best in sample and the best of each multi-start local search)
-// are scored on the objective's cases plus the validation cases, and the lowest wins; the
-// in-sample best stays reported. The chosen controller is never worse there than the best in
-// sample, which is one of the candidates.
+// Validation: the candidates (the best in sample, the best of each multi-start local search and
+// the refined basin) are scored on the objective's cases plus the validation cases, and the
+// lowest wins; the in-sample best stays reported. The basin the later stages refine is the
+// multi-start end chosen on the same union, so the polish starts there, not at the in-sample best.
 TEST(Tune, ValidationChoosesAmongTheLocalSearchResults) {
   auto o = short_pi_tuning(60);
   sim::Scenario steps = *sim::find_scenario("smooth-steps-p0.5");
@@ -258,17 +258,28 @@ TEST(Tune, ValidationChoosesAmongTheLocalSearchResults) {
   ASSERT_GE(s.candidates, 2) << s.FullReport();  // the best and at least one local search
   EXPECT_TRUE(std::isfinite(s.validation_cost));
   EXPECT_GE(s.best_cost, s.best_in_sample_cost);  // the choice may cost in sample, never gain
-  EXPECT_NE(s.FullReport().find("validation"), std::string::npos);
-  // Scored again on the union, the chosen one is at most the best in sample's cost there.
+  EXPECT_NE(s.FullReport().find("basin refined: " + s.basin), std::string::npos) << s.FullReport();
+  // Scored again on the union, the chosen one is at most every multi-start end's cost there.
   auto union_options = o.objective;
   union_options.scenarios.push_back(steps);
   Objective u(testing::nominal_plant(), union_options);
   u.set_baselines(u.evaluate(r.start));
-  auto best_in_sample = o;
-  best_in_sample.validation.clear();
-  const TuneResult plain = tune(plant::simulated_rig_params(), best_in_sample);
-  EXPECT_LE(u.cost(r.best), u.cost(plain.best) + 1e-12);
   EXPECT_NEAR(u.cost(r.best), s.validation_cost, 1e-12);
+  const Parameterisation p(r.start, o.parameters);
+  const StageReport* basin = nullptr;
+  const StageReport* polish = nullptr;
+  for (const auto& st : s.stages) {
+    if (st.stage.rfind("start-", 0) == 0) {
+      EXPECT_LE(s.validation_cost, u.cost(p.to_config(st.best_x)) + 1e-12);
+    }
+    if (st.stage == s.basin) basin = &st;
+    if (st.stage == "polish") polish = &st;
+  }
+  ASSERT_NE(polish, nullptr) << s.FullReport();
+  if (basin) {  // the polish started from the chosen basin, so it ends no worse than that basin in sample
+    EXPECT_LE(polish->stage_cost, basin->stage_cost + 1e-12);
+    EXPECT_LE(s.validation_cost, u.cost(p.to_config(polish->best_x)) + 1e-12);
+  }
 }
 
 TEST(Tune, RobustTuningUsesTheVariants) {

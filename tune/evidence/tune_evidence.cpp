@@ -2,7 +2,7 @@
 //   build/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
 //                            [--budget 2000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
-//                            [--validation 0|1]
+//                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -151,6 +151,8 @@ int main(int argc, char** argv) {
   int rounds = 1;               // 2: again from each result, against the per-case best of round 1
   bool validation = true;       // candidates chosen on the default validation set (pneuforce tune's default)
   bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
+  bool train_extra = false;     // the validation cases join the objective instead of choosing
+  tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--plant"))
       plant_file = argv[i + 1];
@@ -170,7 +172,16 @@ int main(int argc, char** argv) {
       validation = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--tune-noisy"))
       tune_noisy = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--compare-aggregates"))
+    else if (!std::strcmp(argv[i], "--train-extra"))
+      train_extra = std::stoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--aggregate")) {
+      const auto a = tune::parse_case_aggregate(argv[i + 1]);
+      if (!a) {
+        std::fprintf(stderr, "--aggregate: expected mean, regret, soft_max or geometric, got %s\n", argv[i + 1]);
+        return 2;
+      }
+      aggregate = *a;
+    } else if (!std::strcmp(argv[i], "--compare-aggregates"))
       aggregates = std::stoi(argv[i + 1]) != 0;
     else {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
@@ -203,9 +214,15 @@ int main(int argc, char** argv) {
     o.parameters = pr.parameters;
     o.budget = b;
     o.objective.threads = threads;
+    o.objective.case_aggregate = aggregate;
     o.warm_starts = std::move(warm);
     if (common_baseline) o.baselines = yardstick;
-    if (validation) o.validation = tune::default_validation_scenarios();
+    if (train_extra) {
+      o.objective.scenarios = sim::reference_scenarios();
+      for (const auto& v : tune::default_validation_scenarios()) o.objective.scenarios.push_back(v);
+    } else if (validation) {
+      o.validation = tune::default_validation_scenarios();
+    }
     if (reference_eq) o.objective.reference = handset_eq;
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;
@@ -299,14 +316,21 @@ int main(int argc, char** argv) {
   std::printf(
       "- held out, per case no worse than hand-set: %d of %zu; within 5 %% of the best tuned baseline: %d of %zu\n",
       no_worse, smfc.held_out.size(), within, smfc.held_out.size());
-  int wins = 0;
+  // Lowest among the hand-set controllers and the tuned baselines (PI, SMC, model-based SMC),
+  // strictly: an SMFC that converged onto the SMC it embeds ties it and wins nothing. The
+  // fixed-gain SMFC is this controller with one feature removed (the ablation), not a peer.
+  int wins = 0, ties = 0;
   for (std::size_t k = 0; k < smfc.in_sample.size(); ++k) {
-    bool best = true;
-    for (std::size_t i = 0; i + 1 < entries.size(); ++i)
-      best = best && smfc.in_sample[k].metrics.iae_ns <= entries[i].in_sample[k].metrics.iae_ns;
-    wins += best;
+    bool lower = true, tie = false;
+    for (std::size_t i = 0; i <= 4; ++i) {
+      const double mine = smfc.in_sample[k].metrics.iae_ns, theirs = entries[i].in_sample[k].metrics.iae_ns;
+      lower = lower && mine <= theirs;
+      tie = tie || mine == theirs;
+    }
+    wins += lower && !tie;
+    ties += lower && tie;
   }
-  std::printf("- in sample, tuned SMFC lowest IAE on %d of 6 cases (bar >= 5)\n", wins);
+  std::printf("- in sample, tuned SMFC lowest IAE on %d of 6 cases (bar >= 5); tied for lowest on %d\n", wins, ties);
   std::printf("- sine-high RMSE %.2f N (bar <= 6); sine-high-p3 RMSE %.2f N (bar <= 12)\n",
               smfc.in_sample[2].metrics.rmse_n, smfc.in_sample[5].metrics.rmse_n);
   return 0;

@@ -168,7 +168,7 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
     if (auto parsed = parse_case_aggregate(*a))
       o.case_aggregate = *parsed;
     else
-      r.fail("case_aggregate", "expected \"mean\", \"regret\" or \"soft_max\", got \"" + *a + "\"");
+      r.fail("case_aggregate", "expected \"mean\", \"regret\", \"soft_max\" or \"geometric\", got \"" + *a + "\"");
   }
   o.regret_weight = r.number("regret_weight", o.regret_weight);
   o.soft_max_temperature = r.number("soft_max_temperature", o.soft_max_temperature);

@@ -61,12 +61,15 @@ const char* to_string(CaseAggregate aggregate) {
       return "regret";
     case CaseAggregate::soft_max:
       return "soft_max";
+    case CaseAggregate::geometric:
+      return "geometric";
   }
   return "?";
 }
 
 std::optional<CaseAggregate> parse_case_aggregate(std::string_view name) {
-  for (CaseAggregate a : {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max})
+  for (CaseAggregate a :
+       {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max, CaseAggregate::geometric})
     if (name == to_string(a)) return a;
   return std::nullopt;
 }
@@ -75,9 +78,10 @@ double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, 
                        double soft_max_temperature) {
   if (ratios.empty()) return 0.0;
   const double n = static_cast<double>(ratios.size());
-  double mean = 0.0, regret = 0.0, top = ratios[0];
+  double mean = 0.0, regret = 0.0, top = ratios[0], log_mean = 0.0;
   for (double r : ratios) {
     mean += r / n;
+    log_mean += std::log(std::max(r, 1e-300)) / n;  // ratios are positive (floors); never log(0)
     regret += std::max(r - 1.0, 0.0) / n;
     top = std::max(top, r);
   }
@@ -86,6 +90,8 @@ double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, 
       return mean;
     case CaseAggregate::regret:
       return mean + regret_weight * regret;
+    case CaseAggregate::geometric:
+      return std::exp(log_mean) + regret_weight * regret;
     case CaseAggregate::soft_max: {
       // Shifted by the maximum so that exp never overflows (ratios of failed cases reach 1e2+).
       const double t = soft_max_temperature;

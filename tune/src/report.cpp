@@ -54,9 +54,9 @@ std::string TuneSummary::FullReport() const {
                 improvement_pct());
   if (candidates > 0)
     out += format(
-        "validation        %d candidates; chosen: %s (cost %.6g over in-sample + validation cases; the "
-        "best in sample cost %.6g)\n",
-        candidates, chosen.c_str(), validation_cost, best_in_sample_cost);
+        "validation        basin refined: %s; %d candidates; chosen: %s (cost %.6g over in-sample + "
+        "validation cases; the best in sample cost %.6g)\n",
+        basin.c_str(), candidates, chosen.c_str(), validation_cost, best_in_sample_cost);
   if (!tuned_holdout.empty())
     out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n",
                   start_holdout_cost, holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());

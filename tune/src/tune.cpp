@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 
 #include <nlopt.hpp>
@@ -391,21 +392,29 @@ bool TuneOptions::IsValid(std::string* error) const {
 
 namespace {
 
-// Validation (TuneOptions::validation): the best of every multi-start local search and the best
-// overall, scored on the objective's cases and the validation cases together, against the same
-// yardstick; the lowest aggregate wins. Nothing here is seen by the search.
-void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisation& p,
-                          const ObjectiveOptions& objective_options,
-                          const std::vector<controller::ControllerConfig>& baselines, const TuneOptions& options) {
+// Validation (TuneOptions::validation): the objective's cases and the validation cases together,
+// against the same yardstick. Nothing in it is seen by the search.
+std::unique_ptr<Objective> validation_objective(const TuneResult& result, const ObjectiveOptions& objective_options,
+                                                const std::vector<controller::ControllerConfig>& baselines,
+                                                const TuneOptions& options) {
   ObjectiveOptions vo = objective_options;
   vo.scenarios.insert(vo.scenarios.end(), options.validation.begin(), options.validation.end());
-  Objective validation(result.variants, vo);
-  validation.set_baselines(baselines.empty() ? validation.evaluate(result.start)
-                                             : best_per_case(validation, baselines));
+  auto validation = std::make_unique<Objective>(result.variants, vo);
+  validation->set_baselines(baselines.empty() ? validation->evaluate(result.start)
+                                              : best_per_case(*validation, baselines));
+  return validation;
+}
+
+// The final choice: the best point in sample, the best of every multi-start local search and
+// the refined basin (the end of the stages that followed the basin chosen on validation).
+void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisation& p, Objective& validation,
+                          const std::vector<double>& refined) {
   std::vector<std::pair<std::string, controller::ControllerConfig>> candidates = {{"best in sample", result.best}};
   for (const auto& st : s.stages)
     if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty())
       candidates.emplace_back("best of " + st.stage, p.to_config(st.best_x));
+  if (!refined.empty() && s.basin != "best in sample")
+    candidates.emplace_back("refined " + s.basin, p.to_config(refined));
   double best = std::numeric_limits<double>::infinity();
   for (const auto& [name, config] : candidates) {
     const double c = validation.cost(config);
@@ -420,9 +429,33 @@ void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisa
   result.best_vector = p.to_vector(result.best);
 }
 
+// With a validation set, the basin the later stages refine: the multi-start end with the lowest
+// cost over the in-sample and validation cases (else the best in sample). Without it, the scales,
+// breakpoints and polish would only ever refine the in-sample best, and a basin chosen afterwards
+// on validation would keep the uniform breakpoints it started with.
+struct Basin {
+  std::vector<double> x;
+  double cost = 0.0;  // in sample
+};
+Basin basin_to_refine(Search& search, const std::vector<StageReport>& stages, Objective* validation,
+                      std::string* name) {
+  *name = "best in sample";
+  Basin from{search.best_x, search.best_cost};
+  if (!validation) return from;
+  double best = validation->cost(search.parameterisation.to_config(from.x));
+  for (const auto& st : stages) {
+    if (st.stage.rfind("start-", 0) != 0 || st.best_x.empty()) continue;
+    const double c = validation->cost(search.parameterisation.to_config(st.best_x));
+    if (c < best) best = c, from = {st.best_x, st.stage_cost}, *name = st.stage;
+  }
+  return from;
+}
+
 // The local stages after the start points: multi-start on the core coordinates, then scales,
-// breakpoints and a polish of everything, restarted while it pays.
-void local_stages(Search& search, std::vector<StageReport>& stages, const std::vector<std::vector<double>>& starts) {
+// breakpoints and a polish of everything from the basin to refine, restarted while it pays.
+std::vector<double> local_stages(Search& search, TuneSummary& s, const std::vector<std::vector<double>>& starts,
+                                 Objective* validation) {
+  std::vector<StageReport>& stages = s.stages;
   const TuneOptions& o = search.options;
   const Parameterisation& p = search.parameterisation;
   std::vector<int> all(static_cast<std::size_t>(p.dimension()));
@@ -441,19 +474,30 @@ void local_stages(Search& search, std::vector<StageReport>& stages, const std::v
     stages.push_back(
         run_stage(search, {"start-" + std::to_string(k + 1), o.local_algorithm, false, core, starts[k],
                            std::max<long long>(per_start, 2LL * static_cast<long long>(core.size()) + 2), 0.1}));
+  if (failed()) return {};
+  // Each later stage starts where the one before it ended best (its own best, which is the
+  // search's best only when the basin is).
+  Basin from = basin_to_refine(search, stages, validation, &s.basin);
+  auto advance = [&] {
+    const StageReport& st = stages.back();
+    if (!st.best_x.empty() && st.stage_cost <= from.cost) from = {st.best_x, st.stage_cost};
+  };
   for (auto [name, idx] : {std::pair{"scales", &scales}, std::pair{"breakpoints", &breaks}}) {
     if (failed() || idx->empty()) continue;
     stages.push_back(run_stage(
-        search, {name, o.local_algorithm, false, *idx, search.best_x, static_cast<long long>(0.15 * remaining), 0.1}));
+        search, {name, o.local_algorithm, false, *idx, from.x, static_cast<long long>(0.15 * remaining), 0.1}));
+    advance();
   }
-  // The polish: everything from the best, restarted (a fresh trust region often goes further)
-  // for as long as a restart improves the best by more than 1e-4 relative.
+  // The polish: everything from there, restarted (a fresh trust region often goes further) for
+  // as long as a restart improves its start by more than 1e-4 relative.
   for (int round = 0; !failed() && !search.must_stop(); ++round) {
-    const double before = search.best_cost;
+    const double before = from.cost;
     stages.push_back(run_stage(search, {round == 0 ? "polish" : "polish-" + std::to_string(round), o.local_algorithm,
-                                        false, all, search.best_x, search.left(), 0.05}));
-    if (stages.back().status != Termination::converged || !(search.best_cost < before * (1.0 - 1e-4))) break;
+                                        false, all, from.x, search.left(), 0.05}));
+    advance();
+    if (stages.back().status != Termination::converged || !(from.cost < before * (1.0 - 1e-4))) break;
   }
+  return from.x;
 }
 
 // Scores the warm starts exactly and a design around the best, and returns the distinct best
@@ -592,16 +636,18 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
                                      {}});
     }
   }
+  std::unique_ptr<Objective> validation;
+  std::vector<double> refined;  // the end of the stages that refined the basin
+  if (!options.validation.empty()) validation = validation_objective(result, objective_options, baselines, options);
   if (options.local_algorithm != "none" && !starts.empty() &&
       (s.stages.empty() || s.stages.back().status != Termination::failed))
-    local_stages(search, s.stages, starts);
+    refined = local_stages(search, s, starts, validation.get());
 
   s.status = run_status(search, s.stages, &s.message);
   result.best_vector = search.best_x;
   result.best = search.best_exact ? *search.best_exact : parameterisation.to_config(search.best_x);
   s.best_in_sample_cost = search.best_cost;
-  if (!options.validation.empty())
-    choose_on_validation(result, s, parameterisation, objective_options, baselines, options);
+  if (validation) choose_on_validation(result, s, parameterisation, *validation, refined);
   result.cost_history = std::move(search.cost_history);
   result.best_history = std::move(search.best_history);
   result.best_evaluation = objective.evaluate(result.best);

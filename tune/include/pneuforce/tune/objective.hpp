@@ -34,8 +34,11 @@ enum class Aggregate { mean, mean_plus_k_std, worst };
 //   (default: soft_max, chosen on the comparison in docs/tuning.md)
 //   regret    mean(r) + regret_weight*mean(max(r - 1, 0))   (a case made worse costs (1 + w) times its loss)
 //   soft_max  T*log(mean(exp(r/T))), T = soft_max_temperature   (-> max(r) as T -> 0, mean(r) as T -> inf)
+//   geometric exp(mean(log r)) + regret_weight*mean(max(r - 1, 0))   (a 10 % gain counts the same on
+//             every case, however far below the yardstick it already is; a case worse than the
+//             yardstick is paid as under regret)
 // Without baselines the per-case costs are averaged (mean) whatever is chosen.
-enum class CaseAggregate { mean, regret, soft_max };
+enum class CaseAggregate { mean, regret, soft_max, geometric };
 // How the plant is simulated:
 //   ideal  the rig's ideal mode: the plant alone (valve deadband and lag dropped, exact sensors);
 //   model  the plant as its parameters say, valve deadband and lag included, exact sensors

@@ -150,10 +150,13 @@ struct TuneSummary {
   // start's held-out episodes, so the start scores 1 there as in sample.
   std::vector<EpisodeScore> start_holdout, tuned_holdout;  // on the nominal plant
   double start_holdout_cost = 0.0, holdout_cost = 0.0;
-  // With a validation set: the candidates scored, which one was chosen (0: the best in
-  // sample; k: the best of local search start-k), and its cost over in-sample + validation.
+  // With a validation set: the candidates scored, which one was chosen ("best in sample",
+  // "best of start-k", "refined start-k"), and its cost over in-sample + validation.
   int candidates = 0;
   std::string chosen = "best in sample";
+  // The basin the scales, breakpoints and polish refined: the multi-start end chosen on
+  // validation ("start-k"), or "best in sample" (no validation set, or the best was chosen).
+  std::string basin = "best in sample";
   double best_in_sample_cost = 0.0;  // of the best point in sample (= best_cost unless validation chose another)
   double validation_cost = 0.0;
 
