@@ -139,7 +139,7 @@ Derivative<double> SimulatedRig::extended_rates(const State<double>& s, const Ex
                                                 Extra* de) const {
   const Model<double>& m = model_;
   const Params& p = m.p;
-  Derivative<double> d = m.rates(s, xi_cmd1, xi_cmd2, nullptr);
+  Derivative<double> d = m.rates(s, xi_cmd1, xi_cmd2);
   *de = Extra{};
   const MismatchConstants& k = options_.mismatch_constants;
   const double xi1 = m.has_lag ? s.xi1 : xi_cmd1, xi2 = m.has_lag ? s.xi2 : xi_cmd2;

@@ -92,10 +92,10 @@ State<T> axpy(const State<T>& s, const State<T>& d, const T& h) {
 template <class T>
 void rk4_step(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, const T& h) {
   const State<T>& s = data.state;
-  const Derivative<T> k1 = m.rates(s, xi1, xi2, nullptr);
-  const Derivative<T> k2 = m.rates(axpy(s, k1.d, T(0.5 * h)), xi1, xi2, nullptr);
-  const Derivative<T> k3 = m.rates(axpy(s, k2.d, T(0.5 * h)), xi1, xi2, nullptr);
-  const Derivative<T> k4 = m.rates(axpy(s, k3.d, h), xi1, xi2, nullptr);
+  const Derivative<T> k1 = m.rates(s, xi1, xi2);
+  const Derivative<T> k2 = m.rates(axpy(s, k1.d, T(0.5 * h)), xi1, xi2);
+  const Derivative<T> k3 = m.rates(axpy(s, k2.d, T(0.5 * h)), xi1, xi2);
+  const Derivative<T> k4 = m.rates(axpy(s, k3.d, h), xi1, xi2);
   const T w = h / 6.0;
   State<T> next;
   next.x = s.x + w * (k1.d.x + 2.0 * k2.d.x + 2.0 * k3.d.x + k4.d.x);
@@ -242,9 +242,9 @@ double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const 
   const RosenbrockSystem<T> system(jac, c.gamma * h);
   const double inv_h = 1.0 / h;
   const Stage<T> g1 = system.solve(f1);
-  const Stage<T> f2 = as_stage(m.rates(plus(y, scaled(g1, c.a21)).s, xi1, xi2, nullptr));
+  const Stage<T> f2 = as_stage(m.rates(plus(y, scaled(g1, c.a21)).s, xi1, xi2));
   const Stage<T> g2 = system.solve(plus(f2, scaled(g1, c.c21 * inv_h)));
-  const Stage<T> f3 = as_stage(m.rates(plus(y, combine(g1, c.a31, g2, c.a32)).s, xi1, xi2, nullptr));
+  const Stage<T> f3 = as_stage(m.rates(plus(y, combine(g1, c.a31, g2, c.a32)).s, xi1, xi2));
   const Stage<T> g3 = system.solve(plus(f3, combine(g1, c.c31 * inv_h, g2, c.c32 * inv_h)));
   const Stage<T> g4 =
       system.solve(plus(f3, plus(combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h), scaled(g3, c.c43 * inv_h))));
@@ -271,7 +271,7 @@ void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, d
     // Stretch the step to the end of the period rather than leave a sliver behind.
     const double h_try = h >= 0.9 * remaining ? remaining : h;
     if (!have_f1) {
-      f1 = as_stage(m.rates(y.s, xi1, xi2, &jac));
+      f1 = as_stage(m.rates(y.s, xi1, xi2, jac));
       data.rhs_evaluations += 1;
       have_f1 = true;
     }

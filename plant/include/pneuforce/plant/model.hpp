@@ -173,86 +173,120 @@ struct Model {
   // The right-hand side for spool targets xi_cmd = deadband(u), which are constant over a period
   // (so that an integrator computes them once per period, not once per stage). With `jacobian`
   // it also returns the partial derivatives a linearly implicit method needs.
-  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jacobian) const;
+  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jacobian) const {
+    return jacobian ? rates_impl<true>(s, xi_cmd1, xi_cmd2, jacobian) : rates_impl<false>(s, xi_cmd1, xi_cmd2, nullptr);
+  }
+  // The same without the Jacobian, and with it: the integrator's stages call these, so that the
+  // slopes (a division and a dozen products per valve) are not computed where nobody reads them.
+  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2) const {
+    return rates_impl<false>(s, xi_cmd1, xi_cmd2, nullptr);
+  }
+  Derivative<T> rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>& jacobian) const {
+    return rates_impl<true>(s, xi_cmd1, xi_cmd2, &jacobian);
+  }
 
-  // psi(r) and dpsi/dr.
+  // psi(r) and, with Slope, dpsi/dr (slope is not touched without). The value is the same
+  // either way (psi() above computes it in another order: rounding apart, the same function).
+  template <bool Slope = true>
   T psi_with_slope(const T& r, T* slope) const {
     using std::sqrt;
     const T& b = p[ParamId::critical_ratio];
     if (r <= b) {
-      *slope = T(0.0);
+      if constexpr (Slope) *slope = T(0.0);
       return T(1.0);
     }
     if (r <= kLaminarRatio) {
       const T z = (r - b) * inv_subsonic_span;
       T root = sqrt(1.0 - z * z);
-      *slope = -z * inv_subsonic_span / root;
+      if constexpr (Slope) *slope = -z * inv_subsonic_span / root;
       return root;
     }
-    *slope = laminar_slope;
+    if constexpr (Slope) *slope = laminar_slope;
     return laminar_slope * (r - 1.0);
   }
 
   // Flow per unit sonic conductance from pu to pd (the spec's q with C = 1) and its partial
   // derivatives by the upstream and the downstream pressure. inv_pu / inv_pd: 1/pu, 1/pd when
   // the caller knows them (supply), else computed here.
+  template <bool Slope = true>
   T unit_flow(const T& pu, const T& pd, T* d_pu, T* d_pd) const {
     T slope;
     if (pu >= pd) {
       const T r = pd / pu;
-      const T f = psi_with_slope(r, &slope);
-      *d_pu = flow_gain * (f - r * slope);
-      *d_pd = flow_gain * slope;
+      const T f = psi_with_slope<Slope>(r, &slope);
+      if constexpr (Slope) {
+        *d_pu = flow_gain * (f - r * slope);
+        *d_pd = flow_gain * slope;
+      }
       return flow_gain * pu * f;
     }
     const T r = pu / pd;
-    const T f = psi_with_slope(r, &slope);
-    *d_pu = -flow_gain * slope;
-    *d_pd = -flow_gain * (f - r * slope);
+    const T f = psi_with_slope<Slope>(r, &slope);
+    if constexpr (Slope) {
+      *d_pu = -flow_gain * slope;
+      *d_pd = -flow_gain * (f - r * slope);
+    }
     return -flow_gain * pd * f;
   }
 
   // The same from supply into a chamber at pd (the common case: no division when pd < ps).
+  template <bool Slope = true>
   T fill_flow(const T& pd, T* d_pd) const {
     const T& ps = p[ParamId::supply_pa];
     if (pd <= ps) {
       T slope;
-      const T f = psi_with_slope(pd * inv_supply, &slope);
-      *d_pd = flow_gain * slope;
+      const T f = psi_with_slope<Slope>(pd * inv_supply, &slope);
+      if constexpr (Slope) *d_pd = flow_gain * slope;
       return flow_gain * ps * f;
     }
     T d_pu;
-    return unit_flow(ps, pd, &d_pu, d_pd);
+    return unit_flow<Slope>(ps, pd, &d_pu, d_pd);
   }
 
   // Net mass flow into a chamber at `pressure` through its valve at spool xi, with its slopes
-  // by the pressure and by the spool; `fill` gets the part drawn from supply.
+  // by the pressure and by the spool (with Slope; without, d_p and d_xi are not touched);
+  // `fill` gets the part drawn from supply.
+  template <bool Slope = true>
   T valve_flow(const T& pressure, const T& xi, const T& c_fill, const T& c_exh, T* fill, T* d_p, T* d_xi) const {
     T d_up, d_down;
     if (xi > 0.0) {
-      const T unit = fill_flow(pressure, &d_down);
-      *d_xi = c_fill * unit;
-      *d_p = c_fill * xi * d_down;
-      *fill = *d_xi * xi;
+      const T unit = fill_flow<Slope>(pressure, &d_down);
+      const T per_xi = c_fill * unit;
+      if constexpr (Slope) {
+        *d_xi = per_xi;
+        *d_p = c_fill * xi * d_down;
+      }
+      *fill = per_xi * xi;
       return *fill;
     }
     *fill = T(0.0);
     if (xi < 0.0) {
-      const T unit = unit_flow(pressure, p[ParamId::ambient_pa], &d_up, &d_down);
-      *d_xi = c_exh * unit;
-      *d_p = c_exh * xi * d_up;
-      return *d_xi * xi;
+      const T unit = unit_flow<Slope>(pressure, p[ParamId::ambient_pa], &d_up, &d_down);
+      const T per_xi = c_exh * unit;
+      if constexpr (Slope) {
+        *d_xi = per_xi;
+        *d_p = c_exh * xi * d_up;
+      }
+      return per_xi * xi;
     }
     // Closed: the slope by the spool is that of opening either way; take the fill side when
     // the chamber is below supply (the direction a positive command would move it).
-    *d_xi = c_fill * fill_flow(pressure, &d_down);
-    *d_p = T(0.0);
+    if constexpr (Slope) {
+      *d_xi = c_fill * fill_flow(pressure, &d_down);
+      *d_p = T(0.0);
+    }
     return T(0.0);
   }
+
+ private:
+  template <bool WithJacobian>
+  Derivative<T> rates_impl(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jacobian) const;
 };
 
 template <class T>
-Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jac) const {
+template <bool WithJacobian>
+Derivative<T> Model<T>::rates_impl(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
+                                   StiffJacobian<T>* jac) const {
   using std::exp;
   Derivative<T> out;
   T xi1 = xi_cmd1, xi2 = xi_cmd2;
@@ -299,8 +333,10 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   out.d.v = force * inv_total_mass;
 
   T fill1, fill2, dm1_dp, dm2_dp, dm1_dxi, dm2_dxi;
-  const T mdot1 = valve_flow(s.p1, xi1, p[ParamId::c_fill1], p[ParamId::c_exh1], &fill1, &dm1_dp, &dm1_dxi);
-  const T mdot2 = valve_flow(s.p2, xi2, p[ParamId::c_fill2], p[ParamId::c_exh2], &fill2, &dm2_dp, &dm2_dxi);
+  const T mdot1 =
+      valve_flow<WithJacobian>(s.p1, xi1, p[ParamId::c_fill1], p[ParamId::c_exh1], &fill1, &dm1_dp, &dm1_dxi);
+  const T mdot2 =
+      valve_flow<WithJacobian>(s.p2, xi2, p[ParamId::c_fill2], p[ParamId::c_exh2], &fill2, &dm2_dp, &dm2_dxi);
   const T& n = p[ParamId::polytropic_n];
   // One division for both volumes.
   const T vol1 = volume1(s.x), vol2 = volume2(s.x);
@@ -309,7 +345,7 @@ Derivative<T> Model<T>::rates(const State<T>& s, const T& xi_cmd1, const T& xi_c
   out.d.p1 = (gas_gain * mdot1 - n * s.p1 * area1 * s.v) * inv_v1;
   out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) * inv_v2;
   out.supply_mass_flow = fill1 + fill2;
-  if (jac) {
+  if constexpr (WithJacobian) {
     const T friction_slope =
         (fc + stribeck) * (1.0 - th * th) * inv_smoothing - 2.0 * stribeck * ratio * inv_stribeck * th;
     jac->vx = -k_x * inv_total_mass;
