@@ -172,7 +172,95 @@ bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const T
   for (int o = 0; o < n_out_; ++o) {
     out_inv_rise_[o] = inverse_width(outputs_[o].a, outputs_[o].b);
     out_inv_fall_[o] = inverse_width(outputs_[o].c, outputs_[o].d);
+    out_rise_width_[o] = outputs_[o].b - outputs_[o].a;
+    out_fall_width_[o] = outputs_[o].d - outputs_[o].c;
   }
+  identity_ = n_rules_ == n_in_ && n_out_ == n_in_;
+  for (int r = 0; r < n_rules_ && identity_; ++r) identity_ = rules_[r].input_set == r && rules_[r].output_set == r;
+  for (int o = 0; o < n_out_ && identity_; ++o)
+    identity_ = outputs_[o].a >= out_range_.lo && outputs_[o].d <= out_range_.hi && outputs_[o].d > out_range_.lo &&
+                outputs_[o].a < out_range_.hi;  // inside the range, and not skipped as wholly outside
+  for (int o = 0; o + 1 < n_out_; ++o) {
+    // integrate_pair()'s decisions and differences, which depend on the corners alone.
+    const Trapezoid& s0 = outputs_[o];
+    const Trapezoid& s1 = outputs_[o + 1];
+    const bool first_left = s0.a < s1.a || (s0.a == s1.a && s0.d <= s1.d);
+    NeighbourPair& pair = pairs_[o];
+    pair.f = first_left ? o : o + 1;
+    pair.g = first_left ? o + 1 : o;
+    const Trapezoid& f = outputs_[pair.f];
+    const Trapezoid& g = outputs_[pair.g];
+    pair.closed_form = f.c <= g.a && g.b >= f.d;
+    pair.disjoint = !(g.a < f.d);
+    if (pair.closed_form && !pair.disjoint) {
+      pair.fall = f.d - f.c;
+      pair.rise = g.b - g.a;
+      pair.apex = (f.d - g.a) / (pair.fall + pair.rise);
+    }
+  }
+  return true;
+}
+
+namespace {
+// add_clipped() of output set t clipped at w, its widths b - a and d - c given: add_segment()'s
+// products with the zero ends written out (0 + v and 2*0 + v are v exactly, so every sum is
+// rounded as there).
+inline void add_clipped_set(const Trapezoid& t, double rise_width, double fall_width, double w, double& area,
+                            double& moment) {
+  const double b = t.a + w * rise_width, c = t.d - w * fall_width;
+  const double w2 = 2.0 * w, w3 = 2.0 * w + w;
+  double h = b - t.a;
+  area += h * w;
+  moment += h * (t.a * w + b * w2);
+  h = c - b;
+  area += h * (w + w);
+  moment += h * (b * w3 + c * w3);
+  h = t.d - c;
+  area += h * w;
+  moment += h * (c * w2 + t.d * w);
+}
+}  // namespace
+
+bool MamdaniSiso::evaluate_identity(double z, double* y) const {
+  z = clamp_input(z);
+  int fired[2] = {0, 0};
+  double w[2] = {0.0, 0.0};
+  int n = 0;
+  for (int i = 0; i < n_in_; ++i) {
+    const double mu = input_membership(i, z);
+    if (!(mu > 0.0)) continue;
+    if (n == 2) return false;
+    fired[n] = i;
+    w[n++] = mu;
+  }
+  if (n == 0) {
+    *y = fallback();
+    return true;
+  }
+  double area = 0.0, moment = 0.0;
+  if (n == 1) {
+    const int o = fired[0];
+    add_clipped_set(outputs_[o], out_rise_width_[o], out_fall_width_[o], w[0], area, moment);
+  } else {
+    if (fired[1] != fired[0] + 1) return false;
+    const NeighbourPair& pair = pairs_[fired[0]];
+    if (!pair.closed_form) return false;
+    // integrate_pair(): f, then g, minus the overlap min(f, g).
+    const bool f_first = pair.f == fired[0];
+    const double wf = f_first ? w[0] : w[1], wg = f_first ? w[1] : w[0];
+    const Trapezoid& f = outputs_[pair.f];
+    const Trapezoid& g = outputs_[pair.g];
+    add_clipped_set(f, out_rise_width_[pair.f], out_fall_width_[pair.f], wf, area, moment);
+    add_clipped_set(g, out_rise_width_[pair.g], out_fall_width_[pair.g], wg, area, moment);
+    if (!pair.disjoint) {
+      const double h = std::min(std::min(wf, wg), pair.apex);
+      double a_min = 0.0, m_min = 0.0;
+      add_trapezoid(g.a, g.a + h * pair.rise, f.d - h * pair.fall, f.d, h, a_min, m_min);
+      area -= a_min;
+      moment -= m_min;
+    }
+  }
+  *y = centroid(area, moment);
   return true;
 }
 
@@ -232,6 +320,7 @@ double MamdaniSiso::centroid(double area, double moment) const {
 
 double MamdaniSiso::evaluate(double z) const {
   if (std::isnan(z)) return fallback();
+  if (double y; identity_ && evaluate_identity(z, &y)) return y;
   std::array<Clipped, kMaxSets> active;
   const int n = clipped_sets(z, active);
   if (n == 0) return fallback();
