@@ -102,18 +102,54 @@ double NormalSource::normal() {
   return a * scale;
 }
 
+Quantizer::Quantizer(const Channel& channel) {
+  // As quantize() below.
+  const double codes = channel.bits >= 1 && channel.bits <= 62 ? static_cast<double>(1LL << channel.bits)
+                                                               : std::ldexp(1.0, channel.bits);
+  lower_ = channel.lower;
+  lsb_ = (channel.upper - channel.lower) / codes;
+  top_code_ = codes - 1.0;
+  // Dividing by a power of two and multiplying by its (exact, normal) reciprocal round the same
+  // real number: the same result for every x.
+  int exponent = 0;
+  const double mantissa = std::frexp(lsb_, &exponent);
+  inv_lsb_ = 1.0 / lsb_;
+  exact_inverse_ = mantissa == 0.5 && std::isnormal(lsb_) && std::isnormal(inv_lsb_);
+}
+
+namespace {
+// std::floor without the libm call (x86-64's baseline has no rounding instruction): exact for
+// |x| < 2^52, where the truncation to an integer is exact; libm's beyond (and for NaN).
+inline double floor_of(double x) {
+  if (!(std::fabs(x) < 4503599627370496.0)) return std::floor(x);
+  const double t = static_cast<double>(static_cast<long long>(x));
+  if (t > x) return t - 1.0;
+  return t == 0.0 ? std::copysign(0.0, x) : t;  // floor(-0.0) is -0.0
+}
+}  // namespace
+
+double Quantizer::operator()(double value) const {
+  const double scaled = exact_inverse_ ? (value - lower_) * inv_lsb_ : (value - lower_) / lsb_;
+  const double code = std::clamp(floor_of(scaled + 0.5), 0.0, top_code_);
+  return lower_ + code * lsb_;
+}
+
 double quantize(double value, const Channel& channel) {
   // A shift is cheaper than ldexp; ldexp keeps odd widths (< 1 or > 62 bits) defined.
   const double codes = channel.bits >= 1 && channel.bits <= 62 ? static_cast<double>(1LL << channel.bits)
                                                                : std::ldexp(1.0, channel.bits);
   const double lsb = (channel.upper - channel.lower) / codes;
-  const double code = std::clamp(std::floor((value - channel.lower) / lsb + 0.5), 0.0, codes - 1.0);
+  const double code = std::clamp(floor_of((value - channel.lower) / lsb + 0.5), 0.0, codes - 1.0);
   return channel.lower + code * lsb;
 }
 
 SimulatedRig::SimulatedRig(const Params& truth, const SimulatedRigOptions& options)
     : options_(options), model_(rig_truth(truth, options.ideal)), noise_(options.seed) {
   options_.sensors.position.upper = truth[ParamId::stroke_m];
+  force_q_ = Quantizer(options_.sensors.force);
+  pressure_q_ = Quantizer(options_.sensors.pressure);
+  position_q_ = Quantizer(options_.sensors.position);
+  command_q_ = Quantizer(options_.sensors.command);
   const Params& p = model_.p;
   const MismatchConstants& k = options_.mismatch_constants;
   sigma0_ = p[ParamId::static_n] / k.presliding_m;
@@ -263,9 +299,9 @@ void SimulatedRig::reset_to_state(const State<double>& state) {
 
 double SimulatedRig::true_contact_force() const { return model_.contact_force(data_.state.x, data_.state.v); }
 
-double SimulatedRig::measure(double value, const Channel& channel) {
+double SimulatedRig::measure(double value, const Channel& channel, const Quantizer& quantizer) {
   if (options_.ideal) return value;
-  return quantize(value + channel.noise_sigma * noise_.normal(), channel);
+  return quantizer(value + channel.noise_sigma * noise_.normal());
 }
 
 RigSample SimulatedRig::read() {
@@ -279,10 +315,10 @@ RigSample SimulatedRig::read() {
     dp1 = k.p1_offset_pa + k.p1_drift_paps * time_s_;
     dp2 = k.p2_offset_pa + k.p2_drift_paps * time_s_;
   }
-  s.f = measure(true_contact_force() + df, spec.force);
-  s.p1 = measure(data_.state.p1 + dp1, spec.pressure);
-  s.p2 = measure(data_.state.p2 + dp2, spec.pressure);
-  s.x = measure(data_.state.x, spec.position);
+  s.f = measure(true_contact_force() + df, spec.force, force_q_);
+  s.p1 = measure(data_.state.p1 + dp1, spec.pressure, pressure_q_);
+  s.p2 = measure(data_.state.p2 + dp2, spec.pressure, pressure_q_);
+  s.x = measure(data_.state.x, spec.position, position_q_);
   return s;
 }
 
@@ -291,8 +327,8 @@ void SimulatedRig::write_and_advance(double u1, double u2, double* u1_applied, d
   u1 = std::isfinite(u1) ? std::clamp(u1, -1.0, 1.0) : 0.0;
   u2 = std::isfinite(u2) ? std::clamp(u2, -1.0, 1.0) : 0.0;
   if (!options_.ideal) {
-    u1 = quantize(u1, options_.sensors.command);
-    u2 = quantize(u2, options_.sensors.command);
+    u1 = command_q_(u1);
+    u2 = command_q_(u2);
   }
   if (u1_applied) *u1_applied = u1;
   if (u2_applied) *u2_applied = u2;

@@ -253,6 +253,11 @@ double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const 
   return scale.norm(err.s);
 }
 
+// std::fmin / std::fmax (a NaN argument gives the other one), inline: the libm calls were five
+// per period.
+inline double fmin_inline(double a, double b) { return (b < a || a != a) ? b : a; }
+inline double fmax_inline(double a, double b) { return (b > a || a != a) ? b : a; }
+
 // Adaptive steps over one period: the step size follows the embedded estimate (order 3, so
 // err ~ h^4, h scales with err^(-1/4)) and is carried to the next period. (Gustafsson's PI
 // control rejected fewer steps but took more in all: the plain rule is cheaper here.)
@@ -260,8 +265,8 @@ template <class T>
 void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, double period_s,
                  const IntegratorOptions& o) {
   const ErrorScale scale(o);
-  const double h_max = std::fmin(o.max_step_s, period_s);
-  double h = data.next_step_s > 0.0 ? std::fmin(data.next_step_s, h_max) : h_max;
+  const double h_max = fmin_inline(o.max_step_s, period_s);
+  double h = data.next_step_s > 0.0 ? fmin_inline(data.next_step_s, h_max) : h_max;
   double t = 0.0;
   Stage<T> y{data.state, T(0.0)}, next, f1;
   StiffJacobian<T> jac;
@@ -277,18 +282,18 @@ void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, d
     }
     const double e = ros4_try(m, y, f1, jac, xi1, xi2, h_try, scale, &next);
     data.rhs_evaluations += 2;
-    const double factor = e > 0.0 ? std::fmin(4.0, std::fmax(0.2, 0.9 / std::sqrt(std::sqrt(e)))) : 4.0;
+    const double factor = e > 0.0 ? fmin_inline(4.0, fmax_inline(0.2, 0.9 / std::sqrt(std::sqrt(e)))) : 4.0;
     if (e <= 1.0 || h_try <= o.min_step_s) {
       y = next;
       have_f1 = false;
       data.steps += 1;
       t = h_try >= remaining ? period_s : t + h_try;
-      const double proposal = std::fmin(h_max, h_try * factor);
+      const double proposal = fmin_inline(h_max, h_try * factor);
       // A step the period end shortened says little about h unless its error was large.
       h = h_try < h && e <= 0.1 ? h : proposal;
     } else {
       data.rejected_steps += 1;
-      h = std::fmax(o.min_step_s, h_try * factor);
+      h = fmax_inline(o.min_step_s, h_try * factor);
     }
   }
   data.state = y.s;

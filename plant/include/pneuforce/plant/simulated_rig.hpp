@@ -43,6 +43,19 @@ struct SensorSpec {
 // Maps a value to the nearest converter code and back; values beyond the range saturate.
 double quantize(double value, const Channel& channel);
 
+// quantize() for one channel with its code width worked out once (the rig's per-period calls
+// divided twice and called libm's floor); the same results bit for bit.
+class Quantizer {
+ public:
+  Quantizer() = default;
+  explicit Quantizer(const Channel& channel);
+  double operator()(double value) const;
+
+ private:
+  double lower_ = 0.0, lsb_ = 1.0, inv_lsb_ = 1.0, top_code_ = 0.0;
+  bool exact_inverse_ = false;  // lsb_ a power of two: x * inv_lsb_ is x / lsb_ exactly
+};
+
 struct RigSample {
   double t = 0.0;
   double p1 = 0.0, p2 = 0.0, x = 0.0, f = 0.0;  // as measured
@@ -120,7 +133,7 @@ class SimulatedRig {
   const SimulatedRigOptions& options() const { return options_; }
 
  private:
-  double measure(double value, const Channel& channel);
+  double measure(double value, const Channel& channel, const Quantizer& quantizer);
   // The mismatch's states beyond the model's: the bristle deflection, the chamber gas masses
   // and the supply line pressure.
   struct Extra {
@@ -134,6 +147,7 @@ class SimulatedRig {
   double sigma0_ = 0.0, sigma1_ = 0.0, line_conductance_ = 0.0;
   Model<double> model_;
   Data<double> data_;
+  Quantizer force_q_, pressure_q_, position_q_, command_q_;
   NormalSource noise_;
   double time_s_ = 0.0;
   long long period_index_ = 0;
