@@ -112,15 +112,19 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
   internals_.u_eq[0] = eq.u1;
   internals_.u_eq[1] = eq.u2;
   double u[2];
+  // One relay and, with shared tuners, one law for both valves (only sigma_i differs).
+  const double sw = relay(s, config_.eps);
   ValveGains g = tuned_gains(0, idf, df, s);
+  double law = sliding_law_with_relay(g, idf, df, s, sw, config_.eps, config_.switching);
   for (int i = 0; i < 2; ++i) {
-    if (i == 1 && !config_.share_valve_tuners) g = tuned_gains(1, idf, df, s);
+    if (i == 1 && !config_.share_valve_tuners) {
+      g = tuned_gains(1, idf, df, s);
+      law = sliding_law_with_relay(g, idf, df, s, sw, config_.eps, config_.switching);
+    }
     internals_.alpha1[i] = g.alpha1;
     internals_.alpha2[i] = g.alpha2;
     internals_.lambda[i] = g.lambda;
-    u[i] =
-        std::clamp(internals_.u_eq[i] + kSigma[i] * (sliding_law(g, idf, df, s, config_.eps, config_.switching) + u_fc),
-                   -1.0, 1.0);
+    u[i] = std::clamp(internals_.u_eq[i] + kSigma[i] * (law + u_fc), -1.0, 1.0);
   }
   return Command{u[0], u[1]};
 }

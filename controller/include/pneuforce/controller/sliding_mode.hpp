@@ -27,18 +27,26 @@ inline double relay(double s, double eps) {
 
 // One switching term phi*x of eq. 9 (phi = alpha if s*x > 0 else beta). In the boundary layer
 // mode with eps > 0 it is ((alpha + beta)/2)*x + ((alpha - beta)/2)*|x|*sat(s/eps): continuous in
-// s, and equal to the paper's term for |s| >= eps.
-inline double switching_term(double alpha, double beta, double x, double s, double eps, SwitchingMode mode) {
-  if (mode == SwitchingMode::boundary_layer && eps > 0.0)
-    return 0.5 * (alpha + beta) * x + 0.5 * (alpha - beta) * std::fabs(x) * relay(s, eps);
+// s, and equal to the paper's term for |s| >= eps. `sw` is relay(s, eps).
+inline double switching_term(double alpha, double beta, double x, double s, double sw, double eps,
+                             SwitchingMode mode) {
+  if (mode == SwitchingMode::boundary_layer && eps > 0.0) return 0.5 * (alpha + beta) * x + 0.5 * (alpha - beta) * std::fabs(x) * sw;
   return (s * x > 0.0 ? alpha : beta) * x;
 }
+inline double switching_term(double alpha, double beta, double x, double s, double eps, SwitchingMode mode) {
+  return switching_term(alpha, beta, x, s, relay(s, eps), eps, mode);
+}
 
-// phi_i1*IdF + phi_i2*dF + Lambda_i*sw(s), before sigma_i and the clamp.
+// phi_i1*IdF + phi_i2*dF + Lambda_i*sw(s), before sigma_i and the clamp, with sw = relay(s, eps)
+// given (the same for both valves: one division per period instead of six).
+inline double sliding_law_with_relay(const ValveGains& g, double idf, double df, double s, double sw, double eps,
+                                     SwitchingMode mode) {
+  return switching_term(g.alpha1, g.beta1, idf, s, sw, eps, mode) +
+         switching_term(g.alpha2, g.beta2, df, s, sw, eps, mode) + g.lambda * sw;
+}
 inline double sliding_law(const ValveGains& g, double idf, double df, double s, double eps,
                           SwitchingMode mode = SwitchingMode::boundary_layer) {
-  return switching_term(g.alpha1, g.beta1, idf, s, eps, mode) + switching_term(g.alpha2, g.beta2, df, s, eps, mode) +
-         g.lambda * relay(s, eps);
+  return sliding_law_with_relay(g, idf, df, s, relay(s, eps), eps, mode);
 }
 
 inline void apply_beta(const BetaConfig& beta, ValveGains& g) {
