@@ -181,36 +181,65 @@ Stage<T> as_stage(const Derivative<T>& d) {
 
 // g = (I/(gamma*h) - J)^-1 r for the structure of StiffJacobian, as gamma*h*(I - g J)^-1 r:
 // the spools first (diagonal), then x and the pressures expressed through k_v, and one scalar
-// equation for k_v. About 40 flops instead of a 6x6 LU.
+// equation for k_v. That elimination is done once per step size on the coefficients, so that a
+// solve is the linear map it amounts to: k_v from all six inputs at once, then x and the
+// pressures from it (a dependency chain of 4 products and sums where the elimination in order
+// had 13: the integrator's steps are one long chain, so its depth is their time). The same
+// solution up to rounding (products distributed over the sums).
 template <class T>
 struct RosenbrockSystem {
   double g;
-  T d_xi, d1, d2, q1, q2, inv_denominator;
-  const StiffJacobian<T>* j;
+  T xi, x;               // K_xi = xi r_xi; K_x = x r_x + g K_v
+  T v, vx, vp1, vp2, vxi1, vxi2;  // K_v = v r_v + vx r_x + vp1 r_p1 + vp2 r_p2 + vxi1 r_xi1 + vxi2 r_xi2
+  T p1, p1x, p1xi, q1;   // K_p1 = p1 r_p1 + p1x r_x + p1xi r_xi1 + q1 K_v
+  T p2, p2x, p2xi, q2;
 
-  RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s), j(&jac) {
-    d_xi = 1.0 / (1.0 - g * jac.xixi);
+  RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s) {
+    const T d_xi = 1.0 / (1.0 - g * jac.xixi);
     const T a1 = 1.0 - g * jac.p1p1, a2 = 1.0 - g * jac.p2p2;
-    const T inv_a1a2 = 1.0 / (a1 * a2);  // one division for both chambers
-    d1 = a2 * inv_a1a2;
-    d2 = a1 * inv_a1a2;
-    q1 = d1 * g * (jac.p1v + g * jac.p1x);
-    q2 = d2 * g * (jac.p2v + g * jac.p2x);
-    inv_denominator = 1.0 / (1.0 - g * (g * jac.vx + jac.vv + jac.vp1 * q1 + jac.vp2 * q2));
+    const T a1a2 = a1 * a2;
+    const T inv_a1a2 = 1.0 / a1a2;  // one division for both chambers
+    const T d1 = a2 * inv_a1a2, d2 = a1 * inv_a1a2;
+    // The chamber rows before the k_v term: p_i = d_i r_pi + e_ix r_x + e_ixi r_xii.
+    const T e1x = d1 * g * jac.p1x, e2x = d2 * g * jac.p2x;
+    const T e1xi = d1 * g * jac.p1xi * d_xi, e2xi = d2 * g * jac.p2xi * d_xi;
+    const T g1 = g * (jac.p1v + g * jac.p1x), g2 = g * (jac.p2v + g * jac.p2x);
+    const T c1 = d1 * g1, c2 = d2 * g2;
+    // 1/(1 - g (g vx + vv + vp1 c1 + vp2 c2)) with c_i = g_i / a_i, multiplied out by a1 a2 so
+    // that this division does not wait for the one above.
+    const T inv_denominator =
+        a1a2 / (a1a2 * (1.0 - g * (g * jac.vx + jac.vv)) - g * (jac.vp1 * g1 * a2 + jac.vp2 * g2 * a1));
+    // k_v = inv_denominator (r_v + g (vx r_x + vp1 p_1 + vp2 p_2)), every coefficient times g.
+    const T gd = g * inv_denominator;
+    const T f1 = gd * g * jac.vp1, f2 = gd * g * jac.vp2;
+    v = gd;
+    vx = gd * g * jac.vx + f1 * e1x + f2 * e2x;
+    vp1 = f1 * d1;
+    vp2 = f2 * d2;
+    vxi1 = f1 * e1xi;
+    vxi2 = f2 * e2xi;
+    xi = g * d_xi;
+    x = T(g);
+    p1 = g * d1;
+    p1x = g * e1x;
+    p1xi = g * e1xi;
+    q1 = c1;
+    p2 = g * d2;
+    p2x = g * e2x;
+    p2xi = g * e2xi;
+    q2 = c2;
   }
 
   Stage<T> solve(const Stage<T>& r) const {
     Stage<T> k;
-    k.s.xi1 = r.s.xi1 * d_xi;
-    k.s.xi2 = r.s.xi2 * d_xi;
-    const T p1 = d1 * (r.s.p1 + g * (j->p1xi * k.s.xi1 + j->p1x * r.s.x));
-    const T p2 = d2 * (r.s.p2 + g * (j->p2xi * k.s.xi2 + j->p2x * r.s.x));
-    k.s.v = (r.s.v + g * (j->vx * r.s.x + j->vp1 * p1 + j->vp2 * p2)) * inv_denominator;
-    k.s.x = r.s.x + g * k.s.v;
-    k.s.p1 = p1 + q1 * k.s.v;
-    k.s.p2 = p2 + q2 * k.s.v;
-    k.air = r.air;
-    return scaled(k, g);
+    k.s.v = ((v * r.s.v + vx * r.s.x) + (vp1 * r.s.p1 + vp2 * r.s.p2)) + (vxi1 * r.s.xi1 + vxi2 * r.s.xi2);
+    k.s.x = x * r.s.x + g * k.s.v;
+    k.s.p1 = (p1 * r.s.p1 + p1x * r.s.x) + (p1xi * r.s.xi1 + q1 * k.s.v);
+    k.s.p2 = (p2 * r.s.p2 + p2x * r.s.x) + (p2xi * r.s.xi2 + q2 * k.s.v);
+    k.s.xi1 = xi * r.s.xi1;
+    k.s.xi2 = xi * r.s.xi2;
+    k.air = g * r.air;
+    return k;
   }
 };
 
