@@ -273,12 +273,15 @@ double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const 
   const Stage<T> g1 = system.solve(f1);
   const Stage<T> f2 = as_stage(m.rates(plus(y, scaled(g1, c.a21)).s, xi1, xi2));
   const Stage<T> g2 = system.solve(plus(f2, scaled(g1, c.c21 * inv_h)));
-  const Stage<T> f3 = as_stage(m.rates(plus(y, combine(g1, c.a31, g2, c.a32)).s, xi1, xi2));
+  // Each sum adds the newest stage last, so that what waits for it is one product and one sum
+  // (the terms of the stages already known are summed meanwhile).
+  const Stage<T> f3 = as_stage(m.rates(combine(plus(y, scaled(g1, c.a31)), 1.0, g2, c.a32).s, xi1, xi2));
   const Stage<T> g3 = system.solve(plus(f3, combine(g1, c.c31 * inv_h, g2, c.c32 * inv_h)));
   const Stage<T> g4 =
-      system.solve(plus(f3, plus(combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h), scaled(g3, c.c43 * inv_h))));
-  *next = plus(y, plus(combine(g1, c.b[0], g2, c.b[1]), combine(g3, c.b[2], g4, c.b[3])));
-  const Stage<T> err = plus(combine(g1, c.e[0], g2, c.e[1]), combine(g3, c.e[2], g4, c.e[3]));
+      system.solve(combine(plus(f3, combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h)), 1.0, g3, c.c43 * inv_h));
+  const Stage<T> known = plus(y, combine(g1, c.b[0], g2, c.b[1]));
+  *next = combine(combine(known, 1.0, g3, c.b[2]), 1.0, g4, c.b[3]);
+  const Stage<T> err = combine(combine(combine(g1, c.e[0], g2, c.e[1]), 1.0, g3, c.e[2]), 1.0, g4, c.e[3]);
   return scale.norm(err.s);
 }
 

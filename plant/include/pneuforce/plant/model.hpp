@@ -328,7 +328,8 @@ Derivative<T> Model<T>::rates_impl(const State<T>& s, const T& xi_cmd1, const T&
     k_x += ks;
     c_v += cs;
   }
-  const T force = area1 * (s.p1 - pa) - area2 * (s.p2 - pa) - p[ParamId::viscous_nspm] * s.v - friction + external;
+  // Friction (through exp) is the last term known: added last.
+  const T force = (area1 * (s.p1 - pa) - area2 * (s.p2 - pa) - p[ParamId::viscous_nspm] * s.v + external) - friction;
   out.d.x = s.v;
   out.d.v = force * inv_total_mass;
 
@@ -342,8 +343,10 @@ Derivative<T> Model<T>::rates_impl(const State<T>& s, const T& xi_cmd1, const T&
   const T vol1 = volume1(s.x), vol2 = volume2(s.x);
   const T inv_v1v2 = 1.0 / (vol1 * vol2);
   const T inv_v1 = vol2 * inv_v1v2, inv_v2 = vol1 * inv_v1v2;
-  out.d.p1 = (gas_gain * mdot1 - n * s.p1 * area1 * s.v) * inv_v1;
-  out.d.p2 = (gas_gain * mdot2 + n * s.p2 * area2 * s.v) * inv_v2;
+  // The mass flows (through a square root) are the last terms known: one product and one sum
+  // after them.
+  out.d.p1 = (gas_gain * inv_v1) * mdot1 - (n * s.p1 * area1 * s.v) * inv_v1;
+  out.d.p2 = (gas_gain * inv_v2) * mdot2 + (n * s.p2 * area2 * s.v) * inv_v2;
   out.supply_mass_flow = fill1 + fill2;
   if constexpr (WithJacobian) {
     const T friction_slope =
