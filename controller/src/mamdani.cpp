@@ -174,6 +174,7 @@ bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const T
     out_inv_fall_[o] = inverse_width(outputs_[o].c, outputs_[o].d);
     out_rise_width_[o] = outputs_[o].b - outputs_[o].a;
     out_fall_width_[o] = outputs_[o].d - outputs_[o].c;
+    out_width_[o] = outputs_[o].d - outputs_[o].a;
   }
   identity_ = n_rules_ == n_in_ && n_out_ == n_in_;
   for (int r = 0; r < n_rules_ && identity_; ++r) identity_ = rules_[r].input_set == r && rules_[r].output_set == r;
@@ -195,29 +196,21 @@ bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const T
     if (pair.closed_form && !pair.disjoint) {
       pair.fall = f.d - f.c;
       pair.rise = g.b - g.a;
-      pair.apex = (f.d - g.a) / (pair.fall + pair.rise);
+      pair.overlap = f.d - g.a;
+      pair.apex = pair.overlap / (pair.fall + pair.rise);
     }
   }
   return true;
 }
 
 namespace {
-// add_clipped() of output set t clipped at w, its widths b - a and d - c given: add_segment()'s
-// products with the zero ends written out (0 + v and 2*0 + v are v exactly, so every sum is
-// rounded as there).
-inline void add_clipped_set(const Trapezoid& t, double rise_width, double fall_width, double w, double& area,
-                            double& moment) {
-  const double b = t.a + w * rise_width, c = t.d - w * fall_width;
-  const double w2 = 2.0 * w, w3 = 2.0 * w + w;
-  double h = b - t.a;
-  area += h * w;
-  moment += h * (t.a * w + b * w2);
-  h = c - b;
-  area += h * (w + w);
-  moment += h * (b * w3 + c * w3);
-  h = t.d - c;
-  area += h * w;
-  moment += h * (c * w2 + t.d * w);
+// Twice the area and six times the moment of the trapezoid (a, 0) - (a + B, w) - (a + C, w) -
+// (a + D, 0), B <= C <= D: the polyline's integrals (add_trapezoid) in closed form, taken about
+// a so that no term cancels (every one is >= 0), then moved to the origin.
+inline void trapezoid_integrals(double a, double B, double C, double D, double w, double& twice_area,
+                                double& six_moment) {
+  twice_area = w * ((D - B) + C);
+  six_moment = w * ((D * D + D * C) + (C * C - B * B)) + (3.0 * a) * twice_area;
 }
 }  // namespace
 
@@ -237,25 +230,33 @@ bool MamdaniSiso::evaluate_identity(double z, double* y) const {
     *y = fallback();
     return true;
   }
+  // The clipped set o is the trapezoid a, a + w (b - a), d - w (d - c), d of height w.
+  auto clipped = [this](int o, double strength, double& twice_area, double& six_moment) {
+    const Trapezoid& t = outputs_[o];
+    trapezoid_integrals(t.a, strength * out_rise_width_[o], out_width_[o] - strength * out_fall_width_[o],
+                        out_width_[o], strength, twice_area, six_moment);
+  };
   double area = 0.0, moment = 0.0;
   if (n == 1) {
-    const int o = fired[0];
-    add_clipped_set(outputs_[o], out_rise_width_[o], out_fall_width_[o], w[0], area, moment);
+    clipped(fired[0], w[0], area, moment);
   } else {
     if (fired[1] != fired[0] + 1) return false;
     const NeighbourPair& pair = pairs_[fired[0]];
     if (!pair.closed_form) return false;
-    // integrate_pair(): f, then g, minus the overlap min(f, g).
+    // integrate_pair(): f plus g minus the overlap min(f, g), the triangle under f's falling
+    // and g's rising edge clipped at h.
     const bool f_first = pair.f == fired[0];
     const double wf = f_first ? w[0] : w[1], wg = f_first ? w[1] : w[0];
-    const Trapezoid& f = outputs_[pair.f];
-    const Trapezoid& g = outputs_[pair.g];
-    add_clipped_set(f, out_rise_width_[pair.f], out_fall_width_[pair.f], wf, area, moment);
-    add_clipped_set(g, out_rise_width_[pair.g], out_fall_width_[pair.g], wg, area, moment);
+    double area_f, moment_f, area_g, moment_g;
+    clipped(pair.f, wf, area_f, moment_f);
+    clipped(pair.g, wg, area_g, moment_g);
+    area = area_f + area_g;
+    moment = moment_f + moment_g;
     if (!pair.disjoint) {
       const double h = std::min(std::min(wf, wg), pair.apex);
-      double a_min = 0.0, m_min = 0.0;
-      add_trapezoid(g.a, g.a + h * pair.rise, f.d - h * pair.fall, f.d, h, a_min, m_min);
+      double a_min, m_min;
+      trapezoid_integrals(outputs_[pair.g].a, h * pair.rise, pair.overlap - h * pair.fall, pair.overlap, h, a_min,
+                          m_min);
       area -= a_min;
       moment -= m_min;
     }

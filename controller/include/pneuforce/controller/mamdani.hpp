@@ -98,24 +98,26 @@ class MamdaniSiso {
   double input_membership(int i, double z) const;
   // evaluate() for identity rules (rule i: input set i -> output set i, in order) with every
   // output set inside the output range: when at most two neighbouring sets fire (what a
-  // partition ever does) the same operations as the general path, in the same order, on the
-  // configuration's constants precomputed; false (the general path decides) otherwise.
+  // partition ever does) the integrals of integrate_pair() in closed form on the
+  // configuration's constants precomputed (the same centroid up to rounding); false (the
+  // general path decides) otherwise.
   bool evaluate_identity(double z, double* y) const;
 
   // Config-only parts of integrate_pair() for output sets o and o + 1 (f: the left one, g: the
-  // right one), and of the clip points: computed by configure() with the same operations.
+  // right one): computed by configure() with the same operations.
   struct NeighbourPair {
     int f = 0, g = 0;
     bool closed_form = false;  // the sets are in integrate_pair()'s position
     bool disjoint = false;     // supports that do not overlap
     double fall = 0.0, rise = 0.0, apex = 0.0;
+    double overlap = 0.0;  // f.d - g.a
   };
 
   std::array<Trapezoid, kMaxSets> inputs_{}, outputs_{};
   // 1/(b - a) and 1/(d - c) of every set (0 for a vertical edge, which is never evaluated).
   std::array<double, kMaxSets> in_inv_rise_{}, in_inv_fall_{}, out_inv_rise_{}, out_inv_fall_{};
-  // b - a and d - c of every output set (the clip points' widths).
-  std::array<double, kMaxSets> out_rise_width_{}, out_fall_width_{};
+  // b - a, d - c and d - a of every output set.
+  std::array<double, kMaxSets> out_rise_width_{}, out_fall_width_{}, out_width_{};
   std::array<NeighbourPair, kMaxSets - 1> pairs_{};
   bool identity_ = false;  // evaluate_identity() applies
   std::array<Rule, kMaxRules> rules_{};
