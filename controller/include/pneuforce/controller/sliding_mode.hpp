@@ -28,9 +28,9 @@ inline double relay(double s, double eps) {
 // One switching term phi*x of eq. 9 (phi = alpha if s*x > 0 else beta). In the boundary layer
 // mode with eps > 0 it is ((alpha + beta)/2)*x + ((alpha - beta)/2)*|x|*sat(s/eps): continuous in
 // s, and equal to the paper's term for |s| >= eps. `sw` is relay(s, eps).
-inline double switching_term(double alpha, double beta, double x, double s, double sw, double eps,
-                             SwitchingMode mode) {
-  if (mode == SwitchingMode::boundary_layer && eps > 0.0) return 0.5 * (alpha + beta) * x + 0.5 * (alpha - beta) * std::fabs(x) * sw;
+inline double switching_term(double alpha, double beta, double x, double s, double sw, double eps, SwitchingMode mode) {
+  if (mode == SwitchingMode::boundary_layer && eps > 0.0)
+    return 0.5 * (alpha + beta) * x + 0.5 * (alpha - beta) * std::fabs(x) * sw;
   return (s * x > 0.0 ? alpha : beta) * x;
 }
 inline double switching_term(double alpha, double beta, double x, double s, double eps, SwitchingMode mode) {

@@ -189,9 +189,9 @@ Stage<T> as_stage(const Derivative<T>& d) {
 template <class T>
 struct RosenbrockSystem {
   double g;
-  T xi, x;               // K_xi = xi r_xi; K_x = x r_x + g K_v
+  T xi, x;                        // K_xi = xi r_xi; K_x = x r_x + g K_v
   T v, vx, vp1, vp2, vxi1, vxi2;  // K_v = v r_v + vx r_x + vp1 r_p1 + vp2 r_p2 + vxi1 r_xi1 + vxi2 r_xi2
-  T p1, p1x, p1xi, q1;   // K_p1 = p1 r_p1 + p1x r_x + p1xi r_xi1 + q1 K_v
+  T p1, p1x, p1xi, q1;            // K_p1 = p1 r_p1 + p1x r_x + p1xi r_xi1 + q1 K_v
   T p2, p2x, p2xi, q2;
 
   RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s) {

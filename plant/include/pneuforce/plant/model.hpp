@@ -285,8 +285,7 @@ struct Model {
 
 template <class T>
 template <bool WithJacobian>
-Derivative<T> Model<T>::rates_impl(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2,
-                                   StiffJacobian<T>* jac) const {
+Derivative<T> Model<T>::rates_impl(const State<T>& s, const T& xi_cmd1, const T& xi_cmd2, StiffJacobian<T>* jac) const {
   using std::exp;
   Derivative<T> out;
   T xi1 = xi_cmd1, xi2 = xi_cmd2;
