@@ -172,7 +172,96 @@ bool MamdaniSiso::configure(std::span<const Trapezoid> inputs, std::span<const T
   for (int o = 0; o < n_out_; ++o) {
     out_inv_rise_[o] = inverse_width(outputs_[o].a, outputs_[o].b);
     out_inv_fall_[o] = inverse_width(outputs_[o].c, outputs_[o].d);
+    out_rise_width_[o] = outputs_[o].b - outputs_[o].a;
+    out_fall_width_[o] = outputs_[o].d - outputs_[o].c;
+    out_width_[o] = outputs_[o].d - outputs_[o].a;
   }
+  identity_ = n_rules_ == n_in_ && n_out_ == n_in_;
+  for (int r = 0; r < n_rules_ && identity_; ++r) identity_ = rules_[r].input_set == r && rules_[r].output_set == r;
+  for (int o = 0; o < n_out_ && identity_; ++o)
+    identity_ = outputs_[o].a >= out_range_.lo && outputs_[o].d <= out_range_.hi && outputs_[o].d > out_range_.lo &&
+                outputs_[o].a < out_range_.hi;  // inside the range, and not skipped as wholly outside
+  for (int o = 0; o + 1 < n_out_; ++o) {
+    // integrate_pair()'s decisions and differences, which depend on the corners alone.
+    const Trapezoid& s0 = outputs_[o];
+    const Trapezoid& s1 = outputs_[o + 1];
+    const bool first_left = s0.a < s1.a || (s0.a == s1.a && s0.d <= s1.d);
+    NeighbourPair& pair = pairs_[o];
+    pair.f = first_left ? o : o + 1;
+    pair.g = first_left ? o + 1 : o;
+    const Trapezoid& f = outputs_[pair.f];
+    const Trapezoid& g = outputs_[pair.g];
+    pair.closed_form = f.c <= g.a && g.b >= f.d;
+    pair.disjoint = !(g.a < f.d);
+    if (pair.closed_form && !pair.disjoint) {
+      pair.fall = f.d - f.c;
+      pair.rise = g.b - g.a;
+      pair.overlap = f.d - g.a;
+      pair.apex = pair.overlap / (pair.fall + pair.rise);
+    }
+  }
+  return true;
+}
+
+namespace {
+// Twice the area and six times the moment of the trapezoid (a, 0) - (a + B, w) - (a + C, w) -
+// (a + D, 0), B <= C <= D: the polyline's integrals (add_trapezoid) in closed form, taken about
+// a so that no term cancels (every one is >= 0), then moved to the origin.
+inline void trapezoid_integrals(double a, double B, double C, double D, double w, double& twice_area,
+                                double& six_moment) {
+  twice_area = w * ((D - B) + C);
+  six_moment = w * ((D * D + D * C) + (C * C - B * B)) + (3.0 * a) * twice_area;
+}
+}  // namespace
+
+bool MamdaniSiso::evaluate_identity(double z, double* y) const {
+  z = clamp_input(z);
+  int fired[2] = {0, 0};
+  double w[2] = {0.0, 0.0};
+  int n = 0;
+  for (int i = 0; i < n_in_; ++i) {
+    const double mu = input_membership(i, z);
+    if (!(mu > 0.0)) continue;
+    if (n == 2) return false;
+    fired[n] = i;
+    w[n++] = mu;
+  }
+  if (n == 0) {
+    *y = fallback();
+    return true;
+  }
+  // The clipped set o is the trapezoid a, a + w (b - a), d - w (d - c), d of height w.
+  auto clipped = [this](int o, double strength, double& twice_area, double& six_moment) {
+    const Trapezoid& t = outputs_[o];
+    trapezoid_integrals(t.a, strength * out_rise_width_[o], out_width_[o] - strength * out_fall_width_[o],
+                        out_width_[o], strength, twice_area, six_moment);
+  };
+  double area = 0.0, moment = 0.0;
+  if (n == 1) {
+    clipped(fired[0], w[0], area, moment);
+  } else {
+    if (fired[1] != fired[0] + 1) return false;
+    const NeighbourPair& pair = pairs_[fired[0]];
+    if (!pair.closed_form) return false;
+    // integrate_pair(): f plus g minus the overlap min(f, g), the triangle under f's falling
+    // and g's rising edge clipped at h.
+    const bool f_first = pair.f == fired[0];
+    const double wf = f_first ? w[0] : w[1], wg = f_first ? w[1] : w[0];
+    double area_f, moment_f, area_g, moment_g;
+    clipped(pair.f, wf, area_f, moment_f);
+    clipped(pair.g, wg, area_g, moment_g);
+    area = area_f + area_g;
+    moment = moment_f + moment_g;
+    if (!pair.disjoint) {
+      const double h = std::min(std::min(wf, wg), pair.apex);
+      double a_min, m_min;
+      trapezoid_integrals(outputs_[pair.g].a, h * pair.rise, pair.overlap - h * pair.fall, pair.overlap, h, a_min,
+                          m_min);
+      area -= a_min;
+      moment -= m_min;
+    }
+  }
+  *y = centroid(area, moment);
   return true;
 }
 
@@ -232,6 +321,7 @@ double MamdaniSiso::centroid(double area, double moment) const {
 
 double MamdaniSiso::evaluate(double z) const {
   if (std::isnan(z)) return fallback();
+  if (double y; identity_ && evaluate_identity(z, &y)) return y;
   std::array<Clipped, kMaxSets> active;
   const int n = clipped_sets(z, active);
   if (n == 0) return fallback();

@@ -92,10 +92,10 @@ State<T> axpy(const State<T>& s, const State<T>& d, const T& h) {
 template <class T>
 void rk4_step(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, const T& h) {
   const State<T>& s = data.state;
-  const Derivative<T> k1 = m.rates(s, xi1, xi2, nullptr);
-  const Derivative<T> k2 = m.rates(axpy(s, k1.d, T(0.5 * h)), xi1, xi2, nullptr);
-  const Derivative<T> k3 = m.rates(axpy(s, k2.d, T(0.5 * h)), xi1, xi2, nullptr);
-  const Derivative<T> k4 = m.rates(axpy(s, k3.d, h), xi1, xi2, nullptr);
+  const Derivative<T> k1 = m.rates(s, xi1, xi2);
+  const Derivative<T> k2 = m.rates(axpy(s, k1.d, T(0.5 * h)), xi1, xi2);
+  const Derivative<T> k3 = m.rates(axpy(s, k2.d, T(0.5 * h)), xi1, xi2);
+  const Derivative<T> k4 = m.rates(axpy(s, k3.d, h), xi1, xi2);
   const T w = h / 6.0;
   State<T> next;
   next.x = s.x + w * (k1.d.x + 2.0 * k2.d.x + 2.0 * k3.d.x + k4.d.x);
@@ -181,36 +181,65 @@ Stage<T> as_stage(const Derivative<T>& d) {
 
 // g = (I/(gamma*h) - J)^-1 r for the structure of StiffJacobian, as gamma*h*(I - g J)^-1 r:
 // the spools first (diagonal), then x and the pressures expressed through k_v, and one scalar
-// equation for k_v. About 40 flops instead of a 6x6 LU.
+// equation for k_v. That elimination is done once per step size on the coefficients, so that a
+// solve is the linear map it amounts to: k_v from all six inputs at once, then x and the
+// pressures from it (a dependency chain of 4 products and sums where the elimination in order
+// had 13: the integrator's steps are one long chain, so its depth is their time). The same
+// solution up to rounding (products distributed over the sums).
 template <class T>
 struct RosenbrockSystem {
   double g;
-  T d_xi, d1, d2, q1, q2, inv_denominator;
-  const StiffJacobian<T>* j;
+  T xi, x;                        // K_xi = xi r_xi; K_x = x r_x + g K_v
+  T v, vx, vp1, vp2, vxi1, vxi2;  // K_v = v r_v + vx r_x + vp1 r_p1 + vp2 r_p2 + vxi1 r_xi1 + vxi2 r_xi2
+  T p1, p1x, p1xi, q1;            // K_p1 = p1 r_p1 + p1x r_x + p1xi r_xi1 + q1 K_v
+  T p2, p2x, p2xi, q2;
 
-  RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s), j(&jac) {
-    d_xi = 1.0 / (1.0 - g * jac.xixi);
+  RosenbrockSystem(const StiffJacobian<T>& jac, double g_s) : g(g_s) {
+    const T d_xi = 1.0 / (1.0 - g * jac.xixi);
     const T a1 = 1.0 - g * jac.p1p1, a2 = 1.0 - g * jac.p2p2;
-    const T inv_a1a2 = 1.0 / (a1 * a2);  // one division for both chambers
-    d1 = a2 * inv_a1a2;
-    d2 = a1 * inv_a1a2;
-    q1 = d1 * g * (jac.p1v + g * jac.p1x);
-    q2 = d2 * g * (jac.p2v + g * jac.p2x);
-    inv_denominator = 1.0 / (1.0 - g * (g * jac.vx + jac.vv + jac.vp1 * q1 + jac.vp2 * q2));
+    const T a1a2 = a1 * a2;
+    const T inv_a1a2 = 1.0 / a1a2;  // one division for both chambers
+    const T d1 = a2 * inv_a1a2, d2 = a1 * inv_a1a2;
+    // The chamber rows before the k_v term: p_i = d_i r_pi + e_ix r_x + e_ixi r_xii.
+    const T e1x = d1 * g * jac.p1x, e2x = d2 * g * jac.p2x;
+    const T e1xi = d1 * g * jac.p1xi * d_xi, e2xi = d2 * g * jac.p2xi * d_xi;
+    const T g1 = g * (jac.p1v + g * jac.p1x), g2 = g * (jac.p2v + g * jac.p2x);
+    const T c1 = d1 * g1, c2 = d2 * g2;
+    // 1/(1 - g (g vx + vv + vp1 c1 + vp2 c2)) with c_i = g_i / a_i, multiplied out by a1 a2 so
+    // that this division does not wait for the one above.
+    const T inv_denominator =
+        a1a2 / (a1a2 * (1.0 - g * (g * jac.vx + jac.vv)) - g * (jac.vp1 * g1 * a2 + jac.vp2 * g2 * a1));
+    // k_v = inv_denominator (r_v + g (vx r_x + vp1 p_1 + vp2 p_2)), every coefficient times g.
+    const T gd = g * inv_denominator;
+    const T f1 = gd * g * jac.vp1, f2 = gd * g * jac.vp2;
+    v = gd;
+    vx = gd * g * jac.vx + f1 * e1x + f2 * e2x;
+    vp1 = f1 * d1;
+    vp2 = f2 * d2;
+    vxi1 = f1 * e1xi;
+    vxi2 = f2 * e2xi;
+    xi = g * d_xi;
+    x = T(g);
+    p1 = g * d1;
+    p1x = g * e1x;
+    p1xi = g * e1xi;
+    q1 = c1;
+    p2 = g * d2;
+    p2x = g * e2x;
+    p2xi = g * e2xi;
+    q2 = c2;
   }
 
   Stage<T> solve(const Stage<T>& r) const {
     Stage<T> k;
-    k.s.xi1 = r.s.xi1 * d_xi;
-    k.s.xi2 = r.s.xi2 * d_xi;
-    const T p1 = d1 * (r.s.p1 + g * (j->p1xi * k.s.xi1 + j->p1x * r.s.x));
-    const T p2 = d2 * (r.s.p2 + g * (j->p2xi * k.s.xi2 + j->p2x * r.s.x));
-    k.s.v = (r.s.v + g * (j->vx * r.s.x + j->vp1 * p1 + j->vp2 * p2)) * inv_denominator;
-    k.s.x = r.s.x + g * k.s.v;
-    k.s.p1 = p1 + q1 * k.s.v;
-    k.s.p2 = p2 + q2 * k.s.v;
-    k.air = r.air;
-    return scaled(k, g);
+    k.s.v = ((v * r.s.v + vx * r.s.x) + (vp1 * r.s.p1 + vp2 * r.s.p2)) + (vxi1 * r.s.xi1 + vxi2 * r.s.xi2);
+    k.s.x = x * r.s.x + g * k.s.v;
+    k.s.p1 = (p1 * r.s.p1 + p1x * r.s.x) + (p1xi * r.s.xi1 + q1 * k.s.v);
+    k.s.p2 = (p2 * r.s.p2 + p2x * r.s.x) + (p2xi * r.s.xi2 + q2 * k.s.v);
+    k.s.xi1 = xi * r.s.xi1;
+    k.s.xi2 = xi * r.s.xi2;
+    k.air = g * r.air;
+    return k;
   }
 };
 
@@ -242,16 +271,24 @@ double ros4_try(const Model<T>& m, const Stage<T>& y, const Stage<T>& f1, const 
   const RosenbrockSystem<T> system(jac, c.gamma * h);
   const double inv_h = 1.0 / h;
   const Stage<T> g1 = system.solve(f1);
-  const Stage<T> f2 = as_stage(m.rates(plus(y, scaled(g1, c.a21)).s, xi1, xi2, nullptr));
+  const Stage<T> f2 = as_stage(m.rates(plus(y, scaled(g1, c.a21)).s, xi1, xi2));
   const Stage<T> g2 = system.solve(plus(f2, scaled(g1, c.c21 * inv_h)));
-  const Stage<T> f3 = as_stage(m.rates(plus(y, combine(g1, c.a31, g2, c.a32)).s, xi1, xi2, nullptr));
+  // Each sum adds the newest stage last, so that what waits for it is one product and one sum
+  // (the terms of the stages already known are summed meanwhile).
+  const Stage<T> f3 = as_stage(m.rates(combine(plus(y, scaled(g1, c.a31)), 1.0, g2, c.a32).s, xi1, xi2));
   const Stage<T> g3 = system.solve(plus(f3, combine(g1, c.c31 * inv_h, g2, c.c32 * inv_h)));
   const Stage<T> g4 =
-      system.solve(plus(f3, plus(combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h), scaled(g3, c.c43 * inv_h))));
-  *next = plus(y, plus(combine(g1, c.b[0], g2, c.b[1]), combine(g3, c.b[2], g4, c.b[3])));
-  const Stage<T> err = plus(combine(g1, c.e[0], g2, c.e[1]), combine(g3, c.e[2], g4, c.e[3]));
+      system.solve(combine(plus(f3, combine(g1, c.c41 * inv_h, g2, c.c42 * inv_h)), 1.0, g3, c.c43 * inv_h));
+  const Stage<T> known = plus(y, combine(g1, c.b[0], g2, c.b[1]));
+  *next = combine(combine(known, 1.0, g3, c.b[2]), 1.0, g4, c.b[3]);
+  const Stage<T> err = combine(combine(combine(g1, c.e[0], g2, c.e[1]), 1.0, g3, c.e[2]), 1.0, g4, c.e[3]);
   return scale.norm(err.s);
 }
+
+// std::fmin / std::fmax (a NaN argument gives the other one), inline: the libm calls were five
+// per period.
+inline double fmin_inline(double a, double b) { return (b < a || a != a) ? b : a; }
+inline double fmax_inline(double a, double b) { return (b > a || a != a) ? b : a; }
 
 // Adaptive steps over one period: the step size follows the embedded estimate (order 3, so
 // err ~ h^4, h scales with err^(-1/4)) and is carried to the next period. (Gustafsson's PI
@@ -260,8 +297,8 @@ template <class T>
 void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, double period_s,
                  const IntegratorOptions& o) {
   const ErrorScale scale(o);
-  const double h_max = std::fmin(o.max_step_s, period_s);
-  double h = data.next_step_s > 0.0 ? std::fmin(data.next_step_s, h_max) : h_max;
+  const double h_max = fmin_inline(o.max_step_s, period_s);
+  double h = data.next_step_s > 0.0 ? fmin_inline(data.next_step_s, h_max) : h_max;
   double t = 0.0;
   Stage<T> y{data.state, T(0.0)}, next, f1;
   StiffJacobian<T> jac;
@@ -271,24 +308,24 @@ void ros4_period(const Model<T>& m, Data<T>& data, const T& xi1, const T& xi2, d
     // Stretch the step to the end of the period rather than leave a sliver behind.
     const double h_try = h >= 0.9 * remaining ? remaining : h;
     if (!have_f1) {
-      f1 = as_stage(m.rates(y.s, xi1, xi2, &jac));
+      f1 = as_stage(m.rates(y.s, xi1, xi2, jac));
       data.rhs_evaluations += 1;
       have_f1 = true;
     }
     const double e = ros4_try(m, y, f1, jac, xi1, xi2, h_try, scale, &next);
     data.rhs_evaluations += 2;
-    const double factor = e > 0.0 ? std::fmin(4.0, std::fmax(0.2, 0.9 / std::sqrt(std::sqrt(e)))) : 4.0;
+    const double factor = e > 0.0 ? fmin_inline(4.0, fmax_inline(0.2, 0.9 / std::sqrt(std::sqrt(e)))) : 4.0;
     if (e <= 1.0 || h_try <= o.min_step_s) {
       y = next;
       have_f1 = false;
       data.steps += 1;
       t = h_try >= remaining ? period_s : t + h_try;
-      const double proposal = std::fmin(h_max, h_try * factor);
+      const double proposal = fmin_inline(h_max, h_try * factor);
       // A step the period end shortened says little about h unless its error was large.
       h = h_try < h && e <= 0.1 ? h : proposal;
     } else {
       data.rejected_steps += 1;
-      h = std::fmax(o.min_step_s, h_try * factor);
+      h = fmax_inline(o.min_step_s, h_try * factor);
     }
   }
   data.state = y.s;
