@@ -2,6 +2,7 @@
 // instantiates Ceres' autodiff (build time): the segment simulations below are templates run
 // with ceres::Jet for the Jacobians and with double for trajectories and residual statistics.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -291,7 +292,7 @@ struct SegmentResidual {
     T* out = r;
     if (stage == Stage::mechanics) {  // output error: f and x from the measured pressures
       auto visit = [&](int k, const T& x, const T& v) {
-        *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / sg.f), loss, ls);
+        *out++ = log.f_at_rail(k) ? T(0.0) : robust(T((m.contact_force(x, v) - log.f[k]) / sg.f), loss, ls);
         *out++ = robust(T((x - log.x[k]) / sg.x), loss, ls);
       };
       T xe, ve;
@@ -313,7 +314,7 @@ struct SegmentResidual {
       }
     } else {
       auto visit = [&](int k, const plant::State<T>& st) {
-        *out++ = robust(T((m.contact_force(st.x, st.v) - log.f[k]) / sg.f), loss, ls);
+        *out++ = log.f_at_rail(k) ? T(0.0) : robust(T((m.contact_force(st.x, st.v) - log.f[k]) / sg.f), loss, ls);
         *out++ = robust(T((st.p1 - log.p1[k]) / sg.p1), loss, ls);
         *out++ = robust(T((st.p2 - log.p2[k]) / sg.p2), loss, ls);
         *out++ = robust(T((st.x - log.x[k]) / sg.x), loss, ls);
@@ -368,6 +369,11 @@ struct MechanicsEquationResidual {
       // motion against the raw pressures (the start the joint stage's evidence was measured from).
       for (int k = begin; k < end; ++k) {
         const T x(log.x_smooth[k]), v(log.v_smooth[k]);
+        if (log.f_at_rail(k)) {  // the force, an input of the balance too, is clipped
+          *out++ = T(0.0);
+          *out++ = T(0.0);
+          continue;
+        }
         *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / log.sigma.f), loss, ls);
         const T drive = m.area1 * (log.p1[k] - pa) - m.area2 * (log.p2[k] - pa);
         const T rhs = drive - m.p[ParamId::viscous_nspm] * v - m.friction_force(v) - log.f[k] + m.end_stop_force(x, v);
@@ -378,6 +384,11 @@ struct MechanicsEquationResidual {
     std::vector<T> friction(static_cast<std::size_t>(end - begin + 2 * hw));
     for (int k = begin - hw; k < end + hw; ++k) friction[k - begin + hw] = m.friction_force(T(log.vf[k]));
     for (int k = begin; k < end; ++k) {
+      if (log.f_near_rail(k)) {
+        *out++ = T(0.0);
+        *out++ = T(0.0);
+        continue;
+      }
       const T x(log.xf[k]), v(log.vf[k]);
       *out++ = robust(T((m.contact_force(x, v) - log.ff[k]) / log.sigma.f), loss, ls);
       const T drive = m.area1 * (log.p1f[k] - pa) - m.area2 * (log.p2f[k] - pa);
@@ -735,6 +746,92 @@ class Fitter {
     level_ = was_level;
   }
 
+  // The joint cost (double, no Jacobian) of the current level at the current parameters and states.
+  double level_cost() {
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    double cost = HUGE_VAL;
+    if (!problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr) || !std::isfinite(cost)) return HUGE_VAL;
+    return cost;
+  }
+
+  // Multiple shooting's own local minima: a segment whose state settled where its simulation
+  // misses the data (its residuals' mean square several times the noise's) restarts from the
+  // previous segment's simulated end (or, first in its log, from the measurements); the
+  // states are fitted again, then the level; kept when the level's cost ends lower.
+  // Never a failure: a repair that does not end lower leaves the level as it was.
+  void segment_repair(FitOutput* out) {
+    constexpr double kBad = 4.0;  // mean square of the segment's residuals, in noise sigma^2
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    double here = 0.0;
+    std::vector<double> r;
+    if (!problem.Evaluate(eo, &here, &r, nullptr, nullptr) || !std::isfinite(here)) return;
+    auto& all = joint_segments();
+    const std::vector<std::vector<Segment>> saved = all;
+    const std::vector<double> z_saved = z_;
+    const double w = options_.continuity_weight;
+    std::size_t bi = 0;
+    int repaired = 0;
+    for (std::size_t l = 0; l < all.size(); ++l) {
+      auto& segs = all[l];
+      const LogData& log = *contexts_[l]->log;
+      const NoiseSigma& sg = log.sigma;
+      const double slope[4] = {kXScale / sg.x, kVScale * kVelocityTimeS / sg.x, kPScale / sg.p1, kPScale / sg.p2};
+      std::vector<double> ms(segs.size(), 0.0);
+      std::vector<std::array<double, 4>> end(segs.size());
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        const BlockRows& b = layout[bi + j];
+        double sum2 = 0.0;
+        for (int k = 0; k < b.samples * b.channels; ++k) sum2 += r[b.first_row + k] * r[b.first_row + k];
+        ms[j] = sum2 / std::max(1, b.samples * b.channels);
+        if (segs[j].has_next)
+          for (int i = 0; i < 4; ++i)
+            end[j][i] = saved[l][j + 1].state[i] + r[b.first_row + b.samples * b.channels + i] / (w * slope[i]);
+      }
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        if (!(ms[j] > kBad)) continue;
+        ++repaired;
+        if (j > 0 && ms[j - 1] <= kBad) {
+          std::copy(end[j - 1].begin(), end[j - 1].end(), segs[j].state);
+        } else {
+          const int k = segs[j].begin;
+          segs[j].state[0] = log.x_smooth[k] / kXScale;
+          segs[j].state[1] = log.v_smooth[k] / kVScale;
+          segs[j].state[2] = log.p1[k] / kPScale;
+          segs[j].state[3] = log.p2[k] / kPScale;
+        }
+      }
+      bi += segs.size();
+    }
+    if (repaired == 0) return;
+    StageSummary ss;
+    solve_states(&ss);
+    StageSummary cs;
+    std::string message;
+    const bool ok = solve(Stage::joint, &cs, &message);
+    const double after = ok ? level_cost() : HUGE_VAL;
+    char note[160];
+    std::snprintf(note, sizeof note, ", segment repair (%d segments restarted; cost %.6g -> %.6g, %s)", repaired, here,
+                  after, after < here ? "kept" : "undone");
+    ss.method += note;
+    cs.method += note;
+    out->stages.push_back(ss);
+    out->stages.push_back(cs);
+    if (!(after < here)) {
+      z_ = z_saved;
+      all = saved;
+    }
+  }
+
   FitOutput run() {
     FitOutput out;
     for (Stage stage : options_.stages) {
@@ -759,6 +856,7 @@ class Fitter {
           const bool ok = solve(stage, &cs, &out.message);
           out.stages.push_back(cs);
           if (!ok) return out;
+          if (options_.segment_repair) segment_repair(&out);
         }
         level_ = -1;
         if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
@@ -774,6 +872,7 @@ class Fitter {
         return out;
       }
       out.stages.push_back(summary);
+      if (stage == Stage::joint && options_.segment_repair) segment_repair(&out);
       if (stage == Stage::mechanics && !has_stage(options_.stages, Stage::joint)) {
         // No joint stage will remove the equation error's bias (the smoothing's blur of the
         // friction near v = 0): the mechanics' own output error does, the motion simulated

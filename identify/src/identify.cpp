@@ -32,6 +32,8 @@ std::vector<detail::LogData> convert(const std::vector<db::RigLog>& logs, const 
   const plant::Params base = o.start_params();
   for (std::size_t i = 0; i < logs.size(); ++i)
     out.push_back(detail::log_data_from_rig_log(logs[i], log_name(logs[i], role, i), base, o.geometry_tolerance));
+  if (!o.drop_force_at_rail)
+    for (auto& log : out) log.f_clipped.clear(), log.f_clipped_near.clear();
   return out;
 }
 

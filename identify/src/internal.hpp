@@ -34,6 +34,12 @@ struct LogData {
   std::vector<double> filter_kernel;  // g itself (2 half_width + 1 taps): the friction is filtered in the fit
   int filter_half_width = 0;
   NoiseSigma sigma;
+  // Force samples at the sensor's rail (clipped_at_rail): they say only that the force was at
+  // least that large, so the fit gives them no residual (empty: none). `f_clipped_near` also
+  // marks the samples within the filter's half width of one (the filtered force is off there).
+  std::vector<char> f_clipped, f_clipped_near;
+  bool f_at_rail(int k) const { return !f_clipped.empty() && f_clipped[static_cast<std::size_t>(k)]; }
+  bool f_near_rail(int k) const { return !f_clipped_near.empty() && f_clipped_near[static_cast<std::size_t>(k)]; }
   std::size_t rows() const { return t.size(); }
 };
 
@@ -42,6 +48,12 @@ struct LogData {
 // by the quantization step seen in the data over sqrt(12), so that a flat quantized channel still
 // has a weight.
 double estimate_noise_sigma(const std::vector<double>& y);
+
+// The samples of a channel that sit on a rail of its sensor: the channel's largest (or smallest)
+// value, when the channel reaches it for 3 or more consecutive samples and is not constant. A
+// noisy signal visits its extreme code once or twice; a clipped one stays there. Empty when
+// there are none.
+std::vector<char> clipped_at_rail(const std::vector<double>& y);
 
 // Converts a rig log; refuses (InputError naming the log and key) a log without the required
 // metadata or channels, or one whose geometry differs from `base`.

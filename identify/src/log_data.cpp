@@ -180,11 +180,40 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
   gaussian_filter(out.p1, out.period_s, sigma_samples, 0, &out.p1f, &out.filter_half_width);
   gaussian_filter(out.p2, out.period_s, sigma_samples, 0, &out.p2f, &out.filter_half_width);
   gaussian_filter(out.f, out.period_s, sigma_samples, 0, &out.ff, &out.filter_half_width);
+  out.f_clipped = clipped_at_rail(out.f);
+  if (!out.f_clipped.empty()) {
+    const int n = static_cast<int>(out.rows()), hw = out.filter_half_width;
+    out.f_clipped_near.assign(out.rows(), 0);
+    for (int k = 0; k < n; ++k)
+      if (out.f_clipped[static_cast<std::size_t>(k)])
+        for (int j = std::max(0, k - hw); j <= std::min(n - 1, k + hw); ++j)
+          out.f_clipped_near[static_cast<std::size_t>(j)] = 1;
+  }
   out.sigma.f = estimate_noise_sigma(out.f);
   out.sigma.p1 = estimate_noise_sigma(out.p1);
   out.sigma.p2 = estimate_noise_sigma(out.p2);
   out.sigma.x = estimate_noise_sigma(out.x);
   return out;
+}
+
+std::vector<char> clipped_at_rail(const std::vector<double>& y) {
+  std::vector<char> mask;
+  if (y.size() < 3) return mask;
+  const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
+  const double rails[2] = {*lo, *hi};
+  if (!(rails[1] > rails[0])) return mask;  // a constant channel is not clipped
+  for (double rail : rails) {
+    int run = 0, longest = 0;
+    for (double v : y) {
+      run = v == rail ? run + 1 : 0;
+      longest = std::max(longest, run);
+    }
+    if (longest < 3) continue;
+    if (mask.empty()) mask.assign(y.size(), 0);
+    for (std::size_t k = 0; k < y.size(); ++k)
+      if (y[k] == rail) mask[k] = 1;
+  }
+  return mask;
 }
 
 bool has_stage(const std::vector<Stage>& stages, Stage stage) {

@@ -1,4 +1,5 @@
 // Logs as the fit sees them, the experiment designs, and the refusals of bad data.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -7,6 +8,7 @@
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/identify/experiment.hpp"
 #include "pneuforce/identify/identify.hpp"
+#include "pneuforce/identify/study.hpp"
 #include "pneuforce/plant/simulated_rig.hpp"
 
 namespace pneuforce::identify {
@@ -174,6 +176,58 @@ TEST(GaussianFilter, DerivativesAreThoseOfTheFilteredSignal) {
     EXPECT_NEAR(f1[k], gain * w * std::cos(w * t), 1e-3 * w);
     EXPECT_NEAR(f2[k], -gain * w * w * std::sin(w * t), 1e-3 * w * w);
   }
+}
+}  // namespace
+}  // namespace pneuforce::identify
+
+namespace pneuforce::identify {
+namespace {
+TEST(RailDetection, MarksAClippedChannelAndNothingElse) {
+  const plant::Channel force{-500.0, 500.0, 12, 0.5};
+  plant::NormalSource rng(7);
+  std::vector<double> clipped(4000), free(4000), constant(4000, 0.0);
+  int above = 0;
+  for (std::size_t k = 0; k < clipped.size(); ++k) {
+    const double truth = 300.0 + 260.0 * std::sin(2e-3 * static_cast<double>(k));
+    above += truth > 500.0 ? 1 : 0;
+    clipped[k] = plant::quantize(truth + 0.5 * rng.normal(), force);
+    free[k] = plant::quantize(0.8 * (truth - 300.0) + 0.5 * rng.normal(), force);
+  }
+  const std::vector<char> mask = detail::clipped_at_rail(clipped);
+  ASSERT_EQ(mask.size(), clipped.size());
+  int marked = 0;
+  for (std::size_t k = 0; k < mask.size(); ++k) {
+    marked += mask[k];
+    if (mask[k]) EXPECT_EQ(clipped[k], *std::max_element(clipped.begin(), clipped.end()));
+  }
+  EXPECT_GT(marked, above * 9 / 10) << "most samples whose truth is beyond the rail";
+  EXPECT_LE(marked, above + 20);
+  EXPECT_TRUE(detail::clipped_at_rail(free).empty()) << "a noisy signal inside the range visits its extremes once";
+  EXPECT_TRUE(detail::clipped_at_rail(constant).empty()) << "a constant channel (a slide's force) is not clipped";
+}
+
+TEST(RailDetection, TheStudysRandomStepsLogClipsItsForceAndTheFitDropsThoseSamples) {
+  // The random-steps design with 3 kg on the far truth (the Monte Carlo study's log, seed 1)
+  // drives the force beyond the sensor's 500 N: those samples are marked, and only those.
+  const plant::Params truth = far_truth();
+  ExperimentOptions o;
+  o.design = "random-steps";
+  o.duration_s = 6.0;
+  o.payload_kg = 3.0;
+  o.seed = 1001;
+  o.truth = truth;
+  const ExperimentResult r = run_experiment(o);
+  ASSERT_TRUE(r.ok) << r.failure;
+  const detail::LogData log = detail::log_data_from_rig_log(r.log, "random-steps", plant::reference_params(), 0.01);
+  ASSERT_EQ(log.f_clipped.size(), log.rows());
+  const std::vector<double>& f_true = r.log.column("f_true");
+  int marked = 0;
+  for (std::size_t k = 0; k < log.rows(); ++k) {
+    if (!log.f_clipped[k]) continue;
+    ++marked;
+    EXPECT_GT(f_true[k], 499.0) << "row " << k;
+  }
+  EXPECT_GT(marked, 10);
 }
 }  // namespace
 }  // namespace pneuforce::identify

@@ -77,6 +77,14 @@ struct IdentifyOptions {
   // all of them (1: off).
   bool valves_equation_error = true;
   bool friction_grid = false;
+  // Multiple shooting's own local minima (docs/identification.md, "The default three-stage fit:
+  // Monte Carlo"): after each joint level, a segment whose residuals' mean square exceeds 4
+  // noise variances restarts from the previous segment's simulated end (or, first in its log,
+  // from the measurements), the level is solved again and kept when its cost ends lower.
+  bool segment_repair = true;
+  // Force samples on a rail of the sensor (the channel's extreme value held for 3 or more
+  // samples: clipped) get no residual: they say only that the force was at least that large.
+  bool drop_force_at_rail = true;
   int coarse_segment_stride = 4;
   // Before the joint stage's full problem: its segment states alone, the parameters held
   // (Jets of 4 instead of 20).
