@@ -121,6 +121,8 @@ StudyResult run_study(const StudyOptions& so) {
   options.num_threads = so.num_threads;
   options.stop_fraction_of_std_error = so.stop_fraction_of_std_error;
   options.friction_grid = so.friction_grid;
+  options.segment_repair = so.segment_repair;
+  options.drop_force_at_rail = so.drop_force_at_rail;
   std::vector<ParamId> ids;
   for (const auto& row : plant::param_table())
     if (options.parameters[static_cast<int>(row.id)].free) ids.push_back(row.id);
@@ -139,13 +141,26 @@ StudyResult run_study(const StudyOptions& so) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const IdentifyResult r = identify(logs, {}, options);
-    time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++out.runs;
     if (!r.summary.ok) {
       ++out.failed;
       if (out.failure_messages.size() < 600)
         out.failure_messages += "seed " + std::to_string(seed) + ": " + r.summary.message + "\n";
       continue;
+    }
+    if (!so.per_seed_csv.empty()) {
+      // One row per free parameter: seed, name, truth, estimate, its standard error (reported,
+      // model-based, robust), the interval and the correlation time of the residuals.
+      if (FILE* csv = std::fopen(so.per_seed_csv.c_str(), "a")) {
+        for (std::size_t j = 0; j < r.free_ids.size(); ++j) {
+          const ParameterEstimate& e = r.estimates[j];
+          std::fprintf(csv, "%llu,%s,%.12g,%.12g,%.6g,%.6g,%.6g,%.12g,%.12g,%.4g\n",
+                       static_cast<unsigned long long>(seed), e.name.c_str(), truth[e.id], e.estimate, e.std_error,
+                       e.std_error_model, e.std_error_robust, e.ci_low, e.ci_high,
+                       r.summary.residual_correlation_samples);
+        }
+        std::fclose(csv);
+      }
     }
     double ls[3] = {0, 0, 0}, ls_se[3] = {0, 0, 0};
     if (mech) idim_ls(logs.front(), truth, ls, ls_se);

@@ -1,6 +1,7 @@
 // The Monte Carlo study of docs/identification.md ("Intervals that mean what they say"):
 //   build/identify/identify_study mechanics [SEEDS] [DURATION_S]
-//   build/identify/identify_study joint [SEEDS] [DURATION_S] [STOP_FRACTION]
+//   build/identify/identify_study joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair]
+//                                 [keeprail] [first=N] [csv=PATH]
 // prints the coverage table in Markdown.
 //   build/identify/identify_study mismatch [DURATION_S] [SEED]
 // identifies the default three-stage fit on simulated-rig logs with each mismatch of
@@ -146,8 +147,8 @@ int main(int argc, char** argv) {
   }
   if (argc < 2 || (std::string(argv[1]) != "mechanics" && std::string(argv[1]) != "joint")) {
     std::fprintf(stderr,
-                 "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] | mismatch "
-                 "[DURATION_S] [SEED]\n");
+                 "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair] "
+                 "[keeprail] [first=N] [csv=PATH] | mismatch [DURATION_S] [SEED]\n");
     return 1;
   }
   id::StudyOptions o;
@@ -155,7 +156,25 @@ int main(int argc, char** argv) {
   if (argc > 2) o.seeds = std::atoi(argv[2]);
   if (argc > 3) o.duration_s = std::atof(argv[3]);
   if (argc > 4) o.stop_fraction_of_std_error = std::atof(argv[4]);
-  if (argc > 5) o.friction_grid = std::string(argv[5]) == "grid";
+  // Words after the stop fraction: grid, norepair, keeprail (ablations), first=N, csv=PATH.
+  for (int i = 5; i < argc; ++i) {
+    const std::string word = argv[i];
+    if (word == "grid")
+      o.friction_grid = true;
+    else if (word == "norepair")
+      o.segment_repair = false;
+    else if (word == "keeprail")
+      o.drop_force_at_rail = false;
+    else if (word.rfind("first=", 0) == 0)
+      o.first_seed = static_cast<std::uint64_t>(std::atoll(word.c_str() + 6));
+    else if (word.rfind("csv=", 0) == 0)
+      o.per_seed_csv = word.substr(4);
+    else if (word != "nogrid") {
+      std::fprintf(stderr, "identify_study: unknown word '%s' (grid, norepair, keeprail, first=N, csv=PATH)\n",
+                   word.c_str());
+      return 1;
+    }
+  }
   std::string command = "build/identify/identify_study";
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   try {

@@ -23,7 +23,12 @@ struct StudyOptions {
   std::uint64_t first_seed = 1;
   int num_threads = 2;
   double stop_fraction_of_std_error = IdentifyOptions{}.stop_fraction_of_std_error;  // passed to IdentifyOptions
-  bool friction_grid = IdentifyOptions{}.friction_grid;  // passed to IdentifyOptions (joint)
+  bool friction_grid = IdentifyOptions{}.friction_grid;            // passed to IdentifyOptions (joint)
+  bool segment_repair = IdentifyOptions{}.segment_repair;          // passed to IdentifyOptions (joint)
+  bool drop_force_at_rail = IdentifyOptions{}.drop_force_at_rail;  // passed to IdentifyOptions
+  // When set, every seed's estimates are appended to this CSV file (one row per free parameter:
+  // seed, name, truth, estimate, std error, model, robust, ci low, ci high, correlation time).
+  std::string per_seed_csv;
   bool IsValid(std::string* error) const;
 };
 
