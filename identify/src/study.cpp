@@ -123,6 +123,7 @@ StudyResult run_study(const StudyOptions& so) {
   options.friction_grid = so.friction_grid;
   options.segment_repair = so.segment_repair;
   options.drop_force_at_rail = so.drop_force_at_rail;
+  options.friction_restart = so.friction_restart;
   std::vector<ParamId> ids;
   for (const auto& row : plant::param_table())
     if (options.parameters[static_cast<int>(row.id)].free) ids.push_back(row.id);
@@ -141,6 +142,7 @@ StudyResult run_study(const StudyOptions& so) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const IdentifyResult r = identify(logs, {}, options);
+    time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++out.runs;
     if (!r.summary.ok) {
       ++out.failed;
