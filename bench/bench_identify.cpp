@@ -32,8 +32,9 @@ std::vector<pneuforce::db::RigLog> logs(double duration_s) {
 
 // range(1): the statistical stopping rule's fraction of a standard error, in thousandths (0: off).
 // range(2): the speed options, a bit mask: 1 the valves stage as equation error, 2 the friction
-// grid, 4 start at the truth (a diagnostic), 8 the joint state pass; range(3): the joint stage's coarse segment stride
-// (1: off). PNEUFORCE_BENCH_REPORT=1 prints each result's brief report and its errors against the truth on stderr.
+// grid, 4 start at the truth (a diagnostic), 8 the joint state pass, 16 the friction restart; range(3): the joint
+// stage's coarse segment stride (1: off). PNEUFORCE_BENCH_REPORT=1 prints each result's brief report and its errors
+// against the truth on stderr.
 void BM_IdentifyThreeLogs(benchmark::State& state) {
   const auto estimation = logs(static_cast<double>(state.range(0)));
   id::IdentifyOptions options;
@@ -43,6 +44,7 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
   options.valves_equation_error = (state.range(2) & 1) != 0;
   options.friction_grid = (state.range(2) & 2) != 0;
   options.joint_state_pass = (state.range(2) & 8) != 0;
+  options.friction_restart = (state.range(2) & 16) != 0;
   options.coarse_segment_stride = static_cast<int>(state.range(3));
   if ((state.range(2) & 4) != 0)  // diagnostic: start every free parameter at the truth
     for (int i = 0; i < pneuforce::plant::kParamCount; ++i)
@@ -109,11 +111,13 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
 }
 BENCHMARK(BM_IdentifyThreeLogs)
     ->ArgNames({"s", "stop", "opts", "stride"})
-    // Everything off (the fit before issue 14's speed work), the defaults, the defaults and the grid.
+    // Everything off (the fit before issue 14's speed work), the defaults, the defaults with the friction
+    // restart (20 s), the defaults and the grid.
     ->Args({5, 0, 0, 1})
     ->Args({20, 0, 0, 1})
     ->Args({5, 100, 9, 4})
     ->Args({20, 100, 9, 4})
+    ->Args({20, 100, 25, 4})
     ->Args({5, 100, 11, 4})
     ->Args({20, 100, 11, 4})
     ->Unit(benchmark::kSecond)

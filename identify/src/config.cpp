@@ -69,6 +69,7 @@ void read_solver(TableReader& s, IdentifyOptions* o) {
   o->friction_grid = s.boolean("friction_grid", o->friction_grid);
   o->segment_repair = s.boolean("segment_repair", o->segment_repair);
   o->drop_force_at_rail = s.boolean("drop_force_at_rail", o->drop_force_at_rail);
+  o->friction_restart = s.boolean("friction_restart", o->friction_restart);
   o->joint_state_pass = s.boolean("joint_state_pass", o->joint_state_pass);
   o->coarse_segment_stride = whole_number(s, "coarse_segment_stride", o->coarse_segment_stride);
   o->segment_s = s.number("segment_s", o->segment_s);
@@ -149,6 +150,7 @@ std::string identify_config_to_toml(const IdentifyOptions& o) {
       << "\nfriction_grid = " << (o.friction_grid ? "true" : "false")
       << "\nsegment_repair = " << (o.segment_repair ? "true" : "false")
       << "\ndrop_force_at_rail = " << (o.drop_force_at_rail ? "true" : "false")
+      << "\nfriction_restart = " << (o.friction_restart ? "true" : "false")
       << "\njoint_state_pass = " << (o.joint_state_pass ? "true" : "false")
       << "\ncoarse_segment_stride = " << o.coarse_segment_stride << "\nsegment_s = " << number_text(o.segment_s)
       << "\ncontinuity_weight = " << number_text(o.continuity_weight) << "\nloss = \"" << to_string(o.loss)

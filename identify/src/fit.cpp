@@ -832,6 +832,106 @@ class Fitter {
     }
   }
 
+  // The joint stage: coarse to fine, each pass from the previous one's parameters and, where the
+  // segments are the same, its states; the new segments' states are fitted first with the
+  // parameters held (the state pass), except on the first pass (the parameters are far).
+  bool run_joint(FitOutput* out) {
+    for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
+      level_ = static_cast<int>(lv);
+      if (lv > 0) {
+        copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
+        if (options_.joint_state_pass) {
+          StageSummary ss;
+          solve_states(&ss);
+          out->stages.push_back(ss);
+        }
+      }
+      StageSummary cs;
+      const bool ok = solve(Stage::joint, &cs, &out->message);
+      out->stages.push_back(cs);
+      if (!ok) return false;
+      if (options_.segment_repair) segment_repair(out);
+    }
+    level_ = -1;
+    if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
+    if (options_.joint_state_pass && !levels_.empty()) {
+      StageSummary ss;
+      solve_states(&ss);
+      out->stages.push_back(ss);
+    }
+    StageSummary summary;
+    const bool ok = solve(Stage::joint, &summary, &out->message);
+    out->stages.push_back(summary);
+    if (!ok) return false;
+    if (options_.segment_repair) segment_repair(out);
+    return true;
+  }
+
+  // The largest correlation time (samples, Sokal's window) of the full joint problem's data
+  // residuals at the current estimate: about 1 when the model explains the data to its noise.
+  double joint_correlation_time() {
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    double cost = 0.0;
+    std::vector<double> r;
+    if (!problem.Evaluate(eo, &cost, &r, nullptr, nullptr)) return HUGE_VAL;
+    const std::vector<ClassStats> acc = class_statistics(layout, r);
+    double tau = 1.0;
+    for (int c = 0; c < kChannelClasses; ++c)
+      if (c != kContinuityClass && acc[c].sum2 > 0.0) tau = std::max(tau, acc[c].correlation_time());
+    return tau;
+  }
+
+  // A joint stage whose residuals stay coloured (correlation time above kColoured) may sit in a
+  // second minimum of the low-speed friction: run it again from the joint stage's start with the
+  // friction pair moved from the estimate along its valley both ways, keep the lowest cost.
+  template <class Levels>  // std::vector<Level>, declared below
+  void friction_restart(FitOutput* out, const std::vector<double>& z_start,
+                        const std::vector<std::vector<Segment>>& segments_start, const Levels& levels_start) {
+    constexpr double kColoured = 3.0;
+    int is = -1, iv = -1;
+    for (std::size_t i = 0; i < free_.size(); ++i) {
+      if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
+      if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
+    }
+    if (is < 0 || iv < 0 || !(joint_correlation_time() > kColoured)) return;
+    double best = level_cost();
+    std::vector<double> best_z = z_;
+    std::vector<std::vector<Segment>> best_segments = segments_;
+    const std::vector<double> z_est = z_;
+    const double factors[2][2] = {{1.04, 0.8}, {0.96, 1.25}};
+    for (const auto& f : factors) {
+      z_ = z_start;
+      segments_ = segments_start;
+      for (std::size_t l = 0; l < levels_.size(); ++l) levels_[l].segments = levels_start[l].segments;
+      for (int k = 0; k < 2; ++k) {
+        const int i = k == 0 ? is : iv;
+        const FreeParameter& fp = free_[i];
+        const double v = fp.value(z_est[i]) * f[k];
+        z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
+                           fp.z_upper);
+      }
+      FitOutput trial;
+      const bool ok = run_joint(&trial);
+      const double cost = ok ? level_cost() : HUGE_VAL;
+      char note[160];
+      std::snprintf(note, sizeof note, ", friction restart x%.2f, x%.2f (cost %.6g against %.6g, %s)", f[0], f[1], cost,
+                    best, cost < best ? "kept" : "not kept");
+      for (StageSummary& st : trial.stages) {
+        st.method += note;
+        out->stages.push_back(st);
+      }
+      if (cost < best) best = cost, best_z = z_, best_segments = segments_;
+    }
+    z_ = best_z;
+    segments_ = best_segments;
+    level_ = -1;
+  }
+
   FitOutput run() {
     FitOutput out;
     for (Stage stage : options_.stages) {
@@ -839,32 +939,12 @@ class Fitter {
       if (!active_slots(stage)) continue;
       if (stage == Stage::joint) {
         if (options_.friction_grid) friction_grid();
-        // Coarse to fine: each pass starts from the previous one's parameters and, where the
-        // segments are the same, its states; the new segments' states are fitted first with the
-        // parameters held (the state pass), except on the first pass (the parameters are far).
-        for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
-          level_ = static_cast<int>(lv);
-          if (lv > 0) {
-            copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
-            if (options_.joint_state_pass) {
-              StageSummary ss;
-              solve_states(&ss);
-              out.stages.push_back(ss);
-            }
-          }
-          StageSummary cs;
-          const bool ok = solve(stage, &cs, &out.message);
-          out.stages.push_back(cs);
-          if (!ok) return out;
-          if (options_.segment_repair) segment_repair(&out);
-        }
-        level_ = -1;
-        if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
-        if (options_.joint_state_pass && !levels_.empty()) {
-          StageSummary ss;
-          solve_states(&ss);
-          out.stages.push_back(ss);
-        }
+        const std::vector<double> z_start = z_;
+        const std::vector<std::vector<Segment>> segments_start = segments_;
+        const auto levels_start = levels_;
+        if (!run_joint(&out)) return out;
+        if (options_.friction_restart) friction_restart(&out, z_start, segments_start, levels_start);
+        continue;
       }
       StageSummary summary;
       if (!solve(stage, &summary, &out.message)) {
@@ -872,7 +952,6 @@ class Fitter {
         return out;
       }
       out.stages.push_back(summary);
-      if (stage == Stage::joint && options_.segment_repair) segment_repair(&out);
       if (stage == Stage::mechanics && !has_stage(options_.stages, Stage::joint)) {
         // No joint stage will remove the equation error's bias (the smoothing's blur of the
         // friction near v = 0): the mechanics' own output error does, the motion simulated

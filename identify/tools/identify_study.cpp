@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
   if (argc < 2 || (std::string(argv[1]) != "mechanics" && std::string(argv[1]) != "joint")) {
     std::fprintf(stderr,
                  "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair] "
-                 "[keeprail] [first=N] [csv=PATH] | mismatch [DURATION_S] [SEED]\n");
+                 "[keeprail] [restart] [first=N] [csv=PATH] | mismatch [DURATION_S] [SEED]\n");
     return 1;
   }
   id::StudyOptions o;
@@ -165,12 +165,14 @@ int main(int argc, char** argv) {
       o.segment_repair = false;
     else if (word == "keeprail")
       o.drop_force_at_rail = false;
+    else if (word == "restart")
+      o.friction_restart = true;
     else if (word.rfind("first=", 0) == 0)
       o.first_seed = static_cast<std::uint64_t>(std::atoll(word.c_str() + 6));
     else if (word.rfind("csv=", 0) == 0)
       o.per_seed_csv = word.substr(4);
     else if (word != "nogrid") {
-      std::fprintf(stderr, "identify_study: unknown word '%s' (grid, norepair, keeprail, first=N, csv=PATH)\n",
+      std::fprintf(stderr, "identify_study: unknown word '%s' (grid, norepair, keeprail, restart, first=N, csv=PATH)\n",
                    word.c_str());
       return 1;
     }

@@ -141,5 +141,28 @@ TEST(IdentifyAccuracy, SegmentRepairRestartsSegmentsStuckInTheirOwnMinimum) {
   EXPECT_GE(kept, 1) << r.summary.FullReport();
 }
 
+// Seed 6: the joint stage ends in the second minimum of the low-speed friction (static_n 31.33 N,
+// stribeck_mps 0.0166 m/s against 32.5 and 0.013) with coloured residuals (correlation time
+// 11.7 samples); the friction restart finds the main one (measured 32.505 N, 0.012994 m/s,
+// correlation time 1.0).
+TEST(IdentifyAccuracy, FrictionRestartLeavesTheSecondFrictionMinimum) {
+  const plant::Params truth = far_truth();
+  IdentifyOptions options;
+  options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
+  options.friction_restart = true;
+  const IdentifyResult r = identify(study_logs(6, truth), {}, options);
+  ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
+  int kept = 0;
+  for (const auto& st : r.summary.stages)
+    if (st.method.find("friction restart") != std::string::npos && st.method.find(", kept") != std::string::npos)
+      ++kept;
+  EXPECT_GE(kept, 1) << r.summary.FullReport();
+  for (const auto& e : r.estimates) {
+    if (e.id == ParamId::static_n) EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
+    if (e.id == ParamId::stribeck_mps) EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
+  }
+  EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
+}
+
 }  // namespace
 }  // namespace pneuforce::identify

@@ -26,6 +26,7 @@ struct StudyOptions {
   bool friction_grid = IdentifyOptions{}.friction_grid;            // passed to IdentifyOptions (joint)
   bool segment_repair = IdentifyOptions{}.segment_repair;          // passed to IdentifyOptions (joint)
   bool drop_force_at_rail = IdentifyOptions{}.drop_force_at_rail;  // passed to IdentifyOptions
+  bool friction_restart = IdentifyOptions{}.friction_restart;      // passed to IdentifyOptions
   // When set, every seed's estimates are appended to this CSV file (one row per free parameter:
   // seed, name, truth, estimate, std error, model, robust, ci low, ci high, correlation time).
   std::string per_seed_csv;
