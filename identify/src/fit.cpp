@@ -2,6 +2,7 @@
 // instantiates Ceres' autodiff (build time): the segment simulations below are templates run
 // with ceres::Jet for the Jacobians and with double for trajectories and residual statistics.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -291,7 +292,7 @@ struct SegmentResidual {
     T* out = r;
     if (stage == Stage::mechanics) {  // output error: f and x from the measured pressures
       auto visit = [&](int k, const T& x, const T& v) {
-        *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / sg.f), loss, ls);
+        *out++ = log.f_at_rail(k) ? T(0.0) : robust(T((m.contact_force(x, v) - log.f[k]) / sg.f), loss, ls);
         *out++ = robust(T((x - log.x[k]) / sg.x), loss, ls);
       };
       T xe, ve;
@@ -313,7 +314,7 @@ struct SegmentResidual {
       }
     } else {
       auto visit = [&](int k, const plant::State<T>& st) {
-        *out++ = robust(T((m.contact_force(st.x, st.v) - log.f[k]) / sg.f), loss, ls);
+        *out++ = log.f_at_rail(k) ? T(0.0) : robust(T((m.contact_force(st.x, st.v) - log.f[k]) / sg.f), loss, ls);
         *out++ = robust(T((st.p1 - log.p1[k]) / sg.p1), loss, ls);
         *out++ = robust(T((st.p2 - log.p2[k]) / sg.p2), loss, ls);
         *out++ = robust(T((st.x - log.x[k]) / sg.x), loss, ls);
@@ -368,6 +369,11 @@ struct MechanicsEquationResidual {
       // motion against the raw pressures (the start the joint stage's evidence was measured from).
       for (int k = begin; k < end; ++k) {
         const T x(log.x_smooth[k]), v(log.v_smooth[k]);
+        if (log.f_at_rail(k)) {  // the force, an input of the balance too, is clipped
+          *out++ = T(0.0);
+          *out++ = T(0.0);
+          continue;
+        }
         *out++ = robust(T((m.contact_force(x, v) - log.f[k]) / log.sigma.f), loss, ls);
         const T drive = m.area1 * (log.p1[k] - pa) - m.area2 * (log.p2[k] - pa);
         const T rhs = drive - m.p[ParamId::viscous_nspm] * v - m.friction_force(v) - log.f[k] + m.end_stop_force(x, v);
@@ -378,6 +384,11 @@ struct MechanicsEquationResidual {
     std::vector<T> friction(static_cast<std::size_t>(end - begin + 2 * hw));
     for (int k = begin - hw; k < end + hw; ++k) friction[k - begin + hw] = m.friction_force(T(log.vf[k]));
     for (int k = begin; k < end; ++k) {
+      if (log.f_near_rail(k)) {
+        *out++ = T(0.0);
+        *out++ = T(0.0);
+        continue;
+      }
       const T x(log.xf[k]), v(log.vf[k]);
       *out++ = robust(T((m.contact_force(x, v) - log.ff[k]) / log.sigma.f), loss, ls);
       const T drive = m.area1 * (log.p1f[k] - pa) - m.area2 * (log.p2f[k] - pa);
@@ -735,6 +746,192 @@ class Fitter {
     level_ = was_level;
   }
 
+  // The joint cost (double, no Jacobian) of the current level at the current parameters and states.
+  double level_cost() {
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    double cost = HUGE_VAL;
+    if (!problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr) || !std::isfinite(cost)) return HUGE_VAL;
+    return cost;
+  }
+
+  // Multiple shooting's own local minima: a segment whose state settled where its simulation
+  // misses the data (its residuals' mean square several times the noise's) restarts from the
+  // previous segment's simulated end (or, first in its log, from the measurements); the
+  // states are fitted again, then the level; kept when the level's cost ends lower.
+  // Never a failure: a repair that does not end lower leaves the level as it was.
+  void segment_repair(FitOutput* out) {
+    constexpr double kBad = 4.0;  // mean square of the segment's residuals, in noise sigma^2
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    double here = 0.0;
+    std::vector<double> r;
+    if (!problem.Evaluate(eo, &here, &r, nullptr, nullptr) || !std::isfinite(here)) return;
+    auto& all = joint_segments();
+    const std::vector<std::vector<Segment>> saved = all;
+    const std::vector<double> z_saved = z_;
+    const double w = options_.continuity_weight;
+    std::size_t bi = 0;
+    int repaired = 0;
+    for (std::size_t l = 0; l < all.size(); ++l) {
+      auto& segs = all[l];
+      const LogData& log = *contexts_[l]->log;
+      const NoiseSigma& sg = log.sigma;
+      const double slope[4] = {kXScale / sg.x, kVScale * kVelocityTimeS / sg.x, kPScale / sg.p1, kPScale / sg.p2};
+      std::vector<double> ms(segs.size(), 0.0);
+      std::vector<std::array<double, 4>> end(segs.size());
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        const BlockRows& b = layout[bi + j];
+        double sum2 = 0.0;
+        for (int k = 0; k < b.samples * b.channels; ++k) sum2 += r[b.first_row + k] * r[b.first_row + k];
+        ms[j] = sum2 / std::max(1, b.samples * b.channels);
+        if (segs[j].has_next)
+          for (int i = 0; i < 4; ++i)
+            end[j][i] = saved[l][j + 1].state[i] + r[b.first_row + b.samples * b.channels + i] / (w * slope[i]);
+      }
+      for (std::size_t j = 0; j < segs.size(); ++j) {
+        if (!(ms[j] > kBad)) continue;
+        ++repaired;
+        if (j > 0 && ms[j - 1] <= kBad) {
+          std::copy(end[j - 1].begin(), end[j - 1].end(), segs[j].state);
+        } else {
+          const int k = segs[j].begin;
+          segs[j].state[0] = log.x_smooth[k] / kXScale;
+          segs[j].state[1] = log.v_smooth[k] / kVScale;
+          segs[j].state[2] = log.p1[k] / kPScale;
+          segs[j].state[3] = log.p2[k] / kPScale;
+        }
+      }
+      bi += segs.size();
+    }
+    if (repaired == 0) return;
+    StageSummary ss;
+    solve_states(&ss);
+    StageSummary cs;
+    std::string message;
+    const bool ok = solve(Stage::joint, &cs, &message);
+    const double after = ok ? level_cost() : HUGE_VAL;
+    char note[160];
+    std::snprintf(note, sizeof note, ", segment repair (%d segments restarted; cost %.6g -> %.6g, %s)", repaired, here,
+                  after, after < here ? "kept" : "undone");
+    ss.method += note;
+    cs.method += note;
+    out->stages.push_back(ss);
+    out->stages.push_back(cs);
+    if (!(after < here)) {
+      z_ = z_saved;
+      all = saved;
+    }
+  }
+
+  // The joint stage: coarse to fine, each pass from the previous one's parameters and, where the
+  // segments are the same, its states; the new segments' states are fitted first with the
+  // parameters held (the state pass), except on the first pass (the parameters are far).
+  bool run_joint(FitOutput* out) {
+    for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
+      level_ = static_cast<int>(lv);
+      if (lv > 0) {
+        copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
+        if (options_.joint_state_pass) {
+          StageSummary ss;
+          solve_states(&ss);
+          out->stages.push_back(ss);
+        }
+      }
+      StageSummary cs;
+      const bool ok = solve(Stage::joint, &cs, &out->message);
+      out->stages.push_back(cs);
+      if (!ok) return false;
+      if (options_.segment_repair) segment_repair(out);
+    }
+    level_ = -1;
+    if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
+    if (options_.joint_state_pass && !levels_.empty()) {
+      StageSummary ss;
+      solve_states(&ss);
+      out->stages.push_back(ss);
+    }
+    StageSummary summary;
+    const bool ok = solve(Stage::joint, &summary, &out->message);
+    out->stages.push_back(summary);
+    if (!ok) return false;
+    if (options_.segment_repair) segment_repair(out);
+    return true;
+  }
+
+  // The largest correlation time (samples, Sokal's window) of the full joint problem's data
+  // residuals at the current estimate: about 1 when the model explains the data to its noise.
+  double joint_correlation_time() {
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    build({Stage::joint}, &problem, &blocks, &layout);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    double cost = 0.0;
+    std::vector<double> r;
+    if (!problem.Evaluate(eo, &cost, &r, nullptr, nullptr)) return HUGE_VAL;
+    const std::vector<ClassStats> acc = class_statistics(layout, r);
+    double tau = 1.0;
+    for (int c = 0; c < kChannelClasses; ++c)
+      if (c != kContinuityClass && acc[c].sum2 > 0.0) tau = std::max(tau, acc[c].correlation_time());
+    return tau;
+  }
+
+  // A joint stage whose residuals stay coloured (correlation time above kColoured) may sit in a
+  // second minimum of the low-speed friction: run it again from the joint stage's start with the
+  // friction pair moved from the estimate along its valley both ways, keep the lowest cost.
+  template <class Levels>  // std::vector<Level>, declared below
+  void friction_restart(FitOutput* out, const std::vector<double>& z_start,
+                        const std::vector<std::vector<Segment>>& segments_start, const Levels& levels_start) {
+    constexpr double kColoured = 3.0;
+    int is = -1, iv = -1;
+    for (std::size_t i = 0; i < free_.size(); ++i) {
+      if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
+      if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
+    }
+    if (is < 0 || iv < 0 || !(joint_correlation_time() > kColoured)) return;
+    double best = level_cost();
+    std::vector<double> best_z = z_;
+    std::vector<std::vector<Segment>> best_segments = segments_;
+    const std::vector<double> z_est = z_;
+    const double factors[2][2] = {{1.04, 0.8}, {0.96, 1.25}};
+    for (const auto& f : factors) {
+      z_ = z_start;
+      segments_ = segments_start;
+      for (std::size_t l = 0; l < levels_.size(); ++l) levels_[l].segments = levels_start[l].segments;
+      for (int k = 0; k < 2; ++k) {
+        const int i = k == 0 ? is : iv;
+        const FreeParameter& fp = free_[i];
+        const double v = fp.value(z_est[i]) * f[k];
+        z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
+                           fp.z_upper);
+      }
+      FitOutput trial;
+      const bool ok = run_joint(&trial);
+      const double cost = ok ? level_cost() : HUGE_VAL;
+      char note[160];
+      std::snprintf(note, sizeof note, ", friction restart x%.2f, x%.2f (cost %.6g against %.6g, %s)", f[0], f[1], cost,
+                    best, cost < best ? "kept" : "not kept");
+      for (StageSummary& st : trial.stages) {
+        st.method += note;
+        out->stages.push_back(st);
+      }
+      if (cost < best) best = cost, best_z = z_, best_segments = segments_;
+    }
+    z_ = best_z;
+    segments_ = best_segments;
+    level_ = -1;
+  }
+
   FitOutput run() {
     FitOutput out;
     for (Stage stage : options_.stages) {
@@ -742,31 +939,12 @@ class Fitter {
       if (!active_slots(stage)) continue;
       if (stage == Stage::joint) {
         if (options_.friction_grid) friction_grid();
-        // Coarse to fine: each pass starts from the previous one's parameters and, where the
-        // segments are the same, its states; the new segments' states are fitted first with the
-        // parameters held (the state pass), except on the first pass (the parameters are far).
-        for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
-          level_ = static_cast<int>(lv);
-          if (lv > 0) {
-            copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
-            if (options_.joint_state_pass) {
-              StageSummary ss;
-              solve_states(&ss);
-              out.stages.push_back(ss);
-            }
-          }
-          StageSummary cs;
-          const bool ok = solve(stage, &cs, &out.message);
-          out.stages.push_back(cs);
-          if (!ok) return out;
-        }
-        level_ = -1;
-        if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
-        if (options_.joint_state_pass && !levels_.empty()) {
-          StageSummary ss;
-          solve_states(&ss);
-          out.stages.push_back(ss);
-        }
+        const std::vector<double> z_start = z_;
+        const std::vector<std::vector<Segment>> segments_start = segments_;
+        const auto levels_start = levels_;
+        if (!run_joint(&out)) return out;
+        if (options_.friction_restart) friction_restart(&out, z_start, segments_start, levels_start);
+        continue;
       }
       StageSummary summary;
       if (!solve(stage, &summary, &out.message)) {

@@ -77,6 +77,18 @@ struct IdentifyOptions {
   // all of them (1: off).
   bool valves_equation_error = true;
   bool friction_grid = false;
+  // Multiple shooting's own local minima (docs/identification.md, "The default three-stage fit:
+  // Monte Carlo"): after each joint level, a segment whose residuals' mean square exceeds 4
+  // noise variances restarts from the previous segment's simulated end (or, first in its log,
+  // from the measurements), the level is solved again and kept when its cost ends lower.
+  bool segment_repair = true;
+  // Force samples on a rail of the sensor (the channel's extreme value held for 3 or more
+  // samples: clipped) get no residual: they say only that the force was at least that large.
+  bool drop_force_at_rail = true;
+  // Experimental (docs/identification.md): when the joint stage's residuals stay coloured
+  // (correlation time > 3 samples), run it again from its start with static_n x stribeck_mps
+  // moved from the estimate to x1.04, x0.8 and x0.96, x1.25; keep the lowest cost.
+  bool friction_restart = false;
   int coarse_segment_stride = 4;
   // Before the joint stage's full problem: its segment states alone, the parameters held
   // (Jets of 4 instead of 20).
