@@ -95,6 +95,7 @@ TEST(CaseAggregate, WithTheStartAsBaselineTheStartScoresOne) {
     EXPECT_GT(w.cost, 1.0) << to_string(a);
   }
   EXPECT_EQ(parse_case_aggregate("soft_max"), CaseAggregate::soft_max);
+  EXPECT_EQ(parse_case_aggregate("geometric"), CaseAggregate::geometric);
   EXPECT_FALSE(parse_case_aggregate("max").has_value());
 }
 
