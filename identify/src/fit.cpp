@@ -746,16 +746,10 @@ class Fitter {
     level_ = was_level;
   }
 
-  // The joint cost (double, no Jacobian) of the current level at the current parameters and states.
+  // The joint cost of the current level, HUGE_VAL when it cannot be evaluated.
   double level_cost() {
-    ceres::Problem problem;
-    std::vector<double*> blocks;
-    std::vector<BlockRows> layout;
-    build({Stage::joint}, &problem, &blocks, &layout);
-    ceres::Problem::EvaluateOptions eo;
-    eo.num_threads = options_.num_threads;
     double cost = HUGE_VAL;
-    if (!problem.Evaluate(eo, &cost, nullptr, nullptr, nullptr) || !std::isfinite(cost)) return HUGE_VAL;
+    if (!evaluate_joint(&cost) || !std::isfinite(cost)) return HUGE_VAL;
     return cost;
   }
 
@@ -766,15 +760,10 @@ class Fitter {
   // Never a failure: a repair that does not end lower leaves the level as it was.
   void segment_repair(FitOutput* out) {
     constexpr double kBad = 4.0;  // mean square of the segment's residuals, in noise sigma^2
-    ceres::Problem problem;
-    std::vector<double*> blocks;
     std::vector<BlockRows> layout;
-    build({Stage::joint}, &problem, &blocks, &layout);
-    ceres::Problem::EvaluateOptions eo;
-    eo.num_threads = options_.num_threads;
     double here = 0.0;
     std::vector<double> r;
-    if (!problem.Evaluate(eo, &here, &r, nullptr, nullptr) || !std::isfinite(here)) return;
+    if (!evaluate_joint(&here, &r, &layout) || !std::isfinite(here)) return;
     auto& all = joint_segments();
     const std::vector<std::vector<Segment>> saved = all;
     const std::vector<double> z_saved = z_;
@@ -836,49 +825,36 @@ class Fitter {
   // segments are the same, its states; the new segments' states are fitted first with the
   // parameters held (the state pass), except on the first pass (the parameters are far).
   bool run_joint(FitOutput* out) {
-    for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
-      level_ = static_cast<int>(lv);
-      if (lv > 0) {
-        copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
-        if (options_.joint_state_pass) {
-          StageSummary ss;
-          solve_states(&ss);
-          out->stages.push_back(ss);
-        }
+    // One pass at the current level: the optional state pass, the joint solve, the repair.
+    auto pass = [&](bool state_pass) {
+      if (state_pass && options_.joint_state_pass) {
+        StageSummary ss;
+        solve_states(&ss);
+        out->stages.push_back(ss);
       }
       StageSummary cs;
       const bool ok = solve(Stage::joint, &cs, &out->message);
       out->stages.push_back(cs);
-      if (!ok) return false;
-      if (options_.segment_repair) segment_repair(out);
+      if (ok && options_.segment_repair) segment_repair(out);
+      return ok;
+    };
+    for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
+      level_ = static_cast<int>(lv);
+      if (lv > 0) copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
+      if (!pass(lv > 0)) return false;
     }
     level_ = -1;
     if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
-    if (options_.joint_state_pass && !levels_.empty()) {
-      StageSummary ss;
-      solve_states(&ss);
-      out->stages.push_back(ss);
-    }
-    StageSummary summary;
-    const bool ok = solve(Stage::joint, &summary, &out->message);
-    out->stages.push_back(summary);
-    if (!ok) return false;
-    if (options_.segment_repair) segment_repair(out);
-    return true;
+    return pass(!levels_.empty());
   }
 
   // The largest correlation time (samples, Sokal's window) of the full joint problem's data
   // residuals at the current estimate: about 1 when the model explains the data to its noise.
   double joint_correlation_time() {
-    ceres::Problem problem;
-    std::vector<double*> blocks;
     std::vector<BlockRows> layout;
-    build({Stage::joint}, &problem, &blocks, &layout);
-    ceres::Problem::EvaluateOptions eo;
-    eo.num_threads = options_.num_threads;
     double cost = 0.0;
     std::vector<double> r;
-    if (!problem.Evaluate(eo, &cost, &r, nullptr, nullptr)) return HUGE_VAL;
+    if (!evaluate_joint(&cost, &r, &layout)) return HUGE_VAL;
     const std::vector<ClassStats> acc = class_statistics(layout, r);
     double tau = 1.0;
     for (int c = 0; c < kChannelClasses; ++c)
@@ -980,6 +956,20 @@ class Fitter {
     bool output_error = true;  // false: the mechanics' equation error
     int log = 0;
   };
+  // The joint problem of the current level evaluated at the current parameters and states
+  // (double, no Jacobian): its cost and, on request, its residuals and their block layout.
+  bool evaluate_joint(double* cost, std::vector<double>* residuals = nullptr,
+                      std::vector<BlockRows>* layout = nullptr) {
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> rows;
+    build({Stage::joint}, &problem, &blocks, &rows);
+    ceres::Problem::EvaluateOptions eo;
+    eo.num_threads = options_.num_threads;
+    if (!problem.Evaluate(eo, cost, residuals, nullptr, nullptr)) return false;
+    if (layout) *layout = std::move(rows);
+    return true;
+  }
   // mechanics f, motion (equation error); valves p1, p2; joint f, p1, p2, x; continuity;
   // mechanics f, x (output error)
   static constexpr int kChannelClasses = 11;

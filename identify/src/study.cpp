@@ -66,24 +66,6 @@ void idim_ls(const db::RigLog& rig_log, const plant::Params& truth, double est[3
   for (int i = 0; i < 3; ++i) est[i] = beta(i), se[i] = std::sqrt(cov(i, i));
 }
 
-std::vector<db::RigLog> joint_logs(const plant::Params& truth, double duration_s, std::uint64_t seed) {
-  std::vector<db::RigLog> out;
-  const char* designs[3] = {"multisine", "random-steps", "chirp"};
-  for (int i = 0; i < 3; ++i) {
-    ExperimentOptions o;
-    o.design = designs[i];
-    o.duration_s = duration_s;
-    o.payload_kg = i == 1 ? 3.0 : 0.0;
-    o.seed = 1000 * seed + static_cast<std::uint64_t>(i);
-    o.truth = truth;
-    ExperimentResult r = run_experiment(o);
-    if (!r.ok) throw InputError(std::string("study: experiment ") + designs[i] + " failed: " + r.failure);
-    r.log.set_meta("source", std::string(designs[i]) + "-" + std::to_string(o.seed));
-    out.push_back(std::move(r.log));
-  }
-  return out;
-}
-
 double mean_of(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += x;
@@ -138,7 +120,7 @@ StudyResult run_study(const StudyOptions& so) {
       slide.seed = seed;
       logs.push_back(simulated_slide_log(slide));
     } else {
-      logs = joint_logs(truth, so.duration_s, seed);
+      logs = joint_study_logs(truth, so.duration_s, seed);
     }
     const auto t0 = std::chrono::steady_clock::now();
     const IdentifyResult r = identify(logs, {}, options);
@@ -237,6 +219,24 @@ plant::Params far_truth() {
   t[ParamId::critical_ratio] = 0.39;
   t[ParamId::polytropic_n] = 1.36;
   return t;
+}
+
+std::vector<db::RigLog> joint_study_logs(const plant::Params& truth, double duration_s, std::uint64_t seed) {
+  std::vector<db::RigLog> out;
+  const char* designs[3] = {"multisine", "random-steps", "chirp"};
+  for (int i = 0; i < 3; ++i) {
+    ExperimentOptions o;
+    o.design = designs[i];
+    o.duration_s = duration_s;
+    o.payload_kg = i == 1 ? 3.0 : 0.0;
+    o.seed = 1000 * seed + static_cast<std::uint64_t>(i);
+    o.truth = truth;
+    ExperimentResult r = run_experiment(o);
+    if (!r.ok) throw InputError(std::string("study: experiment ") + designs[i] + " failed: " + r.failure);
+    r.log.set_meta("source", std::string(designs[i]) + "-" + std::to_string(o.seed));
+    out.push_back(std::move(r.log));
+  }
+  return out;
 }
 
 }  // namespace pneuforce::identify

@@ -7,30 +7,12 @@
 
 #include "pneuforce/identify/experiment.hpp"
 #include "pneuforce/identify/identify.hpp"
+#include "pneuforce/identify/study.hpp"
 
 namespace pneuforce::identify {
 namespace {
 
 using plant::ParamId;
-
-// The reference rig with every identified parameter moved 30 % or more from the start values.
-plant::Params far_truth() {
-  plant::Params t = plant::simulated_rig_params();
-  t[ParamId::stiffness_npm] *= 1.3;
-  t[ParamId::contact_m] *= 1.3;
-  t[ParamId::mass_kg] *= 1.3;
-  t[ParamId::viscous_nspm] *= 0.7;
-  t[ParamId::coulomb_n] *= 1.3;
-  t[ParamId::static_n] *= 1.3;
-  t[ParamId::stribeck_mps] *= 1.3;
-  t[ParamId::c_fill1] *= 1.3;
-  t[ParamId::c_exh1] *= 0.7;
-  t[ParamId::c_fill2] *= 0.7;
-  t[ParamId::c_exh2] *= 1.3;
-  t[ParamId::critical_ratio] = 0.39;  // start 0.30
-  t[ParamId::polytropic_n] = 1.36;    // start 1.04 (set below)
-  return t;
-}
 
 db::RigLog experiment(const std::string& design, double duration_s, double payload_kg, std::uint64_t seed,
                       const plant::Params& truth) {
@@ -103,21 +85,21 @@ TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
   }
 }
 
-// The Monte Carlo study's seed 1 (docs/identification.md, "The default three-stage fit: Monte
-// Carlo"): its random-steps log drives the force beyond the sensor's 500 N. Fitted as if those
-// samples were the force, static_n came out 3.5 % low, stribeck_mps 28 % high and the stiffness
-// 0.3 % low; with them dropped every estimate is within 0.1 % of the truth.
-std::vector<db::RigLog> study_logs(std::uint64_t seed, const plant::Params& truth) {
-  return {experiment("multisine", 6.0, 0.0, 1000 * seed, truth),
-          experiment("random-steps", 6.0, 3.0, 1000 * seed + 1, truth),
-          experiment("chirp", 6.0, 0.0, 1000 * seed + 2, truth)};
-}
-
-TEST(IdentifyAccuracy, ForceSamplesOnTheSensorRailDoNotBendTheFit) {
-  const plant::Params truth = far_truth();
+// One seed of the Monte Carlo study (docs/identification.md, "The default three-stage fit: Monte
+// Carlo"): its three 6 s logs and its default configuration, the polytropic index started at 1.04.
+IdentifyResult study_fit(std::uint64_t seed, const plant::Params& truth, bool friction_restart = false) {
   IdentifyOptions options;
   options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
-  const IdentifyResult r = identify(study_logs(1, truth), {}, options);
+  options.friction_restart = friction_restart;
+  return identify(joint_study_logs(truth, 6.0, seed), {}, options);
+}
+
+// Seed 1: its random-steps log drives the force beyond the sensor's 500 N. Fitted as if those
+// samples were the force, static_n came out 3.5 % low, stribeck_mps 28 % high and the stiffness
+// 0.3 % low; with them dropped every estimate is within 0.1 % of the truth.
+TEST(IdentifyAccuracy, ForceSamplesOnTheSensorRailDoNotBendTheFit) {
+  const plant::Params truth = far_truth();
+  const IdentifyResult r = study_fit(1, truth);
   ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
   for (const auto& e : r.estimates) {
     if (e.fixed) continue;
@@ -131,9 +113,7 @@ TEST(IdentifyAccuracy, ForceSamplesOnTheSensorRailDoNotBendTheFit) {
 // cost drops by a factor of 9 (186801 -> 21257 measured).
 TEST(IdentifyAccuracy, SegmentRepairRestartsSegmentsStuckInTheirOwnMinimum) {
   const plant::Params truth = far_truth();
-  IdentifyOptions options;
-  options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
-  const IdentifyResult r = identify(study_logs(2, truth), {}, options);
+  const IdentifyResult r = study_fit(2, truth);
   ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
   int kept = 0;
   for (const auto& st : r.summary.stages)
@@ -147,10 +127,7 @@ TEST(IdentifyAccuracy, SegmentRepairRestartsSegmentsStuckInTheirOwnMinimum) {
 // correlation time 1.0).
 TEST(IdentifyAccuracy, FrictionRestartLeavesTheSecondFrictionMinimum) {
   const plant::Params truth = far_truth();
-  IdentifyOptions options;
-  options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
-  options.friction_restart = true;
-  const IdentifyResult r = identify(study_logs(6, truth), {}, options);
+  const IdentifyResult r = study_fit(6, truth, true);
   ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
   int kept = 0;
   for (const auto& st : r.summary.stages)
@@ -158,8 +135,12 @@ TEST(IdentifyAccuracy, FrictionRestartLeavesTheSecondFrictionMinimum) {
       ++kept;
   EXPECT_GE(kept, 1) << r.summary.FullReport();
   for (const auto& e : r.estimates) {
-    if (e.id == ParamId::static_n) EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
-    if (e.id == ParamId::stribeck_mps) EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
+    if (e.id == ParamId::static_n) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
+    }
+    if (e.id == ParamId::stribeck_mps) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
+    }
   }
   EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
 }

@@ -198,7 +198,9 @@ TEST(RailDetection, MarksAClippedChannelAndNothingElse) {
   int marked = 0;
   for (std::size_t k = 0; k < mask.size(); ++k) {
     marked += mask[k];
-    if (mask[k]) EXPECT_EQ(clipped[k], *std::max_element(clipped.begin(), clipped.end()));
+    if (mask[k]) {
+      EXPECT_EQ(clipped[k], *std::max_element(clipped.begin(), clipped.end()));
+    }
   }
   EXPECT_GT(marked, above * 9 / 10) << "most samples whose truth is beyond the rail";
   EXPECT_LE(marked, above + 20);

@@ -393,38 +393,44 @@ bool TuneOptions::IsValid(std::string* error) const {
 namespace {
 
 // Validation (TuneOptions::validation): the objective's cases and the validation cases together,
-// against the same yardstick. Nothing in it is seen by the search.
-std::unique_ptr<Objective> validation_objective(const TuneResult& result, const ObjectiveOptions& objective_options,
-                                                const std::vector<controller::ControllerConfig>& baselines,
-                                                const TuneOptions& options) {
-  ObjectiveOptions vo = objective_options;
-  vo.scenarios.insert(vo.scenarios.end(), options.validation.begin(), options.validation.end());
-  auto validation = std::make_unique<Objective>(result.variants, vo);
-  validation->set_baselines(baselines.empty() ? validation->evaluate(result.start)
-                                              : best_per_case(*validation, baselines));
-  return validation;
-}
+// against the same yardstick. Nothing in it is seen by the search. The basin choice and the final
+// choice score the same multi-start ends: each box point is simulated once.
+struct Validation {
+  Validation(const TuneResult& result, const ObjectiveOptions& objective_options,
+             const std::vector<controller::ControllerConfig>& baselines, const TuneOptions& options)
+      : objective(result.variants, with_validation(objective_options, options)) {
+    objective.set_baselines(baselines.empty() ? objective.evaluate(result.start) : best_per_case(objective, baselines));
+  }
+  static ObjectiveOptions with_validation(ObjectiveOptions o, const TuneOptions& options) {
+    o.scenarios.insert(o.scenarios.end(), options.validation.begin(), options.validation.end());
+    return o;
+  }
+  double cost(const Parameterisation& p, const std::vector<double>& x) {
+    for (const auto& [y, c] : scored)
+      if (y == x) return c;
+    scored.emplace_back(x, objective.cost(p.to_config(x)));
+    return scored.back().second;
+  }
+  Objective objective;
+  std::vector<std::pair<std::vector<double>, double>> scored;
+};
 
 // The final choice: the best point in sample, the best of every multi-start local search and
 // the refined basin (the end of the stages that followed the basin chosen on validation).
-void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisation& p, Objective& validation,
+void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisation& p, Validation& validation,
                           const std::vector<double>& refined) {
-  std::vector<std::pair<std::string, controller::ControllerConfig>> candidates = {{"best in sample", result.best}};
+  // The best in sample is scored as itself (it may be a warm start, exact); the others by box point.
+  double best = validation.objective.cost(result.best);
+  s.chosen = "best in sample";
+  s.candidates = 1;
+  auto consider = [&](const std::string& name, const std::vector<double>& x) {
+    ++s.candidates;
+    const double c = validation.cost(p, x);
+    if (c < best) best = c, s.chosen = name, result.best = p.to_config(x);
+  };
   for (const auto& st : s.stages)
-    if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty())
-      candidates.emplace_back("best of " + st.stage, p.to_config(st.best_x));
-  if (!refined.empty() && s.basin != "best in sample")
-    candidates.emplace_back("refined " + s.basin, p.to_config(refined));
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& [name, config] : candidates) {
-    const double c = validation.cost(config);
-    if (c < best) {
-      best = c;
-      s.chosen = name;
-      result.best = config;
-    }
-  }
-  s.candidates = static_cast<int>(candidates.size());
+    if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty()) consider("best of " + st.stage, st.best_x);
+  if (!refined.empty() && s.basin != "best in sample") consider("refined " + s.basin, refined);
   s.validation_cost = best;
   result.best_vector = p.to_vector(result.best);
 }
@@ -437,15 +443,15 @@ struct Basin {
   std::vector<double> x;
   double cost = 0.0;  // in sample
 };
-Basin basin_to_refine(Search& search, const std::vector<StageReport>& stages, Objective* validation,
+Basin basin_to_refine(Search& search, const std::vector<StageReport>& stages, Validation* validation,
                       std::string* name) {
   *name = "best in sample";
   Basin from{search.best_x, search.best_cost};
   if (!validation) return from;
-  double best = validation->cost(search.parameterisation.to_config(from.x));
+  double best = validation->cost(search.parameterisation, from.x);
   for (const auto& st : stages) {
     if (st.stage.rfind("start-", 0) != 0 || st.best_x.empty()) continue;
-    const double c = validation->cost(search.parameterisation.to_config(st.best_x));
+    const double c = validation->cost(search.parameterisation, st.best_x);
     if (c < best) best = c, from = {st.best_x, st.stage_cost}, *name = st.stage;
   }
   return from;
@@ -454,7 +460,7 @@ Basin basin_to_refine(Search& search, const std::vector<StageReport>& stages, Ob
 // The local stages after the start points: multi-start on the core coordinates, then scales,
 // breakpoints and a polish of everything from the basin to refine, restarted while it pays.
 std::vector<double> local_stages(Search& search, TuneSummary& s, const std::vector<std::vector<double>>& starts,
-                                 Objective* validation) {
+                                 Validation* validation) {
   std::vector<StageReport>& stages = s.stages;
   const TuneOptions& o = search.options;
   const Parameterisation& p = search.parameterisation;
@@ -636,9 +642,10 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
                                      {}});
     }
   }
-  std::unique_ptr<Objective> validation;
+  std::unique_ptr<Validation> validation;
   std::vector<double> refined;  // the end of the stages that refined the basin
-  if (!options.validation.empty()) validation = validation_objective(result, objective_options, baselines, options);
+  if (!options.validation.empty())
+    validation = std::make_unique<Validation>(result, objective_options, baselines, options);
   if (options.local_algorithm != "none" && !starts.empty() &&
       (s.stages.empty() || s.stages.back().status != Termination::failed))
     refined = local_stages(search, s, starts, validation.get());

@@ -63,4 +63,9 @@ StudyResult run_study(const StudyOptions& options);
 // and polytropic index moved (the truth of the study, the benchmark and the accuracy test).
 plant::Params far_truth();
 
+// The joint study's three experiments of one seed on `truth`: multisine, random-steps with 3 kg
+// and chirp, each `duration_s` long, noise seeds 1000 seed + 0, 1, 2. Throws InputError when an
+// experiment fails.
+std::vector<db::RigLog> joint_study_logs(const plant::Params& truth, double duration_s, std::uint64_t seed);
+
 }  // namespace pneuforce::identify
