@@ -144,6 +144,7 @@ starts = 5
 design_points = 12
 design_radius = 0.2
 staged = false
+restarts = 3
 [objective]
 case_aggregate = "soft_max"
 soft_max_temperature = 0.1
@@ -159,6 +160,7 @@ scenarios = ["sine-1hz", "smooth-steps-p1.5"]
   EXPECT_EQ(o.design_points, 12);
   EXPECT_DOUBLE_EQ(o.design_radius, 0.2);
   EXPECT_FALSE(o.staged);
+  EXPECT_EQ(o.restarts, 3);
   EXPECT_EQ(o.objective.case_aggregate, CaseAggregate::soft_max);
   EXPECT_DOUBLE_EQ(o.objective.soft_max_temperature, 0.1);
   EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
@@ -177,6 +179,7 @@ scenarios = ["sine-1hz", "smooth-steps-p1.5"]
   };
   EXPECT_NE(error_of("[objective]\ncase_aggregate = \"max\"\n").find("objective.case_aggregate"), std::string::npos);
   EXPECT_NE(error_of("[search]\nstarts = 0\n").find("search.starts"), std::string::npos);
+  EXPECT_NE(error_of("[search]\nrestarts = 0\n").find("search.restarts"), std::string::npos);
   EXPECT_NE(error_of("[holdout]\nscenarios = [\"sine-lo\"]\n").find("holdout.scenarios"), std::string::npos);
 }
 

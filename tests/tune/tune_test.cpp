@@ -180,6 +180,46 @@ TEST(Tune, EmbeddedSmcIsScoredExactlyAsAWarmStart) {
   }
 }
 
+TEST(Tune, RestartsKeepTheLowestOnOneCommonObjective) {
+  auto o = short_pi_tuning(60);
+  o.objective.scenarios.resize(2);
+  o.objective.rig = RigMode::noisy;  // each restart its own noise seed
+  o.restarts = 3;
+  long long last = 0;
+  bool monotone = true;
+  o.progress = [&](const TuneProgress& p) {
+    monotone = monotone && p.evaluations == last + 1 && p.budget == 60;
+    last = p.evaluations;
+  };
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const TuneSummary& s = r.summary;
+  EXPECT_TRUE(monotone);  // one evaluation count over the restarts
+  EXPECT_EQ(s.evaluations, last);
+  EXPECT_LE(s.evaluations, 60);
+  EXPECT_EQ(r.cost_history.size(), static_cast<std::size_t>(s.evaluations));
+  ASSERT_EQ(s.restart_costs.size(), 3u);
+  for (int k = 1; k <= 3; ++k) {
+    const std::string prefix = "restart-" + std::to_string(k) + " ";
+    EXPECT_TRUE(std::any_of(s.stages.begin(), s.stages.end(), [&](const StageReport& st) {
+      return st.stage.rfind(prefix, 0) == 0;
+    })) << s.FullReport();
+  }
+  const auto lowest = std::min_element(s.restart_costs.begin(), s.restart_costs.end());
+  EXPECT_EQ(s.restart_chosen, lowest - s.restart_costs.begin());
+  // The common objective: the first restart's noise, the start as every case's yardstick.
+  Objective common(testing::nominal_plant(), o.objective);
+  common.set_baselines(common.evaluate(r.start));
+  EXPECT_NEAR(common.cost(r.best), *lowest, 1e-12);
+  EXPECT_NE(s.BriefReport().find("restart " + std::to_string(s.restart_chosen + 1) + " of 3 kept"), std::string::npos)
+      << s.BriefReport();
+  const auto metrics = summary_metrics(s);
+  EXPECT_TRUE(std::any_of(metrics.begin(), metrics.end(), [&](const SummaryMetric& m) {
+    return m.name == "restart.kept" && m.value == s.restart_chosen + 1;
+  }));
+  // The restarts saw different noise: their results are not all the same point.
+  EXPECT_FALSE(s.restart_costs[0] == s.restart_costs[1] && s.restart_costs[1] == s.restart_costs[2]);
+}
+
 TEST(Tune, HeldOutSetIsScoredAndExposedAsMetrics) {
   auto o = short_pi_tuning(20);
   o.holdout = default_holdout_scenarios();
@@ -311,6 +351,14 @@ TEST(Tune, OptionsValidateThemselves) {
   o.objective.air_weight = -1;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("objective.air_weight"), std::string::npos);
+  o = TuneOptions{};
+  o.restarts = 0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("restarts"), std::string::npos);
+  o.restarts = 3;
+  o.budget = 2;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("budget"), std::string::npos);
 }
 
 }  // namespace

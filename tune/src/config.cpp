@@ -86,6 +86,7 @@ void read_search(TableReader r, TuneOptions& o) {
                                         "expected a whole number in [0, 2^31) (0: 2*(core dimension + 1))");
   o.design_radius = r.number("design_radius", o.design_radius);
   o.staged = r.boolean("staged", o.staged);
+  o.restarts = r.whole_number<int>("restarts", o.restarts, 1.0, kTwoTo31, "expected a whole number in [1, 2^31)");
   if (auto y = r.optional_string("yardstick")) {
     if (auto parsed = parse_yardstick(*y))
       o.yardstick = *parsed;
@@ -279,6 +280,7 @@ std::string tune_options_to_json(const TuneOptions& o) {
                  {"design_points", o.design_points},
                  {"design_radius", o.design_radius},
                  {"staged", o.staged},
+                 {"restarts", o.restarts},
                  {"yardstick", to_string(o.yardstick)},
                  {"baselines", o.baselines.size()},
                  {"warm_starts", o.warm_starts.size()}};

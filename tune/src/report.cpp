@@ -33,6 +33,7 @@ std::string TuneSummary::BriefReport() const {
     out += format("; held out %.6g -> %.6g (%.1f %% lower, gap %.1f points)", start_holdout_cost, holdout_cost,
                   holdout_improvement_pct(), generalisation_gap_pct());
   if (candidates > 0) out += "; chosen on validation: " + chosen;
+  if (restart_costs.size() > 1) out += format("; restart %d of %zu kept", restart_chosen + 1, restart_costs.size());
   if (status == Termination::failed) out += ": " + message;
   return out;
 }
@@ -57,6 +58,12 @@ std::string TuneSummary::FullReport() const {
         "validation        basin refined: %s; %d candidates; chosen: %s (cost %.6g over in-sample + "
         "validation cases; the best in sample cost %.6g)\n",
         basin.c_str(), candidates, chosen.c_str(), validation_cost, best_in_sample_cost);
+  if (restart_costs.size() > 1) {
+    out += format("restarts          %zu; kept restart-%d; costs on in-sample + validation cases (noise of restart-1):",
+                  restart_costs.size(), restart_chosen + 1);
+    for (double c : restart_costs) out += format(" %.6g", c);
+    out += "\n";
+  }
   if (!tuned_holdout.empty())
     out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n",
                   start_holdout_cost, holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());

@@ -380,6 +380,9 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (starts < 1) return refuse("starts: must be >= 1");
   if (design_points < 0) return refuse("design_points: must be >= 0 (0: 2*(core dimension + 1))");
   if (!(design_radius > 0.0 && design_radius <= 0.5)) return refuse("design_radius: must lie in (0, 0.5]");
+  if (restarts < 1) return refuse("restarts: must be >= 1");
+  if (budget < restarts) return refuse("budget: must be >= restarts (one evaluation each)");
+  if (design_first_point < 0) return refuse("design_first_point: must be >= 0");
   for (std::size_t i = 0; i < warm_starts.size(); ++i)
     if (!warm_starts[i].IsValid(&why)) return refuse("warm_starts[" + std::to_string(i) + "]: " + why);
   for (std::size_t i = 0; i < baselines.size(); ++i)
@@ -527,7 +530,10 @@ std::vector<std::vector<double>> start_points(Search& search, const std::vector<
       std::min<long long>(wanted, static_cast<long long>(0.15 * static_cast<double>(search.left())));
   search.stage = "design";
   const std::vector<double> centre = search.best_x;
-  for (const auto& u : kronecker_points(m, static_cast<int>(std::max<long long>(count, 0)))) {
+  std::vector<std::vector<double>> design =
+      kronecker_points(m, static_cast<int>(o.design_first_point + std::max<long long>(count, 0)));
+  design.erase(design.begin(), design.begin() + static_cast<std::ptrdiff_t>(o.design_first_point));
+  for (const auto& u : design) {
     if (search.must_stop()) break;
     std::vector<double> t = centre;
     for (int j = 0; j < m; ++j) {
@@ -567,11 +573,114 @@ Termination run_status(const Search& search, const std::vector<StageReport>& sta
   return Termination::converged;
 }
 
+TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty);
+
+// Restart k scores the design from point 1000 k of the sequence: points no restart before it saw.
+constexpr long long kRestartDesignStride = 1000;
+
+// The same progress stream over every restart: one evaluation count, one budget.
+std::function<void(const TuneProgress&)> offset_progress(const TuneOptions& o, long long offset, int restart) {
+  if (!o.progress) return {};
+  return [&o, offset, restart](const TuneProgress& p) {
+    TuneProgress q = p;
+    q.stage = "restart-" + std::to_string(restart + 1) + " " + p.stage;
+    q.evaluations += offset;
+    q.budget = o.budget;
+    o.progress(q);
+  };
+}
+
+// What ended the restarts, the most serious first: a failure, a stop, the clock, a budget.
+Termination worst_status(const std::vector<TuneResult>& runs) {
+  for (Termination t : {Termination::failed, Termination::interrupted, Termination::time_limit, Termination::budget})
+    for (const auto& r : runs)
+      if (r.summary.status == t) return t;
+  return Termination::converged;
+}
+
+// The restarts' results on one objective: the in-sample and validation cases at the first
+// restart's noise seed, against the yardstick every restart used.
+std::vector<double> common_costs(const std::vector<TuneResult>& runs, const TuneOptions& options,
+                                 const plant::Params& plant) {
+  ObjectiveOptions o = options.objective;
+  set_equivalent_plant(o.reference, plant);
+  o.scenarios.insert(o.scenarios.end(), options.validation.begin(), options.validation.end());
+  if (options.robust.variants > 0) {
+    o.aggregate = options.robust.aggregate;
+    o.k_std = options.robust.k_std;
+  }
+  Objective objective(runs.front().variants, o);
+  std::vector<controller::ControllerConfig> baselines = options.baselines;
+  if (baselines.empty() && options.yardstick == Yardstick::reference) baselines.push_back(o.reference);
+  for (auto& b : baselines) set_equivalent_plant(b, plant);
+  objective.set_baselines(baselines.empty() ? objective.evaluate(runs.front().start)
+                                            : best_per_case(objective, baselines));
+  std::vector<double> costs;
+  for (const auto& r : runs) costs.push_back(objective.cost(r.best));
+  return costs;
+}
+
+// Keeps the restart with the lowest common cost; the others' stages and evaluations join its record.
+TuneResult merge_restarts(std::vector<TuneResult> runs, const std::vector<double>& costs) {
+  const auto k = static_cast<std::size_t>(std::min_element(costs.begin(), costs.end()) - costs.begin());
+  TuneResult out = runs[k];
+  TuneSummary& s = out.summary;
+  s.stages.clear();
+  out.cost_history.clear();
+  out.best_history.clear();
+  s.time_s = 0.0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    for (StageReport st : runs[i].summary.stages) {
+      st.stage = "restart-" + std::to_string(i + 1) + " " + st.stage;
+      s.stages.push_back(std::move(st));
+    }
+    out.cost_history.insert(out.cost_history.end(), runs[i].cost_history.begin(), runs[i].cost_history.end());
+    out.best_history.insert(out.best_history.end(), runs[i].best_history.begin(), runs[i].best_history.end());
+    s.time_s += runs[i].summary.time_s;
+  }
+  s.evaluations = static_cast<long long>(out.cost_history.size());
+  s.status = worst_status(runs);
+  s.termination = to_string(s.status);
+  s.ok = s.status != Termination::failed;
+  for (const auto& r : runs)
+    if (r.summary.status == s.status && !r.summary.message.empty()) s.message = r.summary.message;
+  s.restart_chosen = static_cast<int>(k);
+  s.restart_costs = costs;
+  return out;
+}
+
 }  // namespace
 
 TuneResult tune(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty) {
   std::string why;
   if (!options.IsValid(&why)) throw InputError("tune: " + why);
+  if (!plant::is_valid(plant, &why)) throw InputError("tune: plant: " + why);
+  if (options.restarts == 1) return tune_once(plant, options, uncertainty);
+  std::vector<TuneResult> runs;
+  long long used = 0;
+  double elapsed = 0.0;
+  for (int k = 0; k < options.restarts; ++k) {
+    TuneOptions o = options;
+    o.restarts = 1;
+    o.budget = (options.budget - used) / (options.restarts - k);
+    o.objective.seed = options.objective.seed + static_cast<std::uint64_t>(k);
+    o.design_first_point = options.design_first_point + kRestartDesignStride * k;
+    if (options.time_limit_s > 0.0) o.time_limit_s = std::max(options.time_limit_s - elapsed, 1e-9);
+    o.progress = offset_progress(options, used, k);
+    runs.push_back(tune_once(plant, o, uncertainty));
+    used += runs.back().summary.evaluations;
+    elapsed += runs.back().summary.time_s;
+    const Termination t = runs.back().summary.status;
+    if (t == Termination::failed || t == Termination::interrupted || t == Termination::time_limit) break;
+  }
+  const std::vector<double> costs = common_costs(runs, options, plant);
+  return merge_restarts(std::move(runs), costs);
+}
+
+namespace {
+
+TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty) {
+  std::string why;
   if (!plant::is_valid(plant, &why)) throw InputError("tune: plant: " + why);
   controller::ControllerConfig start = options.start;
   set_equivalent_plant(start, plant);  // the model-based term is built from the plant tuned on
@@ -705,6 +814,8 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   return result;
 }
 
+}  // namespace
+
 std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
   std::vector<SummaryMetric> out = {
       {"", "cost.start", s.start_cost},
@@ -719,6 +830,11 @@ std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
       {"", "candidates", static_cast<double>(s.candidates)},
       {"", "time_s", s.time_s},
   };
+  if (s.restart_costs.size() > 1) {
+    out.push_back({"", "restart.kept", static_cast<double>(s.restart_chosen + 1)});
+    for (std::size_t k = 0; k < s.restart_costs.size(); ++k)
+      out.push_back({"", "restart." + std::to_string(k + 1) + ".cost", s.restart_costs[k]});
+  }
   auto add = [&out](const std::string& prefix, const std::vector<EpisodeScore>& episodes) {
     for (const auto& e : episodes)
       for (auto [name, value] :

@@ -94,6 +94,14 @@ struct TuneOptions {
   // Staged coordinates: core gains first, then scales and ranges, then breakpoints, then all.
   // false: the local searches move every coordinate at once.
   bool staged = true;
+  // Independent searches (docs/tuning.md, "Restarts"), each with budget/restarts: restart k
+  // simulates with noise seed objective.seed + k and scores its design from point 1000 k of the
+  // low-discrepancy sequence. Their results are scored again on one objective (the in-sample and
+  // validation cases, noise seed objective.seed) and the lowest is kept. With the rig's noise a
+  // single search's basin depends on the noise realisation (measured there); restarts make the
+  // result depend on it less.
+  int restarts = 1;
+  long long design_first_point = 0;  // index of the design's first low-discrepancy point
   // Scored at the start and at the end, never by the search: generalisation (docs/tuning.md,
   // "Held out"). Empty: none. The same plant variants, normalisation and case aggregate.
   std::vector<sim::Scenario> holdout = default_holdout_scenarios();
@@ -159,6 +167,9 @@ struct TuneSummary {
   std::string basin = "best in sample";
   double best_in_sample_cost = 0.0;  // of the best point in sample (= best_cost unless validation chose another)
   double validation_cost = 0.0;
+  // With restarts > 1: which restart was kept and every restart's cost on the common objective.
+  int restart_chosen = 0;
+  std::vector<double> restart_costs;
 
   double improvement_pct() const { return start_cost > 0.0 ? 100.0 * (1.0 - best_cost / start_cost) : 0.0; }
   double holdout_improvement_pct() const {
@@ -193,7 +204,8 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
 // The figures of a summary as (scenario, name, value) rows for the run database: scenario ""
 // for run-level figures. Names: "cost.start", "cost.tuned", "cost.holdout.start",
 // "cost.holdout.tuned", "improvement_pct", "holdout_improvement_pct", "generalisation_gap_pct",
-// "evaluations", "time_s"; per case "in_sample.<metric>" / "holdout.<metric>" for the tuned
+// "evaluations", "time_s", "cost.validation", "candidates", with restarts "restart.kept" and
+// "restart.<k>.cost"; per case "in_sample.<metric>" / "holdout.<metric>" for the tuned
 // controller and "start.in_sample.<metric>" / "start.holdout.<metric>" for the start, metric in
 // cost, iae_ns, rmse_n, max_abs_n, tv_per_s, air_g, ok.
 struct SummaryMetric {
