@@ -3,11 +3,13 @@
 //                            [--budget 2000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
 //                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
+//                            [--per-case 1] [--tune-seed 7] [--restarts 1]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
 // on the simulated rig (the truth: --plant, with sensor noise and converters) on the six
 // reference cases and the held-out set, and prints the tables and the bars as Markdown.
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -152,6 +154,9 @@ int main(int argc, char** argv) {
   bool validation = true;       // candidates chosen on the default validation set (pneuforce tune's default)
   bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
   bool train_extra = false;     // the validation cases join the objective instead of choosing
+  std::uint64_t tune_seed = 7;  // the noise of the tuning objective (the judging seed is 1)
+  int restarts = 3;             // independent searches per controller (pneuforce tune's default)
+  bool per_case = false;        // also: the SMC tuned on each case alone (what one gain set costs)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--plant"))
@@ -174,6 +179,12 @@ int main(int argc, char** argv) {
       tune_noisy = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--train-extra"))
       train_extra = std::stoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--restarts"))
+      restarts = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--tune-seed"))
+      tune_seed = std::stoull(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--per-case"))
+      per_case = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--aggregate")) {
       const auto a = tune::parse_case_aggregate(argv[i + 1]);
       if (!a) {
@@ -216,6 +227,7 @@ int main(int argc, char** argv) {
     o.objective.threads = threads;
     o.objective.case_aggregate = aggregate;
     o.warm_starts = std::move(warm);
+    o.restarts = restarts;
     if (common_baseline) o.baselines = yardstick;
     if (train_extra) {
       o.objective.scenarios = sim::reference_scenarios();
@@ -226,7 +238,7 @@ int main(int argc, char** argv) {
     if (reference_eq) o.objective.reference = handset_eq;
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;
-      o.objective.seed = 7;  // not the judging seed
+      o.objective.seed = tune_seed;  // not the judging seed
     }
     tuned[p] = tune::tune(model, o);
     used[p] += tuned[p].summary.evaluations;
@@ -260,6 +272,52 @@ int main(int argc, char** argv) {
   for (Preset p : order) {
     tuned[p].summary.evaluations = used[p];
     tuned[p].summary.time_s = seconds[p];
+  }
+
+  if (per_case) {
+    // What one gain set costs: the SMC tuned on each in-sample case alone (from the jointly tuned
+    // SMC, the same objective otherwise), judged on that case on the truth. The gap between the
+    // joint and the per-case optimum bounds what any schedule of the SMC's gains could buy.
+    const controller::ControllerConfig joint = tuned[Preset::smc].best;
+    const std::vector<tune::EpisodeScore> joint_on_truth = on_truth(truth, joint, in_sample, threads);
+    std::printf(
+        "joint SMC: c1 %.3g, alpha1 %.3g, alpha2 %.3g, lambda %.3g, eps %.3g, ratios %.2f %.2f; eq gain %.3g preview "
+        "%.3g ms friction %.3g deadband %.3g\n\n",
+        joint.smc.c1, joint.smc.alpha1, joint.smc.alpha2, joint.smc.lambda, joint.smc.eps, joint.smc.beta.ratio1,
+        joint.smc.beta.ratio2, joint.smc.equivalent.gain, 1e3 * joint.smc.equivalent.preview_s,
+        joint.smc.equivalent.friction_share, joint.smc.equivalent.deadband_share);
+    std::printf("### What one gain set costs: the SMC tuned on each case alone (budget %lld each)\n\n", budget / 2);
+    std::printf(
+        "| case | joint SMC IAE (N s) | per-case SMC IAE (N s) | change | evaluations | status | c1, alpha1, alpha2, "
+        "lambda, eps, ratio1, ratio2 |\n|---|---|---|---|---|---|---|\n");
+    for (std::size_t k = 0; k < in_sample.size(); ++k) {
+      const tune::TunePreset pr = tune::make_preset(Preset::smc, model, true);
+      tune::TuneOptions o;
+      o.start = joint;
+      o.parameters = pr.parameters;
+      o.budget = budget / 2;
+      o.objective.threads = threads;
+      o.objective.case_aggregate = aggregate;
+      o.objective.scenarios = {in_sample[k]};
+      o.holdout.clear();
+      if (reference_eq) o.objective.reference = handset_eq;
+      if (tune_noisy) {
+        o.objective.rig = tune::RigMode::noisy;
+        o.objective.seed = tune_seed;
+      }
+      const tune::TuneResult r = tune::tune(model, o);
+      const double mine = on_truth(truth, r.best, {in_sample[k]}, threads)[0].metrics.iae_ns;
+      const double theirs = joint_on_truth[k].metrics.iae_ns;
+      const controller::SmcConfig& g = r.best.smc;
+      std::printf(
+          "| %s | %.2f | %.2f | %+.1f %% | %lld | %s | %.3g, %.3g, %.3g, %.3g, %.3g, %.2f, %.2f; eq %.3g, %.3g ms, "
+          "%.3g, %.3g |\n",
+          in_sample[k].name.c_str(), theirs, mine, 100.0 * (mine / theirs - 1.0), r.summary.evaluations,
+          tune::to_string(r.summary.status), g.c1, g.alpha1, g.alpha2, g.lambda, g.eps, g.beta.ratio1, g.beta.ratio2,
+          g.equivalent.gain, 1e3 * g.equivalent.preview_s, g.equivalent.friction_share, g.equivalent.deadband_share);
+      std::fflush(stdout);
+    }
+    std::printf("\n");
   }
 
   std::vector<Entry> entries;
