@@ -220,18 +220,10 @@ DemoResult run_demo(const DemoOptions& o) {
                            " preset (tune/presets.hpp)\n[parameters]\nsmc_alpha = " +
                            (preset.parameters.smc_alpha ? "true" : "false") +
                            "\nfixed_gains = " + (preset.parameters.fixed_gains ? "true" : "false") + "\n");
-    std::vector<std::string> args = {"tune",
-                                     "--plant",
-                                     result.identification,
-                                     "--start",
-                                     start,
-                                     "--config",
-                                     config,
-                                     "--budget",
-                                     std::to_string(o.budget),
-                                     "--seed",
-                                     std::to_string(o.seed),
-                                     "--out",
+    std::vector<std::string> args = {"tune", "--plant", result.identification, "--start", start, "--config", config,
+                                     "--budget", std::to_string(o.budget),
+                                     // The demo's budget is a fraction of the default: one search, not three.
+                                     "--restarts", "1", "--seed", std::to_string(o.seed), "--out",
                                      o.out_dir + "/tuned-" + name};
     if (!o.global_algorithm.empty()) args.insert(args.end(), {"--global", o.global_algorithm});
     // The demo's rig is simulated, so its sensor noise is known: tune with it (docs/tuning.md).

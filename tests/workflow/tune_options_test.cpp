@@ -21,6 +21,8 @@ TEST(TuneOptions, DefaultsAreOneYardstickAndTheValidationSet) {
   EXPECT_EQ(t.holdout.size(), tune::default_holdout_scenarios().size());
   EXPECT_TRUE(t.start.smfc.equivalent.enabled);
   EXPECT_EQ(t.objective.rig, tune::RigMode::model);
+  EXPECT_EQ(t.restarts, kRestarts);
+  EXPECT_GT(kRestarts, 1);  // a single search's basin depends on its noise seed (docs/tuning.md)
 }
 
 TEST(TuneOptions, FlagsChooseAndNoneClears) {
@@ -31,6 +33,7 @@ TEST(TuneOptions, FlagsChooseAndNoneClears) {
   c.holdout = {"sine-2hz-p1"};
   c.noise = true;
   c.budget = 50;
+  c.restarts = 1;
   const tune::TuneOptions t = tune_options(c);
   EXPECT_EQ(t.start.kind, controller::ControllerKind::pi);
   EXPECT_EQ(t.yardstick, tune::Yardstick::start);
@@ -39,6 +42,7 @@ TEST(TuneOptions, FlagsChooseAndNoneClears) {
   EXPECT_EQ(t.holdout[0].payload_kg, 1.0);
   EXPECT_EQ(t.objective.rig, tune::RigMode::noisy);
   EXPECT_EQ(t.budget, 50);
+  EXPECT_EQ(t.restarts, 1);
 }
 
 TEST(TuneOptions, BadChoicesNameTheOption) {
@@ -53,6 +57,9 @@ TEST(TuneOptions, BadChoicesNameTheOption) {
   TuneChoices c;
   c.validation = {"no-such-shape"};
   EXPECT_NE(refused(c).find("--validation"), std::string::npos) << refused(c);
+  c = TuneChoices{};
+  c.budget = 2;  // fewer evaluations than the default restarts
+  EXPECT_NE(refused(c).find("budget"), std::string::npos) << refused(c);
   c = TuneChoices{};
   c.noise = c.ideal = true;
   EXPECT_NE(refused(c).find("--noise and --ideal"), std::string::npos);

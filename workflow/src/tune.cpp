@@ -119,6 +119,7 @@ std::string outcome_json(const TuneOutcome& out) {
   j["terms"] = s.tuned_terms;
   j["holdout_start_cost"] = s.start_holdout_cost;
   j["holdout_cost"] = s.holdout_cost;
+  if (s.restart_costs.size() > 1) j["restarts"] = {{"kept", s.restart_chosen + 1}, {"costs", s.restart_costs}};
   j["outputs"] = out.written;
   nlohmann::ordered_json scen = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < s.tuned_episodes.size(); ++i)

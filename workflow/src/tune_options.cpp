@@ -24,6 +24,7 @@ tune::TuneOptions tune_options(const TuneChoices& o) {
   t.objective.reference = tune::make_preset(tune::Preset::smfc, plant::simulated_rig_params(), true).start;
   t.yardstick = tune::Yardstick::reference;
   t.validation = tune::default_validation_scenarios();  // candidates chosen on it (docs/tuning.md, "Validation")
+  t.restarts = kRestarts;
   if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
     throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " +
                      o.controller);
@@ -49,6 +50,7 @@ tune::TuneOptions tune_options(const TuneChoices& o) {
   for (const auto& w : o.warm_starts) t.warm_starts.push_back(controller::load_controller_config(w));
   if (!o.yardstick.empty()) t.yardstick = *tune::parse_yardstick(o.yardstick);
   if (o.budget >= 0) t.budget = o.budget;
+  if (o.restarts >= 0) t.restarts = o.restarts;
   if (o.robust >= 0) t.robust.variants = o.robust;
   if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
   if (o.seed_given) t.seed = t.objective.seed = t.robust.seed = o.seed;

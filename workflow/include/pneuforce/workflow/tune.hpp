@@ -21,15 +21,21 @@ struct TuneChoices {
   std::string controller = "smfc", start, config, global, local, yardstick;
   std::vector<std::string> scenarios, holdout, validation, warm_starts;
   long long budget = -1;
+  int restarts = -1;  // -1: the workflow's default (kRestarts) or the configuration file's
   int robust = -1;
   double time_limit_s = -1.0;
   std::uint64_t seed = 0;
   bool seed_given = false, controller_given = false, noise = false, ideal = false, no_equivalent = false;
 };
 
+// pneuforce tune's independent searches (docs/tuning.md, "Restarts"): with the rig's noise in the
+// tuning, one search's result depends on the noise realisation; three restarts at the same
+// budget narrowed the held-out spread over seeds (docs/tuning.md, "Evidence ... restarts").
+inline constexpr int kRestarts = 3;
+
 // The options of `pneuforce tune`: the preset's start and coordinates, one yardstick (the hand-set
-// SMFC with equivalent control, docs/tuning.md), the default validation set, then the
-// configuration file, then the flags. Bad choices throw InputError naming the option.
+// SMFC with equivalent control, docs/tuning.md), the default validation set, kRestarts restarts,
+// then the configuration file, then the flags. Bad choices throw InputError naming the option.
 tune::TuneOptions tune_options(const TuneChoices& choices);
 
 struct TuneRequest {
