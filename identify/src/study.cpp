@@ -78,6 +78,19 @@ double std_of(const std::vector<double>& v) {
   for (double x : v) s += (x - m) * (x - m);
   return std::sqrt(s / static_cast<double>(v.size() - 1));
 }
+
+// One line per pass of the seed's identification, then its estimates of the low-speed friction
+// and the residuals' correlation time (the study's verbose mode, on stderr).
+void print_passes(std::uint64_t seed, const IdentifyResult& r) {
+  for (const StageSummary& s : r.summary.stages)
+    std::fprintf(stderr, "seed %llu %s (%s): %d it, cost %.6g -> %.6g, %.2f s\n", static_cast<unsigned long long>(seed),
+                 to_string(s.stage), s.method.c_str(), s.iterations, s.initial_cost, s.final_cost, s.time_s);
+  for (const ParameterEstimate& e : r.estimates)
+    if (e.id == ParamId::static_n || e.id == ParamId::stribeck_mps)
+      std::fprintf(stderr, "seed %llu %s %.6g\n", static_cast<unsigned long long>(seed), e.name.c_str(), e.estimate);
+  std::fprintf(stderr, "seed %llu correlation time %.3g, %s\n", static_cast<unsigned long long>(seed),
+               r.summary.residual_correlation_samples, r.summary.ok ? "ok" : r.summary.message.c_str());
+}
 }  // namespace
 
 bool StudyOptions::IsValid(std::string* error) const {
@@ -126,6 +139,7 @@ StudyResult run_study(const StudyOptions& so) {
     const IdentifyResult r = identify(logs, {}, options);
     time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++out.runs;
+    if (so.verbose) print_passes(seed, r);
     if (!r.summary.ok) {
       ++out.failed;
       if (out.failure_messages.size() < 600)
@@ -143,6 +157,12 @@ StudyResult run_study(const StudyOptions& so) {
                        e.std_error_model, e.std_error_robust, e.ci_low, e.ci_high,
                        r.summary.residual_correlation_samples);
         }
+        // Then one comment row: '#seed', and per residual class 'name:variance:correlation time:count'.
+        std::fprintf(csv, "#%llu", static_cast<unsigned long long>(seed));
+        for (const auto& rs : r.summary.residuals)
+          std::fprintf(csv, ",%s:%.4g:%.4g:%d", rs.channel.c_str(), rs.variance_factor, rs.correlation_samples,
+                       rs.count);
+        std::fprintf(csv, "\n");
         std::fclose(csv);
       }
     }

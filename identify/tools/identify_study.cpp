@@ -1,7 +1,7 @@
 // The Monte Carlo study of docs/identification.md ("Intervals that mean what they say"):
 //   build/identify/identify_study mechanics [SEEDS] [DURATION_S]
 //   build/identify/identify_study joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair]
-//                                 [keeprail] [first=N] [csv=PATH]
+//                                 [keeprail] [restart] [norestart] [verbose] [first=N] [csv=PATH]
 // prints the coverage table in Markdown.
 //   build/identify/identify_study mismatch [DURATION_S] [SEED]
 // identifies the default three-stage fit on simulated-rig logs with each mismatch of
@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
   if (argc < 2 || (std::string(argv[1]) != "mechanics" && std::string(argv[1]) != "joint")) {
     std::fprintf(stderr,
                  "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair] "
-                 "[keeprail] [restart] [first=N] [csv=PATH] | mismatch [DURATION_S] [SEED]\n");
+                 "[keeprail] [restart] [norestart] [verbose] [first=N] [csv=PATH] | mismatch [DURATION_S] [SEED]\n");
     return 1;
   }
   id::StudyOptions o;
@@ -167,12 +167,18 @@ int main(int argc, char** argv) {
       o.drop_force_at_rail = false;
     else if (word == "restart")
       o.friction_restart = true;
+    else if (word == "norestart")
+      o.friction_restart = false;
+    else if (word == "verbose")
+      o.verbose = true;
     else if (word.rfind("first=", 0) == 0)
       o.first_seed = static_cast<std::uint64_t>(std::atoll(word.c_str() + 6));
     else if (word.rfind("csv=", 0) == 0)
       o.per_seed_csv = word.substr(4);
     else if (word != "nogrid") {
-      std::fprintf(stderr, "identify_study: unknown word '%s' (grid, norepair, keeprail, restart, first=N, csv=PATH)\n",
+      std::fprintf(stderr,
+                   "identify_study: unknown word '%s' (grid, norepair, keeprail, restart, norestart, verbose, first=N, "
+                   "csv=PATH)\n",
                    word.c_str());
       return 1;
     }

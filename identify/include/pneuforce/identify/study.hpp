@@ -30,6 +30,8 @@ struct StudyOptions {
   // When set, every seed's estimates are appended to this CSV file (one row per free parameter:
   // seed, name, truth, estimate, std error, model, robust, ci low, ci high, correlation time).
   std::string per_seed_csv;
+  // Each seed's passes (method, iterations, cost, time) and its low-speed friction on stderr.
+  bool verbose = false;
   bool IsValid(std::string* error) const;
 };
 
