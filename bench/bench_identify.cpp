@@ -32,7 +32,8 @@ std::vector<pneuforce::db::RigLog> logs(double duration_s) {
 
 // range(1): the statistical stopping rule's fraction of a standard error, in thousandths (0: off).
 // range(2): the speed options, a bit mask: 1 the valves stage as equation error, 2 the friction
-// grid, 4 start at the truth (a diagnostic), 8 the joint state pass, 16 the friction restart; range(3): the joint
+// grid, 4 start at the truth (a diagnostic), 8 the joint state pass, 16 the friction restart (on by default:
+// opts 25 is the default configuration, opts 9 the same without the restart); range(3): the joint
 // stage's coarse segment stride (1: off). PNEUFORCE_BENCH_REPORT=1 prints each result's brief report and its errors
 // against the truth on stderr.
 void BM_IdentifyThreeLogs(benchmark::State& state) {
@@ -111,8 +112,8 @@ void BM_IdentifyThreeLogs(benchmark::State& state) {
 }
 BENCHMARK(BM_IdentifyThreeLogs)
     ->ArgNames({"s", "stop", "opts", "stride"})
-    // Everything off (the fit before issue 14's speed work), the defaults, the defaults with the friction
-    // restart (20 s), the defaults and the grid.
+    // Everything off (the fit before issue 14's speed work), the defaults without the friction restart, the
+    // defaults (20 s), the defaults without the restart and with the grid.
     ->Args({5, 0, 0, 1})
     ->Args({20, 0, 0, 1})
     ->Args({5, 100, 9, 4})

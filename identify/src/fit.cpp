@@ -862,50 +862,79 @@ class Fitter {
     return tau;
   }
 
+  // The friction pair (static_n, stribeck_mps) of z moved from `from` by the factors, within bounds.
+  void move_friction(const std::vector<double>& from, int is, int iv, const double f[2]) {
+    for (int k = 0; k < 2; ++k) {
+      const int i = k == 0 ? is : iv;
+      const FreeParameter& fp = free_[i];
+      const double v = fp.value(from[i]) * f[k];
+      z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
+                         fp.z_upper);
+    }
+  }
+
+  // One pass of the full joint level from the current point: the state pass, the joint solve, the repair.
+  bool full_level_pass(FitOutput* out) {
+    level_ = -1;
+    StageSummary ss;
+    solve_states(&ss);
+    out->stages.push_back(ss);
+    StageSummary cs;
+    const bool ok = solve(Stage::joint, &cs, &out->message);
+    out->stages.push_back(cs);
+    if (ok && options_.segment_repair) segment_repair(out);
+    return ok;
+  }
+
   // A joint stage whose residuals stay coloured (correlation time above kColoured) may sit in a
-  // second minimum of the low-speed friction: run it again from the joint stage's start with the
-  // friction pair moved from the estimate along its valley both ways, keep the lowest cost.
-  template <class Levels>  // std::vector<Level>, declared below
-  void friction_restart(FitOutput* out, const std::vector<double>& z_start,
-                        const std::vector<std::vector<Segment>>& segments_start, const Levels& levels_start) {
+  // second minimum of the low-speed friction. The friction pair is moved from the estimate along
+  // its valley both ways (x1.04, x0.8 and x0.96, x1.25) and the full level solved again from
+  // there, the other parameters and the segment states where the estimate left them; the lowest
+  // cost is kept, and while a move ends lower and the residuals stay coloured the moves are tried
+  // again from the new estimate (at most kRounds rounds). A move that ends lower with white
+  // residuals ends the restart (the other move ran 50-110 s on seed 2 to end back in the second
+  // minimum). Not a rerun from the joint stage's start (the first version): on seed 30 of the
+  // study every such rerun's coarse level ended in the same point and its full level in the same
+  // second minimum; the minimum is one of the full level.
+  void friction_restart(FitOutput* out) {
     constexpr double kColoured = 3.0;
+    constexpr int kRounds = 3;
     int is = -1, iv = -1;
     for (std::size_t i = 0; i < free_.size(); ++i) {
       if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
       if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
     }
-    if (is < 0 || iv < 0 || !(joint_correlation_time() > kColoured)) return;
+    if (is < 0 || iv < 0) return;
     double best = level_cost();
-    std::vector<double> best_z = z_;
-    std::vector<std::vector<Segment>> best_segments = segments_;
-    const std::vector<double> z_est = z_;
     const double factors[2][2] = {{1.04, 0.8}, {0.96, 1.25}};
-    for (const auto& f : factors) {
-      z_ = z_start;
-      segments_ = segments_start;
-      for (std::size_t l = 0; l < levels_.size(); ++l) levels_[l].segments = levels_start[l].segments;
-      for (int k = 0; k < 2; ++k) {
-        const int i = k == 0 ? is : iv;
-        const FreeParameter& fp = free_[i];
-        const double v = fp.value(z_est[i]) * f[k];
-        z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
-                           fp.z_upper);
+    for (int round = 1; round <= kRounds; ++round) {
+      if (!(joint_correlation_time() > kColoured)) return;
+      const std::vector<double> z_est = z_;
+      const std::vector<std::vector<Segment>> segments_est = segments_;
+      std::vector<double> best_z = z_;
+      std::vector<std::vector<Segment>> best_segments = segments_;
+      bool moved = false;
+      for (const auto& f : factors) {
+        z_ = z_est;
+        segments_ = segments_est;
+        move_friction(z_est, is, iv, f);
+        FitOutput trial;
+        const bool ok = full_level_pass(&trial);
+        const double cost = ok ? level_cost() : HUGE_VAL;
+        char note[160];
+        std::snprintf(note, sizeof note, ", friction restart %d x%.2f, x%.2f (cost %.6g against %.6g, %s)", round, f[0],
+                      f[1], cost, best, cost < best ? "kept" : "not kept");
+        for (StageSummary& st : trial.stages) {
+          st.method += note;
+          out->stages.push_back(st);
+        }
+        if (cost < best) best = cost, best_z = z_, best_segments = segments_, moved = true;
+        if (cost == best && !(joint_correlation_time() > kColoured)) break;  // white: the data explained
       }
-      FitOutput trial;
-      const bool ok = run_joint(&trial);
-      const double cost = ok ? level_cost() : HUGE_VAL;
-      char note[160];
-      std::snprintf(note, sizeof note, ", friction restart x%.2f, x%.2f (cost %.6g against %.6g, %s)", f[0], f[1], cost,
-                    best, cost < best ? "kept" : "not kept");
-      for (StageSummary& st : trial.stages) {
-        st.method += note;
-        out->stages.push_back(st);
-      }
-      if (cost < best) best = cost, best_z = z_, best_segments = segments_;
+      z_ = best_z;
+      segments_ = best_segments;
+      if (!moved) return;
     }
-    z_ = best_z;
-    segments_ = best_segments;
-    level_ = -1;
   }
 
   FitOutput run() {
@@ -915,11 +944,8 @@ class Fitter {
       if (!active_slots(stage)) continue;
       if (stage == Stage::joint) {
         if (options_.friction_grid) friction_grid();
-        const std::vector<double> z_start = z_;
-        const std::vector<std::vector<Segment>> segments_start = segments_;
-        const auto levels_start = levels_;
         if (!run_joint(&out)) return out;
-        if (options_.friction_restart) friction_restart(&out, z_start, segments_start, levels_start);
+        if (options_.friction_restart) friction_restart(&out);
         continue;
       }
       StageSummary summary;

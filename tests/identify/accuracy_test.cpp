@@ -87,7 +87,8 @@ TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
 
 // One seed of the Monte Carlo study (docs/identification.md, "The default three-stage fit: Monte
 // Carlo"): its three 6 s logs and its default configuration, the polytropic index started at 1.04.
-IdentifyResult study_fit(std::uint64_t seed, const plant::Params& truth, bool friction_restart = false) {
+IdentifyResult study_fit(std::uint64_t seed, const plant::Params& truth,
+                         bool friction_restart = IdentifyOptions{}.friction_restart) {
   IdentifyOptions options;
   options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
   options.friction_restart = friction_restart;
@@ -124,7 +125,8 @@ TEST(IdentifyAccuracy, SegmentRepairRestartsSegmentsStuckInTheirOwnMinimum) {
 // Seed 6: the joint stage ends in the second minimum of the low-speed friction (static_n 31.33 N,
 // stribeck_mps 0.0166 m/s against 32.5 and 0.013) with coloured residuals (correlation time
 // 11.7 samples); the friction restart finds the main one (measured 32.505 N, 0.012994 m/s,
-// correlation time 1.0).
+// correlation time 1.0, both when the restart reran the whole joint stage and now that it
+// solves the full level again from the estimate with the friction moved).
 TEST(IdentifyAccuracy, FrictionRestartLeavesTheSecondFrictionMinimum) {
   const plant::Params truth = far_truth();
   const IdentifyResult r = study_fit(6, truth, true);
