@@ -1512,7 +1512,51 @@ class Fitter {
     out->covariance_z = 0.5 * (c + c.transpose());
     out->sandwich_z =
         cluster_sandwich(jac, residuals, row_weight, layout, out->covariance_z, w, nf, z_cols, &out->clusters);
+    // The joint stage: the covariance of what the solver estimated (every channel weighted by its
+    // noise sigma), with each channel's own residual variance and correlation time.
+    if (pooled_joint)
+      out->covariance_z =
+          channel_sandwich(jac, layout, acc, dof_share, out->covariance_z / (pooled * tau_max), w, nf, z_cols);
     return true;
+  }
+
+  // S^-1 (sum over data rows of v_c tau_c j j^T) S^-1: the covariance of the unit-weight joint
+  // estimator when each channel class c has white-equivalent residual variance v_c tau_c, with
+  // S^-1 the (pseudo-)inverse of its marginal information and j a data row's marginal Jacobian
+  // (the segment states eliminated: j_theta - W^T j_state). The continuity rows are in S (they
+  // tie the states) but not in the meat: they are constraints, not measurements. Where the
+  // classes' variances differ (on the study's seeds the encoder's residual variance is 0.26-0.74
+  // of its estimated noise's, the force's and the pressures' 0.73-1.28), one pooled variance
+  // misstates every parameter's interval (those the other channels determine came out 1.3-1.5x
+  // too wide).
+  Eigen::MatrixXd channel_sandwich(const ceres::CRSMatrix& jac, const std::vector<BlockRows>& layout,
+                                   const std::vector<ClassStats>& acc, double dof_share, const Eigen::MatrixXd& s_inv,
+                                   const Eigen::MatrixXd& w, int nf, int z_cols) const {
+    std::vector<double> v(kChannelClasses, 0.0);
+    for (int c = 0; c < kChannelClasses; ++c)
+      if (c != kContinuityClass && acc[c].n > 0)
+        v[c] = acc[c].sum2 / (static_cast<double>(acc[c].n) * dof_share) * acc[c].correlation_time();
+    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(nf, nf);
+    Eigen::VectorXd j(nf);
+    for (const BlockRows& b : layout)
+      for (int k = 0; k < b.samples; ++k)
+        for (int ch = 0; ch < b.channels; ++ch) {
+          const int r = b.first_row + k * b.channels + ch;
+          const double vc = v[class_of(b, ch)];
+          if (vc == 0.0) continue;
+          j.setZero();
+          for (int i = jac.rows[r]; i < jac.rows[r + 1]; ++i) {
+            const int col = jac.cols[i];
+            if (col >= z_cols)
+              j -= jac.values[i] * w.row(col - z_cols).transpose();
+            else if (col < nf)
+              j(col) += jac.values[i];
+          }
+          meat.selfadjointView<Eigen::Lower>().rankUpdate(j, vc);
+        }
+    meat = meat.selfadjointView<Eigen::Lower>();
+    const Eigen::MatrixXd c = s_inv * meat * s_inv;
+    return 0.5 * (c + c.transpose());
   }
 
   // The full joint problem's residuals and Jacobian (tangent columns: the free parameters, then

@@ -96,9 +96,11 @@ bool in_stage(plant::ParamId id, Stage stage, const std::vector<Stage>& stages);
 struct FitOutput {
   bool ok = false;
   std::string message;
-  std::vector<double> z;         // one per free parameter
-  Eigen::MatrixXd covariance_z;  // sigma^2 H^-1, scaled by the correlation time
-  Eigen::MatrixXd sandwich_z;    // cluster-robust, one cluster per segment
+  std::vector<double> z;  // one per free parameter
+  // Model-based: sigma^2 H^-1 scaled by the correlation time, or (joint stage) the sandwich of
+  // the per-channel residual variances and correlation times (fit.cpp, channel_sandwich)
+  Eigen::MatrixXd covariance_z;
+  Eigen::MatrixXd sandwich_z;  // cluster-robust, one cluster per segment
   int clusters = 0;
   std::vector<std::string> undetermined;
   std::vector<StageSummary> stages;

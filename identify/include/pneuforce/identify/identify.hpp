@@ -137,8 +137,10 @@ struct ParameterEstimate {
   double start = 0.0, estimate = 0.0;
   double lower = 0.0, upper = 0.0;  // bounds
   double std_error = 0.0;           // 0 when fixed or undetermined
-  // The two estimates it is the larger of: sigma^2 H^-1 scaled by the residuals' correlation
-  // time, and the cluster-robust sandwich with one cluster per segment.
+  // The two estimates it is the larger of: the model-based one (sigma^2 H^-1 scaled by the
+  // residuals' correlation time; for the joint stage each channel by its own residual variance
+  // and correlation time, in the sandwich form of the estimator the solver ran), and the
+  // cluster-robust sandwich (clusters of consecutive segments, about 2 s).
   double std_error_model = 0.0, std_error_robust = 0.0;
   double ci_low = 0.0, ci_high = 0.0;  // 95 % interval (estimate when fixed)
   bool fixed = true, at_bound = false, undetermined = false;
