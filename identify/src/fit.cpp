@@ -862,12 +862,20 @@ class Fitter {
     return tau;
   }
 
-  // The friction pair (static_n, stribeck_mps) of z moved from `from` by the factors, within bounds.
+  // The friction pair (static_n, stribeck_mps) of z moved from `from` by the factors, within
+  // bounds. A pair with either at a bound has left its valley (seed 60 of the study: static_n at
+  // 0, where a factor moves nothing): then both move from their start values.
   void move_friction(const std::vector<double>& from, int is, int iv, const double f[2]) {
+    auto at_bound = [&](int i) {
+      const FreeParameter& fp = free_[i];
+      const double span = fp.z_upper - fp.z_lower;
+      return from[i] - fp.z_lower < 1e-6 * span || fp.z_upper - from[i] < 1e-6 * span;
+    };
+    const bool from_start = at_bound(is) || at_bound(iv);
     for (int k = 0; k < 2; ++k) {
       const int i = k == 0 ? is : iv;
       const FreeParameter& fp = free_[i];
-      const double v = fp.value(from[i]) * f[k];
+      const double v = (from_start ? fp.start : fp.value(from[i])) * f[k];
       z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
                          fp.z_upper);
     }
