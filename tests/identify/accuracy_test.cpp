@@ -147,5 +147,24 @@ TEST(IdentifyAccuracy, FrictionRestartLeavesTheSecondFrictionMinimum) {
   EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
 }
 
+// Seed 60: the joint stage ends with static_n at its lower bound 0 (cost 1.797e6 against 3e4 on
+// the other seeds, correlation time 21.7), where a factor moves nothing; the restart moves a pair
+// at a bound from its start values instead (measured 1.7976e6 -> 65075 -> 32861.7, static
+// 32.5088 N, Stribeck 0.012982 m/s, correlation time 1.0).
+TEST(IdentifyAccuracy, FrictionRestartMovesAPairAtItsBoundFromItsStart) {
+  const plant::Params truth = far_truth();
+  const IdentifyResult r = study_fit(60, truth);
+  ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
+  for (const auto& e : r.estimates) {
+    if (e.id == ParamId::static_n) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
+    }
+    if (e.id == ParamId::stribeck_mps) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
+    }
+  }
+  EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
+}
+
 }  // namespace
 }  // namespace pneuforce::identify
