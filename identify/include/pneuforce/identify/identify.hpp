@@ -87,9 +87,10 @@ struct IdentifyOptions {
   bool drop_force_at_rail = true;
   // The joint stage's second minimum of the low-speed friction (docs/identification.md): when
   // its residuals stay coloured (correlation time > 3 samples), the full level is solved again
-  // with static_n x stribeck_mps moved from the estimate to x1.04, x0.8 and x0.96, x1.25, the
-  // rest and the segment states kept; the lowest cost is kept, repeated while a move ends lower
-  // and the residuals stay coloured (3 rounds at most). Runs only on coloured residuals.
+  // with static_n x stribeck_mps moved from the estimate (from their start values when either
+  // is at a bound) to x1.04, x0.8 and x0.96, x1.25, the rest and the segment states kept; the
+  // lowest cost is kept, repeated while a move ends lower and the residuals stay coloured (3
+  // rounds at most). Runs only on coloured residuals.
   bool friction_restart = true;
   int coarse_segment_stride = 4;
   // Before the joint stage's full problem: its segment states alone, the parameters held
