@@ -912,11 +912,11 @@ class Fitter {
       if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
       if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
     }
-    if (is < 0 || iv < 0) return;
+    if (is < 0 || iv < 0 || !(joint_correlation_time() > kColoured)) return;
     double best = level_cost();
     const double factors[2][2] = {{1.04, 0.8}, {0.96, 1.25}};
     for (int round = 1; round <= kRounds; ++round) {
-      if (!(joint_correlation_time() > kColoured)) return;
+      if (round > 1 && !(joint_correlation_time() > kColoured)) return;
       const std::vector<double> z_est = z_;
       const std::vector<std::vector<Segment>> segments_est = segments_;
       std::vector<double> best_z = z_;
