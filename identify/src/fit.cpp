@@ -862,13 +862,51 @@ class Fitter {
     return tau;
   }
 
+  // The friction pair (static_n, stribeck_mps) of z moved from `from` by the factors, within
+  // bounds. A pair with either at a bound has left its valley (seed 60 of the study: static_n at
+  // 0, where a factor moves nothing): then both move from their start values.
+  void move_friction(const std::vector<double>& from, int is, int iv, const double f[2]) {
+    auto at_bound = [&](int i) {
+      const FreeParameter& fp = free_[i];
+      const double span = fp.z_upper - fp.z_lower;
+      return from[i] - fp.z_lower < 1e-6 * span || fp.z_upper - from[i] < 1e-6 * span;
+    };
+    const bool from_start = at_bound(is) || at_bound(iv);
+    for (int k = 0; k < 2; ++k) {
+      const int i = k == 0 ? is : iv;
+      const FreeParameter& fp = free_[i];
+      const double v = (from_start ? fp.start : fp.value(from[i])) * f[k];
+      z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
+                         fp.z_upper);
+    }
+  }
+
+  // One pass of the full joint level from the current point: the state pass, the joint solve, the repair.
+  bool full_level_pass(FitOutput* out) {
+    level_ = -1;
+    StageSummary ss;
+    solve_states(&ss);
+    out->stages.push_back(ss);
+    StageSummary cs;
+    const bool ok = solve(Stage::joint, &cs, &out->message);
+    out->stages.push_back(cs);
+    if (ok && options_.segment_repair) segment_repair(out);
+    return ok;
+  }
+
   // A joint stage whose residuals stay coloured (correlation time above kColoured) may sit in a
-  // second minimum of the low-speed friction: run it again from the joint stage's start with the
-  // friction pair moved from the estimate along its valley both ways, keep the lowest cost.
-  template <class Levels>  // std::vector<Level>, declared below
-  void friction_restart(FitOutput* out, const std::vector<double>& z_start,
-                        const std::vector<std::vector<Segment>>& segments_start, const Levels& levels_start) {
+  // second minimum of the low-speed friction. The friction pair is moved from the estimate along
+  // its valley both ways (x1.04, x0.8 and x0.96, x1.25) and the full level solved again from
+  // there, the other parameters and the segment states where the estimate left them; the lowest
+  // cost is kept, and while a move ends lower and the residuals stay coloured the moves are tried
+  // again from the new estimate (at most kRounds rounds). A move that ends lower with white
+  // residuals ends the restart (the other move ran 50-110 s on seed 2 to end back in the second
+  // minimum). Not a rerun from the joint stage's start (the first version): on seed 30 of the
+  // study every such rerun's coarse level ended in the same point and its full level in the same
+  // second minimum; the minimum is one of the full level.
+  void friction_restart(FitOutput* out) {
     constexpr double kColoured = 3.0;
+    constexpr int kRounds = 3;
     int is = -1, iv = -1;
     for (std::size_t i = 0; i < free_.size(); ++i) {
       if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
@@ -876,36 +914,35 @@ class Fitter {
     }
     if (is < 0 || iv < 0 || !(joint_correlation_time() > kColoured)) return;
     double best = level_cost();
-    std::vector<double> best_z = z_;
-    std::vector<std::vector<Segment>> best_segments = segments_;
-    const std::vector<double> z_est = z_;
     const double factors[2][2] = {{1.04, 0.8}, {0.96, 1.25}};
-    for (const auto& f : factors) {
-      z_ = z_start;
-      segments_ = segments_start;
-      for (std::size_t l = 0; l < levels_.size(); ++l) levels_[l].segments = levels_start[l].segments;
-      for (int k = 0; k < 2; ++k) {
-        const int i = k == 0 ? is : iv;
-        const FreeParameter& fp = free_[i];
-        const double v = fp.value(z_est[i]) * f[k];
-        z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
-                           fp.z_upper);
+    for (int round = 1; round <= kRounds; ++round) {
+      if (round > 1 && !(joint_correlation_time() > kColoured)) return;
+      const std::vector<double> z_est = z_;
+      const std::vector<std::vector<Segment>> segments_est = segments_;
+      std::vector<double> best_z = z_;
+      std::vector<std::vector<Segment>> best_segments = segments_;
+      bool moved = false;
+      for (const auto& f : factors) {
+        z_ = z_est;
+        segments_ = segments_est;
+        move_friction(z_est, is, iv, f);
+        FitOutput trial;
+        const bool ok = full_level_pass(&trial);
+        const double cost = ok ? level_cost() : HUGE_VAL;
+        char note[160];
+        std::snprintf(note, sizeof note, ", friction restart %d x%.2f, x%.2f (cost %.6g against %.6g, %s)", round, f[0],
+                      f[1], cost, best, cost < best ? "kept" : "not kept");
+        for (StageSummary& st : trial.stages) {
+          st.method += note;
+          out->stages.push_back(st);
+        }
+        if (cost < best) best = cost, best_z = z_, best_segments = segments_, moved = true;
+        if (cost == best && !(joint_correlation_time() > kColoured)) break;  // white: the data explained
       }
-      FitOutput trial;
-      const bool ok = run_joint(&trial);
-      const double cost = ok ? level_cost() : HUGE_VAL;
-      char note[160];
-      std::snprintf(note, sizeof note, ", friction restart x%.2f, x%.2f (cost %.6g against %.6g, %s)", f[0], f[1], cost,
-                    best, cost < best ? "kept" : "not kept");
-      for (StageSummary& st : trial.stages) {
-        st.method += note;
-        out->stages.push_back(st);
-      }
-      if (cost < best) best = cost, best_z = z_, best_segments = segments_;
+      z_ = best_z;
+      segments_ = best_segments;
+      if (!moved) return;
     }
-    z_ = best_z;
-    segments_ = best_segments;
-    level_ = -1;
   }
 
   FitOutput run() {
@@ -915,11 +952,8 @@ class Fitter {
       if (!active_slots(stage)) continue;
       if (stage == Stage::joint) {
         if (options_.friction_grid) friction_grid();
-        const std::vector<double> z_start = z_;
-        const std::vector<std::vector<Segment>> segments_start = segments_;
-        const auto levels_start = levels_;
         if (!run_joint(&out)) return out;
-        if (options_.friction_restart) friction_restart(&out, z_start, segments_start, levels_start);
+        if (options_.friction_restart) friction_restart(&out);
         continue;
       }
       StageSummary summary;
@@ -1486,7 +1520,51 @@ class Fitter {
     out->covariance_z = 0.5 * (c + c.transpose());
     out->sandwich_z =
         cluster_sandwich(jac, residuals, row_weight, layout, out->covariance_z, w, nf, z_cols, &out->clusters);
+    // The joint stage: the covariance of what the solver estimated (every channel weighted by its
+    // noise sigma), with each channel's own residual variance and correlation time.
+    if (pooled_joint)
+      out->covariance_z =
+          channel_sandwich(jac, layout, acc, dof_share, out->covariance_z / (pooled * tau_max), w, nf, z_cols);
     return true;
+  }
+
+  // S^-1 (sum over data rows of v_c tau_c j j^T) S^-1: the covariance of the unit-weight joint
+  // estimator when each channel class c has white-equivalent residual variance v_c tau_c, with
+  // S^-1 the (pseudo-)inverse of its marginal information and j a data row's marginal Jacobian
+  // (the segment states eliminated: j_theta - W^T j_state). The continuity rows are in S (they
+  // tie the states) but not in the meat: they are constraints, not measurements. Where the
+  // classes' variances differ (on the study's seeds the encoder's residual variance is 0.26-0.74
+  // of its estimated noise's, the force's and the pressures' 0.73-1.28), one pooled variance
+  // misstates every parameter's interval (those the other channels determine came out 1.3-1.5x
+  // too wide).
+  Eigen::MatrixXd channel_sandwich(const ceres::CRSMatrix& jac, const std::vector<BlockRows>& layout,
+                                   const std::vector<ClassStats>& acc, double dof_share, const Eigen::MatrixXd& s_inv,
+                                   const Eigen::MatrixXd& w, int nf, int z_cols) const {
+    std::vector<double> v(kChannelClasses, 0.0);
+    for (int c = 0; c < kChannelClasses; ++c)
+      if (c != kContinuityClass && acc[c].n > 0)
+        v[c] = acc[c].sum2 / (static_cast<double>(acc[c].n) * dof_share) * acc[c].correlation_time();
+    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(nf, nf);
+    Eigen::VectorXd j(nf);
+    for (const BlockRows& b : layout)
+      for (int k = 0; k < b.samples; ++k)
+        for (int ch = 0; ch < b.channels; ++ch) {
+          const int r = b.first_row + k * b.channels + ch;
+          const double vc = v[class_of(b, ch)];
+          if (vc == 0.0) continue;
+          j.setZero();
+          for (int i = jac.rows[r]; i < jac.rows[r + 1]; ++i) {
+            const int col = jac.cols[i];
+            if (col >= z_cols)
+              j -= jac.values[i] * w.row(col - z_cols).transpose();
+            else if (col < nf)
+              j(col) += jac.values[i];
+          }
+          meat.selfadjointView<Eigen::Lower>().rankUpdate(j, vc);
+        }
+    meat = meat.selfadjointView<Eigen::Lower>();
+    const Eigen::MatrixXd c = s_inv * meat * s_inv;
+    return 0.5 * (c + c.transpose());
   }
 
   // The full joint problem's residuals and Jacobian (tangent columns: the free parameters, then
