@@ -724,9 +724,7 @@ class Fitter {
     const double fv[5] = {0.4, 0.63, 1.0, 1.6, 2.5};
     auto z_at = [&](int i, double base_z, double factor) {
       const FreeParameter& fp = free_[i];
-      const double v = fp.value(base_z) * factor;
-      const double z = fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale;
-      return std::clamp(z, fp.z_lower, fp.z_upper);
+      return std::clamp(fp.z_of(fp.value(base_z) * factor), fp.z_lower, fp.z_upper);
     };
     const double z_static = is >= 0 ? z_[is] : 0.0, z_stribeck = iv >= 0 ? z_[iv] : 0.0;
     double best = HUGE_VAL, best_s = z_static, best_v = z_stribeck;
@@ -825,41 +823,46 @@ class Fitter {
   // segments are the same, its states; the new segments' states are fitted first with the
   // parameters held (the state pass), except on the first pass (the parameters are far).
   bool run_joint(FitOutput* out) {
-    // One pass at the current level: the optional state pass, the joint solve, the repair.
-    auto pass = [&](bool state_pass) {
-      if (state_pass && options_.joint_state_pass) {
-        StageSummary ss;
-        solve_states(&ss);
-        out->stages.push_back(ss);
-      }
-      StageSummary cs;
-      const bool ok = solve(Stage::joint, &cs, &out->message);
-      out->stages.push_back(cs);
-      if (ok && options_.segment_repair) segment_repair(out);
-      return ok;
-    };
     for (std::size_t lv = 0; lv < levels_.size(); ++lv) {
       level_ = static_cast<int>(lv);
       if (lv > 0) copy_states(levels_[lv - 1].segments, &levels_[lv].segments);
-      if (!pass(lv > 0)) return false;
+      if (!joint_pass(out, lv > 0 && options_.joint_state_pass)) return false;
     }
     level_ = -1;
     if (!levels_.empty()) copy_states(levels_.back().segments, &segments_);
-    return pass(!levels_.empty());
+    return joint_pass(out, !levels_.empty() && options_.joint_state_pass);
   }
 
-  // The largest correlation time (samples, Sokal's window) of the full joint problem's data
-  // residuals at the current estimate: about 1 when the model explains the data to its noise.
-  double joint_correlation_time() {
+  // One pass at the current level: the state pass (when asked), the joint solve, the repair.
+  bool joint_pass(FitOutput* out, bool state_pass) {
+    if (state_pass) {
+      StageSummary ss;
+      solve_states(&ss);
+      out->stages.push_back(ss);
+    }
+    StageSummary cs;
+    const bool ok = solve(Stage::joint, &cs, &out->message);
+    out->stages.push_back(cs);
+    if (ok && options_.segment_repair) segment_repair(out);
+    return ok;
+  }
+
+  // The full joint problem at the current estimate, from one evaluation: its cost (HUGE_VAL when
+  // it cannot be evaluated, as level_cost) and the largest correlation time (samples, Sokal's
+  // window) of its data residuals, about 1 when the model explains the data to its noise.
+  struct JointFit {
+    double cost = HUGE_VAL, correlation_time = HUGE_VAL;
+  };
+  JointFit joint_fit() {
     std::vector<BlockRows> layout;
     double cost = 0.0;
     std::vector<double> r;
-    if (!evaluate_joint(&cost, &r, &layout)) return HUGE_VAL;
+    if (!evaluate_joint(&cost, &r, &layout)) return {};
     const std::vector<ClassStats> acc = class_statistics(layout, r);
     double tau = 1.0;
     for (int c = 0; c < kChannelClasses; ++c)
       if (c != kContinuityClass && acc[c].sum2 > 0.0) tau = std::max(tau, acc[c].correlation_time());
-    return tau;
+    return {std::isfinite(cost) ? cost : HUGE_VAL, tau};
   }
 
   // The friction pair (static_n, stribeck_mps) of z moved from `from` by the factors, within
@@ -875,23 +878,8 @@ class Fitter {
     for (int k = 0; k < 2; ++k) {
       const int i = k == 0 ? is : iv;
       const FreeParameter& fp = free_[i];
-      const double v = (from_start ? fp.start : fp.value(from[i])) * f[k];
-      z_[i] = std::clamp(fp.kind == Scale::log ? std::log(v / fp.start) : (v - fp.start) / fp.scale, fp.z_lower,
-                         fp.z_upper);
+      z_[i] = std::clamp(fp.z_of((from_start ? fp.start : fp.value(from[i])) * f[k]), fp.z_lower, fp.z_upper);
     }
-  }
-
-  // One pass of the full joint level from the current point: the state pass, the joint solve, the repair.
-  bool full_level_pass(FitOutput* out) {
-    level_ = -1;
-    StageSummary ss;
-    solve_states(&ss);
-    out->stages.push_back(ss);
-    StageSummary cs;
-    const bool ok = solve(Stage::joint, &cs, &out->message);
-    out->stages.push_back(cs);
-    if (ok && options_.segment_repair) segment_repair(out);
-    return ok;
   }
 
   // A joint stage whose residuals stay coloured (correlation time above kColoured) may sit in a
@@ -912,11 +900,12 @@ class Fitter {
       if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
       if (free_[i].id == ParamId::stribeck_mps) iv = static_cast<int>(i);
     }
-    if (is < 0 || iv < 0 || !(joint_correlation_time() > kColoured)) return;
-    double best = level_cost();
+    if (is < 0 || iv < 0) return;
+    const JointFit start = joint_fit();
+    double best = start.cost, best_tau = start.correlation_time;  // of the point kept so far
     const double factors[2][2] = {{1.04, 0.8}, {0.96, 1.25}};
     for (int round = 1; round <= kRounds; ++round) {
-      if (round > 1 && !(joint_correlation_time() > kColoured)) return;
+      if (!(best_tau > kColoured)) return;
       const std::vector<double> z_est = z_;
       const std::vector<std::vector<Segment>> segments_est = segments_;
       std::vector<double> best_z = z_;
@@ -927,8 +916,10 @@ class Fitter {
         segments_ = segments_est;
         move_friction(z_est, is, iv, f);
         FitOutput trial;
-        const bool ok = full_level_pass(&trial);
-        const double cost = ok ? level_cost() : HUGE_VAL;
+        level_ = -1;
+        const bool ok = joint_pass(&trial, true);
+        const JointFit fit = joint_fit();
+        const double cost = ok ? fit.cost : HUGE_VAL;
         char note[160];
         std::snprintf(note, sizeof note, ", friction restart %d x%.2f, x%.2f (cost %.6g against %.6g, %s)", round, f[0],
                       f[1], cost, best, cost < best ? "kept" : "not kept");
@@ -936,8 +927,9 @@ class Fitter {
           st.method += note;
           out->stages.push_back(st);
         }
-        if (cost < best) best = cost, best_z = z_, best_segments = segments_, moved = true;
-        if (cost == best && !(joint_correlation_time() > kColoured)) break;  // white: the data explained
+        if (cost < best)
+          best = cost, best_tau = fit.correlation_time, best_z = z_, best_segments = segments_, moved = true;
+        if (cost == best && !(fit.correlation_time > kColoured)) break;  // white: the data explained
       }
       z_ = best_z;
       segments_ = best_segments;

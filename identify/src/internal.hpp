@@ -85,6 +85,7 @@ struct FreeParameter {
   double z_lower = 0.0, z_upper = 0.0;
   double value(double z) const;
   double dvalue_dz(double z) const;
+  double z_of(double value) const;  // the inverse of value(), unclamped
 };
 std::vector<FreeParameter> free_parameters(const IdentifyOptions& options);
 

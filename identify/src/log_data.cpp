@@ -250,6 +250,7 @@ void check_excitation(const LogData& log, const std::vector<Stage>& stages) {
 
 double FreeParameter::value(double z) const { return kind == Scale::log ? start * std::exp(z) : start + scale * z; }
 double FreeParameter::dvalue_dz(double z) const { return kind == Scale::log ? start * std::exp(z) : scale; }
+double FreeParameter::z_of(double v) const { return kind == Scale::log ? std::log(v / start) : (v - start) / scale; }
 
 std::vector<FreeParameter> free_parameters(const IdentifyOptions& options) {
   std::vector<FreeParameter> out;

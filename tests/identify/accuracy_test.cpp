@@ -122,6 +122,20 @@ TEST(IdentifyAccuracy, SegmentRepairRestartsSegmentsStuckInTheirOwnMinimum) {
   EXPECT_GE(kept, 1) << r.summary.FullReport();
 }
 
+// The low-speed friction of the truth's minimum (static within 0.5 %, Stribeck within 3 %) and
+// white residuals there.
+void expect_main_friction_minimum(const IdentifyResult& r, const plant::Params& truth) {
+  for (const auto& e : r.estimates) {
+    if (e.id == ParamId::static_n) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
+    }
+    if (e.id == ParamId::stribeck_mps) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
+    }
+  }
+  EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
+}
+
 // Seed 6: the joint stage ends in the second minimum of the low-speed friction (static_n 31.33 N,
 // stribeck_mps 0.0166 m/s against 32.5 and 0.013) with coloured residuals (correlation time
 // 11.7 samples); the friction restart finds the main one (measured 32.505 N, 0.012994 m/s,
@@ -136,15 +150,7 @@ TEST(IdentifyAccuracy, FrictionRestartLeavesTheSecondFrictionMinimum) {
     if (st.method.find("friction restart") != std::string::npos && st.method.find(", kept") != std::string::npos)
       ++kept;
   EXPECT_GE(kept, 1) << r.summary.FullReport();
-  for (const auto& e : r.estimates) {
-    if (e.id == ParamId::static_n) {
-      EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
-    }
-    if (e.id == ParamId::stribeck_mps) {
-      EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
-    }
-  }
-  EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
+  expect_main_friction_minimum(r, truth);
 }
 
 // Seed 60: the joint stage ends with static_n at its lower bound 0 (cost 1.797e6 against 3e4 on
@@ -155,15 +161,7 @@ TEST(IdentifyAccuracy, FrictionRestartMovesAPairAtItsBoundFromItsStart) {
   const plant::Params truth = far_truth();
   const IdentifyResult r = study_fit(60, truth);
   ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
-  for (const auto& e : r.estimates) {
-    if (e.id == ParamId::static_n) {
-      EXPECT_NEAR(e.estimate, truth[e.id], 0.005 * truth[e.id]);
-    }
-    if (e.id == ParamId::stribeck_mps) {
-      EXPECT_NEAR(e.estimate, truth[e.id], 0.03 * truth[e.id]);
-    }
-  }
-  EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
+  expect_main_friction_minimum(r, truth);
 }
 
 }  // namespace

@@ -217,6 +217,16 @@ int main(int argc, char** argv) {
   // The hand-set SMFC with equivalent control on the model: the yardstick, the reference and a row.
   const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, true).start;
   std::vector<controller::ControllerConfig> yardstick = {handset_eq};
+  // The objective every tuning of the run shares.
+  auto objective_of = [&](tune::TuneOptions& o) {
+    o.objective.threads = threads;
+    o.objective.case_aggregate = aggregate;
+    if (reference_eq) o.objective.reference = handset_eq;
+    if (tune_noisy) {
+      o.objective.rig = tune::RigMode::noisy;
+      o.objective.seed = tune_seed;  // not the judging seed
+    }
+  };
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
                  const controller::ControllerConfig* from) {
     const tune::TunePreset pr = tune::make_preset(p, model, true);
@@ -224,8 +234,7 @@ int main(int argc, char** argv) {
     o.start = from ? *from : pr.start;
     o.parameters = pr.parameters;
     o.budget = b;
-    o.objective.threads = threads;
-    o.objective.case_aggregate = aggregate;
+    objective_of(o);
     o.warm_starts = std::move(warm);
     o.restarts = restarts;
     if (common_baseline) o.baselines = yardstick;
@@ -234,11 +243,6 @@ int main(int argc, char** argv) {
       for (const auto& v : tune::default_validation_scenarios()) o.objective.scenarios.push_back(v);
     } else if (validation) {
       o.validation = tune::default_validation_scenarios();
-    }
-    if (reference_eq) o.objective.reference = handset_eq;
-    if (tune_noisy) {
-      o.objective.rig = tune::RigMode::noisy;
-      o.objective.seed = tune_seed;  // not the judging seed
     }
     tuned[p] = tune::tune(model, o);
     used[p] += tuned[p].summary.evaluations;
@@ -290,21 +294,15 @@ int main(int argc, char** argv) {
     std::printf(
         "| case | joint SMC IAE (N s) | per-case SMC IAE (N s) | change | evaluations | status | c1, alpha1, alpha2, "
         "lambda, eps, ratio1, ratio2 |\n|---|---|---|---|---|---|---|\n");
+    const tune::TunePreset pr = tune::make_preset(Preset::smc, model, true);
     for (std::size_t k = 0; k < in_sample.size(); ++k) {
-      const tune::TunePreset pr = tune::make_preset(Preset::smc, model, true);
       tune::TuneOptions o;
       o.start = joint;
       o.parameters = pr.parameters;
       o.budget = budget / 2;
-      o.objective.threads = threads;
-      o.objective.case_aggregate = aggregate;
+      objective_of(o);
       o.objective.scenarios = {in_sample[k]};
       o.holdout.clear();
-      if (reference_eq) o.objective.reference = handset_eq;
-      if (tune_noisy) {
-        o.objective.rig = tune::RigMode::noisy;
-        o.objective.seed = tune_seed;
-      }
       const tune::TuneResult r = tune::tune(model, o);
       const double mine = on_truth(truth, r.best, {in_sample[k]}, threads)[0].metrics.iae_ns;
       const double theirs = joint_on_truth[k].metrics.iae_ns;

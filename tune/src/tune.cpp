@@ -314,6 +314,27 @@ void set_equivalent_plant(controller::ControllerConfig& c, const plant::Params& 
   if (eq.enabled) eq.plant = plant;
 }
 
+// The objective as tune() scores it: a model-based reference built on the plant tuned on, and
+// with robust variants their aggregate over plants.
+ObjectiveOptions objective_options_on(const plant::Params& plant, const TuneOptions& options) {
+  ObjectiveOptions o = options.objective;
+  set_equivalent_plant(o.reference, plant);  // a model-based yardstick is built on this plant too
+  if (options.robust.variants > 0) {
+    o.aggregate = options.robust.aggregate;
+    o.k_std = options.robust.k_std;
+  }
+  return o;
+}
+
+// The controllers whose per-case best is every case's yardstick (empty: the start's own costs).
+std::vector<controller::ControllerConfig> yardstick_baselines(const plant::Params& plant, const TuneOptions& options,
+                                                              const ObjectiveOptions& objective_options) {
+  std::vector<controller::ControllerConfig> baselines = options.baselines;
+  if (baselines.empty() && options.yardstick == Yardstick::reference) baselines.push_back(objective_options.reference);
+  for (auto& b : baselines) set_equivalent_plant(b, plant);
+  return baselines;
+}
+
 }  // namespace
 
 const char* to_string(Termination termination) {
@@ -599,24 +620,13 @@ Termination worst_status(const std::vector<TuneResult>& runs) {
 }
 
 // The restarts' results on one objective: the in-sample and validation cases at the first
-// restart's noise seed, against the yardstick every restart used.
+// restart's noise seed, against the yardstick every restart used (Validation's objective).
 std::vector<double> common_costs(const std::vector<TuneResult>& runs, const TuneOptions& options,
                                  const plant::Params& plant) {
-  ObjectiveOptions o = options.objective;
-  set_equivalent_plant(o.reference, plant);
-  o.scenarios.insert(o.scenarios.end(), options.validation.begin(), options.validation.end());
-  if (options.robust.variants > 0) {
-    o.aggregate = options.robust.aggregate;
-    o.k_std = options.robust.k_std;
-  }
-  Objective objective(runs.front().variants, o);
-  std::vector<controller::ControllerConfig> baselines = options.baselines;
-  if (baselines.empty() && options.yardstick == Yardstick::reference) baselines.push_back(o.reference);
-  for (auto& b : baselines) set_equivalent_plant(b, plant);
-  objective.set_baselines(baselines.empty() ? objective.evaluate(runs.front().start)
-                                            : best_per_case(objective, baselines));
+  const ObjectiveOptions o = objective_options_on(plant, options);
+  Validation common(runs.front(), o, yardstick_baselines(plant, options, o), options);
   std::vector<double> costs;
-  for (const auto& r : runs) costs.push_back(objective.cost(r.best));
+  for (const auto& r : runs) costs.push_back(common.objective.cost(r.best));
   return costs;
 }
 
@@ -692,12 +702,7 @@ TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, con
     fallback = PlantUncertainty::relative(plant, options.robust.relative_std);
   result.variants =
       draw_variants(plant, uncertainty && !uncertainty->empty() ? *uncertainty : fallback, options.robust);
-  ObjectiveOptions objective_options = options.objective;
-  set_equivalent_plant(objective_options.reference, plant);  // a model-based yardstick is built on this plant too
-  if (options.robust.variants > 0) {
-    objective_options.aggregate = options.robust.aggregate;
-    objective_options.k_std = options.robust.k_std;
-  }
+  const ObjectiveOptions objective_options = objective_options_on(plant, options);
   Objective objective(result.variants, objective_options);
 
   nlopt::srand(static_cast<unsigned long>(options.seed));
@@ -708,9 +713,7 @@ TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, con
   // a case made worse than the start is what the case aggregate penalises.
   const std::vector<double> x0 = parameterisation.to_vector(result.start);
   result.start_evaluation = objective.evaluate(result.start);
-  std::vector<controller::ControllerConfig> baselines = options.baselines;
-  if (baselines.empty() && options.yardstick == Yardstick::reference) baselines.push_back(objective_options.reference);
-  for (auto& b : baselines) set_equivalent_plant(b, plant);
+  const std::vector<controller::ControllerConfig> baselines = yardstick_baselines(plant, options, objective_options);
   objective.set_baselines(baselines.empty() ? result.start_evaluation : best_per_case(objective, baselines));
   objective.aggregate(result.start_evaluation);
   try {
