@@ -61,6 +61,46 @@ TEST(Objective, DeterministicForASeedWhateverTheThreads) {
   EXPECT_NE(a, other.cost(c));  // the noise really is seeded
 }
 
+TEST(Objective, NoiseDrawsScoreTheMeanOfTheirRealisations) {
+  ObjectiveOptions o = testing::short_objective();
+  o.rig = RigMode::noisy;
+  o.seed = 42;
+  o.threads = 2;
+  const auto c = builtin_controller_config("smfc");
+  // Draw d is the single-draw objective at seed + 1000 d.
+  std::vector<Evaluation> single;
+  for (std::uint64_t d = 0; d < 3; ++d) {
+    ObjectiveOptions one = o;
+    one.seed = o.seed + 1000 * d;
+    Objective objective(testing::nominal_plant(), one);
+    single.push_back(objective.evaluate(c));
+  }
+  o.noise_draws = 3;
+  Objective three(testing::nominal_plant(), o);
+  const Evaluation ev = three.evaluate(c);
+  ASSERT_EQ(ev.episodes.size(), single[0].episodes.size());
+  for (std::size_t i = 0; i < ev.episodes.size(); ++i) {
+    double iae = 0.0, tv = 0.0, worst = 0.0;
+    for (const auto& s : single) {
+      iae += s.episodes[i].metrics.iae_ns / 3.0;
+      tv += s.episodes[i].metrics.tv_per_s / 3.0;
+      worst = std::max(worst, s.episodes[i].metrics.max_abs_n);
+    }
+    EXPECT_NEAR(ev.episodes[i].metrics.iae_ns, iae, 1e-12 * iae) << ev.episodes[i].scenario;
+    EXPECT_NEAR(ev.episodes[i].metrics.tv_per_s, tv, 1e-12 * tv) << ev.episodes[i].scenario;
+    EXPECT_EQ(ev.episodes[i].metrics.max_abs_n, worst) << ev.episodes[i].scenario;
+    EXPECT_NE(ev.episodes[i].metrics.iae_ns, single[0].episodes[i].metrics.iae_ns);  // the draws differ
+  }
+  o.threads = 1;
+  Objective serial(testing::nominal_plant(), o);
+  EXPECT_EQ(serial.cost(c), ev.cost);  // deterministic whatever the threads
+  // Without noise every draw would be the same episode: refused.
+  o.rig = RigMode::model;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("noise_draws"), std::string::npos);
+}
+
 TEST(Objective, UnstableControllerGetsALargeFiniteCost) {
   ObjectiveOptions o = testing::short_objective();
   o.scenarios = {*sim::find_scenario("sine-high-p3")};

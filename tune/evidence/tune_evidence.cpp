@@ -3,7 +3,8 @@
 //                            [--budget 2000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
 //                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
-//                            [--per-case 1] [--tune-seed 7] [--restarts 1]
+//                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
+//                            [--judge-draws 1]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -33,12 +34,17 @@ struct Entry {
   const tune::TuneResult* tuning = nullptr;
 };
 
+// Noise realisations every controller is judged on (--judge-draws): each case's metrics are their
+// mean. Draw 0 is seed 1's noise, what a single judging run always had.
+int judge_draws = 1;
+
 std::vector<tune::EpisodeScore> on_truth(const plant::Params& truth, const controller::ControllerConfig& c,
                                          const std::vector<sim::Scenario>& scenarios, int threads) {
   tune::ObjectiveOptions o;
   o.scenarios = scenarios;
   o.rig = tune::RigMode::noisy;  // the simulated rig: noise, 12-bit converters, valve deadband and lag
   o.seed = 1;
+  o.noise_draws = judge_draws;
   o.threads = threads;
   o.normalisation = tune::Normalisation::range_duration;
   tune::Objective objective({tune::PlantVariant{"truth", truth, 0.0}}, o);
@@ -155,9 +161,17 @@ int main(int argc, char** argv) {
   bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
   bool train_extra = false;     // the validation cases join the objective instead of choosing
   std::uint64_t tune_seed = 7;  // the noise of the tuning objective (the judging seed is 1)
+  int noise_draws = 1;          // noise realisations per evaluation of the tuning objective
   int restarts = 3;             // independent searches per controller (pneuforce tune's default)
   bool per_case = false;        // also: the SMC tuned on each case alone (what one gain set costs)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
+  // Options come in pairs; a lone word (--help, or an option without its value) is refused.
+  if (argc % 2 == 0) {
+    std::fprintf(stderr,
+                 "usage: tune_evidence [--OPTION VALUE]... (the options are listed at the top of "
+                 "tune/evidence/tune_evidence.cpp and in docs/tuning.md)\n");
+    return 2;
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--plant"))
       plant_file = argv[i + 1];
@@ -181,6 +195,10 @@ int main(int argc, char** argv) {
       train_extra = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--restarts"))
       restarts = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--noise-draws"))
+      noise_draws = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--judge-draws"))
+      judge_draws = std::stoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--tune-seed"))
       tune_seed = std::stoull(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--per-case"))
@@ -225,6 +243,7 @@ int main(int argc, char** argv) {
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;
       o.objective.seed = tune_seed;  // not the judging seed
+      o.objective.noise_draws = noise_draws;
     }
   };
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,

@@ -116,9 +116,10 @@ controller::ControllerConfig reference_controller(TableReader& r, const std::str
 }
 
 void read_objective(TableReader r, ObjectiveOptions& o, const std::string& config_dir) {
-  refuse_unknown(r, {"scenarios", "error_metric", "normalisation", "reference", "error_weight", "chattering_weight",
-                     "air_weight", "chattering_scale_per_s", "air_scale_g_per_s", "rig", "seed", "failure_cost",
-                     "max_error_n", "threads", "case_aggregate", "regret_weight", "soft_max_temperature"});
+  refuse_unknown(
+      r, {"scenarios", "error_metric", "normalisation", "reference", "error_weight", "chattering_weight", "air_weight",
+          "chattering_scale_per_s", "air_scale_g_per_s", "rig", "seed", "noise_draws", "failure_cost", "max_error_n",
+          "threads", "case_aggregate", "regret_weight", "soft_max_temperature"});
   if (r.has("scenarios")) {
     try {
       o.scenarios = scenarios_by_name(string_array(r, "scenarios"));
@@ -161,6 +162,8 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
       r.fail("rig", "expected \"ideal\", \"model\" or \"noisy\", got \"" + *m + "\"");
   }
   o.seed = r.whole_number<std::uint64_t>("seed", o.seed, 0.0, kTwoTo64, "expected a whole number in [0, 2^64)");
+  o.noise_draws =
+      r.whole_number<int>("noise_draws", o.noise_draws, 1.0, 1000.0, "expected a whole number in [1, 1000]");
   o.failure_cost = r.number("failure_cost", o.failure_cost);
   o.max_error_n = r.number("max_error_n", o.max_error_n);
   o.threads =
@@ -305,6 +308,7 @@ std::string tune_options_to_json(const TuneOptions& o) {
                     {"air_scale_g_per_s", b.air_scale_g_per_s},
                     {"rig", to_string(b.rig)},
                     {"seed", b.seed},
+                    {"noise_draws", b.noise_draws},
                     {"failure_cost", b.failure_cost},
                     {"max_error_n", b.max_error_n},
                     {"threads", b.threads},

@@ -134,6 +134,9 @@ bool ObjectiveOptions::IsValid(std::string* error) const {
         std::pair{failure_cost, "failure_cost"}, std::pair{max_error_n, "max_error_n"}})
     if (!(std::isfinite(v) && v > 0.0)) return refuse(std::string(key) + ": must be a finite number > 0");
   if (threads < 0) return refuse("threads: must be >= 0 (0: every core)");
+  if (noise_draws < 1) return refuse("noise_draws: must be >= 1");
+  if (noise_draws > 1 && rig != RigMode::noisy)
+    return refuse("noise_draws: more than one draw needs rig = noisy (without noise every draw is the same episode)");
   if (!(std::isfinite(k_std) && k_std >= 0.0)) return refuse("k_std: must be a finite number >= 0");
   if (!(std::isfinite(regret_weight) && regret_weight >= 0.0))
     return refuse("regret_weight: must be a finite number >= 0");
@@ -152,6 +155,9 @@ struct Objective::Pool {
 };
 
 namespace {
+// Seed offset between noise draws: above any restart's offset (restart k tunes at seed + k).
+constexpr std::uint64_t kDrawSeedStride = 1000;
+
 int resolve_threads(int requested) {
   if (requested > 0) return requested;
   return std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -238,8 +244,12 @@ const std::vector<int>& Objective::ordered_jobs(int jobs) {
 
 void Objective::run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out) {
   const std::size_t n_scen = options_.scenarios.size();
-  const int jobs = static_cast<int>(variants_.size() * n_scen);
-  out.assign(static_cast<std::size_t>(jobs), EpisodeScore{});
+  const std::size_t episodes = variants_.size() * n_scen;
+  const int jobs = static_cast<int>(episodes) * options_.noise_draws;
+  out.assign(episodes, EpisodeScore{});
+  // With several draws every job writes its own slot of draws_, reduced below in a fixed order.
+  std::vector<EpisodeScore>& slots = options_.noise_draws > 1 ? draws_ : out;
+  slots.assign(static_cast<std::size_t>(jobs), EpisodeScore{});
   std::string why;
   const bool valid = config.IsValid(&why);
   std::unique_ptr<controller::Controller> prototype;
@@ -251,8 +261,10 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
   const std::vector<int>& order = ordered_jobs(jobs);
   const WorkerPool::Job job = [&](int worker, int k) {
     const int j = order[static_cast<std::size_t>(k)];
-    const auto v = static_cast<std::size_t>(j) / n_scen, s = static_cast<std::size_t>(j) % n_scen;
-    EpisodeScore& e = out[static_cast<std::size_t>(j)];
+    const std::size_t episode = static_cast<std::size_t>(j) % episodes;
+    const std::size_t draw = static_cast<std::size_t>(j) / episodes;
+    const std::size_t v = episode / n_scen, s = episode % n_scen;
+    EpisodeScore& e = slots[static_cast<std::size_t>(j)];
     e.scenario = options_.scenarios[s].name;
     e.variant = static_cast<int>(v);
     if (!valid) {
@@ -278,7 +290,8 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
       }
     }
     // The seed depends on the job only: the same noise whatever thread runs it.
-    eo.rig.seed = options_.seed * 1000003ULL + static_cast<std::uint64_t>(j);
+    // Draw d has the noise a single draw has at seed + 1000 d (draw 0: the seed's own).
+    eo.rig.seed = (options_.seed + kDrawSeedStride * draw) * 1000003ULL + static_cast<std::uint64_t>(episode);
     try {
       const sim::EpisodeResult r = sim::run_closed_loop(
           variants_[v].params, *pool_->controllers[static_cast<std::size_t>(worker)], scenario, eo);
@@ -299,6 +312,37 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     }
   };
   pool_->workers.run(jobs, job);
+  if (options_.noise_draws > 1) mean_over_draws(out);
+}
+
+// Each episode's metrics become their mean over the draws (the cost is linear in them, so its
+// score is the mean cost); the largest error is the largest of any draw. One failed draw fails
+// the episode, at the shortest simulated fraction.
+void Objective::mean_over_draws(std::vector<EpisodeScore>& out) const {
+  const std::size_t episodes = out.size();
+  const double n = static_cast<double>(options_.noise_draws);
+  for (std::size_t i = 0; i < episodes; ++i) {
+    EpisodeScore& e = out[i];
+    e = EpisodeScore{draws_[i].scenario, draws_[i].variant, sim::Metrics{}, true, {}, 1.0, 0.0};
+    for (int d = 0; d < options_.noise_draws; ++d) {
+      const EpisodeScore& x = draws_[static_cast<std::size_t>(d) * episodes + i];
+      sim::Metrics& m = e.metrics;
+      m.rmse_n += x.metrics.rmse_n / n;
+      m.rmse_pct += x.metrics.rmse_pct / n;
+      m.iae_ns += x.metrics.iae_ns / n;
+      m.ise_n2s += x.metrics.ise_n2s / n;
+      m.itae_ns2 += x.metrics.itae_ns2 / n;
+      m.tv_per_s += x.metrics.tv_per_s / n;
+      m.air_g += x.metrics.air_g / n;
+      m.max_abs_n = std::max(m.max_abs_n, x.metrics.max_abs_n);
+      if (!x.ok && e.ok) {
+        e.ok = false;
+        e.failure = "noise draw " + std::to_string(d + 1) + ": " + x.failure;
+      }
+      e.simulated_fraction = std::min(e.simulated_fraction, x.simulated_fraction);
+    }
+    e.cost = score(e, i % options_.scenarios.size());
+  }
 }
 
 double Objective::score(const EpisodeScore& e, std::size_t scenario) const {

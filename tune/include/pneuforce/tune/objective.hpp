@@ -74,6 +74,12 @@ struct ObjectiveOptions {
   // noisy: each episode's noise is seeded by seed and the episode's index.
   RigMode rig = RigMode::model;
   std::uint64_t seed = 1;
+  // noisy: every episode is simulated with this many noise realisations and scored on their
+  // mean (docs/tuning.md, "Noise draws"). On this plant a fixed controller's cost moves by
+  // 10 % between realisations, because whether a hold ends in stick-slip hunting depends on the
+  // noise; one realisation lets the search tune to the luck of it. Draw d has the noise a single
+  // draw has at seed + 1000 d, so 1 reproduces earlier runs.
+  int noise_draws = 1;
   // A failed episode costs failure_cost*(2 - fraction of the duration simulated): large,
   // finite, and smaller for a controller that lasts longer (a slope for the optimiser).
   double failure_cost = 100.0;
@@ -145,6 +151,7 @@ class Objective {
     double error, chattering, air;
   };
   void run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out);
+  void mean_over_draws(std::vector<EpisodeScore>& out) const;
   double score(const EpisodeScore& e, std::size_t scenario) const;
   const std::vector<int>& ordered_jobs(int jobs);
 
@@ -153,7 +160,8 @@ class Objective {
   std::vector<Scale> scales_;   // per scenario
   std::vector<int> job_order_;  // jobs, longest episode first (ordered_jobs)
   std::vector<EpisodeScore> reference_scores_;
-  std::vector<double> baselines_;  // per episode (variant-major), empty: raw costs
+  std::vector<EpisodeScore> draws_;  // noise_draws > 1: every draw's episodes, draw-major
+  std::vector<double> baselines_;    // per episode (variant-major), empty: raw costs
   struct Pool;
   std::unique_ptr<Pool> pool_;
   long long evaluations_ = 0;
