@@ -95,6 +95,9 @@ void setup(CLI::App& root) {
                   "Global algorithm: GN_CRS2_LM, GN_ISRES, GN_DIRECT_L, G_MLSL_LDS or none");
   cmd->add_option("--local", o->choices.local, "Local polish: LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD or none");
   cmd->add_flag("--noise", o->choices.noise, "Simulate with the rig's sensor noise and 12-bit converters (seeded)");
+  cmd->add_option("--noise-draws", o->choices.noise_draws,
+                  "With --noise: noise realisations each evaluation is scored on (their mean)")
+      ->check(CLI::Range(1, 1000));
   cmd->add_flag("--ideal", o->choices.ideal, "Simulate the plant alone: no valve deadband or lag, exact sensors");
   cmd->add_option("--config", o->choices.config,
                   "Tuning configuration TOML ([search], [objective], [parameters], [robust])");

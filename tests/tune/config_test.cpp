@@ -149,6 +149,8 @@ restarts = 3
 case_aggregate = "soft_max"
 soft_max_temperature = 0.1
 regret_weight = 2.0
+rig = "noisy"
+noise_draws = 4
 [parameters]
 equivalent = false
 fixed_gains = true
@@ -164,6 +166,7 @@ scenarios = ["sine-1hz", "smooth-steps-p1.5"]
   EXPECT_EQ(o.objective.case_aggregate, CaseAggregate::soft_max);
   EXPECT_DOUBLE_EQ(o.objective.soft_max_temperature, 0.1);
   EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
+  EXPECT_EQ(o.objective.noise_draws, 4);
   EXPECT_FALSE(o.parameters.equivalent);
   EXPECT_TRUE(o.parameters.fixed_gains);
   ASSERT_EQ(o.holdout.size(), 2u);
@@ -180,6 +183,7 @@ scenarios = ["sine-1hz", "smooth-steps-p1.5"]
   EXPECT_NE(error_of("[objective]\ncase_aggregate = \"max\"\n").find("objective.case_aggregate"), std::string::npos);
   EXPECT_NE(error_of("[search]\nstarts = 0\n").find("search.starts"), std::string::npos);
   EXPECT_NE(error_of("[search]\nrestarts = 0\n").find("search.restarts"), std::string::npos);
+  EXPECT_NE(error_of("[objective]\nnoise_draws = 0\n").find("objective.noise_draws"), std::string::npos);
   EXPECT_NE(error_of("[holdout]\nscenarios = [\"sine-lo\"]\n").find("holdout.scenarios"), std::string::npos);
 }
 

@@ -34,6 +34,7 @@ TEST(TuneOptions, FlagsChooseAndNoneClears) {
   c.noise = true;
   c.budget = 50;
   c.restarts = 1;
+  c.noise_draws = 3;
   const tune::TuneOptions t = tune_options(c);
   EXPECT_EQ(t.start.kind, controller::ControllerKind::pi);
   EXPECT_EQ(t.yardstick, tune::Yardstick::start);
@@ -43,6 +44,7 @@ TEST(TuneOptions, FlagsChooseAndNoneClears) {
   EXPECT_EQ(t.objective.rig, tune::RigMode::noisy);
   EXPECT_EQ(t.budget, 50);
   EXPECT_EQ(t.restarts, 1);
+  EXPECT_EQ(t.objective.noise_draws, 3);
 }
 
 TEST(TuneOptions, BadChoicesNameTheOption) {
@@ -63,6 +65,9 @@ TEST(TuneOptions, BadChoicesNameTheOption) {
   c = TuneChoices{};
   c.noise = c.ideal = true;
   EXPECT_NE(refused(c).find("--noise and --ideal"), std::string::npos);
+  c = TuneChoices{};
+  c.noise_draws = 2;  // without noise every draw is the same episode
+  EXPECT_NE(refused(c).find("--noise-draws"), std::string::npos) << refused(c);
   c = TuneChoices{};
   c.warm_starts = {"/nonexistent/tuned.toml"};
   EXPECT_NE(refused(c).find("/nonexistent/tuned.toml"), std::string::npos) << refused(c);

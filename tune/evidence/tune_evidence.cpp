@@ -10,11 +10,13 @@
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
 // on the simulated rig (the truth: --plant, with sensor noise and converters) on the six
 // reference cases and the held-out set, and prints the tables and the bars as Markdown.
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pneuforce/plant/params.hpp"
@@ -30,8 +32,9 @@ using tune::Preset;
 struct Entry {
   std::string name;
   controller::ControllerConfig config;
-  std::vector<tune::EpisodeScore> in_sample, held_out;  // on the truth
+  std::vector<tune::EpisodeScore> in_sample, held_out;  // on the truth, means over the judging draws
   const tune::TuneResult* tuning = nullptr;
+  std::vector<double> held_out_sums;  // summed held-out IAE of each judging draw
 };
 
 // Noise realisations every controller is judged on (--judge-draws): each case's metrics are their
@@ -55,6 +58,56 @@ double sum_iae(const std::vector<tune::EpisodeScore>& e) {
   double s = 0.0;
   for (const auto& x : e) s += x.metrics.iae_ns;
   return s;
+}
+
+// The summed IAE of each judging draw alone (draw d is seed 1 + 1000 d, the draws on_truth averages).
+std::vector<double> sums_per_draw(const plant::Params& truth, const controller::ControllerConfig& c,
+                                  const std::vector<sim::Scenario>& scenarios, int threads) {
+  const int draws = judge_draws;
+  judge_draws = 1;
+  std::vector<double> sums;
+  for (int d = 0; d < draws; ++d) {
+    tune::ObjectiveOptions o;
+    o.scenarios = scenarios;
+    o.rig = tune::RigMode::noisy;
+    o.seed = 1 + 1000ULL * static_cast<std::uint64_t>(d);
+    o.threads = threads;
+    o.normalisation = tune::Normalisation::range_duration;
+    tune::Objective objective({tune::PlantVariant{"truth", truth, 0.0}}, o);
+    sums.push_back(sum_iae(objective.evaluate(c).episodes));
+  }
+  judge_draws = draws;
+  return sums;
+}
+
+// Mean and standard error of the mean.
+std::pair<double, double> mean_se(const std::vector<double>& x) {
+  const double n = static_cast<double>(x.size());
+  double m = 0.0, v = 0.0;
+  for (double a : x) m += a / n;
+  for (double a : x) v += (a - m) * (a - m);
+  return {m, x.size() > 1 ? std::sqrt(v / (n - 1.0) / n) : 0.0};
+}
+
+// Held-out sums over the judging draws: each controller's mean and its standard error, and the
+// tuned SMFC's paired difference to each tuned controller (the same noise in both, so the
+// difference's error is smaller than either sum's).
+void judged_sums(const std::vector<Entry>& entries) {
+  if (entries.back().held_out_sums.size() < 2) return;
+  const Entry& smfc = entries.back();
+  std::printf("\n#### Held out over %zu noise draws: summed IAE (N s), mean +- standard error\n\n",
+              smfc.held_out_sums.size());
+  std::printf("| controller | summed IAE | tuned SMFC minus it (paired) |\n|---|---|---|\n");
+  for (const auto& e : entries) {
+    const auto [m, se] = mean_se(e.held_out_sums);
+    std::vector<double> diff;
+    for (std::size_t d = 0; d < e.held_out_sums.size(); ++d) diff.push_back(smfc.held_out_sums[d] - e.held_out_sums[d]);
+    const auto [dm, dse] = mean_se(diff);
+    if (&e == &smfc)
+      std::printf("| %s | %.1f +- %.1f | - |\n", e.name.c_str(), m, se);
+    else
+      std::printf("| %s | %.1f +- %.1f | %+.1f +- %.1f |\n", e.name.c_str(), m, se, dm, dse);
+  }
 }
 
 void table(const char* title, const std::vector<Entry>& entries, bool held_out) {
@@ -111,7 +164,7 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
   const auto held_out = tune::default_holdout_scenarios();
   std::vector<Entry> entries;
   const tune::TunePreset pr = tune::make_preset(Preset::smfc, model, true);
-  entries.push_back({"start (hand-set SMFC + eq)", pr.start, {}, {}, nullptr});
+  entries.push_back({"start (hand-set SMFC + eq)", pr.start, {}, {}, nullptr, {}});
   std::vector<tune::TuneResult> results;
   results.reserve(3);
   for (tune::CaseAggregate a :
@@ -124,7 +177,8 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
     o.objective.case_aggregate = a;
     results.push_back(tune::tune(model, o));
     std::fprintf(stderr, "%s: %s\n", tune::to_string(a), results.back().summary.BriefReport().c_str());
-    entries.push_back({std::string("tuned with ") + tune::to_string(a), results.back().best, {}, {}, &results.back()});
+    entries.push_back(
+        {std::string("tuned with ") + tune::to_string(a), results.back().best, {}, {}, &results.back(), {}});
   }
   for (auto& e : entries) {
     e.in_sample = on_truth(truth, e.config, in_sample, threads);
@@ -339,21 +393,25 @@ int main(int argc, char** argv) {
 
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
-  entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr});
-  entries.push_back({"hand-set SMFC + equivalent control", handset_eq, {}, {}, nullptr});
+  entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}});
+  entries.push_back({"hand-set SMFC + equivalent control", handset_eq, {}, {}, nullptr, {}});
   const std::pair<Preset, const char*> names[] = {{Preset::pi, "tuned PI + eq"},
                                                   {Preset::smc, "tuned SMC + eq"},
                                                   {Preset::model_based_smc, "tuned model-based SMC"},
                                                   {Preset::smfc_fixed_gains, "tuned SMFC, fixed gains + eq (ablation)"},
                                                   {Preset::smfc, "tuned SMFC + eq"}};
-  for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p]});
+  for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p], {}});
   for (auto& e : entries) {
     e.in_sample = on_truth(truth, e.config, in_sample, threads);
     e.held_out = on_truth(truth, e.config, held_out, threads);
+    if (judge_draws > 1) e.held_out_sums = sums_per_draw(truth, e.config, held_out, threads);
   }
 
-  std::printf("### Evidence: plant %s, model %s, budget %lld\n\n", plant_file.c_str(),
-              model_file.empty() ? "(the truth)" : model_file.c_str(), budget);
+  std::printf(
+      "### Evidence: plant %s, model %s, budget %lld, restarts %d, tuning noise seed %llu with %d draw(s), judged "
+      "on %d draw(s)\n\n",
+      plant_file.c_str(), model_file.empty() ? "(the truth)" : model_file.c_str(), budget, restarts,
+      static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws);
   std::printf(
       "| controller | terms | evaluations | time (s) | status | cost in sample | cost held out "
       "|\n|---|---|---|---|---|---|---|\n");
@@ -368,6 +426,7 @@ int main(int argc, char** argv) {
   }
   table("In sample (the six reference cases)", entries, false);
   table("Held out (never seen by the objective)", entries, true);
+  judged_sums(entries);
   memberships(tuned[Preset::smfc].start, tuned[Preset::smfc].best);
 
   // The bars (issue 13).
