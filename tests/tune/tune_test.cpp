@@ -322,6 +322,27 @@ TEST(Tune, ValidationChoosesAmongTheLocalSearchResults) {
   }
 }
 
+TEST(Tune, ValidationNeverReturnsWorseThanAWarmStart) {
+  auto o = short_pi_tuning(40);
+  sim::Scenario steps = *sim::find_scenario("smooth-steps-p0.5");
+  steps.duration_s = 2.0;
+  o.validation = {steps};
+  controller::ControllerConfig slow = controller::builtin_controller_config("pi");
+  slow.pi.ki *= 0.5;
+  o.warm_starts = {controller::builtin_controller_config("pi"), slow};
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const TuneSummary& s = r.summary;
+  EXPECT_GE(s.candidates, 3) << s.FullReport();  // the best in sample and both warm starts
+  auto union_options = o.objective;
+  union_options.scenarios.push_back(steps);
+  Objective u(testing::nominal_plant(), union_options);
+  u.set_baselines(u.evaluate(r.start));
+  EXPECT_NEAR(u.cost(r.best), s.validation_cost, 1e-12);
+  // Scored on the in-sample and validation cases together, the result is at most every warm start.
+  for (const auto& w : o.warm_starts) EXPECT_LE(s.validation_cost, u.cost(w) + 1e-12) << s.FullReport();
+  if (s.chosen.rfind("warm start", 0) == 0) EXPECT_GT(s.best_cost, s.best_in_sample_cost - 1e-12);
+}
+
 TEST(Tune, RobustTuningUsesTheVariants) {
   auto o = short_pi_tuning(6);
   o.robust.variants = 2;

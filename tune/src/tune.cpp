@@ -442,7 +442,7 @@ struct Validation {
 // The final choice: the best point in sample, the best of every multi-start local search and
 // the refined basin (the end of the stages that followed the basin chosen on validation).
 void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisation& p, Validation& validation,
-                          const std::vector<double>& refined) {
+                          const std::vector<double>& refined, const std::vector<controller::ControllerConfig>& warm) {
   // The best in sample is scored as itself (it may be a warm start, exact); the others by box point.
   double best = validation.objective.cost(result.best);
   s.chosen = "best in sample";
@@ -455,6 +455,13 @@ void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisa
   for (const auto& st : s.stages)
     if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty()) consider("best of " + st.stage, st.best_x);
   if (!refined.empty() && s.basin != "best in sample") consider("refined " + s.basin, refined);
+  // The warm starts as themselves: a search that found nothing better on the cases it was not
+  // tuned on returns the controller it started from, not a point that is only better in sample.
+  for (std::size_t k = 0; k < warm.size(); ++k) {
+    ++s.candidates;
+    const double c = validation.objective.cost(warm[k]);
+    if (c < best) best = c, s.chosen = "warm start " + std::to_string(k + 1), result.best = warm[k];
+  }
   s.validation_cost = best;
   result.best_vector = p.to_vector(result.best);
 }
@@ -766,7 +773,7 @@ TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, con
   result.best_vector = search.best_x;
   result.best = search.best_exact ? *search.best_exact : parameterisation.to_config(search.best_x);
   s.best_in_sample_cost = search.best_cost;
-  if (validation) choose_on_validation(result, s, parameterisation, *validation, refined);
+  if (validation) choose_on_validation(result, s, parameterisation, *validation, refined, warm);
   result.cost_history = std::move(search.cost_history);
   result.best_history = std::move(search.best_history);
   result.best_evaluation = objective.evaluate(result.best);
