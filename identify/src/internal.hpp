@@ -33,6 +33,7 @@ struct LogData {
   std::vector<double> xf, vf, af, p1f, p2f, ff;
   std::vector<double> filter_kernel;  // g itself (2 half_width + 1 taps): the friction is filtered in the fit
   int filter_half_width = 0;
+  double filter_sigma_samples = 0.0;  // g's standard deviation
   NoiseSigma sigma;
   // Force samples at the sensor's rail (clipped_at_rail): they say only that the force was at
   // least that large, so the fit gives them no residual (empty: none). `f_clipped_near` also

@@ -174,6 +174,7 @@ LogData log_data_from_rig_log(const db::RigLog& log, const std::string& name, co
   savitzky_golay(out.x, out.period_s, half_width, &out.x_smooth, &out.v_smooth, &out.a_smooth);
   // 4 ms: the bandwidth of the +-10 ms quadratic fit above, about 40 Hz.
   const double sigma_samples = std::max(1.5, 0.002 / out.period_s);
+  out.filter_sigma_samples = sigma_samples;
   gaussian_filter(out.x, out.period_s, sigma_samples, 0, &out.xf, &out.filter_half_width, &out.filter_kernel);
   gaussian_filter(out.x, out.period_s, sigma_samples, 1, &out.vf, &out.filter_half_width);
   gaussian_filter(out.x, out.period_s, sigma_samples, 2, &out.af, &out.filter_half_width);

@@ -1,12 +1,12 @@
 // Monte Carlo calibration of the identification's intervals (study.hpp).
 #include "pneuforce/identify/study.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
-#include <Eigen/Dense>
-
+#include "idim.hpp"
 #include "internal.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/identify/experiment.hpp"
@@ -18,9 +18,12 @@ namespace {
 using plant::ParamId;
 
 struct Samples {
-  std::vector<double> est, se, ls, ls_se;
-  int covered = 0, agree = 0;
+  std::vector<double> est, se, ls, ls_se, iv, iv_se;
+  int covered = 0, agree = 0, iv_agree = 0;
 };
+
+// Within 2 combined standard errors of each other.
+bool within_2se(double a, double a_se, double b, double b_se) { return std::abs(a - b) < 2.0 * std::hypot(a_se, b_se); }
 
 // The mechanics-only configuration of the slide: its geometry, mass, viscous and Coulomb free
 // and 30 % off, everything else fixed at the truth.
@@ -37,33 +40,6 @@ IdentifyOptions slide_configuration(const plant::Params& truth) {
   }
   o.stages = {Stage::mechanics};
   return o;
-}
-
-// IDIM-LS: the force balance M a + B v + Fc t(v) (1 - e(v)) = F - Fs e(v) t(v) on the parallel-
-// filtered signals (the same Gaussian as the identification), with t = tanh(v / smoothing) and
-// e = exp(-(v / vs)^2) at the known Fs, vs; ordinary least squares and its textbook errors
-// s^2 (X^T X)^-1, which assume white equation errors.
-void idim_ls(const db::RigLog& rig_log, const plant::Params& truth, double est[3], double se[3]) {
-  const detail::LogData log = detail::log_data_from_rig_log(rig_log, "slide", truth, 0.01);
-  const plant::Model<double> m(truth);
-  const int hw = log.filter_half_width, n = static_cast<int>(log.rows());
-  const int rows = n - 2 * hw;
-  Eigen::MatrixXd x(rows, 3);
-  Eigen::VectorXd y(rows);
-  const double pa = truth[ParamId::ambient_pa], fs = truth[ParamId::static_n];
-  for (int k = hw; k < n - hw; ++k) {
-    const double v = log.vf[k];
-    const double t = std::tanh(v / truth[ParamId::friction_smoothing_mps]);
-    const double e = std::exp(-std::pow(v / truth[ParamId::stribeck_mps], 2));
-    const double drive = m.area1 * (log.p1f[k] - pa) - m.area2 * (log.p2f[k] - pa);
-    x.row(k - hw) << log.af[k], v, t * (1.0 - e);
-    y(k - hw) = drive - fs * e * t;
-  }
-  const Eigen::MatrixXd xtx = x.transpose() * x;
-  const Eigen::Vector3d beta = xtx.ldlt().solve(x.transpose() * y);
-  const double s2 = (y - x * beta).squaredNorm() / (rows - 3);
-  const Eigen::Matrix3d cov = s2 * xtx.inverse();
-  for (int i = 0; i < 3; ++i) est[i] = beta(i), se[i] = std::sqrt(cov(i, i));
 }
 
 double mean_of(const std::vector<double>& v) {
@@ -166,8 +142,14 @@ StudyResult run_study(const StudyOptions& so) {
         std::fclose(csv);
       }
     }
-    double ls[3] = {0, 0, 0}, ls_se[3] = {0, 0, 0};
-    if (mech) idim_ls(logs.front(), truth, ls, ls_se);
+    detail::IdimEstimate ls, iv;
+    if (mech) {
+      const detail::LogData log = detail::log_data_from_rig_log(logs.front(), "slide", truth, 0.01);
+      ls = detail::idim_ls(log, truth);
+      iv = detail::idim_iv(log, truth, ls);
+      out.iv_failed += iv.ok ? 0 : 1;
+      out.iv_iterations = std::max(out.iv_iterations, iv.iterations);
+    }
     for (std::size_t j = 0; j < ids.size(); ++j) {
       const ParameterEstimate* e = nullptr;
       for (const auto& row : r.estimates)
@@ -177,9 +159,14 @@ StudyResult run_study(const StudyOptions& so) {
       s.se.push_back(e->std_error);
       s.covered += truth[ids[j]] >= e->ci_low && truth[ids[j]] <= e->ci_high ? 1 : 0;
       if (mech) {
-        s.ls.push_back(ls[j]);
-        s.ls_se.push_back(ls_se[j]);
-        s.agree += std::abs(ls[j] - e->estimate) < 2.0 * std::hypot(ls_se[j], e->std_error) ? 1 : 0;
+        s.ls.push_back(ls.est[j]);
+        s.ls_se.push_back(ls.se[j]);
+        s.agree += within_2se(ls.est[j], ls.se[j], e->estimate, e->std_error) ? 1 : 0;
+      }
+      if (mech && iv.ok) {
+        s.iv.push_back(iv.est[j]);
+        s.iv_se.push_back(iv.se[j]);
+        s.iv_agree += within_2se(iv.est[j], iv.se[j], e->estimate, e->std_error) ? 1 : 0;
       }
     }
   }
@@ -199,6 +186,10 @@ StudyResult run_study(const StudyOptions& so) {
     row.ls_mean_std_error = mean_of(s.ls_se);
     row.ls_empirical_std = std_of(s.ls);
     row.agreement = ok > 0 && mech ? s.agree / ok : 0.0;
+    row.iv_mean_estimate = mean_of(s.iv);
+    row.iv_mean_std_error = mean_of(s.iv_se);
+    row.iv_empirical_std = std_of(s.iv);
+    row.iv_agreement = s.iv.empty() ? 0.0 : s.iv_agree / static_cast<double>(s.iv.size());
     out.rows.push_back(row);
   }
   return out;
@@ -209,9 +200,12 @@ std::string StudyResult::markdown(const std::string& command) const {
   std::string out = "`" + command + "`: " + std::to_string(runs) + " identifications, " + std::to_string(failed) +
                     " failed, " + std::to_string(mean_time_s).substr(0, 5) + " s each\n\n";
   const bool ls = !rows.empty() && rows.front().ls_mean_std_error > 0.0;
+  if (ls)
+    out += "IDIM-IV: " + std::to_string(iv_failed) + " of " + std::to_string(runs - failed) +
+           " seeds did not converge, at most " + std::to_string(iv_iterations) + " simulations each\n\n";
   out += "| parameter | truth | mean estimate | bias / std | empirical std | mean std error | ratio | 95 % coverage |";
-  out += ls ? " LS mean | LS mean se | LS empirical std | agree (2 se) "
-              "|\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+  out += ls ? " LS mean | LS mean se | LS empirical std | agree (2 se) | IV mean | IV mean se | IV empirical std | "
+              "IV agree (2 se) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
             : "\n|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows) {
     std::snprintf(buf, sizeof buf, "| %s | %.6g | %.6g | %+.2f | %.3g | %.3g | %.2f | %.0f %% |", r.name.c_str(),
@@ -219,8 +213,9 @@ std::string StudyResult::markdown(const std::string& command) const {
                   r.empirical_std, r.mean_std_error, r.ratio, 100.0 * r.coverage);
     out += buf;
     if (ls) {
-      std::snprintf(buf, sizeof buf, " %.6g | %.3g | %.3g | %.0f %% |", r.ls_mean_estimate, r.ls_mean_std_error,
-                    r.ls_empirical_std, 100.0 * r.agreement);
+      std::snprintf(buf, sizeof buf, " %.6g | %.3g | %.3g | %.0f %% | %.6g | %.3g | %.3g | %.0f %% |",
+                    r.ls_mean_estimate, r.ls_mean_std_error, r.ls_empirical_std, 100.0 * r.agreement,
+                    r.iv_mean_estimate, r.iv_mean_std_error, r.iv_empirical_std, 100.0 * r.iv_agreement);
       out += buf;
     }
     out += "\n";

@@ -19,6 +19,7 @@ TEST(IdentifyCoverage, MechanicsIntervalsMeanWhatTheySay) {
   const StudyResult r = run_study(o);
   std::cout << r.markdown("identify_study mechanics 12 8") << "\n";
   EXPECT_EQ(r.failed, 0) << r.failure_messages;
+  EXPECT_EQ(r.iv_failed, 0) << "IDIM-IV: a simulation left the stroke or the iteration did not converge";
   ASSERT_EQ(r.rows.size(), 3u);
   for (const auto& row : r.rows) {
     EXPECT_GT(row.ratio, 0.5) << row.name << ": standard errors too small for the spread of the estimates";
@@ -30,6 +31,13 @@ TEST(IdentifyCoverage, MechanicsIntervalsMeanWhatTheySay) {
     EXPECT_GT(row.ls_mean_std_error, row.mean_std_error / 3.0) << row.name << ": LS standard errors";
     EXPECT_LT(row.ls_mean_std_error, row.mean_std_error * 3.0) << row.name << ": LS standard errors";
     EXPECT_LT(std::abs(row.ls_mean_estimate - row.truth), 0.01 * row.truth) << row.name << ": LS estimate";
+    // IDIM-IV removes that bias (the filtered friction, instruments from the simulated model):
+    // centred on the truth, intervals of comparable width, and within its errors of the
+    // identification on most seeds.
+    EXPECT_LT(std::abs(row.iv_mean_estimate - row.truth), 0.001 * row.truth) << row.name << ": IV estimate";
+    EXPECT_GT(row.iv_mean_std_error, row.mean_std_error / 3.0) << row.name << ": IV standard errors";
+    EXPECT_LT(row.iv_mean_std_error, row.mean_std_error * 3.0) << row.name << ": IV standard errors";
+    EXPECT_GE(row.iv_agreement, 0.5) << row.name << ": IV and identification disagree";
   }
 }
 

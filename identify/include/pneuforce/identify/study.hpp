@@ -3,7 +3,8 @@
 // repeated with independent noise seeds, and per free parameter the spread of the estimates
 // against the standard errors the identification reported for them.
 //   mechanics  a simulated slide (simulated_slide_log), stages = mechanics, mass, viscous and
-//              Coulomb free; with a plain linear least-squares cross-check (IDIM-LS) per seed
+//              Coulomb free; with a plain linear least-squares cross-check (IDIM-LS) and its
+//              instrumental-variable version (IDIM-IV) per seed
 //   joint      the default three-stage fit of three simulated-rig logs (multisine,
 //              random-steps with 3 kg, chirp) from a truth 30 % away from the start values
 #include <cstdint>
@@ -48,11 +49,17 @@ struct CoverageRow {
   double ls_mean_estimate = 0.0, ls_mean_std_error = 0.0, ls_empirical_std = 0.0;
   // Seeds whose identification and LS estimates differ by less than 2 combined standard errors.
   double agreement = 0.0;
+  // The IDIM-IV cross-check (mechanics only): least squares with the filtered friction and
+  // instruments from the model simulated with the previous estimate; over the seeds where it
+  // converged, as the LS columns above.
+  double iv_mean_estimate = 0.0, iv_mean_std_error = 0.0, iv_empirical_std = 0.0, iv_agreement = 0.0;
 };
 
 struct StudyResult {
   std::vector<CoverageRow> rows;
   int runs = 0, failed = 0;      // identifications run, and those that did not succeed
+  int iv_failed = 0;             // seeds whose IDIM-IV left the stroke or did not converge
+  int iv_iterations = 0;         // the most simulations one IDIM-IV needed
   double mean_time_s = 0.0;      // per identification
   std::string failure_messages;  // the first few
   // The table in Markdown, with the command line that made it.
