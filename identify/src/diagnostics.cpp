@@ -173,4 +173,23 @@ std::string explain_line(const std::vector<ResidualDiagnostic>& diagnostics) {
   return buf;
 }
 
+void judge_noise_level(IdentifySummary* s) {
+  // Only the joint stage's channels: there the model is driven by the commands, which carry no
+  // noise, so a right model leaves the sensors' noise (0.26-1.16 of its estimate on good fits).
+  // The mechanics and valves stages alone are driven by measured signals whose noise the
+  // simulation integrates (a good slide fit: x residual 317 encoder noise variances), and
+  // continuity is a constraint, not a measurement.
+  for (const ResidualStats& r : s->residuals)
+    if (r.channel.rfind("joint ", 0) == 0 && r.variance_factor > s->worst_variance_factor)
+      s->worst_variance_factor = r.variance_factor, s->worst_variance_channel = r.channel;
+  s->above_noise = s->worst_variance_factor > kAboveNoiseFactor;
+  if (!s->above_noise) return;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "the fit ends above its noise: %s residual variance %.2f times its noise variance (limit %.1f; a "
+                "local minimum, or a model that does not explain the data)",
+                s->worst_variance_channel.c_str(), s->worst_variance_factor, kAboveNoiseFactor);
+  s->above_noise_line = buf;
+}
+
 }  // namespace pneuforce::identify::detail

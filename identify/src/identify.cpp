@@ -201,6 +201,7 @@ IdentifyResult identify(const std::vector<db::RigLog>& estimation, const std::ve
         s.diagnostics.push_back(std::move(d));
     }
     s.explains = detail::explain_line(s.diagnostics);
+    detail::judge_noise_level(&s);
     s.ok = true;
     std::string diverged;
     for (const auto& f : s.fits)

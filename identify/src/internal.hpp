@@ -135,4 +135,7 @@ std::vector<ResidualDiagnostic> residual_diagnostics(const LogData& log, const L
 // Empty when every diagnostic passes, else the one line for the worst failing one.
 std::string explain_line(const std::vector<ResidualDiagnostic>& diagnostics);
 
+// Fills summary's worst_variance_* and above_noise* from its residuals (diagnostics.cpp).
+void judge_noise_level(IdentifySummary* summary);
+
 }  // namespace pneuforce::identify::detail

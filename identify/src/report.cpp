@@ -30,8 +30,9 @@ std::string flags_of(const ParameterEstimate& e) {
 }  // namespace
 
 std::string IdentifySummary::BriefReport() const {
-  std::string out = format("Identification %s: %d free parameters, %d residuals, %.1f s", ok ? "CONVERGED" : "FAILED",
-                           free_parameter_count, residual_count, total_time_s);
+  const char* verdict = !ok ? "FAILED" : above_noise ? "CONVERGED ABOVE ITS NOISE" : "CONVERGED";
+  std::string out = format("Identification %s: %d free parameters, %d residuals, %.1f s", verdict, free_parameter_count,
+                           residual_count, total_time_s);
   for (const auto& st : stages)
     out += format("; %s (%s) %d it (%s), %.2f s, cost %.4g -> %.4g", to_string(st.stage), st.method.c_str(),
                   st.iterations, to_string(st.termination_type), st.time_s, st.initial_cost, st.final_cost);
@@ -43,6 +44,7 @@ std::string IdentifySummary::BriefReport() const {
         break;
       }
   if (!message.empty()) out += ". " + message;
+  if (above_noise) out += ". Warning: " + above_noise_line;
   if (!explains.empty()) out += ". Warning: " + explains;
   return out + "\n";
 }
@@ -85,6 +87,11 @@ std::string IdentifySummary::FullReport() const {
   for (const auto& r : residuals)
     out += format("%-18s %9d %10.3f %10.3f %10.2f %11.3f%% %10.4g %10.1f\n", r.channel.c_str(), r.count, r.mean,
                   r.std_dev, r.max_abs, 100.0 * r.outlier_fraction, r.variance_factor, r.correlation_samples);
+  out += above_noise ? above_noise_line + "\n"
+         : worst_variance_channel.empty()
+             ? "Residual variance against the noise not judged (no joint stage: the inputs' noise is in it).\n"
+             : format("Largest residual variance %.2f noise variances (%s), within the limit %.1f.\n",
+                      worst_variance_factor, worst_variance_channel.c_str(), kAboveNoiseFactor);
   if (!diagnostics.empty()) {
     out +=
         "\nDoes the model explain the data (free-run residuals, 1 sample per lag; 99 % band; Ljung-Box at 99 %; "
@@ -101,6 +108,7 @@ std::string IdentifySummary::FullReport() const {
                     : !d.white                  ? "coloured"
                                                 : "input-correlated");
     out += explains.empty() ? "Every channel's residual is white and uncorrelated with the inputs.\n" : explains + "\n";
+    if (above_noise) out += above_noise_line + "\n";
   }
   if (!undetermined.empty()) {
     out += "\nNot determined by the data (rank-deficient Jacobian):";

@@ -68,6 +68,9 @@ TEST(IdentifyAccuracy, RecoversAFarTruthWithHonestIntervals) {
   // while P(at least 12) = 0.86: this case covers 10 (mass 2.7 standard errors off, at 0.02 %).
   EXPECT_GE(covered, 10) << r.summary.FullReport();
   EXPECT_TRUE(r.summary.undetermined.empty());
+  EXPECT_FALSE(r.summary.above_noise) << r.summary.above_noise_line;
+  EXPECT_LT(r.summary.worst_variance_factor, kAboveNoiseFactor);
+  EXPECT_EQ(r.summary.BriefReport().find("ABOVE ITS NOISE"), std::string::npos);
 
   ASSERT_EQ(r.summary.fits.size(), 4u);
   const LogFit& val = r.summary.fits.back();
@@ -134,6 +137,28 @@ void expect_main_friction_minimum(const IdentifyResult& r, const plant::Params& 
     }
   }
   EXPECT_LT(r.summary.residual_correlation_samples, 2.0) << "white residuals in the main minimum";
+  EXPECT_FALSE(r.summary.above_noise) << r.summary.above_noise_line;
+}
+
+// Seed 6 on 4 s logs without the friction restart: the joint stage converges in the second
+// friction minimum (measured: the encoder's residual variance 2.81 times its noise variance,
+// correlation time 12; with the restart 0.75 and 1.0). A converged fit that far above its
+// noise is flagged, not reported as a plain success.
+TEST(IdentifyAccuracy, AFitStuckInTheSecondFrictionMinimumIsFlaggedAboveItsNoise) {
+  IdentifyOptions options;
+  options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
+  options.friction_restart = false;
+  const IdentifyResult r = identify(joint_study_logs(far_truth(), 4.0, 6), {}, options);
+  ASSERT_TRUE(r.summary.ok) << r.summary.message;
+  EXPECT_TRUE(r.summary.above_noise) << r.summary.FullReport();
+  EXPECT_GT(r.summary.worst_variance_factor, kAboveNoiseFactor);
+  EXPECT_EQ(r.summary.worst_variance_channel, "joint x");
+  EXPECT_NE(r.summary.above_noise_line.find("joint x residual variance"), std::string::npos);
+  EXPECT_NE(r.summary.above_noise_line.find("times its noise variance"), std::string::npos);
+  const std::string brief = r.summary.BriefReport();
+  EXPECT_NE(brief.find("CONVERGED ABOVE ITS NOISE"), std::string::npos) << brief;
+  EXPECT_NE(brief.find(r.summary.above_noise_line), std::string::npos) << brief;
+  EXPECT_NE(r.summary.FullReport().find(r.summary.above_noise_line), std::string::npos);
 }
 
 // Seed 6: the joint stage ends in the second minimum of the low-speed friction (static_n 31.33 N,

@@ -60,6 +60,7 @@ TEST(IdentifyDiagnostics, QuietOnTheSpecRigAndFlagsLuGreFriction) {
   // The spec rig: the force residual is white and the summary says nothing.
   EXPECT_TRUE(spec.model_explains_data()) << spec.explains;
   EXPECT_EQ(spec.BriefReport().find("does not explain"), std::string::npos);
+  EXPECT_FALSE(spec.above_noise) << spec.above_noise_line;
   for (const char* log : {"chirp-21", "chirp-22"}) {
     const ResidualDiagnostic* f = find(spec, log, "f");
     ASSERT_NE(f, nullptr) << log;

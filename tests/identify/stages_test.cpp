@@ -53,6 +53,10 @@ TEST(IdentifyStages, MechanicsOnlyOnASlideSucceedsWithIntervalsThatCoverTheTruth
     EXPECT_GT(e.std_error, 1e-5 * t) << e.name;
   }
   EXPECT_EQ(free, 3);
+  // Its x residual is mostly the measured pressures' noise integrated (hundreds of encoder noise
+  // variances on a good fit): the level against the noise is judged on joint fits only.
+  EXPECT_FALSE(r.summary.above_noise) << r.summary.above_noise_line;
+  EXPECT_TRUE(r.summary.worst_variance_channel.empty());
   ASSERT_EQ(r.summary.fits.size(), 1u);
   const LogFit& fit = r.summary.fits.front();
   EXPECT_EQ(fit.simulation, Simulation::mechanics);

@@ -261,6 +261,9 @@ void store_identification(db::Store& store, const std::string& id, const identif
   }
   metrics.push_back({"", "residual_variance", r.summary.residual_variance});
   metrics.push_back({"", "residual_correlation_samples", r.summary.residual_correlation_samples});
+  // A converged fit several times above its noise (identify::kAboveNoiseFactor): a local minimum.
+  metrics.push_back({"", "residual_worst_variance_factor", r.summary.worst_variance_factor});
+  metrics.push_back({"", "residual_above_noise", r.summary.above_noise ? 1.0 : 0.0});
   metrics.push_back({"", "undetermined_count", static_cast<double>(r.summary.undetermined.size())});
   metrics.push_back({"", "total_time_s", r.summary.total_time_s});
   store.add_metrics(id, metrics);

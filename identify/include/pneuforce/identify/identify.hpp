@@ -228,6 +228,12 @@ struct ResidualDiagnostic {
   double quantization_step = 0.0;  // in the channel's unit, 0 when not quantized
 };
 
+// Residual variance over estimated noise variance beyond which a converged fit is flagged as
+// ending above its noise (IdentifySummary::above_noise). Good fits of the study's experiments
+// reach 1.16 (docs/identification.md, "A fit that ends above its noise"); the fit stuck in the
+// second friction minimum 2.77.
+inline constexpr double kAboveNoiseFactor = 2.0;
+
 struct IdentifySummary {
   bool ok = false;
   std::string message;  // why not, one line (or warnings when ok)
@@ -243,6 +249,16 @@ struct IdentifySummary {
   std::vector<ResidualDiagnostic> diagnostics;
   std::string explains;
   bool model_explains_data() const { return explains.empty(); }
+  // The fit's level against its noise: a fit stuck in a local minimum converges like any other
+  // but leaves residuals several times its noise. The joint stage's channel whose residual
+  // variance over its estimated noise variance (ResidualStats::variance_factor) is the largest
+  // (none without a joint stage: there the measured inputs' noise is in the residual);
+  // `above_noise` when that exceeds kAboveNoiseFactor, with one line naming the channel and the
+  // factor (also in BriefReport and the diagnostics of FullReport).
+  std::string worst_variance_channel;
+  double worst_variance_factor = 0.0;
+  bool above_noise = false;
+  std::string above_noise_line;
   std::vector<std::string> undetermined;  // parameter names the data cannot determine
   // Pooled over the channels: cost*2/(m - n), and the largest integrated autocorrelation time
   // (samples). The covariance weights each channel by its own pair (ResidualStats): m
