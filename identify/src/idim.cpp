@@ -72,6 +72,23 @@ std::vector<double> simulated_position(const LogData& log, plant::Params p, cons
   return {};
 }
 
+// The middle of the IV sandwich, sum over lags |l| <= lags of w_l sum_k z_k e_k e_(k+l) z_(k+l)^T
+// with Bartlett weights w_l = 1 - |l| / (lags + 1) (Newey-West). The textbook s^2 Z^T Z takes the
+// equation error as white; the filters colour it, and the IV's errors came out 0.64-0.69 of its
+// spread on 100 seeds. The friction column is filtered twice (the central difference's friction
+// by the kernel, the kernel's own support 2 hw + 1), so the error's correlation ends within 4 hw
+// lags (docs/identification.md, the mechanics Monte Carlo).
+Eigen::Matrix3d hac_scores(const Eigen::MatrixXd& z, const Eigen::VectorXd& e, int lags) {
+  const Eigen::MatrixXd ze = z.array().colwise() * e.array();
+  Eigen::Matrix3d s = ze.transpose() * ze;
+  const auto rows = static_cast<int>(ze.rows());
+  for (int l = 1; l <= lags && l < rows; ++l) {
+    const Eigen::Matrix3d g = ze.topRows(rows - l).transpose() * ze.bottomRows(rows - l);
+    s += (1.0 - l / (lags + 1.0)) * (g + g.transpose());
+  }
+  return s;
+}
+
 void store(const Eigen::Vector3d& theta, const Eigen::Matrix3d& cov, IdimEstimate* out) {
   for (int i = 0; i < 3; ++i) out->est[i] = theta(i), out->se[i] = std::sqrt(cov(i, i));
 }
@@ -116,8 +133,8 @@ IdimEstimate idim_iv(const LogData& log, const plant::Params& truth, const IdimE
     }
   }
   const Eigen::Matrix3d a_inv = (z.transpose() * measured.x).inverse();
-  const double s2 = (measured.y - measured.x * theta).squaredNorm() / static_cast<double>(measured.y.size() - 3);
-  store(theta, s2 * a_inv * (z.transpose() * z) * a_inv.transpose(), &out);
+  store(theta, a_inv * hac_scores(z, measured.y - measured.x * theta, 4 * log.filter_half_width) * a_inv.transpose(),
+        &out);
   out.iterations = std::min(out.iterations, 10);
   return out;
 }

@@ -22,7 +22,8 @@ IdimEstimate idim_ls(const LogData& log, const plant::Params& truth);
 // the central-difference velocity; the instruments are the same regressors computed from the
 // model's mechanics simulated with the previous estimate, driven by the measured pressures.
 // Iterated from `start` until no estimate moves by 1e-6 relative (at most 10 simulations);
-// errors s^2 (Z^T X)^-1 Z^T Z (X^T Z)^-1 with s^2 from y - X theta.
+// errors (Z^T X)^-1 S (X^T Z)^-1 with S the Bartlett (Newey-West) sum of the scores z_k e_k
+// over 4 filter half-widths of lags, e = y - X theta: the filters colour e.
 IdimEstimate idim_iv(const LogData& log, const plant::Params& truth, const IdimEstimate& start);
 
 }  // namespace pneuforce::identify::detail
