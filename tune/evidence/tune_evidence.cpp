@@ -41,17 +41,25 @@ struct Entry {
 // mean. Draw 0 is seed 1's noise, what a single judging run always had.
 int judge_draws = 1;
 
-std::vector<tune::EpisodeScore> on_truth(const plant::Params& truth, const controller::ControllerConfig& c,
-                                         const std::vector<sim::Scenario>& scenarios, int threads) {
+// The simulated rig (noise, 12-bit converters, valve deadband and lag) with `draws` noise
+// realisations from `seed`, each case's metrics their mean.
+std::vector<tune::EpisodeScore> judged(const plant::Params& truth, const controller::ControllerConfig& c,
+                                       const std::vector<sim::Scenario>& scenarios, int threads, std::uint64_t seed,
+                                       int draws) {
   tune::ObjectiveOptions o;
   o.scenarios = scenarios;
-  o.rig = tune::RigMode::noisy;  // the simulated rig: noise, 12-bit converters, valve deadband and lag
-  o.seed = 1;
-  o.noise_draws = judge_draws;
+  o.rig = tune::RigMode::noisy;
+  o.seed = seed;
+  o.noise_draws = draws;
   o.threads = threads;
   o.normalisation = tune::Normalisation::range_duration;
   tune::Objective objective({tune::PlantVariant{"truth", truth, 0.0}}, o);
   return objective.evaluate(c).episodes;
+}
+
+std::vector<tune::EpisodeScore> on_truth(const plant::Params& truth, const controller::ControllerConfig& c,
+                                         const std::vector<sim::Scenario>& scenarios, int threads) {
+  return judged(truth, c, scenarios, threads, 1, judge_draws);
 }
 
 double sum_iae(const std::vector<tune::EpisodeScore>& e) {
@@ -63,20 +71,9 @@ double sum_iae(const std::vector<tune::EpisodeScore>& e) {
 // The summed IAE of each judging draw alone (draw d is seed 1 + 1000 d, the draws on_truth averages).
 std::vector<double> sums_per_draw(const plant::Params& truth, const controller::ControllerConfig& c,
                                   const std::vector<sim::Scenario>& scenarios, int threads) {
-  const int draws = judge_draws;
-  judge_draws = 1;
   std::vector<double> sums;
-  for (int d = 0; d < draws; ++d) {
-    tune::ObjectiveOptions o;
-    o.scenarios = scenarios;
-    o.rig = tune::RigMode::noisy;
-    o.seed = 1 + 1000ULL * static_cast<std::uint64_t>(d);
-    o.threads = threads;
-    o.normalisation = tune::Normalisation::range_duration;
-    tune::Objective objective({tune::PlantVariant{"truth", truth, 0.0}}, o);
-    sums.push_back(sum_iae(objective.evaluate(c).episodes));
-  }
-  judge_draws = draws;
+  for (int d = 0; d < judge_draws; ++d)
+    sums.push_back(sum_iae(judged(truth, c, scenarios, threads, 1 + 1000ULL * static_cast<std::uint64_t>(d), 1)));
   return sums;
 }
 
