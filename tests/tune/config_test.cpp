@@ -156,6 +156,8 @@ equivalent = false
 fixed_gains = true
 [holdout]
 scenarios = ["sine-1hz", "smooth-steps-p1.5"]
+[validation]
+noise_draws = 6
 )",
                                            "t.toml", TuneOptions{});
   EXPECT_EQ(o.starts, 5);
@@ -167,6 +169,7 @@ scenarios = ["sine-1hz", "smooth-steps-p1.5"]
   EXPECT_DOUBLE_EQ(o.objective.soft_max_temperature, 0.1);
   EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
   EXPECT_EQ(o.objective.noise_draws, 4);
+  EXPECT_EQ(o.validation_noise_draws, 6);
   EXPECT_FALSE(o.parameters.equivalent);
   EXPECT_TRUE(o.parameters.fixed_gains);
   ASSERT_EQ(o.holdout.size(), 2u);
@@ -184,6 +187,8 @@ scenarios = ["sine-1hz", "smooth-steps-p1.5"]
   EXPECT_NE(error_of("[search]\nstarts = 0\n").find("search.starts"), std::string::npos);
   EXPECT_NE(error_of("[search]\nrestarts = 0\n").find("search.restarts"), std::string::npos);
   EXPECT_NE(error_of("[objective]\nnoise_draws = 0\n").find("objective.noise_draws"), std::string::npos);
+  EXPECT_NE(error_of("[validation]\nnoise_draws = 0\n").find("validation.noise_draws"), std::string::npos);
+  EXPECT_NE(error_of("[holdout]\nnoise_draws = 2\n").find("holdout.noise_draws"), std::string::npos);
   EXPECT_NE(error_of("[holdout]\nscenarios = [\"sine-lo\"]\n").find("holdout.scenarios"), std::string::npos);
 }
 

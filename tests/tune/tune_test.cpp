@@ -206,8 +206,12 @@ TEST(Tune, RestartsKeepTheLowestOnOneCommonObjective) {
   }
   const auto lowest = std::min_element(s.restart_costs.begin(), s.restart_costs.end());
   EXPECT_EQ(s.restart_chosen, lowest - s.restart_costs.begin());
-  // The common objective: the first restart's noise, the start as every case's yardstick.
-  Objective common(testing::nominal_plant(), o.objective);
+  // The common objective: the first restart's noise on validation_noise_draws realisations, the
+  // start as every case's yardstick.
+  ObjectiveOptions common_options = o.objective;
+  ASSERT_EQ(common_options.rig, RigMode::noisy);
+  common_options.noise_draws = o.validation_noise_draws;
+  Objective common(testing::nominal_plant(), common_options);
   common.set_baselines(common.evaluate(r.start));
   EXPECT_NEAR(common.cost(r.best), *lowest, 1e-12);
   EXPECT_NE(s.BriefReport().find("restart " + std::to_string(s.restart_chosen + 1) + " of 3 kept"), std::string::npos)
@@ -330,11 +334,14 @@ TEST(Tune, ValidationNeverReturnsWorseThanAWarmStart) {
   controller::ControllerConfig slow = controller::builtin_controller_config("pi");
   slow.pi.ki *= 0.5;
   o.warm_starts = {controller::builtin_controller_config("pi"), slow};
+  o.objective.rig = RigMode::noisy;  // the candidates are scored on validation_noise_draws realisations
   const TuneResult r = tune(plant::simulated_rig_params(), o);
   const TuneSummary& s = r.summary;
   EXPECT_GE(s.candidates, 3) << s.FullReport();  // the best in sample and both warm starts
   auto union_options = o.objective;
   union_options.scenarios.push_back(steps);
+  union_options.noise_draws = o.validation_noise_draws;
+  ASSERT_GT(union_options.noise_draws, 1);
   Objective u(testing::nominal_plant(), union_options);
   u.set_baselines(u.evaluate(r.start));
   EXPECT_NEAR(u.cost(r.best), s.validation_cost, 1e-12);

@@ -403,6 +403,7 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (!(design_radius > 0.0 && design_radius <= 0.5)) return refuse("design_radius: must lie in (0, 0.5]");
   if (restarts < 1) return refuse("restarts: must be >= 1");
   if (budget < restarts) return refuse("budget: must be >= restarts (one evaluation each)");
+  if (validation_noise_draws < 1) return refuse("validation_noise_draws: must be >= 1");
   if (design_first_point < 0) return refuse("design_first_point: must be >= 0");
   for (std::size_t i = 0; i < warm_starts.size(); ++i)
     if (!warm_starts[i].IsValid(&why)) return refuse("warm_starts[" + std::to_string(i) + "]: " + why);
@@ -427,6 +428,7 @@ struct Validation {
   }
   static ObjectiveOptions with_validation(ObjectiveOptions o, const TuneOptions& options) {
     o.scenarios.insert(o.scenarios.end(), options.validation.begin(), options.validation.end());
+    if (o.rig == RigMode::noisy) o.noise_draws = std::max(o.noise_draws, options.validation_noise_draws);
     return o;
   }
   double cost(const Parameterisation& p, const std::vector<double>& x) {

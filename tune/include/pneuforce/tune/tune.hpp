@@ -110,6 +110,12 @@ struct TuneOptions {
   // together, and the lowest case aggregate over both is the result (the search never sees
   // them; the held-out set, which judges, is never used to choose). Empty: the best in sample.
   std::vector<sim::Scenario> validation;
+  // With the rig's noise (objective.rig = noisy): the noise realisations every candidate of the
+  // validation choice and of the restarts' common objective is scored on (at least the
+  // objective's own noise_draws). A choice between two candidates must not hinge on one
+  // realisation: a fixed controller's cost moves by 10 % between them (docs/tuning.md, "Noise
+  // draws"). The candidates are few, so the draws cost little.
+  int validation_noise_draws = 4;
   double time_limit_s = 0.0;                          // 0: none
   std::uint64_t seed = 1;                             // nlopt::srand; the robust draws and the noise have their own
   std::function<void(const TuneProgress&)> progress;  // after every evaluation (optional)
