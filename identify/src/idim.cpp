@@ -31,32 +31,51 @@ double filtered_drive(const LogData& log, const plant::Model<double>& m, int k) 
   return m.area1 * (log.p1f[k] - pa) - m.area2 * (log.p2f[k] - pa);
 }
 
-// The IV's regression from a position signal (measured or simulated): a and v by the Gaussian's
-// derivatives, the friction of the central-difference velocity filtered by the Gaussian itself.
-// The friction is not linear in v: Ff of the filtered velocity is sharp at a reversal where the
+// The IV's regressors from a position signal and its Gaussian velocity and acceleration: a, v
+// and the friction of the central-difference velocity filtered by the Gaussian itself. The
+// friction is not linear in v: Ff of the filtered velocity is sharp at a reversal where the
 // filtered Ff of the true motion is smooth, which biases IDIM-LS; the central difference is
 // nearly unfiltered, and the noise it carries is what the instruments remove. Rows
-// [2 hw, n - 2 hw): the filtered friction needs the velocity one kernel width out.
-Regression filtered_friction_regression(const LogData& log, const std::vector<double>& pos, const plant::Params& p) {
+// [2 hw, n - 2 hw): the filtered friction needs the velocity one kernel width out. `rest`, when
+// given, gets the filtered known part of the friction (Fs e t) on the same rows.
+Eigen::MatrixXd friction_regressors(const LogData& log, const std::vector<double>& pos, const std::vector<double>& vf,
+                                    const std::vector<double>& af, const plant::Params& p, Eigen::VectorXd* rest) {
   const int n = static_cast<int>(pos.size()), hw = log.filter_half_width;
-  std::vector<double> vf, af, coulomb(n, 0.0), rest(n, 0.0);
+  std::vector<double> coulomb(n, 0.0), known(n, 0.0);
+  for (int k = 1; k + 1 < n; ++k)
+    friction_shapes(p, (pos[k + 1] - pos[k - 1]) / (2.0 * log.period_s), &coulomb[k], &known[k]);
+  const std::vector<double>& g = log.filter_kernel;
+  Eigen::MatrixXd x(n - 4 * hw, 3);
+  if (rest) rest->resize(n - 4 * hw);
+  for (int k = 2 * hw; k < n - 2 * hw; ++k) {
+    double c = 0.0, r = 0.0;
+    for (int j = -hw; j <= hw; ++j) c += g[j + hw] * coulomb[k - j], r += g[j + hw] * known[k - j];
+    x.row(k - 2 * hw) << af[k], vf[k], c;
+    if (rest) (*rest)(k - 2 * hw) = r;
+  }
+  return x;
+}
+
+// The measured regression: X from the logged position (its Gaussian derivatives are the log's
+// own vf, af), y the filtered drive less the filtered known friction.
+Regression measured_regression(const LogData& log, const plant::Params& p) {
+  Regression r;
+  Eigen::VectorXd rest;
+  r.x = friction_regressors(log, log.x, log.vf, log.af, p, &rest);
+  const plant::Model<double> m(p);
+  const int hw = log.filter_half_width;
+  r.y.resize(rest.size());
+  for (int i = 0; i < static_cast<int>(rest.size()); ++i) r.y(i) = filtered_drive(log, m, i + 2 * hw) - rest(i);
+  return r;
+}
+
+// The instruments: the same regressors from a simulated position.
+Eigen::MatrixXd instruments(const LogData& log, const std::vector<double>& pos, const plant::Params& p) {
+  std::vector<double> vf, af;
   int half_width = 0;
   gaussian_filter(pos, log.period_s, log.filter_sigma_samples, 1, &vf, &half_width);
   gaussian_filter(pos, log.period_s, log.filter_sigma_samples, 2, &af, &half_width);
-  for (int k = 1; k + 1 < n; ++k)
-    friction_shapes(p, (pos[k + 1] - pos[k - 1]) / (2.0 * log.period_s), &coulomb[k], &rest[k]);
-  const std::vector<double>& g = log.filter_kernel;
-  const plant::Model<double> m(p);
-  Regression r;
-  r.x.resize(n - 4 * hw, 3);
-  r.y.resize(n - 4 * hw);
-  for (int k = 2 * hw; k < n - 2 * hw; ++k) {
-    double c = 0.0, s = 0.0;
-    for (int j = -hw; j <= hw; ++j) c += g[j + hw] * coulomb[k - j], s += g[j + hw] * rest[k - j];
-    r.x.row(k - 2 * hw) << af[k], vf[k], c;
-    r.y(k - 2 * hw) = filtered_drive(log, m, k) - s;
-  }
-  return r;
+  return friction_regressors(log, pos, vf, af, p, nullptr);
 }
 
 // The position the model's mechanics simulates from the measured pressures at (M, B, Fc) = theta
@@ -115,7 +134,7 @@ IdimEstimate idim_ls(const LogData& log, const plant::Params& truth) {
 }
 
 IdimEstimate idim_iv(const LogData& log, const plant::Params& truth, const IdimEstimate& start) {
-  const Regression measured = filtered_friction_regression(log, log.x, truth);
+  const Regression measured = measured_regression(log, truth);
   Eigen::Vector3d theta(start.est[0], start.est[1], start.est[2]);
   IdimEstimate out;
   out.ok = false;
@@ -123,7 +142,7 @@ IdimEstimate idim_iv(const LogData& log, const plant::Params& truth, const IdimE
   for (out.iterations = 1; out.iterations <= 10; ++out.iterations) {
     const std::vector<double> pos = simulated_position(log, truth, theta);
     if (pos.empty()) return out;
-    z = filtered_friction_regression(log, pos, truth).x;
+    z = instruments(log, pos, truth);
     const Eigen::Vector3d next = (z.transpose() * measured.x).lu().solve(z.transpose() * measured.y);
     const double change = ((next - theta).array() / theta.array()).abs().maxCoeff();
     theta = next;

@@ -347,7 +347,9 @@ TEST(Tune, ValidationNeverReturnsWorseThanAWarmStart) {
   EXPECT_NEAR(u.cost(r.best), s.validation_cost, 1e-12);
   // Scored on the in-sample and validation cases together, the result is at most every warm start.
   for (const auto& w : o.warm_starts) EXPECT_LE(s.validation_cost, u.cost(w) + 1e-12) << s.FullReport();
-  if (s.chosen.rfind("warm start", 0) == 0) EXPECT_GT(s.best_cost, s.best_in_sample_cost - 1e-12);
+  if (s.chosen.rfind("warm start", 0) == 0) {
+    EXPECT_GT(s.best_cost, s.best_in_sample_cost - 1e-12);
+  }
 }
 
 TEST(Tune, RobustTuningUsesTheVariants) {

@@ -41,25 +41,24 @@ struct Entry {
 // mean. Draw 0 is seed 1's noise, what a single judging run always had.
 int judge_draws = 1;
 
-// The simulated rig (noise, 12-bit converters, valve deadband and lag) with `draws` noise
-// realisations from `seed`, each case's metrics their mean.
-std::vector<tune::EpisodeScore> judged(const plant::Params& truth, const controller::ControllerConfig& c,
-                                       const std::vector<sim::Scenario>& scenarios, int threads, std::uint64_t seed,
-                                       int draws) {
+// The simulated rig (noise, 12-bit converters, valve deadband and lag) with judge_draws noise
+// realisations from seed 1: each case's metrics their mean, and every draw's episodes.
+tune::Evaluation judged(const plant::Params& truth, const controller::ControllerConfig& c,
+                        const std::vector<sim::Scenario>& scenarios, int threads) {
   tune::ObjectiveOptions o;
   o.scenarios = scenarios;
   o.rig = tune::RigMode::noisy;
-  o.seed = seed;
-  o.noise_draws = draws;
+  o.seed = 1;
+  o.noise_draws = judge_draws;
   o.threads = threads;
   o.normalisation = tune::Normalisation::range_duration;
   tune::Objective objective({tune::PlantVariant{"truth", truth, 0.0}}, o);
-  return objective.evaluate(c).episodes;
+  return objective.evaluate(c);
 }
 
 std::vector<tune::EpisodeScore> on_truth(const plant::Params& truth, const controller::ControllerConfig& c,
                                          const std::vector<sim::Scenario>& scenarios, int threads) {
-  return judged(truth, c, scenarios, threads, 1, judge_draws);
+  return judged(truth, c, scenarios, threads).episodes;
 }
 
 double sum_iae(const std::vector<tune::EpisodeScore>& e) {
@@ -68,12 +67,15 @@ double sum_iae(const std::vector<tune::EpisodeScore>& e) {
   return s;
 }
 
-// The summed IAE of each judging draw alone (draw d is seed 1 + 1000 d, the draws on_truth averages).
-std::vector<double> sums_per_draw(const plant::Params& truth, const controller::ControllerConfig& c,
-                                  const std::vector<sim::Scenario>& scenarios, int threads) {
+// The summed IAE of each judging draw (Evaluation::draws: draw-major, one block of episodes per draw).
+std::vector<double> sums_per_draw(const tune::Evaluation& ev) {
   std::vector<double> sums;
-  for (int d = 0; d < judge_draws; ++d)
-    sums.push_back(sum_iae(judged(truth, c, scenarios, threads, 1 + 1000ULL * static_cast<std::uint64_t>(d), 1)));
+  const std::size_t n = ev.episodes.size();
+  for (std::size_t d = 0; n > 0 && (d + 1) * n <= ev.draws.size(); ++d) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < n; ++i) s += ev.draws[d * n + i].metrics.iae_ns;
+    sums.push_back(s);
+  }
   return sums;
 }
 
@@ -400,8 +402,9 @@ int main(int argc, char** argv) {
   for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p], {}});
   for (auto& e : entries) {
     e.in_sample = on_truth(truth, e.config, in_sample, threads);
-    e.held_out = on_truth(truth, e.config, held_out, threads);
-    if (judge_draws > 1) e.held_out_sums = sums_per_draw(truth, e.config, held_out, threads);
+    const tune::Evaluation ev = judged(truth, e.config, held_out, threads);
+    e.held_out = ev.episodes;
+    e.held_out_sums = sums_per_draw(ev);
   }
 
   std::printf(

@@ -206,7 +206,8 @@ Objective::Objective(std::vector<PlantVariant> variants, const ObjectiveOptions&
   if (options_.normalisation == Normalisation::reference_controller) {
     std::vector<PlantVariant> all = std::move(variants_);
     variants_.assign(all.begin(), all.begin() + 1);
-    run_episodes(options_.reference, reference_scores_);
+    std::vector<EpisodeScore> reference_draws;
+    run_episodes(options_.reference, reference_scores_, reference_draws);
     variants_ = std::move(all);
     for (std::size_t i = 0; i < scales_.size(); ++i) {
       const EpisodeScore& r = reference_scores_[i];
@@ -242,13 +243,15 @@ const std::vector<int>& Objective::ordered_jobs(int jobs) {
   return job_order_;
 }
 
-void Objective::run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out) {
+void Objective::run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out,
+                             std::vector<EpisodeScore>& draws) {
   const std::size_t n_scen = options_.scenarios.size();
   const std::size_t episodes = variants_.size() * n_scen;
   const int jobs = static_cast<int>(episodes) * options_.noise_draws;
   out.assign(episodes, EpisodeScore{});
-  // With several draws every job writes its own slot of draws_, reduced below in a fixed order.
-  std::vector<EpisodeScore>& slots = options_.noise_draws > 1 ? draws_ : out;
+  // With several draws every job writes its own slot of `draws`, reduced below in a fixed order.
+  draws.clear();
+  std::vector<EpisodeScore>& slots = options_.noise_draws > 1 ? draws : out;
   slots.assign(static_cast<std::size_t>(jobs), EpisodeScore{});
   std::string why;
   const bool valid = config.IsValid(&why);
@@ -312,20 +315,20 @@ void Objective::run_episodes(const controller::ControllerConfig& config, std::ve
     }
   };
   pool_->workers.run(jobs, job);
-  if (options_.noise_draws > 1) mean_over_draws(out);
+  if (options_.noise_draws > 1) mean_over_draws(draws, out);
 }
 
 // Each episode's metrics become their mean over the draws (the cost is linear in them, so its
 // score is the mean cost); the largest error is the largest of any draw. One failed draw fails
 // the episode, at the shortest simulated fraction.
-void Objective::mean_over_draws(std::vector<EpisodeScore>& out) const {
+void Objective::mean_over_draws(const std::vector<EpisodeScore>& draws, std::vector<EpisodeScore>& out) const {
   const std::size_t episodes = out.size();
   const double n = static_cast<double>(options_.noise_draws);
   for (std::size_t i = 0; i < episodes; ++i) {
     EpisodeScore& e = out[i];
-    e = EpisodeScore{draws_[i].scenario, draws_[i].variant, sim::Metrics{}, true, {}, 1.0, 0.0};
+    e = EpisodeScore{draws[i].scenario, draws[i].variant, sim::Metrics{}, true, {}, 1.0, 0.0};
     for (int d = 0; d < options_.noise_draws; ++d) {
-      const EpisodeScore& x = draws_[static_cast<std::size_t>(d) * episodes + i];
+      const EpisodeScore& x = draws[static_cast<std::size_t>(d) * episodes + i];
       sim::Metrics& m = e.metrics;
       m.rmse_n += x.metrics.rmse_n / n;
       m.rmse_pct += x.metrics.rmse_pct / n;
@@ -357,7 +360,7 @@ double Objective::score(const EpisodeScore& e, std::size_t scenario) const {
 
 Evaluation Objective::evaluate(const controller::ControllerConfig& config) {
   Evaluation ev;
-  run_episodes(config, ev.episodes);
+  run_episodes(config, ev.episodes, ev.draws);
   ++evaluations_;
   aggregate(ev);
   return ev;

@@ -449,21 +449,20 @@ void choose_on_validation(TuneResult& result, TuneSummary& s, const Parameterisa
   double best = validation.objective.cost(result.best);
   s.chosen = "best in sample";
   s.candidates = 1;
-  auto consider = [&](const std::string& name, const std::vector<double>& x) {
+  auto consider = [&](const std::string& name, double cost, const controller::ControllerConfig& config) {
     ++s.candidates;
-    const double c = validation.cost(p, x);
-    if (c < best) best = c, s.chosen = name, result.best = p.to_config(x);
+    if (cost < best) best = cost, s.chosen = name, result.best = config;
+  };
+  auto consider_point = [&](const std::string& name, const std::vector<double>& x) {
+    consider(name, validation.cost(p, x), p.to_config(x));
   };
   for (const auto& st : s.stages)
-    if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty()) consider("best of " + st.stage, st.best_x);
-  if (!refined.empty() && s.basin != "best in sample") consider("refined " + s.basin, refined);
+    if (st.stage.rfind("start-", 0) == 0 && !st.best_x.empty()) consider_point("best of " + st.stage, st.best_x);
+  if (!refined.empty() && s.basin != "best in sample") consider_point("refined " + s.basin, refined);
   // The warm starts as themselves: a search that found nothing better on the cases it was not
   // tuned on returns the controller it started from, not a point that is only better in sample.
-  for (std::size_t k = 0; k < warm.size(); ++k) {
-    ++s.candidates;
-    const double c = validation.objective.cost(warm[k]);
-    if (c < best) best = c, s.chosen = "warm start " + std::to_string(k + 1), result.best = warm[k];
-  }
+  for (std::size_t k = 0; k < warm.size(); ++k)
+    consider("warm start " + std::to_string(k + 1), validation.objective.cost(warm[k]), warm[k]);
   s.validation_cost = best;
   result.best_vector = p.to_vector(result.best);
 }

@@ -56,12 +56,13 @@ tune::TuneOptions tune_options(const TuneChoices& o) {
   if (o.seed_given) t.seed = t.objective.seed = t.robust.seed = o.seed;
   if (o.noise && o.ideal) throw InputError("--noise and --ideal: choose one");
   if (o.noise) t.objective.rig = tune::RigMode::noisy;
+  if (o.ideal) t.objective.rig = tune::RigMode::ideal;
+  // Checked once the rig is known, so that the refusal names the flag (ObjectiveOptions would name its key).
   if (o.noise_draws >= 0) {
     if (t.objective.rig != tune::RigMode::noisy)
       throw InputError("--noise-draws: needs --noise (or rig = \"noisy\" in the configuration file)");
     t.objective.noise_draws = o.noise_draws;
   }
-  if (o.ideal) t.objective.rig = tune::RigMode::ideal;
   if (!o.global.empty()) t.global_algorithm = o.global;
   if (!o.local.empty()) t.local_algorithm = o.local;
   std::string why;

@@ -116,7 +116,10 @@ struct EpisodeScore {
 struct Evaluation {
   double cost = 0.0;                   // the aggregate over variants
   std::vector<double> variant_costs;   // the case aggregate over scenarios, per variant
-  std::vector<EpisodeScore> episodes;  // variant-major, scenario order
+  std::vector<EpisodeScore> episodes;  // variant-major, scenario order; with noise draws their means
+  // noise_draws > 1: every draw's episodes, draw-major (draw d at index d * episodes.size() + i);
+  // empty with one draw.
+  std::vector<EpisodeScore> draws;
   int failures = 0;
 };
 
@@ -150,8 +153,10 @@ class Objective {
   struct Scale {
     double error, chattering, air;
   };
-  void run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out);
-  void mean_over_draws(std::vector<EpisodeScore>& out) const;
+  // Fills `out` (one per episode); with noise draws `draws` gets every draw's and `out` their means.
+  void run_episodes(const controller::ControllerConfig& config, std::vector<EpisodeScore>& out,
+                    std::vector<EpisodeScore>& draws);
+  void mean_over_draws(const std::vector<EpisodeScore>& draws, std::vector<EpisodeScore>& out) const;
   double score(const EpisodeScore& e, std::size_t scenario) const;
   const std::vector<int>& ordered_jobs(int jobs);
 
@@ -160,8 +165,7 @@ class Objective {
   std::vector<Scale> scales_;   // per scenario
   std::vector<int> job_order_;  // jobs, longest episode first (ordered_jobs)
   std::vector<EpisodeScore> reference_scores_;
-  std::vector<EpisodeScore> draws_;  // noise_draws > 1: every draw's episodes, draw-major
-  std::vector<double> baselines_;    // per episode (variant-major), empty: raw costs
+  std::vector<double> baselines_;  // per episode (variant-major), empty: raw costs
   struct Pool;
   std::unique_ptr<Pool> pool_;
   long long evaluations_ = 0;

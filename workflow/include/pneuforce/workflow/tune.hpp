@@ -23,7 +23,7 @@ struct TuneChoices {
   long long budget = -1;
   int restarts = -1;  // -1: the workflow's default (kRestarts) or the configuration file's
   int robust = -1;
-  int noise_draws = -1;  // -1: the workflow's default with --noise (kNoiseDraws) or the configuration file's
+  int noise_draws = -1;  // -1: the configuration file's (or the objective's default, 1)
   double time_limit_s = -1.0;
   std::uint64_t seed = 0;
   bool seed_given = false, controller_given = false, noise = false, ideal = false, no_equivalent = false;
