@@ -189,5 +189,23 @@ TEST(IdentifyAccuracy, FrictionRestartMovesAPairAtItsBoundFromItsStart) {
   expect_main_friction_minimum(r, truth);
 }
 
+// Seed 82: the joint stage ends 0.4 % / 1.5 % from the truth's friction (static 32.381 N,
+// Stribeck 0.01320 m/s) in a near minimum of its own: cost 47889 against 33584 in the main one,
+// the encoder's residual correlation time 8.27. The restart's moves of x1.04, x0.8 and back
+// jump over the main minimum to costs of 113623 and 72696 (measured before the small moves);
+// a small move along the valley goes home.
+TEST(IdentifyAccuracy, FrictionRestartFindsTheMainMinimumNextToANearOne) {
+  const plant::Params truth = far_truth();
+  const IdentifyResult r = study_fit(82, truth);
+  ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
+  expect_main_friction_minimum(r, truth);
+  EXPECT_LT(r.summary.residual_correlation_samples, 1.5) << r.summary.FullReport();
+  for (const auto& e : r.estimates) {
+    if (e.id == ParamId::static_n) {
+      EXPECT_NEAR(e.estimate, truth[e.id], 0.002 * truth[e.id]);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pneuforce::identify
