@@ -179,16 +179,29 @@ void judge_noise_level(IdentifySummary* s) {
   // The mechanics and valves stages alone are driven by measured signals whose noise the
   // simulation integrates (a good slide fit: x residual 317 encoder noise variances), and
   // continuity is a constraint, not a measurement.
-  for (const ResidualStats& r : s->residuals)
-    if (r.channel.rfind("joint ", 0) == 0 && r.variance_factor > s->worst_variance_factor)
+  const ResidualStats* coloured = nullptr;  // the joint channel correlated over the most samples
+  for (const ResidualStats& r : s->residuals) {
+    if (r.channel.rfind("joint ", 0) != 0) continue;
+    if (r.variance_factor > s->worst_variance_factor)
       s->worst_variance_factor = r.variance_factor, s->worst_variance_channel = r.channel;
-  s->above_noise = s->worst_variance_factor > kAboveNoiseFactor;
+    if (r.correlation_samples > kColouredResidualSamples &&
+        (coloured == nullptr || r.correlation_samples > coloured->correlation_samples))
+      coloured = &r;
+  }
+  s->above_noise = s->worst_variance_factor > kAboveNoiseFactor || coloured != nullptr;
   if (!s->above_noise) return;
   char buf[320];
-  std::snprintf(buf, sizeof buf,
-                "the fit ends above its noise: %s residual variance %.2f times its noise variance (limit %.1f; a "
-                "local minimum, or a model that does not explain the data)",
-                s->worst_variance_channel.c_str(), s->worst_variance_factor, kAboveNoiseFactor);
+  if (s->worst_variance_factor > kAboveNoiseFactor)
+    std::snprintf(buf, sizeof buf,
+                  "the fit ends above its noise: %s residual variance %.2f times its noise variance (limit %.1f; a "
+                  "local minimum, or a model that does not explain the data)",
+                  s->worst_variance_channel.c_str(), s->worst_variance_factor, kAboveNoiseFactor);
+  else
+    std::snprintf(buf, sizeof buf,
+                  "the fit ends above its noise: %s residuals correlated over %.1f samples (limit %.1f, white: 1; "
+                  "variance %.2f times the noise's; a local minimum, or a model that does not explain the data)",
+                  coloured->channel.c_str(), coloured->correlation_samples, kColouredResidualSamples,
+                  coloured->variance_factor);
   s->above_noise_line = buf;
 }
 

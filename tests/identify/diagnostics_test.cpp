@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../../identify/src/internal.hpp"
 #include "pneuforce/identify/experiment.hpp"
 #include "pneuforce/identify/identify.hpp"
 
@@ -98,6 +99,48 @@ TEST(IdentifyDiagnostics, OptionsOutOfRangeAreRefused) {
   o.diagnostic_decimation_s = 0.0;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("diagnostic_decimation_s"), std::string::npos);
+}
+
+// The fit's level against its noise, from the joint stage's residual statistics: seed 82 of the
+// three-stage study before the friction restart's small moves (encoder variance 1.92 noise
+// variances, correlation time 8.27) is flagged by its correlation although its variance is
+// within the limit; a fit in the main minimum (seed 81: 0.65, 1.11) is not; a stage without a
+// joint stage (the slide's mechanics x: 317, 91) is not judged.
+IdentifySummary judged(const std::vector<ResidualStats>& residuals) {
+  IdentifySummary s;
+  s.ok = true;
+  s.residuals = residuals;
+  detail::judge_noise_level(&s);
+  return s;
+}
+
+ResidualStats stats(const std::string& channel, double variance_factor, double correlation_samples) {
+  ResidualStats r;
+  r.channel = channel;
+  r.variance_factor = variance_factor;
+  r.correlation_samples = correlation_samples;
+  r.count = 18000;
+  return r;
+}
+
+TEST(IdentifyDiagnostics, ColouredJointResidualsAreAboveTheNoiseWhateverTheirVariance) {
+  const IdentifySummary near = judged({stats("joint f", 1.17, 1.11), stats("joint p1", 1.19, 1.8),
+                                       stats("joint x", 1.92, 8.27), stats("continuity", 1.33, 8.27)});
+  EXPECT_TRUE(near.above_noise);
+  EXPECT_NE(near.above_noise_line.find("joint x residuals correlated over 8.3 samples (limit 3.0"), std::string::npos)
+      << near.above_noise_line;
+  EXPECT_NE(near.BriefReport().find("CONVERGED ABOVE ITS NOISE"), std::string::npos);
+
+  const IdentifySummary main = judged({stats("joint f", 1.12, 1.0), stats("joint x", 0.65, 1.11)});
+  EXPECT_FALSE(main.above_noise) << main.above_noise_line;
+
+  const IdentifySummary slide = judged({stats("mechanics x", 317.0, 91.0), stats("continuity", 1.0, 40.0)});
+  EXPECT_FALSE(slide.above_noise);
+  EXPECT_TRUE(slide.worst_variance_channel.empty());
+
+  // Both: the variance names the channel first.
+  const IdentifySummary both = judged({stats("joint x", 2.77, 12.0)});
+  EXPECT_NE(both.above_noise_line.find("joint x residual variance 2.77"), std::string::npos) << both.above_noise_line;
 }
 
 }  // namespace

@@ -234,6 +234,11 @@ struct ResidualDiagnostic {
 // reach 1.16 (docs/identification.md, "A fit that ends above its noise"); the fit stuck in the
 // second friction minimum 2.77.
 inline constexpr double kAboveNoiseFactor = 2.0;
+// Correlation time (samples) of a joint channel's residuals beyond which a converged fit is
+// flagged the same way whatever its variance: white residuals give 1.0-1.13 on the study's fits
+// in the main minimum; seed 82 in a near friction minimum ended at 8.27 with a variance of 1.92
+// noise variances (below kAboveNoiseFactor), the second friction minimum at 11-13.
+inline constexpr double kColouredResidualSamples = 3.0;
 
 struct IdentifySummary {
   bool ok = false;
@@ -254,8 +259,9 @@ struct IdentifySummary {
   // but leaves residuals several times its noise. The joint stage's channel whose residual
   // variance over its estimated noise variance (ResidualStats::variance_factor) is the largest
   // (none without a joint stage: there the measured inputs' noise is in the residual);
-  // `above_noise` when that exceeds kAboveNoiseFactor, with one line naming the channel and the
-  // factor (also in BriefReport and the diagnostics of FullReport).
+  // `above_noise` when that exceeds kAboveNoiseFactor, or when a joint channel's residuals stay
+  // correlated over more than kColouredResidualSamples, with one line naming the channel and the
+  // figure (also in BriefReport and the diagnostics of FullReport).
   std::string worst_variance_channel;
   double worst_variance_factor = 0.0;
   bool above_noise = false;
