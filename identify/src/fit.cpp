@@ -884,29 +884,28 @@ class Fitter {
 
   // A joint stage whose residuals stay coloured (correlation time above kColoured) may sit in
   // another minimum of the low-speed friction. The friction pair is moved from the estimate along
-  // its valley, both ways and at three sizes (kFrictionMoves: x1.004, x0.978 up to x1.04, x0.8
-  // and back), and the full level solved again from each, the other parameters and the segment
-  // states where the estimate left them; the lowest cost is kept, and while a move ends lower and
-  // the residuals stay coloured the moves are tried again from the new estimate (at most kRounds
-  // rounds). A move that ends lower with white residuals ends the restart (the other move ran
-  // 50-110 s on seed 2 to end back in the second minimum). The minima are of two sizes: seed 30
-  // of the study's second minimum is 4 % / 33 % away (static, Stribeck), seed 82's 0.4 % / 1.5 %
-  // and seed 86's less; a move of x1.04, x0.8 jumps over the near ones, one of x1.004 does not
-  // reach the far one within three rounds. The large moves go first: they find the far minimum
-  // in one solve (small ones first made the restart tests of seeds 6 and 60 five to ten times
-  // slower), and fits they leave white follow the path they did before the small moves. Not a rerun
-  // from the joint stage's start (the first version): on seed 30 every such rerun's coarse level
-  // ended in the same point and its full level in the same second minimum; the minimum is one of
-  // the full level.
+  // its valley both ways (x1.04, x0.8 and x0.96, x1.25) and the full level solved again from
+  // there, the other parameters and the segment states where the estimate left them; when
+  // neither ends lower, the same with moves a tenth the size (in log: x1.0039, x0.978 and back).
+  // The lowest cost is kept, and while a move ends lower and the residuals stay coloured the
+  // moves are tried again from the new estimate (at most kRounds rounds). A move that ends lower
+  // with white residuals ends the restart (the other move ran 50-110 s on seed 2 to end back in
+  // the second minimum). The minima are of two sizes: seed 30 of the study's second minimum is
+  // 4 % / 33 % away (static, Stribeck), seed 82's near one 0.4 % / 1.5 %, which the large moves
+  // jump over (both ended higher) and a small one does not. The small moves only when the large
+  // ones failed: a fit they leave white follows the path it did before them, and on a rig the
+  // model does not explain (whose residuals no move makes white) every extra tier is two more
+  // solves of the full level (with three tiers the mismatch study's LuGre fit ran over 25
+  // minutes instead of under one). Not a rerun from the joint stage's start (the first version):
+  // on seed 30 every such rerun's coarse level ended in the same point and its full level in the
+  // same second minimum; the minimum is one of the full level.
   void friction_restart(FitOutput* out) {
     // Fits in the main minimum end at 1.0-1.13 samples (seeds 1-20 and 61-100 of the study),
     // the stuck ones at 1.97 (seed 86), 8.27 (seed 82) and 11-13 (seed 30).
     constexpr double kColoured = 1.5;
     constexpr int kRounds = 3;
-    // exp(k ln 1.04), exp(k ln 0.8) for k = 0.1, 0.3, 1 and their inverses: along the valley,
-    // static up where Stribeck is down.
-    constexpr double kFrictionMoves[6][2] = {{1.04, 0.8},      {0.96, 1.25},     {1.0118, 0.9353},
-                                             {0.9883, 1.0692}, {1.0039, 0.9779}, {0.9961, 1.0226}};
+    // Static up where Stribeck is down, and back; the small tier is exp(0.1 ln) of the large.
+    constexpr double kFrictionMoves[2][2][2] = {{{1.04, 0.8}, {0.96, 1.25}}, {{1.0039, 0.9779}, {0.9961, 1.0226}}};
     int is = -1, iv = -1;
     for (std::size_t i = 0; i < free_.size(); ++i) {
       if (free_[i].id == ParamId::static_n) is = static_cast<int>(i);
@@ -921,26 +920,31 @@ class Fitter {
       const std::vector<std::vector<Segment>> segments_est = segments_;
       std::vector<double> best_z = z_;
       std::vector<std::vector<Segment>> best_segments = segments_;
-      bool moved = false;
-      for (const auto& f : kFrictionMoves) {
-        z_ = z_est;
-        segments_ = segments_est;
-        move_friction(z_est, is, iv, f);
-        FitOutput trial;
-        level_ = -1;
-        const bool ok = joint_pass(&trial, true);
-        const JointFit fit = joint_fit();
-        const double cost = ok ? fit.cost : HUGE_VAL;
-        char note[160];
-        std::snprintf(note, sizeof note, ", friction restart %d x%.4g, x%.4g (cost %.6g against %.6g, %s)", round, f[0],
-                      f[1], cost, best, cost < best ? "kept" : "not kept");
-        for (StageSummary& st : trial.stages) {
-          st.method += note;
-          out->stages.push_back(st);
+      bool moved = false, white = false;
+      for (const auto& tier : kFrictionMoves) {
+        if (moved) break;  // the small moves only when the large ones ended no lower
+        for (const auto& f : tier) {
+          z_ = z_est;
+          segments_ = segments_est;
+          move_friction(z_est, is, iv, f);
+          FitOutput trial;
+          level_ = -1;
+          const bool ok = joint_pass(&trial, true);
+          const JointFit fit = joint_fit();
+          const double cost = ok ? fit.cost : HUGE_VAL;
+          char note[160];
+          std::snprintf(note, sizeof note, ", friction restart %d x%.4g, x%.4g (cost %.6g against %.6g, %s)", round,
+                        f[0], f[1], cost, best, cost < best ? "kept" : "not kept");
+          for (StageSummary& st : trial.stages) {
+            st.method += note;
+            out->stages.push_back(st);
+          }
+          if (cost < best)
+            best = cost, best_tau = fit.correlation_time, best_z = z_, best_segments = segments_, moved = true;
+          white = cost == best && !(fit.correlation_time > kColoured);
+          if (white) break;  // the data explained
         }
-        if (cost < best)
-          best = cost, best_tau = fit.correlation_time, best_z = z_, best_segments = segments_, moved = true;
-        if (cost == best && !(fit.correlation_time > kColoured)) break;  // white: the data explained
+        if (white) break;
       }
       z_ = best_z;
       segments_ = best_segments;

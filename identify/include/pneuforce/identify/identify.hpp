@@ -88,10 +88,10 @@ struct IdentifyOptions {
   // The joint stage's other minima of the low-speed friction (docs/identification.md): when
   // its residuals stay coloured (correlation time > 1.5 samples), the full level is solved again
   // with static_n x stribeck_mps moved from the estimate (from their start values when either
-  // is at a bound) along their valley, both ways at three sizes (x1.0039, x0.978 up to x1.04,
-  // x0.8 and back, large first), the rest and the segment states kept; the lowest cost is kept,
-  // repeated while a move ends lower and the residuals stay coloured (3 rounds at most). Runs
-  // only on coloured residuals.
+  // is at a bound) to x1.04, x0.8 and x0.96, x1.25, and when neither ends lower to x1.0039,
+  // x0.978 and back, the rest and the segment states kept; the lowest cost is kept, repeated
+  // while a move ends lower and the residuals stay coloured (3 rounds at most). Runs only on
+  // coloured residuals.
   bool friction_restart = true;
   int coarse_segment_stride = 4;
   // Before the joint stage's full problem: its segment states alone, the parameters held
