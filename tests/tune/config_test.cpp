@@ -127,6 +127,8 @@ TEST(TuneConfig, JsonRecordsTheOptions) {
   const auto j = nlohmann::json::parse(tune_options_to_json(o));
   EXPECT_EQ(j["controller"], "smfc");
   EXPECT_EQ(j["search"]["budget"], 77);
+  EXPECT_EQ(j["search"]["xtol_rel"], 1e-4);  // the rule resolved: no noise, fine steps
+  EXPECT_EQ(j["search"]["polish_min_gain"], 1e-4);
   EXPECT_EQ(j["objective"]["scenarios"].size(), 6u);
   EXPECT_EQ(j["objective"]["reference"], "pi");
   EXPECT_EQ(j["robust"]["variants"], 3);
@@ -145,6 +147,8 @@ design_points = 12
 design_radius = 0.2
 staged = false
 restarts = 3
+xtol_rel = 0.002
+polish_min_gain = 0.005
 [objective]
 case_aggregate = "soft_max"
 soft_max_temperature = 0.1
@@ -165,6 +169,8 @@ noise_draws = 6
   EXPECT_DOUBLE_EQ(o.design_radius, 0.2);
   EXPECT_FALSE(o.staged);
   EXPECT_EQ(o.restarts, 3);
+  EXPECT_DOUBLE_EQ(o.xtol_rel, 0.002);
+  EXPECT_DOUBLE_EQ(o.polish_min_gain, 0.005);
   EXPECT_EQ(o.objective.case_aggregate, CaseAggregate::soft_max);
   EXPECT_DOUBLE_EQ(o.objective.soft_max_temperature, 0.1);
   EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
@@ -186,6 +192,10 @@ noise_draws = 6
   EXPECT_NE(error_of("[objective]\ncase_aggregate = \"max\"\n").find("objective.case_aggregate"), std::string::npos);
   EXPECT_NE(error_of("[search]\nstarts = 0\n").find("search.starts"), std::string::npos);
   EXPECT_NE(error_of("[search]\nrestarts = 0\n").find("search.restarts"), std::string::npos);
+  EXPECT_NE(error_of("[search]\nxtol_rel = -1e-3\n").find("search.xtol_rel"), std::string::npos);
+  EXPECT_NE(error_of("[search]\nxtol_rel = 1\n").find("search.xtol_rel"), std::string::npos);
+  EXPECT_NE(error_of("[search]\npolish_min_gain = -0.1\n").find("search.polish_min_gain"), std::string::npos);
+  EXPECT_NE(error_of("[search]\npolish_min_gain = nan\n").find("search.polish_min_gain"), std::string::npos);
   EXPECT_NE(error_of("[objective]\nnoise_draws = 0\n").find("objective.noise_draws"), std::string::npos);
   EXPECT_NE(error_of("[validation]\nnoise_draws = 0\n").find("validation.noise_draws"), std::string::npos);
   EXPECT_NE(error_of("[holdout]\nnoise_draws = 2\n").find("holdout.noise_draws"), std::string::npos);

@@ -366,6 +366,37 @@ TEST(Tune, RobustTuningUsesTheVariants) {
             *std::max_element(r.best_evaluation.variant_costs.begin(), r.best_evaluation.variant_costs.end()));
 }
 
+// The stopping rule on the objective's scale (TuneOptions::xtol_rel, polish_min_gain): with the
+// rig's noise the default ends converged within a budget that steps of 1e-4 use up (the SMC on
+// the short cases: 707 evaluations at 1e-4 on the noise-free model, 399 at the noisy default),
+// at a cost that differs from the fine rule's by less than the noise moves it. Without noise
+// the zeros resolve to the fine rule, which a deterministic objective keeps paying for.
+TEST(Tune, StoppingRuleOnTheObjectivesScaleConvergesWithinTheBudget) {
+  TuneOptions fine = short_pi_tuning(600);
+  fine.start = controller::builtin_controller_config("smc");
+  EXPECT_EQ(stopping_rule(fine).xtol_rel, 1e-4);  // no noise: the fine rule
+  EXPECT_EQ(stopping_rule(fine).polish_min_gain, 1e-4);
+  TuneOptions coarse = fine;
+  coarse.objective.rig = RigMode::noisy;  // the default's zeros resolve by the rig
+  const StoppingRule rule = stopping_rule(coarse);
+  EXPECT_GT(rule.xtol_rel, 1e-4);
+  EXPECT_GT(rule.polish_min_gain, 1e-4);
+  coarse.objective.rig = RigMode::model;  // the same objective as fine, the noisy rule given
+  coarse.xtol_rel = rule.xtol_rel;
+  coarse.polish_min_gain = rule.polish_min_gain;
+  const TuneSummary f = tune(plant::simulated_rig_params(), fine).summary;
+  const TuneSummary c = tune(plant::simulated_rig_params(), coarse).summary;
+  // The fine rule wants more polish rounds than 600 evaluations afford: it ends on the budget,
+  // without starting a round that cannot build its model (2 (2n + 1) = 22 evaluations here).
+  EXPECT_EQ(f.status, Termination::budget) << f.FullReport();
+  EXPECT_LE(f.evaluations, 600);
+  EXPECT_GT(f.evaluations, 600 - 22) << f.FullReport();
+  EXPECT_EQ(c.status, Termination::converged) << c.FullReport();
+  EXPECT_LT(c.evaluations, 600);
+  EXPECT_LT(c.best_cost, f.best_cost * 1.02) << c.FullReport();
+  for (const auto& st : c.stages) EXPECT_NE(st.stage, "polish-9") << "the polish restarts a handful of times at most";
+}
+
 TEST(Tune, OptionsValidateThemselves) {
   TuneOptions o;
   std::string why;
@@ -389,6 +420,14 @@ TEST(Tune, OptionsValidateThemselves) {
   o.budget = 2;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("budget"), std::string::npos);
+  o = TuneOptions{};
+  o.xtol_rel = -1e-3;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("xtol_rel"), std::string::npos);
+  o = TuneOptions{};
+  o.polish_min_gain = 1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("polish_min_gain"), std::string::npos);
 }
 
 }  // namespace

@@ -87,6 +87,8 @@ void read_search(TableReader r, TuneOptions& o) {
   o.design_radius = r.number("design_radius", o.design_radius);
   o.staged = r.boolean("staged", o.staged);
   o.restarts = r.whole_number<int>("restarts", o.restarts, 1.0, kTwoTo31, "expected a whole number in [1, 2^31)");
+  o.xtol_rel = r.number("xtol_rel", o.xtol_rel);
+  o.polish_min_gain = r.number("polish_min_gain", o.polish_min_gain);
   if (auto y = r.optional_string("yardstick")) {
     if (auto parsed = parse_yardstick(*y))
       o.yardstick = *parsed;
@@ -291,6 +293,8 @@ std::string tune_options_to_json(const TuneOptions& o) {
                  {"design_radius", o.design_radius},
                  {"staged", o.staged},
                  {"restarts", o.restarts},
+                 {"xtol_rel", stopping_rule(o).xtol_rel},  // as resolved by the rig
+                 {"polish_min_gain", stopping_rule(o).polish_min_gain},
                  {"yardstick", to_string(o.yardstick)},
                  {"baselines", o.baselines.size()},
                  {"warm_starts", o.warm_starts.size()}};

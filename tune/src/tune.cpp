@@ -92,7 +92,8 @@ struct Search {
   std::vector<int> free;
   std::vector<double> base;
   bool interrupted = false, out_of_time = false;
-  std::string callback_error;  // what a progress callback threw (it fails the stage)
+  bool short_of_budget = false;  // the polish wanted another round and what is left cannot afford one
+  std::string callback_error;    // what a progress callback threw (it fails the stage)
 
   double elapsed() const { return std::chrono::duration<double>(Clock::now() - started).count(); }
   long long evaluations() const { return static_cast<long long>(cost_history.size()); }
@@ -219,7 +220,7 @@ StageReport run_stage(Search& search, const StageSpec& spec) {
     opt.set_local_optimizer(local);
   }
   if (!spec.global) {
-    opt.set_xtol_rel(1e-4);
+    opt.set_xtol_rel(stopping_rule(search.options).xtol_rel);
     opt.set_initial_step(spec.initial_step);
   }
   search.base = spec.x0;
@@ -380,6 +381,14 @@ std::vector<sim::Scenario> default_holdout_scenarios() {
   return sim::scenarios_by_name({"sine-1hz-p1.5", "sine-3hz-p1.5", "multisine-p1.5", "smooth-steps-p1.5"});
 }
 
+StoppingRule stopping_rule(const TuneOptions& options) {
+  const bool noisy = options.objective.rig == RigMode::noisy;
+  StoppingRule r;
+  r.xtol_rel = options.xtol_rel > 0.0 ? options.xtol_rel : noisy ? 3e-3 : 1e-4;
+  r.polish_min_gain = options.polish_min_gain > 0.0 ? options.polish_min_gain : noisy ? 1e-2 : 1e-4;
+  return r;
+}
+
 bool TuneOptions::IsValid(std::string* error) const {
   auto refuse = [&](const std::string& why) {
     if (error) *error = why;
@@ -404,6 +413,9 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (restarts < 1) return refuse("restarts: must be >= 1");
   if (budget < restarts) return refuse("budget: must be >= restarts (one evaluation each)");
   if (validation_noise_draws < 1) return refuse("validation_noise_draws: must be >= 1");
+  if (!(xtol_rel >= 0.0 && xtol_rel < 1.0)) return refuse("xtol_rel: must lie in [0, 1) (0: by the rig)");
+  if (!(polish_min_gain >= 0.0 && polish_min_gain < 1.0))
+    return refuse("polish_min_gain: must lie in [0, 1) (0: by the rig)");
   if (design_first_point < 0) return refuse("design_first_point: must be >= 0");
   for (std::size_t i = 0; i < warm_starts.size(); ++i)
     if (!warm_starts[i].IsValid(&why)) return refuse("warm_starts[" + std::to_string(i) + "]: " + why);
@@ -527,13 +539,23 @@ std::vector<double> local_stages(Search& search, TuneSummary& s, const std::vect
     advance();
   }
   // The polish: everything from there, restarted (a fresh trust region often goes further) for
-  // as long as a restart improves its start by more than 1e-4 relative.
+  // as long as a restart improves its start by more than the stopping rule's polish_min_gain
+  // and what is left affords a round: twice BOBYQA's interpolation set (2 (2n + 1) evaluations).
+  // A round with less cannot build its model and step from it, so it could only end on the
+  // budget; the search ends there instead, on the budget all the same (the polish wanted more),
+  // and with restarts the evaluations it did not spend go to the next restart.
+  const long long round_needs = 2 * (2 * static_cast<long long>(all.size()) + 1);
+  const double gain = stopping_rule(o).polish_min_gain;
   for (int round = 0; !failed() && !search.must_stop(); ++round) {
     const double before = from.cost;
     stages.push_back(run_stage(search, {round == 0 ? "polish" : "polish-" + std::to_string(round), o.local_algorithm,
                                         false, all, from.x, search.left(), 0.05}));
     advance();
-    if (stages.back().status != Termination::converged || !(from.cost < before * (1.0 - 1e-4))) break;
+    if (stages.back().status != Termination::converged || !(from.cost < before * (1.0 - gain))) break;
+    if (search.left() < round_needs) {
+      search.short_of_budget = true;
+      break;
+    }
   }
   return from.x;
 }
@@ -599,6 +621,10 @@ Termination run_status(const Search& search, const std::vector<StageReport>& sta
     return Termination::time_limit;
   }
   if (search.evaluations() >= search.options.budget) return Termination::budget;
+  if (search.short_of_budget) {
+    *message = "the polish wanted another round and the budget left could not afford one";
+    return Termination::budget;
+  }
   return Termination::converged;
 }
 

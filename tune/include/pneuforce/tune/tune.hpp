@@ -116,6 +116,17 @@ struct TuneOptions {
   // realisation: a fixed controller's cost moves by 10 % between them (docs/tuning.md, "Noise
   // draws"). The candidates are few, so the draws cost little.
   int validation_noise_draws = 4;
+  // The local searches' stopping rule, on the objective's scale (docs/tuning.md, "Stopping
+  // rule"): every local stage ends when its steps fall below xtol_rel (NLopt's relative
+  // tolerance; BOBYQA's last trust radius is xtol_rel times the stage's initial step), and the
+  // polish is restarted while a round lowers its start's cost by more than polish_min_gain
+  // (relative). 0 (the default): by the objective's rig, resolved by stopping_rule(). With the
+  // rig's noise (objective.rig = noisy) 3e-3 and 1e-2: a fixed controller's cost moves by about
+  // 10 % between noise realisations, so finer steps polish the luck of one realisation, and the
+  // SMC and the SMFC ended on the default budget where they now converge (measured there).
+  // Without noise 1e-4 and 1e-4: a deterministic objective keeps paying for fine steps.
+  double xtol_rel = 0.0;                              // in [0, 1); 0: by the rig
+  double polish_min_gain = 0.0;                       // in [0, 1); 0: by the rig
   double time_limit_s = 0.0;                          // 0: none
   std::uint64_t seed = 1;                             // nlopt::srand; the robust draws and the noise have their own
   std::function<void(const TuneProgress&)> progress;  // after every evaluation (optional)
@@ -123,6 +134,14 @@ struct TuneOptions {
 
   bool IsValid(std::string* error) const;
 };
+
+// The stopping rule tune() uses: TuneOptions::xtol_rel and polish_min_gain, their zeros resolved
+// by the objective's rig.
+struct StoppingRule {
+  double xtol_rel = 1e-4;
+  double polish_min_gain = 1e-4;
+};
+StoppingRule stopping_rule(const TuneOptions& options);
 
 struct StageReport {
   std::string stage;  // "design", "start-1", "core", "scales", "breakpoints", "polish", ...
