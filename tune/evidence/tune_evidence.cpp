@@ -4,7 +4,7 @@
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
 //                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
-//                            [--judge-draws 1]
+//                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -218,6 +218,8 @@ int main(int argc, char** argv) {
   int restarts = 3;             // independent searches per controller (pneuforce tune's default)
   bool per_case = false;        // also: the SMC tuned on each case alone (what one gain set costs)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
+  double xtol_rel = tune::TuneOptions{}.xtol_rel;                // the local searches' stopping rule
+  double polish_min_gain = tune::TuneOptions{}.polish_min_gain;  // (TuneOptions; 0: by the rig)
   // Options come in pairs; a lone word (--help, or an option without its value) is refused.
   if (argc % 2 == 0) {
     std::fprintf(stderr,
@@ -252,6 +254,10 @@ int main(int argc, char** argv) {
       noise_draws = std::stoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--judge-draws"))
       judge_draws = std::stoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--xtol-rel"))
+      xtol_rel = std::stod(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--polish-min-gain"))
+      polish_min_gain = std::stod(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--tune-seed"))
       tune_seed = std::stoull(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--per-case"))
@@ -309,6 +315,8 @@ int main(int argc, char** argv) {
     objective_of(o);
     o.warm_starts = std::move(warm);
     o.restarts = restarts;
+    o.xtol_rel = xtol_rel;
+    o.polish_min_gain = polish_min_gain;
     if (common_baseline) o.baselines = yardstick;
     if (train_extra) {
       o.objective.scenarios = sim::reference_scenarios();
@@ -407,11 +415,16 @@ int main(int argc, char** argv) {
     e.held_out_sums = sums_per_draw(ev);
   }
 
+  tune::TuneOptions rule_of;  // the stopping rule the tunings resolved
+  rule_of.xtol_rel = xtol_rel;
+  rule_of.polish_min_gain = polish_min_gain;
+  if (tune_noisy) rule_of.objective.rig = tune::RigMode::noisy;
+  const tune::StoppingRule rule = tune::stopping_rule(rule_of);
   std::printf(
       "### Evidence: plant %s, model %s, budget %lld, restarts %d, tuning noise seed %llu with %d draw(s), judged "
-      "on %d draw(s)\n\n",
+      "on %d draw(s), local xtol_rel %g, polish continued above a %g relative gain\n\n",
       plant_file.c_str(), model_file.empty() ? "(the truth)" : model_file.c_str(), budget, restarts,
-      static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws);
+      static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws, rule.xtol_rel, rule.polish_min_gain);
   std::printf(
       "| controller | terms | evaluations | time (s) | status | cost in sample | cost held out "
       "|\n|---|---|---|---|---|---|---|\n");
