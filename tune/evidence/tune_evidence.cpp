@@ -218,8 +218,10 @@ int main(int argc, char** argv) {
   int restarts = 3;             // independent searches per controller (pneuforce tune's default)
   bool per_case = false;        // also: the SMC tuned on each case alone (what one gain set costs)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
-  double xtol_rel = tune::TuneOptions{}.xtol_rel;                // the local searches' stopping rule
-  double polish_min_gain = tune::TuneOptions{}.polish_min_gain;  // (TuneOptions; 0: by the rig)
+  // The local searches' stopping rule, TuneOptions' defaults (0: by the rig). Literals, not
+  // TuneOptions{}.xtol_rel: cppcheck reads that temporary as uninitialised (legacyUninitvar).
+  double xtol_rel = 0.0;
+  double polish_min_gain = 0.0;
   // Options come in pairs; a lone word (--help, or an option without its value) is refused.
   if (argc % 2 == 0) {
     std::fprintf(stderr,
