@@ -889,7 +889,7 @@ class Fitter {
   // neither ends lower, the same with moves a tenth the size (in log: x1.0039, x0.978 and back).
   // The lowest cost is kept, and while a move ends lower and the residuals stay coloured the
   // moves are tried again from the new estimate (at most three rounds; a fit only mildly
-  // coloured, up to kStronglyColoured, gets one round of the large moves). A move that ends lower
+  // coloured, up to kColouredResidualSamples, gets one round of the large moves). A move that ends lower
   // with white residuals ends the restart (the other move ran 50-110 s on seed 2 to end back in
   // the second minimum). The minima are of two sizes: seed 30 of the study's second minimum is
   // 4 % / 33 % away (static, Stribeck), seed 82's near one 0.4 % / 1.5 %, which the large moves
@@ -905,10 +905,6 @@ class Fitter {
     // Fits in the main minimum end at 1.0-1.13 samples (seeds 1-20 and 61-100 of the study),
     // the stuck ones at 1.97 (seed 86), 8.27 (seed 82) and 11-13 (seed 30).
     constexpr double kColoured = 1.5;
-    // Above kColoured and up to kStronglyColoured (the first version's threshold: seed 86 came
-    // here) one round of the large moves: a rig the model does not quite explain ends here too,
-    // and pays two solves of the full level, not twelve.
-    constexpr double kStronglyColoured = 3.0;
     // Static up where Stribeck is down, and back; the small tier is exp(0.1 ln) of the large.
     constexpr double kFrictionMoves[2][2][2] = {{{1.04, 0.8}, {0.96, 1.25}}, {{1.0039, 0.9779}, {0.9961, 1.0226}}};
     int is = -1, iv = -1;
@@ -919,7 +915,10 @@ class Fitter {
     if (is < 0 || iv < 0) return;
     const JointFit start = joint_fit();
     double best = start.cost, best_tau = start.correlation_time;  // of the point kept so far
-    const bool strongly = start.correlation_time > kStronglyColoured;
+    // Above kColoured and up to the correlation the summary flags (kColouredResidualSamples, the
+    // first version's threshold: seed 86 came here) one round of the large moves: a rig the model
+    // does not quite explain ends here too, and pays two solves of the full level, not twelve.
+    const bool strongly = start.correlation_time > kColouredResidualSamples;
     const int rounds = strongly ? 3 : 1;
     const std::size_t tiers = strongly ? 2 : 1;
     for (int round = 1; round <= rounds; ++round) {
@@ -928,7 +927,7 @@ class Fitter {
       const std::vector<std::vector<Segment>> segments_est = segments_;
       std::vector<double> best_z = z_;
       std::vector<std::vector<Segment>> best_segments = segments_;
-      bool moved = false, white = false;
+      bool moved = false;
       for (std::size_t t = 0; t < tiers && !moved; ++t) {  // the small moves only when the large ones ended no lower
         const auto& tier = kFrictionMoves[t];
         for (const auto& f : tier) {
@@ -949,10 +948,8 @@ class Fitter {
           }
           if (cost < best)
             best = cost, best_tau = fit.correlation_time, best_z = z_, best_segments = segments_, moved = true;
-          white = cost == best && !(fit.correlation_time > kColoured);
-          if (white) break;  // the data explained
+          if (cost == best && !(fit.correlation_time > kColoured)) break;  // white: the data explained
         }
-        if (white) break;
       }
       z_ = best_z;
       segments_ = best_segments;

@@ -280,6 +280,7 @@ TuneOptions parse_tune_options(std::string_view text, const std::string& source_
 }
 
 std::string tune_options_to_json(const TuneOptions& o) {
+  const StoppingRule rule = stopping_rule(o);
   nlohmann::ordered_json j;
   j["controller"] = controller::kind_name(o.start.kind);
   j["search"] = {{"global", o.global_algorithm},
@@ -293,8 +294,8 @@ std::string tune_options_to_json(const TuneOptions& o) {
                  {"design_radius", o.design_radius},
                  {"staged", o.staged},
                  {"restarts", o.restarts},
-                 {"xtol_rel", stopping_rule(o).xtol_rel},  // as resolved by the rig
-                 {"polish_min_gain", stopping_rule(o).polish_min_gain},
+                 {"xtol_rel", rule.xtol_rel},  // as resolved by the rig
+                 {"polish_min_gain", rule.polish_min_gain},
                  {"yardstick", to_string(o.yardstick)},
                  {"baselines", o.baselines.size()},
                  {"warm_starts", o.warm_starts.size()}};

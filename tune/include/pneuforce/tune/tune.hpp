@@ -122,11 +122,10 @@ struct TuneOptions {
   // polish is restarted while a round lowers its start's cost by more than polish_min_gain
   // (relative). 0 (the default): by the objective's rig, resolved by stopping_rule(). With the
   // rig's noise (objective.rig = noisy) 3e-3 and 1e-2: a fixed controller's cost moves by about
-  // 10 % between noise realisations, so finer steps polish the luck of one realisation: the
-  // SMC ended on the default budget in 3 of 4 evidence seeds and now converges in 4, the SMFC's
-  // held-out median fell 118.0 -> 110.8 N s (it still ends on the budget in 3 of 4; measured
-  // there, "Evidence (2026-12-22, second sitting)").
-  // Without noise 1e-4 and 1e-4: a deterministic objective keeps paying for fine steps.
+  // 10 % between noise realisations, so finer steps polish the luck of one realisation and run
+  // the baselines out of budget (measured, with what it does not buy: "Evidence (2026-12-22,
+  // second sitting)"). Without noise 1e-4 and 1e-4: a deterministic objective keeps paying for
+  // fine steps.
   double xtol_rel = 0.0;                              // in [0, 1); 0: by the rig
   double polish_min_gain = 0.0;                       // in [0, 1); 0: by the rig
   double time_limit_s = 0.0;                          // 0: none
