@@ -1,10 +1,11 @@
 // The tuning evidence of docs/tuning.md ("Evidence"), from one command:
 //   build/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
-//                            [--budget 2000] [--threads 2] [--compare-aggregates 1]
+//                            [--budget 3000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
 //                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
+//                            [--soft-max-temperature 0.05]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -14,6 +15,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <map>
 #include <string>
 #include <utility>
@@ -155,6 +157,93 @@ void memberships(const controller::ControllerConfig& before, const controller::C
   std::printf("\neps %.4g -> %.4g\n", before.smfc.eps, after.smfc.eps);
 }
 
+// What the tuned breakpoints do: the tuned SMFC again with some of its membership breakpoints put
+// back to the uniform partition (1/3, 2/3) and everything else kept, judged on the same noise
+// draws as the tuned SMFC itself, so each difference is paired. A breakpoint that moved where it
+// pays costs IAE when it is put back; one that moved where nothing depends on it costs nothing.
+controller::FuzzySystemConfig* system_of(controller::SmfcConfig& c, int valve, int k) {
+  switch (k) {
+    case 0:
+      return &c.c1;
+    case 1:
+      return &c.valve[valve].alpha1;
+    case 2:
+      return &c.valve[valve].alpha2;
+    default:
+      return &c.valve[valve].lambda;
+  }
+}
+
+// systems: bit k for c1, alpha1, alpha2, lambda; inputs / outputs: which partitions go back.
+controller::ControllerConfig uniform_breakpoints(controller::ControllerConfig c, unsigned systems, bool inputs,
+                                                 bool outputs) {
+  for (int k = 0; k < 4; ++k) {
+    if (!(systems & (1u << k))) continue;
+    for (int v = 0; v < (k == 0 ? 1 : 2); ++v) {
+      controller::FuzzySystemConfig* f = system_of(c.smfc, v, k);
+      if (inputs) f->in_b1 = 1.0 / 3.0, f->in_b2 = 2.0 / 3.0;
+      if (outputs) f->out_b1 = 1.0 / 3.0, f->out_b2 = 2.0 / 3.0;
+    }
+  }
+  return c;
+}
+
+controller::ControllerConfig closed_ranges(controller::ControllerConfig c) {
+  for (int k = 0; k < 4; ++k)
+    for (int v = 0; v < (k == 0 ? 1 : 2); ++v) {
+      controller::FuzzySystemConfig* f = system_of(c.smfc, v, k);
+      f->gain_min = f->gain_max = 0.5 * (f->gain_min + f->gain_max);
+    }
+  return c;
+}
+
+void breakpoint_ablation(const plant::Params& truth, const controller::ControllerConfig& tuned,
+                         const std::vector<sim::Scenario>& in_sample, const std::vector<sim::Scenario>& held_out,
+                         int threads) {
+  struct Variant {
+    const char* name;
+    unsigned systems;
+    bool inputs, outputs;
+  };
+  const Variant variants[] = {{"every breakpoint uniform", 0xfu, true, true},
+                              {"input partitions uniform", 0xfu, true, false},
+                              {"output partitions uniform", 0xfu, false, true},
+                              {"c1's uniform", 1u, true, true},
+                              {"alpha1's uniform", 2u, true, true},
+                              {"alpha2's uniform", 4u, true, true},
+                              {"lambda's uniform", 8u, true, true}};
+  const std::vector<double> mine_in = sums_per_draw(judged(truth, tuned, in_sample, threads));
+  const std::vector<double> mine_out = sums_per_draw(judged(truth, tuned, held_out, threads));
+  std::printf(
+      "\n#### What the tuned breakpoints do: the tuned SMFC with breakpoints put back to 1/3, 2/3\n\n"
+      "Summed IAE (N s) on the simulated rig over the judging draws; change against the tuned SMFC, paired "
+      "(mean +- standard error over the draws; positive: the tuned breakpoints pay).\n\n"
+      "| variant | in sample | change | held out | change |\n|---|---|---|---|---|\n");
+  const auto [mi, mise] = mean_se(mine_in);
+  const auto [mo, mose] = mean_se(mine_out);
+  std::printf("| tuned SMFC as tuned | %.1f +- %.1f | - | %.1f +- %.1f | - |\n", mi, mise, mo, mose);
+  // The last row: every gain range closed at its midpoint, the fuzzy systems then constant. What
+  // the breakpoints can do is bounded by what the schedule they shape does.
+  for (std::size_t i = 0; i <= std::size(variants); ++i) {
+    const bool closed = i == std::size(variants);
+    const controller::ControllerConfig c =
+        closed ? closed_ranges(tuned)
+               : uniform_breakpoints(tuned, variants[i].systems, variants[i].inputs, variants[i].outputs);
+    const char* name = closed ? "every gain range closed at its midpoint (no adaptation)" : variants[i].name;
+    const std::vector<double> in = sums_per_draw(judged(truth, c, in_sample, threads));
+    const std::vector<double> out = sums_per_draw(judged(truth, c, held_out, threads));
+    std::vector<double> din, dout;
+    for (std::size_t d = 0; d < in.size() && d < mine_in.size(); ++d) din.push_back(in[d] - mine_in[d]);
+    for (std::size_t d = 0; d < out.size() && d < mine_out.size(); ++d) dout.push_back(out[d] - mine_out[d]);
+    const auto [a, ase] = mean_se(in);
+    const auto [da, dase] = mean_se(din);
+    const auto [b, bse] = mean_se(out);
+    const auto [db, dbse] = mean_se(dout);
+    std::printf("| %s | %.1f +- %.1f | %+.2f +- %.2f | %.1f +- %.1f | %+.2f +- %.2f |\n", name, a, ase, da, dase, b,
+                bse, db, dbse);
+  }
+}
+
 // The objective's case aggregates side by side: the SMFC with equivalent control tuned from the
 // hand-set start (no warm starts: the objective alone decides) at the same budget with mean,
 // regret and soft_max; per-case IAE on the truth, in sample and held out.
@@ -203,7 +292,7 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
 
 int main(int argc, char** argv) {
   std::string plant_file = "tests/data/lab_rig.toml", model_file;
-  long long budget = 2000;
+  long long budget = 3000;  // TuneOptions' default
   int threads = 2;
   bool aggregates = false;
   // The defaults are the documented evidence run (docs/tuning.md); each switch is an ablation.
@@ -218,6 +307,7 @@ int main(int argc, char** argv) {
   int restarts = 3;             // independent searches per controller (pneuforce tune's default)
   bool per_case = false;        // also: the SMC tuned on each case alone (what one gain set costs)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
+  double soft_max_temperature = 0.05;  // ObjectiveOptions' default (a literal, as below)
   // The local searches' stopping rule, TuneOptions' defaults (0: by the rig). Literals, not
   // TuneOptions{}.xtol_rel: cppcheck reads that temporary as uninitialised (legacyUninitvar).
   double xtol_rel = 0.0;
@@ -260,6 +350,8 @@ int main(int argc, char** argv) {
       xtol_rel = std::stod(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--polish-min-gain"))
       polish_min_gain = std::stod(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--soft-max-temperature"))
+      soft_max_temperature = std::stod(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--tune-seed"))
       tune_seed = std::stoull(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--per-case"))
@@ -300,6 +392,7 @@ int main(int argc, char** argv) {
   auto objective_of = [&](tune::TuneOptions& o) {
     o.objective.threads = threads;
     o.objective.case_aggregate = aggregate;
+    o.objective.soft_max_temperature = soft_max_temperature;
     if (reference_eq) o.objective.reference = handset_eq;
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;
@@ -424,9 +517,11 @@ int main(int argc, char** argv) {
   const tune::StoppingRule rule = tune::stopping_rule(rule_of);
   std::printf(
       "### Evidence: plant %s, model %s, budget %lld, restarts %d, tuning noise seed %llu with %d draw(s), judged "
-      "on %d draw(s), local xtol_rel %g, polish continued above a %g relative gain\n\n",
+      "on %d draw(s), local xtol_rel %g, polish continued above a %g relative gain, cases aggregated by %s (soft max "
+      "T %g)\n\n",
       plant_file.c_str(), model_file.empty() ? "(the truth)" : model_file.c_str(), budget, restarts,
-      static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws, rule.xtol_rel, rule.polish_min_gain);
+      static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws, rule.xtol_rel, rule.polish_min_gain,
+      tune::to_string(aggregate), soft_max_temperature);
   std::printf(
       "| controller | terms | evaluations | time (s) | status | cost in sample | cost held out "
       "|\n|---|---|---|---|---|---|---|\n");
@@ -443,6 +538,7 @@ int main(int argc, char** argv) {
   table("Held out (never seen by the objective)", entries, true);
   judged_sums(entries);
   memberships(tuned[Preset::smfc].start, tuned[Preset::smfc].best);
+  breakpoint_ablation(truth, tuned[Preset::smfc].best, in_sample, held_out, threads);
 
   // The bars (issue 13).
   const Entry& smfc = entries.back();
