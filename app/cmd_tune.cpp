@@ -83,7 +83,7 @@ void setup(CLI::App& root) {
   cmd->add_option("--scenarios", o->choices.scenarios,
                   "Scenarios of the objective (comma separated; default the six reference cases)")
       ->delimiter(',');
-  cmd->add_option("--budget", o->choices.budget, "Objective evaluations in all (default 2000)");
+  cmd->add_option("--budget", o->choices.budget, "Objective evaluations in all (default 3000)");
   cmd->add_option("--restarts", o->choices.restarts,
                   "Independent searches sharing the budget, each with its own noise seed; the best on the "
                   "in-sample + validation cases is kept (default 3)")

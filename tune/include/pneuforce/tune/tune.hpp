@@ -73,7 +73,11 @@ struct TuneOptions {
   // in 30 dimensions CRS2's population of 10(n+1) uniform points wastes the budget).
   std::string global_algorithm = "none";
   std::string local_algorithm = "LN_BOBYQA";
-  long long budget = 2000;        // objective evaluations in all (the start's included)
+  // Objective evaluations in all (the start's included). 3,000: at 2,000 the warm-started SMFC's
+  // 33-coordinate polish ended on its budget in 4 of 6 evidence seeds, at 3,000 it converged in
+  // all 6 (1,737-2,542), and every baseline converges before 1,600 (docs/tuning.md, "Evidence
+  // (2026-12-22, third sitting)").
+  long long budget = 3000;
   double global_fraction = 0.25;  // of the budget for the global stage, when there is one
   // Warm starts: tuned baselines (PI, SMC, another SMFC) embedded in the start's kind (see
   // embed_controller); each is scored exactly, like the start, before the search.
