@@ -74,9 +74,9 @@ struct TuneOptions {
   std::string global_algorithm = "none";
   std::string local_algorithm = "LN_BOBYQA";
   // Objective evaluations in all (the start's included). 3,000: at 2,000 the warm-started SMFC's
-  // 33-coordinate polish ended on its budget in 4 of 6 evidence seeds, at 3,000 it converged in
-  // all 8 seeds measured (1,737-2,542), and every baseline converges before 1,800 (docs/tuning.md, "Evidence
-  // (2026-12-22, third sitting)").
+  // 33-coordinate polish ended on its budget in 4 of 6 evidence seeds; at 3,000 it converged in
+  // all 8 seeds measured (1,737-2,542), and every baseline converges before 1,800
+  // (docs/tuning.md, "Evidence (2026-12-22, third sitting)").
   long long budget = 3000;
   double global_fraction = 0.25;  // of the budget for the global stage, when there is one
   // Warm starts: tuned baselines (PI, SMC, another SMFC) embedded in the start's kind (see
