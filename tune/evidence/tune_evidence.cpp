@@ -5,7 +5,7 @@
 //                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
-//                            [--soft-max-temperature 0.05]
+//                            [--soft-max-temperature 0.05] [--smfc-breakpoints 1|0]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -296,16 +296,17 @@ int main(int argc, char** argv) {
   int threads = 2;
   bool aggregates = false;
   // The defaults are the documented evidence run (docs/tuning.md); each switch is an ablation.
-  bool common_baseline = true;  // every controller's case ratios against the hand-set SMFC + eq
-  bool reference_eq = true;     // every term normalised by the hand-set SMFC + eq's same term
-  int rounds = 1;               // 2: again from each result, against the per-case best of round 1
-  bool validation = true;       // candidates chosen on the default validation set (pneuforce tune's default)
-  bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
-  bool train_extra = false;     // the validation cases join the objective instead of choosing
-  std::uint64_t tune_seed = 7;  // the noise of the tuning objective (the judging seed is 1)
-  int noise_draws = 1;          // noise realisations per evaluation of the tuning objective
-  int restarts = 3;             // independent searches per controller (pneuforce tune's default)
-  bool per_case = false;        // also: the SMC tuned on each case alone (what one gain set costs)
+  bool common_baseline = true;   // every controller's case ratios against the hand-set SMFC + eq
+  bool reference_eq = true;      // every term normalised by the hand-set SMFC + eq's same term
+  int rounds = 1;                // 2: again from each result, against the per-case best of round 1
+  bool validation = true;        // candidates chosen on the default validation set (pneuforce tune's default)
+  bool tune_noisy = true;        // tune with the rig's noise and converters (seed 7; judged with seed 1)
+  bool train_extra = false;      // the validation cases join the objective instead of choosing
+  std::uint64_t tune_seed = 7;   // the noise of the tuning objective (the judging seed is 1)
+  int noise_draws = 1;           // noise realisations per evaluation of the tuning objective
+  int restarts = 3;              // independent searches per controller (pneuforce tune's default)
+  bool per_case = false;         // also: the SMC tuned on each case alone (what one gain set costs)
+  bool smfc_breakpoints = true;  // 0: the SMFC's breakpoints stay uniform (an ablation of tuning them)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
   double soft_max_temperature = 0.05;  // ObjectiveOptions' default (a literal, as below)
   // The local searches' stopping rule, TuneOptions' defaults (0: by the rig). Literals, not
@@ -350,6 +351,8 @@ int main(int argc, char** argv) {
       xtol_rel = std::stod(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--polish-min-gain"))
       polish_min_gain = std::stod(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--smfc-breakpoints"))
+      smfc_breakpoints = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--soft-max-temperature"))
       soft_max_temperature = std::stod(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--tune-seed"))
@@ -406,6 +409,10 @@ int main(int argc, char** argv) {
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     o.parameters = pr.parameters;
+    if (p == Preset::smfc && !smfc_breakpoints)
+      for (tune::SystemSelection* q :
+           {&o.parameters.c1, &o.parameters.alpha1, &o.parameters.alpha2, &o.parameters.lambda})
+        q->in_breakpoints = q->out_breakpoints = false;
     o.budget = b;
     objective_of(o);
     o.warm_starts = std::move(warm);
