@@ -28,7 +28,11 @@ void setup(CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--rig", o->rig, "Simulated rig of the experiments and deployments (sim, sim:lab)")
       ->capture_default_str();
-  cmd->add_option("--budget", o->budget, "Objective evaluations per tuning")->capture_default_str();
+  cmd->add_option("--budget", o->budget,
+                  "Objective evaluations per tuning, one search (default 0: pneuforce tune's default, 3000 in three "
+                  "restarts)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--global", o->global_algorithm, "Global search of each tuning (default: tune's)");
   cmd->add_option("--experiment-s", o->experiment_s, "Length of each identification experiment, s")
       ->capture_default_str();

@@ -212,7 +212,9 @@ DemoResult run_demo(const DemoOptions& o) {
 
   for (const auto& row : kTuned) {
     const std::string name = tune::to_string(row.preset);
-    progress.begin(stage, "budget " + std::to_string(o.budget) + " on the identified model, with equivalent control");
+    progress.begin(stage,
+                   (o.budget > 0 ? "budget " + std::to_string(o.budget) + ", one search" : "tune's default budget") +
+                       " on the identified model, with equivalent control");
     const tune::TunePreset preset = tune::make_preset(row.preset, model, true);
     const std::string start = o.out_dir + "/start-" + name + ".toml", config = o.out_dir + "/tune-" + name + ".toml";
     write_text(start, controller::controller_config_to_toml(preset.start));
@@ -220,11 +222,10 @@ DemoResult run_demo(const DemoOptions& o) {
                            " preset (tune/presets.hpp)\n[parameters]\nsmc_alpha = " +
                            (preset.parameters.smc_alpha ? "true" : "false") +
                            "\nfixed_gains = " + (preset.parameters.fixed_gains ? "true" : "false") + "\n");
-    std::vector<std::string> args = {"tune", "--plant", result.identification, "--start", start, "--config", config,
-                                     "--budget", std::to_string(o.budget),
-                                     // The demo's budget is a fraction of the default: one search, not three.
-                                     "--restarts", "1", "--seed", std::to_string(o.seed), "--out",
-                                     o.out_dir + "/tuned-" + name};
+    std::vector<std::string> args = {"tune", "--plant", result.identification, "--start", start, "--config", config};
+    args.insert(args.end(), {"--seed", std::to_string(o.seed), "--out", o.out_dir + "/tuned-" + name});
+    // A budget of its own is one search; the default is tune's (three restarts share it).
+    if (o.budget > 0) args.insert(args.end(), {"--budget", std::to_string(o.budget), "--restarts", "1"});
     if (!o.global_algorithm.empty()) args.insert(args.end(), {"--global", o.global_algorithm});
     // The demo's rig is simulated, so its sensor noise is known: tune with it (docs/tuning.md).
     args.push_back("--noise");

@@ -25,9 +25,11 @@ struct DemoOptions {
   std::vector<std::pair<std::string, double>> designs{{"multisine", 0.0}, {"random-steps", 3.0}, {"chirp", 0.0}};
   std::pair<std::string, double> validation_design{"multisine", 1.0};
   double experiment_s = 10.0;
-  // Evaluations per tuning: tune's staged multi-start search (docs/tuning.md) at a budget
-  // that fits four tunings into the demo's five minutes.
-  long long budget = 600;
+  // Evaluations per tuning. 0: pneuforce tune's own defaults (3,000 evaluations in three
+  // restarts), where every controller converges (docs/tuning.md, "Evidence (2026-12-22, third
+  // sitting)") and what a user's own tuning of the identified plant does; N > 0: one search of
+  // N evaluations, quicker and not converged.
+  long long budget = 0;
   std::string global_algorithm;  // "" = tune's default
   // Deployed after tuning, never seen by the objective: other shapes at another payload.
   std::vector<std::string> held_out{"sine-1hz-p1.5", "sine-3hz-p1.5", "multisine-p1.5", "smooth-steps-p1.5"};
