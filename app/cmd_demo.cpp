@@ -31,7 +31,7 @@ void setup(CLI::App& root) {
   cmd->add_option("--budget", o->budget,
                   "Objective evaluations per tuning, one search (default 0: pneuforce tune's default, 3000 in three "
                   "restarts)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(whole_number_at_least(0))
       ->capture_default_str();
   cmd->add_option("--global", o->global_algorithm, "Global search of each tuning (default: tune's)");
   cmd->add_option("--experiment-s", o->experiment_s, "Length of each identification experiment, s")

@@ -87,7 +87,7 @@ void setup(CLI::App& root) {
   cmd->add_option("--restarts", o->choices.restarts,
                   "Independent searches sharing the budget, each with its own noise seed; the best on the "
                   "in-sample + validation cases is kept (default 3)")
-      ->check(CLI::PositiveNumber);
+      ->check(whole_number_at_least(1));
   cmd->add_option("--robust", o->choices.robust,
                   "Plant variants drawn from the identification covariance (0: nominal only)");
   cmd->add_option("--time-limit", o->choices.time_limit_s, "Stop after this many seconds, keeping the best (0: none)");

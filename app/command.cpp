@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <exception>
+#include <string>
 
 namespace pneuforce::app {
 
@@ -32,6 +34,22 @@ void add_db_option(CLI::App* command, std::string* db_path) {
   *db_path = default_db_path();
   command->add_option("--db", *db_path, "SQLite run database (default $PNEUFORCE_DB or pneuforce.db)")
       ->capture_default_str();
+}
+
+CLI::Validator whole_number_at_least(long long minimum) {
+  return CLI::Validator(
+      [minimum](std::string& text) {
+        const std::string expected = "expected a whole number >= " + std::to_string(minimum) + ", got " + text;
+        std::size_t used = 0;
+        long long value = 0;
+        try {
+          value = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          return expected;
+        }
+        return used == text.size() && value >= minimum ? std::string() : expected;
+      },
+      "INT>=" + std::to_string(minimum));
 }
 
 void add_json_option(CLI::App* command, bool* json) {

@@ -31,5 +31,8 @@ std::string default_db_path();
 void add_db_option(CLI::App* command, std::string* db_path);
 void add_json_option(CLI::App* command, bool* json);
 void add_quiet_option(CLI::App* command, bool* quiet);
+// A whole number >= minimum, refused in one line that says so ("--restarts: expected a whole
+// number >= 1, got 0"), instead of CLI11's range check, which prints the limits of a double.
+CLI::Validator whole_number_at_least(long long minimum);
 
 }  // namespace pneuforce::app

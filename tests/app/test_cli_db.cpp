@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -108,6 +109,21 @@ TEST_F(CliDbTest, BadLogIsRefusedWithItsPositionAndTheDatabaseUnchanged) {
   EXPECT_NE(r.err.find("bad.csv:8:7: column 'u1'"), std::string::npos) << r.err;
   EXPECT_EQ(bytes(db_), before);
   EXPECT_EQ(nlohmann::json::parse(run("runs list --json").out).size(), 1u);
+}
+
+// A count that is not a whole number in its range is refused in one line that names the option
+// and what it expects, before anything runs or is stored.
+TEST_F(CliDbTest, CountsOutOfRangeAreRefusedInOneLineBeforeAnythingIsStored) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"demo --budget -5", "--budget: expected a whole number >= 0, got -5"},
+      {"demo --budget 1.5", "--budget: expected a whole number >= 0, got 1.5"},
+      {"tune --plant p.toml --restarts 0", "--restarts: expected a whole number >= 1, got 0"}};
+  for (const auto& [args, message] : cases) {
+    const Result r = run(args);
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(db_)) << args;
+  }
 }
 
 TEST_F(CliDbTest, CompareLineageAndDeleteOnDerivedRuns) {
