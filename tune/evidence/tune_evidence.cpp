@@ -15,7 +15,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <iterator>
 #include <map>
 #include <string>
 #include <utility>
@@ -36,7 +35,7 @@ struct Entry {
   controller::ControllerConfig config;
   std::vector<tune::EpisodeScore> in_sample, held_out;  // on the truth, means over the judging draws
   const tune::TuneResult* tuning = nullptr;
-  std::vector<double> held_out_sums;  // summed held-out IAE of each judging draw
+  std::vector<double> in_sample_sums, held_out_sums;  // summed IAE of each judging draw
 };
 
 // Noise realisations every controller is judged on (--judge-draws): each case's metrics are their
@@ -90,6 +89,13 @@ std::pair<double, double> mean_se(const std::vector<double>& x) {
   return {m, x.size() > 1 ? std::sqrt(v / (n - 1.0) / n) : 0.0};
 }
 
+// Mean and standard error of a - b over the draws both were judged on (the same noise in both).
+std::pair<double, double> paired_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> diff;
+  for (std::size_t d = 0; d < a.size() && d < b.size(); ++d) diff.push_back(a[d] - b[d]);
+  return mean_se(diff);
+}
+
 // Held-out sums over the judging draws: each controller's mean and its standard error, and the
 // tuned SMFC's paired difference to each tuned controller (the same noise in both, so the
 // difference's error is smaller than either sum's).
@@ -101,9 +107,7 @@ void judged_sums(const std::vector<Entry>& entries) {
   std::printf("| controller | summed IAE | tuned SMFC minus it (paired) |\n|---|---|---|\n");
   for (const auto& e : entries) {
     const auto [m, se] = mean_se(e.held_out_sums);
-    std::vector<double> diff;
-    for (std::size_t d = 0; d < e.held_out_sums.size(); ++d) diff.push_back(smfc.held_out_sums[d] - e.held_out_sums[d]);
-    const auto [dm, dse] = mean_se(diff);
+    const auto [dm, dse] = paired_difference(smfc.held_out_sums, e.held_out_sums);
     if (&e == &smfc)
       std::printf("| %s | %.1f +- %.1f | - |\n", e.name.c_str(), m, se);
     else
@@ -161,84 +165,63 @@ void memberships(const controller::ControllerConfig& before, const controller::C
 // back to the uniform partition (1/3, 2/3) and everything else kept, judged on the same noise
 // draws as the tuned SMFC itself, so each difference is paired. A breakpoint that moved where it
 // pays costs IAE when it is put back; one that moved where nothing depends on it costs nothing.
-controller::FuzzySystemConfig* system_of(controller::SmfcConfig& c, int valve, int k) {
-  switch (k) {
-    case 0:
-      return &c.c1;
-    case 1:
-      return &c.valve[valve].alpha1;
-    case 2:
-      return &c.valve[valve].alpha2;
-    default:
-      return &c.valve[valve].lambda;
+// Calls f on every fuzzy system of the SMFC whose bit is set in `systems` (bit k: c1, alpha1,
+// alpha2, lambda), both valves' for the valve systems.
+template <typename F>
+void for_each_system(controller::SmfcConfig& c, unsigned systems, F f) {
+  if (systems & 1u) f(c.c1);
+  for (controller::ValveTunerConfig& v : c.valve) {
+    if (systems & 2u) f(v.alpha1);
+    if (systems & 4u) f(v.alpha2);
+    if (systems & 8u) f(v.lambda);
   }
 }
 
-// systems: bit k for c1, alpha1, alpha2, lambda; inputs / outputs: which partitions go back.
+// inputs / outputs: which partitions go back to 1/3, 2/3.
 controller::ControllerConfig uniform_breakpoints(controller::ControllerConfig c, unsigned systems, bool inputs,
                                                  bool outputs) {
-  for (int k = 0; k < 4; ++k) {
-    if (!(systems & (1u << k))) continue;
-    for (int v = 0; v < (k == 0 ? 1 : 2); ++v) {
-      controller::FuzzySystemConfig* f = system_of(c.smfc, v, k);
-      if (inputs) f->in_b1 = 1.0 / 3.0, f->in_b2 = 2.0 / 3.0;
-      if (outputs) f->out_b1 = 1.0 / 3.0, f->out_b2 = 2.0 / 3.0;
-    }
-  }
+  for_each_system(c.smfc, systems, [&](controller::FuzzySystemConfig& f) {
+    if (inputs) f.in_b1 = 1.0 / 3.0, f.in_b2 = 2.0 / 3.0;
+    if (outputs) f.out_b1 = 1.0 / 3.0, f.out_b2 = 2.0 / 3.0;
+  });
   return c;
 }
 
 controller::ControllerConfig closed_ranges(controller::ControllerConfig c) {
-  for (int k = 0; k < 4; ++k)
-    for (int v = 0; v < (k == 0 ? 1 : 2); ++v) {
-      controller::FuzzySystemConfig* f = system_of(c.smfc, v, k);
-      f->gain_min = f->gain_max = 0.5 * (f->gain_min + f->gain_max);
-    }
+  for_each_system(c.smfc, 0xfu,
+                  [](controller::FuzzySystemConfig& f) { f.gain_min = f.gain_max = 0.5 * (f.gain_min + f.gain_max); });
   return c;
 }
 
-void breakpoint_ablation(const plant::Params& truth, const controller::ControllerConfig& tuned,
-                         const std::vector<sim::Scenario>& in_sample, const std::vector<sim::Scenario>& held_out,
-                         int threads) {
-  struct Variant {
-    const char* name;
-    unsigned systems;
-    bool inputs, outputs;
-  };
-  const Variant variants[] = {{"every breakpoint uniform", 0xfu, true, true},
-                              {"input partitions uniform", 0xfu, true, false},
-                              {"output partitions uniform", 0xfu, false, true},
-                              {"c1's uniform", 1u, true, true},
-                              {"alpha1's uniform", 2u, true, true},
-                              {"alpha2's uniform", 4u, true, true},
-                              {"lambda's uniform", 8u, true, true}};
-  const std::vector<double> mine_in = sums_per_draw(judged(truth, tuned, in_sample, threads));
-  const std::vector<double> mine_out = sums_per_draw(judged(truth, tuned, held_out, threads));
+void breakpoint_ablation(const plant::Params& truth, const Entry& tuned, const std::vector<sim::Scenario>& in_sample,
+                         const std::vector<sim::Scenario>& held_out, int threads) {
+  const controller::ControllerConfig& t = tuned.config;
+  // The last row closes every gain range at its midpoint, the fuzzy systems then constant: what
+  // the breakpoints can do is bounded by what the schedule they shape does.
+  const std::pair<const char*, controller::ControllerConfig> variants[] = {
+      {"every breakpoint uniform", uniform_breakpoints(t, 0xfu, true, true)},
+      {"input partitions uniform", uniform_breakpoints(t, 0xfu, true, false)},
+      {"output partitions uniform", uniform_breakpoints(t, 0xfu, false, true)},
+      {"c1's uniform", uniform_breakpoints(t, 1u, true, true)},
+      {"alpha1's uniform", uniform_breakpoints(t, 2u, true, true)},
+      {"alpha2's uniform", uniform_breakpoints(t, 4u, true, true)},
+      {"lambda's uniform", uniform_breakpoints(t, 8u, true, true)},
+      {"every gain range closed at its midpoint (no adaptation)", closed_ranges(t)}};
   std::printf(
       "\n#### What the tuned breakpoints do: the tuned SMFC with breakpoints put back to 1/3, 2/3\n\n"
       "Summed IAE (N s) on the simulated rig over the judging draws; change against the tuned SMFC, paired "
       "(mean +- standard error over the draws; positive: the tuned breakpoints pay).\n\n"
       "| variant | in sample | change | held out | change |\n|---|---|---|---|---|\n");
-  const auto [mi, mise] = mean_se(mine_in);
-  const auto [mo, mose] = mean_se(mine_out);
+  const auto [mi, mise] = mean_se(tuned.in_sample_sums);
+  const auto [mo, mose] = mean_se(tuned.held_out_sums);
   std::printf("| tuned SMFC as tuned | %.1f +- %.1f | - | %.1f +- %.1f | - |\n", mi, mise, mo, mose);
-  // The last row: every gain range closed at its midpoint, the fuzzy systems then constant. What
-  // the breakpoints can do is bounded by what the schedule they shape does.
-  for (std::size_t i = 0; i <= std::size(variants); ++i) {
-    const bool closed = i == std::size(variants);
-    const controller::ControllerConfig c =
-        closed ? closed_ranges(tuned)
-               : uniform_breakpoints(tuned, variants[i].systems, variants[i].inputs, variants[i].outputs);
-    const char* name = closed ? "every gain range closed at its midpoint (no adaptation)" : variants[i].name;
+  for (const auto& [name, c] : variants) {
     const std::vector<double> in = sums_per_draw(judged(truth, c, in_sample, threads));
     const std::vector<double> out = sums_per_draw(judged(truth, c, held_out, threads));
-    std::vector<double> din, dout;
-    for (std::size_t d = 0; d < in.size() && d < mine_in.size(); ++d) din.push_back(in[d] - mine_in[d]);
-    for (std::size_t d = 0; d < out.size() && d < mine_out.size(); ++d) dout.push_back(out[d] - mine_out[d]);
     const auto [a, ase] = mean_se(in);
-    const auto [da, dase] = mean_se(din);
+    const auto [da, dase] = paired_difference(in, tuned.in_sample_sums);
     const auto [b, bse] = mean_se(out);
-    const auto [db, dbse] = mean_se(dout);
+    const auto [db, dbse] = paired_difference(out, tuned.held_out_sums);
     std::printf("| %s | %.1f +- %.1f | %+.2f +- %.2f | %.1f +- %.1f | %+.2f +- %.2f |\n", name, a, ase, da, dase, b,
                 bse, db, dbse);
   }
@@ -252,7 +235,7 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
   const auto held_out = tune::default_holdout_scenarios();
   std::vector<Entry> entries;
   const tune::TunePreset pr = tune::make_preset(Preset::smfc, model, true);
-  entries.push_back({"start (hand-set SMFC + eq)", pr.start, {}, {}, nullptr, {}});
+  entries.push_back({"start (hand-set SMFC + eq)", pr.start, {}, {}, nullptr, {}, {}});
   std::vector<tune::TuneResult> results;
   results.reserve(3);
   for (tune::CaseAggregate a :
@@ -266,7 +249,7 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
     results.push_back(tune::tune(model, o));
     std::fprintf(stderr, "%s: %s\n", tune::to_string(a), results.back().summary.BriefReport().c_str());
     entries.push_back(
-        {std::string("tuned with ") + tune::to_string(a), results.back().best, {}, {}, &results.back(), {}});
+        {std::string("tuned with ") + tune::to_string(a), results.back().best, {}, {}, &results.back(), {}, {}});
   }
   for (auto& e : entries) {
     e.in_sample = on_truth(truth, e.config, in_sample, threads);
@@ -502,16 +485,18 @@ int main(int argc, char** argv) {
 
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
-  entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}});
-  entries.push_back({"hand-set SMFC + equivalent control", handset_eq, {}, {}, nullptr, {}});
+  entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}, {}});
+  entries.push_back({"hand-set SMFC + equivalent control", handset_eq, {}, {}, nullptr, {}, {}});
   const std::pair<Preset, const char*> names[] = {{Preset::pi, "tuned PI + eq"},
                                                   {Preset::smc, "tuned SMC + eq"},
                                                   {Preset::model_based_smc, "tuned model-based SMC"},
                                                   {Preset::smfc_fixed_gains, "tuned SMFC, fixed gains + eq (ablation)"},
                                                   {Preset::smfc, "tuned SMFC + eq"}};
-  for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p], {}});
+  for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p], {}, {}});
   for (auto& e : entries) {
-    e.in_sample = on_truth(truth, e.config, in_sample, threads);
+    const tune::Evaluation in = judged(truth, e.config, in_sample, threads);
+    e.in_sample = in.episodes;
+    e.in_sample_sums = sums_per_draw(in);
     const tune::Evaluation ev = judged(truth, e.config, held_out, threads);
     e.held_out = ev.episodes;
     e.held_out_sums = sums_per_draw(ev);
@@ -545,7 +530,7 @@ int main(int argc, char** argv) {
   table("Held out (never seen by the objective)", entries, true);
   judged_sums(entries);
   memberships(tuned[Preset::smfc].start, tuned[Preset::smfc].best);
-  breakpoint_ablation(truth, tuned[Preset::smfc].best, in_sample, held_out, threads);
+  breakpoint_ablation(truth, entries.back(), in_sample, held_out, threads);
 
   // The bars (issue 13).
   const Entry& smfc = entries.back();
