@@ -69,6 +69,30 @@ TEST(CaseAggregate, SoftMaxIsBetweenTheMeanAndTheWorstCase) {
   EXPECT_TRUE(std::isfinite(aggregate_cases(failed, CaseAggregate::soft_max, 0, 1e-4)));
 }
 
+// soft_max_mean_weight w adds w*mean(r) to the soft max and divides by 1 + w: the start still
+// scores 1, a case below the worst now has a slope of its own, and the trade of five cases 10 %
+// better for one 20 % worse is still refused (measured in docs/tuning.md and not kept as the
+// default: it did not tune a better controller).
+TEST(CaseAggregate, SoftMaxMeanWeightKeepsTheStartAtOneAndStillRefusesTheTrade) {
+  const std::array<double, 6> start = {1, 1, 1, 1, 1, 1};
+  const std::array<double, 3> r = {0.2, 0.5, 0.8};
+  const std::array<double, 3> second_better = {0.2, 0.45, 0.8};
+  auto gain_on_the_second_case = [&](double w) {
+    return aggregate_cases(r, CaseAggregate::soft_max, 0, 0.05, w) -
+           aggregate_cases(second_better, CaseAggregate::soft_max, 0, 0.05, w);
+  };
+  const double soft_max_alone = gain_on_the_second_case(0.0);
+  EXPECT_LT(soft_max_alone, 1e-4);  // a case 0.3 below the worst has a weight of about e^-6
+  for (double w : {0.0, 0.3, 1.0}) {
+    EXPECT_NEAR(aggregate_cases(start, CaseAggregate::soft_max, 0, 0.05, w), 1.0, 1e-12) << w;
+    const std::array<double, 6> traded = {0.9, 0.9, 0.9, 0.9, 0.9, 1.2};
+    EXPECT_GT(aggregate_cases(traded, CaseAggregate::soft_max, 0, 0.05, w), 1.0) << w;
+    // The mean's share: 0.05 / 3 per unit of w, the whole divided by 1 + w.
+    EXPECT_NEAR(gain_on_the_second_case(w), (soft_max_alone + w * 0.05 / 3.0) / (1.0 + w), 1e-12) << w;
+  }
+  EXPECT_GT(gain_on_the_second_case(0.3), 40.0 * soft_max_alone);
+}
+
 TEST(CaseAggregate, WithTheStartAsBaselineTheStartScoresOne) {
   for (CaseAggregate a :
        {CaseAggregate::mean, CaseAggregate::regret, CaseAggregate::soft_max, CaseAggregate::geometric}) {

@@ -152,6 +152,7 @@ polish_min_gain = 0.005
 [objective]
 case_aggregate = "soft_max"
 soft_max_temperature = 0.1
+soft_max_mean_weight = 0.3
 regret_weight = 2.0
 rig = "noisy"
 noise_draws = 4
@@ -173,6 +174,7 @@ noise_draws = 6
   EXPECT_DOUBLE_EQ(o.polish_min_gain, 0.005);
   EXPECT_EQ(o.objective.case_aggregate, CaseAggregate::soft_max);
   EXPECT_DOUBLE_EQ(o.objective.soft_max_temperature, 0.1);
+  EXPECT_DOUBLE_EQ(o.objective.soft_max_mean_weight, 0.3);
   EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
   EXPECT_EQ(o.objective.noise_draws, 4);
   EXPECT_EQ(o.validation_noise_draws, 6);

@@ -5,7 +5,8 @@
 //                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
-//                            [--soft-max-temperature 0.05] [--smfc-breakpoints 1|0]
+//                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
+//                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -279,19 +280,21 @@ int main(int argc, char** argv) {
   int threads = 2;
   bool aggregates = false;
   // The defaults are the documented evidence run (docs/tuning.md); each switch is an ablation.
-  bool common_baseline = true;   // every controller's case ratios against the hand-set SMFC + eq
-  bool reference_eq = true;      // every term normalised by the hand-set SMFC + eq's same term
-  int rounds = 1;                // 2: again from each result, against the per-case best of round 1
-  bool validation = true;        // candidates chosen on the default validation set (pneuforce tune's default)
-  bool tune_noisy = true;        // tune with the rig's noise and converters (seed 7; judged with seed 1)
-  bool train_extra = false;      // the validation cases join the objective instead of choosing
-  std::uint64_t tune_seed = 7;   // the noise of the tuning objective (the judging seed is 1)
-  int noise_draws = 1;           // noise realisations per evaluation of the tuning objective
-  int restarts = 3;              // independent searches per controller (pneuforce tune's default)
-  bool per_case = false;         // also: the SMC tuned on each case alone (what one gain set costs)
-  bool smfc_breakpoints = true;  // 0: the SMFC's breakpoints stay uniform (an ablation of tuning them)
+  bool common_baseline = true;  // every controller's case ratios against the hand-set SMFC + eq
+  bool reference_eq = true;     // every term normalised by the hand-set SMFC + eq's same term
+  int rounds = 1;               // 2: again from each result, against the per-case best of round 1
+  bool validation = true;       // candidates chosen on the default validation set (pneuforce tune's default)
+  bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
+  bool train_extra = false;     // the validation cases join the objective instead of choosing
+  std::vector<sim::Scenario> objective_extra;  // cases the objective has besides the six
+  std::uint64_t tune_seed = 7;                 // the noise of the tuning objective (the judging seed is 1)
+  int noise_draws = 1;                         // noise realisations per evaluation of the tuning objective
+  int restarts = 3;                            // independent searches per controller (pneuforce tune's default)
+  bool per_case = false;                       // also: the SMC tuned on each case alone (what one gain set costs)
+  bool smfc_breakpoints = true;                // 0: the SMFC's breakpoints stay uniform (an ablation of tuning them)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
   double soft_max_temperature = 0.05;  // ObjectiveOptions' default (a literal, as below)
+  double soft_max_mean_weight = 0.0;   // ObjectiveOptions' default
   // The local searches' stopping rule, TuneOptions' defaults (0: by the rig). Literals, not
   // TuneOptions{}.xtol_rel: cppcheck reads that temporary as uninitialised (legacyUninitvar).
   double xtol_rel = 0.0;
@@ -322,6 +325,8 @@ int main(int argc, char** argv) {
       validation = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--tune-noisy"))
       tune_noisy = std::stoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--objective-extra"))
+      objective_extra = sim::scenarios_by_name({argv[i + 1]});
     else if (!std::strcmp(argv[i], "--train-extra"))
       train_extra = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--restarts"))
@@ -338,6 +343,8 @@ int main(int argc, char** argv) {
       smfc_breakpoints = std::stoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--soft-max-temperature"))
       soft_max_temperature = std::stod(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--soft-max-mean-weight"))
+      soft_max_mean_weight = std::stod(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--tune-seed"))
       tune_seed = std::stoull(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--per-case"))
@@ -379,6 +386,7 @@ int main(int argc, char** argv) {
     o.objective.threads = threads;
     o.objective.case_aggregate = aggregate;
     o.objective.soft_max_temperature = soft_max_temperature;
+    o.objective.soft_max_mean_weight = soft_max_mean_weight;
     if (reference_eq) o.objective.reference = handset_eq;
     if (tune_noisy) {
       o.objective.rig = tune::RigMode::noisy;
@@ -403,6 +411,7 @@ int main(int argc, char** argv) {
     o.xtol_rel = xtol_rel;
     o.polish_min_gain = polish_min_gain;
     if (common_baseline) o.baselines = yardstick;
+    for (const auto& x : objective_extra) o.objective.scenarios.push_back(x);
     if (train_extra) {
       o.objective.scenarios = sim::reference_scenarios();
       for (const auto& v : tune::default_validation_scenarios()) o.objective.scenarios.push_back(v);
@@ -510,10 +519,10 @@ int main(int argc, char** argv) {
   std::printf(
       "### Evidence: plant %s, model %s, budget %lld, restarts %d, tuning noise seed %llu with %d draw(s), judged "
       "on %d draw(s), local xtol_rel %g, polish continued above a %g relative gain, cases aggregated by %s (soft max "
-      "T %g)\n\n",
+      "T %g, plus %g x the mean)\n\n",
       plant_file.c_str(), model_file.empty() ? "(the truth)" : model_file.c_str(), budget, restarts,
       static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws, rule.xtol_rel, rule.polish_min_gain,
-      tune::to_string(aggregate), soft_max_temperature);
+      tune::to_string(aggregate), soft_max_temperature, soft_max_mean_weight);
   std::printf(
       "| controller | terms | evaluations | time (s) | status | cost in sample | cost held out "
       "|\n|---|---|---|---|---|---|---|\n");

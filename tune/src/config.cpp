@@ -121,7 +121,7 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
   refuse_unknown(
       r, {"scenarios", "error_metric", "normalisation", "reference", "error_weight", "chattering_weight", "air_weight",
           "chattering_scale_per_s", "air_scale_g_per_s", "rig", "seed", "noise_draws", "failure_cost", "max_error_n",
-          "threads", "case_aggregate", "regret_weight", "soft_max_temperature"});
+          "threads", "case_aggregate", "regret_weight", "soft_max_temperature", "soft_max_mean_weight"});
   if (r.has("scenarios")) {
     try {
       o.scenarios = scenarios_by_name(string_array(r, "scenarios"));
@@ -178,6 +178,7 @@ void read_objective(TableReader r, ObjectiveOptions& o, const std::string& confi
   }
   o.regret_weight = r.number("regret_weight", o.regret_weight);
   o.soft_max_temperature = r.number("soft_max_temperature", o.soft_max_temperature);
+  o.soft_max_mean_weight = r.number("soft_max_mean_weight", o.soft_max_mean_weight);
   validate(r, o, "scenarios");
 }
 
@@ -327,7 +328,8 @@ std::string tune_options_to_json(const TuneOptions& o) {
                     {"threads", b.threads},
                     {"case_aggregate", to_string(b.case_aggregate)},
                     {"regret_weight", b.regret_weight},
-                    {"soft_max_temperature", b.soft_max_temperature}};
+                    {"soft_max_temperature", b.soft_max_temperature},
+                    {"soft_max_mean_weight", b.soft_max_mean_weight}};
   const ParameterSelection& p = o.parameters;
   auto system = [](const SystemSelection& s) {
     return nlohmann::ordered_json{{"input_scale", s.input_scale},

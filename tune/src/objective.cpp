@@ -75,7 +75,7 @@ std::optional<CaseAggregate> parse_case_aggregate(std::string_view name) {
 }
 
 double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, double regret_weight,
-                       double soft_max_temperature) {
+                       double soft_max_temperature, double soft_max_mean_weight) {
   if (ratios.empty()) return 0.0;
   const double n = static_cast<double>(ratios.size());
   double mean = 0.0, regret = 0.0, top = ratios[0], log_mean = 0.0;
@@ -97,7 +97,8 @@ double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, 
       const double t = soft_max_temperature;
       double sum = 0.0;
       for (double r : ratios) sum += std::exp((r - top) / t) / n;
-      return top + t * std::log(sum);
+      // Divided by 1 + w so that the start still scores 1 against itself.
+      return (top + t * std::log(sum) + soft_max_mean_weight * mean) / (1.0 + soft_max_mean_weight);
     }
   }
   return mean;
@@ -142,6 +143,8 @@ bool ObjectiveOptions::IsValid(std::string* error) const {
     return refuse("regret_weight: must be a finite number >= 0");
   if (!(std::isfinite(soft_max_temperature) && soft_max_temperature >= 1e-4))
     return refuse("soft_max_temperature: must be a finite number >= 1e-4");
+  if (!(std::isfinite(soft_max_mean_weight) && soft_max_mean_weight >= 0.0))
+    return refuse("soft_max_mean_weight: must be a finite number >= 0");
   std::string why;
   if (normalisation == Normalisation::reference_controller && !reference.IsValid(&why))
     return refuse("reference: " + why);
@@ -389,8 +392,9 @@ void Objective::aggregate(Evaluation& ev) const {
       if (!ev.episodes[j].ok) ++ev.failures;
     }
     // Without baselines there is no "worse than the start" to penalise: the plain mean.
-    ev.variant_costs[v] = aggregate_cases(ratios, baselines_.empty() ? CaseAggregate::mean : options_.case_aggregate,
-                                          options_.regret_weight, options_.soft_max_temperature);
+    ev.variant_costs[v] =
+        aggregate_cases(ratios, baselines_.empty() ? CaseAggregate::mean : options_.case_aggregate,
+                        options_.regret_weight, options_.soft_max_temperature, options_.soft_max_mean_weight);
   }
   // Reductions in a fixed order: the result does not depend on which thread ran what.
   const double n = static_cast<double>(ev.variant_costs.size());

@@ -54,7 +54,7 @@ std::optional<CaseAggregate> parse_case_aggregate(std::string_view name);
 
 // The case aggregate of `ratios` (see CaseAggregate); exposed for tests and the documentation.
 double aggregate_cases(std::span<const double> ratios, CaseAggregate aggregate, double regret_weight,
-                       double soft_max_temperature);
+                       double soft_max_temperature, double soft_max_mean_weight = 0.0);
 
 struct ObjectiveOptions {
   std::vector<sim::Scenario> scenarios = sim::reference_scenarios();
@@ -92,6 +92,7 @@ struct ObjectiveOptions {
   CaseAggregate case_aggregate = CaseAggregate::soft_max;  // chosen on measurements (docs/tuning.md)
   double regret_weight = 4.0;                              // regret: weight of the loss on a case made worse
   double soft_max_temperature = 0.05;                      // soft_max: T, in units of the ratio
+  double soft_max_mean_weight = 0.0;                       // soft_max: + this * mean(r)
 
   bool IsValid(std::string* error) const;
 };
