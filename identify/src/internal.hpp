@@ -100,7 +100,7 @@ struct FitOutput {
   std::string message;
   std::vector<double> z;  // one per free parameter
   // Model-based: sigma^2 H^-1 scaled by the correlation time, or (joint stage) the sandwich of
-  // the per-channel residual variances and correlation times (fit.cpp, channel_sandwich)
+  // the per-channel residual variances and correlation times (covariance.cpp, channel_sandwich)
   Eigen::MatrixXd covariance_z;
   Eigen::MatrixXd sandwich_z;  // cluster-robust, one cluster per segment
   int clusters = 0;
