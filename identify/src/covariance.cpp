@@ -165,19 +165,22 @@ Eigen::MatrixXd cluster_sandwich(const ceres::CRSMatrix& jac, const std::vector<
   return count > 1 ? Eigen::MatrixXd(meat * (static_cast<double>(count) / (count - 1))) : meat;
 }
 
-}  // namespace
+// The residuals' weights: each channel class's residual statistics (into out->residuals and the
+// residual summary) and the weight of every row.
+struct ChannelWeighting {
+  std::vector<ClassStats> acc;
+  double dof_share = 1.0, pooled = 0.0, tau_max = 1.0;
+  std::vector<double> row_weight;
+};
 
-bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>& residuals,
-                          const std::vector<BlockRows>& layout, const std::vector<FreeParameter>& free,
-                          int state_cols, const CovarianceSettings& settings, FitOutput* out) {
-  const int nf = static_cast<int>(free.size());
-  const int z_cols = jac.num_cols - state_cols;  // the tangent size of z: the free parameters
-  const int n = nf + state_cols;
-
+ChannelWeighting weigh_channels(const std::vector<double>& residuals, const std::vector<BlockRows>& layout, int n,
+                                bool pooled_joint, FitOutput* out) {
   // Each channel weighted by its own residual variance and correlation time: a channel the
   // model fits to its noise (or exactly, a constant one) must not borrow the scale of one it
   // does not, and a smoothed regressor's coloured equation error must not be counted as white.
-  const std::vector<ClassStats> acc = class_statistics(layout, residuals);
+  ChannelWeighting cw;
+  cw.acc = class_statistics(layout, residuals);
+  const std::vector<ClassStats>& acc = cw.acc;
   long long data_rows = 0;
   double data_sum2 = 0.0, tau_max = 1.0;
   for (int c = 0; c < kChannelClasses; ++c)
@@ -186,7 +189,6 @@ bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>
   const double dof_share = std::max(0.05, 1.0 - static_cast<double>(n) / std::max<long long>(1, data_rows));
   const double pooled = data_sum2 / std::max(1.0, static_cast<double>(data_rows) * dof_share);
   std::vector<double> weight(kChannelClasses, 0.0);
-  const bool pooled_joint = settings.pooled_joint;
   for (int c = 0; c < kChannelClasses; ++c) {
     const ClassStats& a = acc[c];
     if (a.n == 0) continue;
@@ -218,11 +220,26 @@ bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>
   std::vector<double> row_weight(residuals.size(), 0.0);
   for (const BlockRows& b : layout) {
     for (int k = 0; k < b.samples; ++k)
-      for (int ch = 0; ch < b.channels; ++ch) row_weight[b.first_row + k * b.channels + ch] = weight[channel_class(b, ch)];
+      for (int ch = 0; ch < b.channels; ++ch)
+        row_weight[b.first_row + k * b.channels + ch] = weight[channel_class(b, ch)];
     for (int i = 0; i < b.continuity; ++i)
       row_weight[b.first_row + b.samples * b.channels + i] = weight[kContinuityClass];
   }
+  cw.dof_share = dof_share;
+  cw.pooled = pooled;
+  cw.tau_max = tau_max;
+  cw.row_weight = std::move(row_weight);
+  return cw;
+}
 
+// The free parameters' information with the segment states marginalised out, and W = H_ss^-1 H_st.
+struct MarginalInformation {
+  Eigen::MatrixXd s, w;
+};
+
+MarginalInformation marginal_information(const ceres::CRSMatrix& jac, const std::vector<double>& row_weight, int nf,
+                                         int z_cols, int state_cols) {
+  const int n = nf + state_cols;
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
   std::vector<std::pair<int, double>> row;
   for (int r = 0; r < jac.num_rows; ++r) {
@@ -251,10 +268,17 @@ bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>
     s -= hst.transpose() * w;
   }
   s = 0.5 * (s + s.transpose());
+  return {s, w};
+}
+
+// The square root of the information (for ceres::Covariance); the parameters along its null
+// directions are named in out->undetermined.
+Eigen::MatrixXd sqrt_information(const Eigen::MatrixXd& s, double rcn, const std::vector<FreeParameter>& free,
+                                 FitOutput* out) {
+  const int nf = static_cast<int>(free.size());
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(s);
   const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
   const double lambda_max = std::max(lambda.maxCoeff(), 1e-300);
-  const double rcn = settings.min_reciprocal_condition_number;
   std::vector<bool> named(nf, false);
   for (int i = 0; i < nf; ++i) {
     if (lambda(i) >= rcn * lambda_max) continue;
@@ -267,33 +291,52 @@ bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>
         out->undetermined.emplace_back(plant::param_info(free[j].id).name);
       }
   }
-  const Eigen::MatrixXd sqrt_info = lambda.cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
+  return lambda.cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
+}
 
+// The covariance of the marginal problem, by ceres::Covariance (DENSE_SVD, rank-deficiency aware).
+bool covariance_of(const Eigen::MatrixXd& sqrt_info, double rcn, int num_threads, Eigen::MatrixXd* covariance,
+                   std::string* message) {
+  const int nf = static_cast<int>(sqrt_info.cols());
   ceres::Problem marginal;
   std::vector<double> zz(nf, 0.0);
   marginal.AddResidualBlock(new MarginalPrior(sqrt_info), nullptr, zz.data());
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.min_reciprocal_condition_number = rcn;
-  co.null_space_rank = -1;  // drop (and report above) what the data cannot determine
-  co.num_threads = settings.num_threads;
+  co.null_space_rank = -1;  // drop what the data cannot determine (sqrt_information names it)
+  co.num_threads = num_threads;
   ceres::Covariance cov(co);
   std::vector<std::pair<const double*, const double*>> pairs{{zz.data(), zz.data()}};
   if (!cov.Compute(pairs, &marginal)) {
-    out->message = "covariance: ceres::Covariance failed on the parameters' information matrix";
+    *message = "covariance: ceres::Covariance failed on the parameters' information matrix";
     return false;
   }
   Eigen::MatrixXd c(nf, nf);
   cov.GetCovarianceBlock(zz.data(), zz.data(), c.data());
-  out->covariance_z = 0.5 * (c + c.transpose());
-  out->sandwich_z =
-      cluster_sandwich(jac, residuals, row_weight, layout, out->covariance_z, w, nf, z_cols, settings.period_s,
-                       &out->clusters);
+  *covariance = 0.5 * (c + c.transpose());
+  return true;
+}
+
+}  // namespace
+
+bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>& residuals,
+                          const std::vector<BlockRows>& layout, const std::vector<FreeParameter>& free, int state_cols,
+                          const CovarianceSettings& settings, FitOutput* out) {
+  const int nf = static_cast<int>(free.size());
+  const int z_cols = jac.num_cols - state_cols;  // the tangent size of z: the free parameters
+  const ChannelWeighting cw = weigh_channels(residuals, layout, nf + state_cols, settings.pooled_joint, out);
+  const MarginalInformation mi = marginal_information(jac, cw.row_weight, nf, z_cols, state_cols);
+  const double rcn = settings.min_reciprocal_condition_number;
+  const Eigen::MatrixXd sqrt_info = sqrt_information(mi.s, rcn, free, out);
+  if (!covariance_of(sqrt_info, rcn, settings.num_threads, &out->covariance_z, &out->message)) return false;
+  out->sandwich_z = cluster_sandwich(jac, residuals, cw.row_weight, layout, out->covariance_z, mi.w, nf, z_cols,
+                                     settings.period_s, &out->clusters);
   // The joint stage: the covariance of what the solver estimated (every channel weighted by its
   // noise sigma), with each channel's own residual variance and correlation time.
-  if (pooled_joint)
-    out->covariance_z =
-        channel_sandwich(jac, layout, acc, dof_share, out->covariance_z / (pooled * tau_max), w, nf, z_cols);
+  if (settings.pooled_joint)
+    out->covariance_z = channel_sandwich(jac, layout, cw.acc, cw.dof_share,
+                                         out->covariance_z / (cw.pooled * cw.tau_max), mi.w, nf, z_cols);
   return true;
 }
 

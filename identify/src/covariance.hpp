@@ -62,7 +62,7 @@ struct CovarianceSettings {
 // `state_cols` segment-state columns) and residuals with their block layout. false (and
 // out->message) when ceres::Covariance fails.
 bool parameter_covariance(const ceres::CRSMatrix& jac, const std::vector<double>& residuals,
-                          const std::vector<BlockRows>& layout, const std::vector<FreeParameter>& free,
-                          int state_cols, const CovarianceSettings& settings, FitOutput* out);
+                          const std::vector<BlockRows>& layout, const std::vector<FreeParameter>& free, int state_cols,
+                          const CovarianceSettings& settings, FitOutput* out);
 
 }  // namespace pneuforce::identify::detail
