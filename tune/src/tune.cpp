@@ -723,6 +723,90 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
 
 namespace {
 
+// The optional global stage, then the local searches' start points (warm starts and a design
+// around them); none when a stage failed.
+std::vector<std::vector<double>> global_stage_and_starts(Search& search, TuneSummary& s, const TuneOptions& options,
+                                                         int dimension,
+                                                         const std::vector<controller::ControllerConfig>& warm) {
+  try {
+    if (options.global_algorithm != "none") {
+      std::vector<int> all(static_cast<std::size_t>(dimension));
+      for (int i = 0; i < dimension; ++i) all[static_cast<std::size_t>(i)] = i;
+      const auto budget =
+          static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(search.left())));
+      s.stages.push_back(run_stage(search, {"global", options.global_algorithm, true, all, search.best_x,
+                                            options.local_algorithm == "none" ? search.left() : budget, 0.0}));
+    }
+    if (s.stages.empty() || s.stages.back().status != Termination::failed) return start_points(search, warm);
+  } catch (const std::exception& e) {  // a progress callback outside NLopt
+    s.stages.push_back(StageReport{search.stage,
+                                   "-",
+                                   0,
+                                   0,
+                                   search.best_cost,
+                                   search.best_cost,
+                                   0.0,
+                                   Termination::failed,
+                                   search.callback_error.empty() ? e.what() : search.callback_error,
+                                   {}});
+  }
+  return {};
+}
+
+// The start and the result on the held-out set, against the same yardstick as in sample.
+void score_holdout(TuneResult& result, const ObjectiveOptions& objective_options,
+                   const std::vector<sim::Scenario>& scenarios,
+                   const std::vector<controller::ControllerConfig>& baselines) {
+  ObjectiveOptions holdout_options = objective_options;
+  holdout_options.scenarios = scenarios;
+  Objective holdout(result.variants, holdout_options);
+  result.start_holdout = holdout.evaluate(result.start);
+  holdout.set_baselines(baselines.empty() ? result.start_holdout : best_per_case(holdout, baselines));
+  holdout.aggregate(result.start_holdout);
+  result.best_holdout = holdout.evaluate(result.best);
+  TuneSummary& s = result.summary;
+  s.start_holdout_cost = result.start_holdout.cost;
+  s.holdout_cost = result.best_holdout.cost;
+  s.start_holdout = nominal_episodes(result.start_holdout);
+  s.tuned_holdout = nominal_episodes(result.best_holdout);
+}
+
+// What the summary says of the run besides its stages and status: the terms, the yardstick,
+// the coordinates before and after, the episodes.
+void describe_run(TuneResult& result, const TuneOptions& options, const ObjectiveOptions& objective_options,
+                  const Parameterisation& parameterisation, int threads, double elapsed_s) {
+  TuneSummary& s = result.summary;
+  s.termination = to_string(s.status);
+  s.ok = s.status != Termination::failed;
+  s.controller_kind = controller::kind_name(options.start.kind);
+  s.start_terms = controller_terms(result.start);
+  s.tuned_terms = controller_terms(result.best);
+  s.dimension = parameterisation.dimension();
+  s.evaluations = static_cast<long long>(result.cost_history.size());
+  s.start_cost = result.start_evaluation.cost;
+  s.best_cost = result.best_evaluation.cost;
+  s.time_s = elapsed_s;
+  s.variants = static_cast<int>(result.variants.size());
+  s.scenarios = static_cast<int>(objective_options.scenarios.size());
+  s.threads = threads;
+  s.aggregate = to_string(objective_options.aggregate);
+  s.case_aggregate = to_string(objective_options.case_aggregate);
+  if (!options.baselines.empty())
+    s.yardstick = "the per-case best of " + std::to_string(options.baselines.size()) + " baseline controllers";
+  else if (options.yardstick == Yardstick::reference)
+    s.yardstick = "the reference, " + controller_terms(objective_options.reference);
+  s.error_metric = to_string(objective_options.error_metric);
+  s.normalisation = to_string(objective_options.normalisation);
+  const auto start_values = parameterisation.physical_values(result.start);
+  const auto tuned_values = parameterisation.physical_values(result.best);
+  for (int i = 0; i < s.dimension; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    s.parameters.push_back(ParameterReport{parameterisation.coordinates()[k], start_values[k], tuned_values[k]});
+  }
+  s.start_episodes = nominal_episodes(result.start_evaluation);
+  s.tuned_episodes = nominal_episodes(result.best_evaluation);
+}
+
 TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty) {
   std::string why;
   if (!plant::is_valid(plant, &why)) throw InputError("tune: plant: " + why);
@@ -764,30 +848,7 @@ TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, con
       if (e->IsValid(&why)) warm.push_back(*e);
     }
   std::vector<std::vector<double>> starts;
-  if (s.stages.empty()) {
-    try {
-      if (options.global_algorithm != "none") {
-        std::vector<int> all(static_cast<std::size_t>(parameterisation.dimension()));
-        for (int i = 0; i < parameterisation.dimension(); ++i) all[static_cast<std::size_t>(i)] = i;
-        const auto budget =
-            static_cast<long long>(std::llround(options.global_fraction * static_cast<double>(search.left())));
-        s.stages.push_back(run_stage(search, {"global", options.global_algorithm, true, all, search.best_x,
-                                              options.local_algorithm == "none" ? search.left() : budget, 0.0}));
-      }
-      if (s.stages.empty() || s.stages.back().status != Termination::failed) starts = start_points(search, warm);
-    } catch (const std::exception& e) {  // a progress callback outside NLopt
-      s.stages.push_back(StageReport{search.stage,
-                                     "-",
-                                     0,
-                                     0,
-                                     search.best_cost,
-                                     search.best_cost,
-                                     0.0,
-                                     Termination::failed,
-                                     search.callback_error.empty() ? e.what() : search.callback_error,
-                                     {}});
-    }
-  }
+  if (s.stages.empty()) starts = global_stage_and_starts(search, s, options, parameterisation.dimension(), warm);
   std::unique_ptr<Validation> validation;
   std::vector<double> refined;  // the end of the stages that refined the basin
   if (!options.validation.empty())
@@ -805,49 +866,9 @@ TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, con
   result.best_history = std::move(search.best_history);
   result.best_evaluation = objective.evaluate(result.best);
 
-  if (!options.holdout.empty()) {
-    ObjectiveOptions holdout_options = objective_options;
-    holdout_options.scenarios = options.holdout;
-    Objective holdout(result.variants, holdout_options);
-    result.start_holdout = holdout.evaluate(result.start);
-    holdout.set_baselines(baselines.empty() ? result.start_holdout : best_per_case(holdout, baselines));
-    holdout.aggregate(result.start_holdout);
-    result.best_holdout = holdout.evaluate(result.best);
-    s.start_holdout_cost = result.start_holdout.cost;
-    s.holdout_cost = result.best_holdout.cost;
-    s.start_holdout = nominal_episodes(result.start_holdout);
-    s.tuned_holdout = nominal_episodes(result.best_holdout);
-  }
+  if (!options.holdout.empty()) score_holdout(result, objective_options, options.holdout, baselines);
 
-  s.termination = to_string(s.status);
-  s.ok = s.status != Termination::failed;
-  s.controller_kind = controller::kind_name(options.start.kind);
-  s.start_terms = controller_terms(result.start);
-  s.tuned_terms = controller_terms(result.best);
-  s.dimension = parameterisation.dimension();
-  s.evaluations = static_cast<long long>(result.cost_history.size());
-  s.start_cost = result.start_evaluation.cost;
-  s.best_cost = result.best_evaluation.cost;
-  s.time_s = search.elapsed();
-  s.variants = static_cast<int>(result.variants.size());
-  s.scenarios = static_cast<int>(objective_options.scenarios.size());
-  s.threads = objective.threads();
-  s.aggregate = to_string(objective_options.aggregate);
-  s.case_aggregate = to_string(objective_options.case_aggregate);
-  if (!options.baselines.empty())
-    s.yardstick = "the per-case best of " + std::to_string(options.baselines.size()) + " baseline controllers";
-  else if (options.yardstick == Yardstick::reference)
-    s.yardstick = "the reference, " + controller_terms(objective_options.reference);
-  s.error_metric = to_string(objective_options.error_metric);
-  s.normalisation = to_string(objective_options.normalisation);
-  const auto start_values = parameterisation.physical_values(result.start);
-  const auto tuned_values = parameterisation.physical_values(result.best);
-  for (int i = 0; i < s.dimension; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    s.parameters.push_back(ParameterReport{parameterisation.coordinates()[k], start_values[k], tuned_values[k]});
-  }
-  s.start_episodes = nominal_episodes(result.start_evaluation);
-  s.tuned_episodes = nominal_episodes(result.best_evaluation);
+  describe_run(result, options, objective_options, parameterisation, objective.threads(), search.elapsed());
   return result;
 }
 
