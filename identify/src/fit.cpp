@@ -1073,42 +1073,58 @@ class Fitter {
 
   void add_stage(Stage stage, ceres::Problem* problem, std::vector<double*>* blocks, std::vector<BlockRows>* layout,
                  int* row) {
-    if (stage == Stage::mechanics && !mechanics_output_error_) {
-      constexpr int kChunk = 500;  // samples per residual block: enough blocks for the threads
-      for (const auto& c : contexts_) {
-        // The filtered signals are valid away from the ends, the filtered friction one kernel
-        // width further in.
-        const bool parallel = !has_stage(options_.stages, Stage::joint);
-        const int first = parallel ? 2 * c->log->filter_half_width : 0;
-        const int n = static_cast<int>(c->log->rows()) - first;
-        for (int begin = first; begin < n; begin += kChunk) {
-          const int end = std::min(n, begin + kChunk);
-          auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel};
-          problem->AddResidualBlock(new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(
-                                        functor, 2 * (end - begin)),
-                                    nullptr, z_.data());
-          layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
-          *row += 2 * (end - begin);
-        }
+    if (stage == Stage::mechanics && !mechanics_output_error_)
+      add_mechanics_equation_error(problem, layout, row);
+    else if (stage == Stage::valves && valves_equation_error())
+      add_valves_equation_error(problem, layout, row);
+    else
+      add_segments(stage, problem, blocks, layout, row);
+  }
+
+  // The mechanics' force balance as equation error, in blocks of kChunk samples per log.
+  void add_mechanics_equation_error(ceres::Problem* problem, std::vector<BlockRows>* layout, int* row) {
+    const Stage stage = Stage::mechanics;
+    constexpr int kChunk = 500;  // samples per residual block: enough blocks for the threads
+    for (const auto& c : contexts_) {
+      // The filtered signals are valid away from the ends, the filtered friction one kernel
+      // width further in.
+      const bool parallel = !has_stage(options_.stages, Stage::joint);
+      const int first = parallel ? 2 * c->log->filter_half_width : 0;
+      const int n = static_cast<int>(c->log->rows()) - first;
+      for (int begin = first; begin < n; begin += kChunk) {
+        const int end = std::min(n, begin + kChunk);
+        auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel};
+        problem->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
+            nullptr, z_.data());
+        layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
+        *row += 2 * (end - begin);
       }
-      return;
     }
-    if (stage == Stage::valves && valves_equation_error()) {
-      constexpr int kChunk = 500;
-      for (const auto& c : contexts_) {
-        const int n = static_cast<int>(c->log->rows());
-        for (int begin = 0; begin < n; begin += kChunk) {
-          const int end = std::min(n, begin + kChunk);
-          auto* functor = new ValvesEquationResidual{c.get(), begin, end};
-          problem->AddResidualBlock(
-              new ceres::AutoDiffCostFunction<ValvesEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
-              nullptr, z_.data());
-          layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
-          *row += 2 * (end - begin);
-        }
+  }
+
+  // The chamber pressures' rates as equation error, in blocks of kChunk samples per log.
+  void add_valves_equation_error(ceres::Problem* problem, std::vector<BlockRows>* layout, int* row) {
+    const Stage stage = Stage::valves;
+    constexpr int kChunk = 500;
+    for (const auto& c : contexts_) {
+      const int n = static_cast<int>(c->log->rows());
+      for (int begin = 0; begin < n; begin += kChunk) {
+        const int end = std::min(n, begin + kChunk);
+        auto* functor = new ValvesEquationResidual{c.get(), begin, end};
+        problem->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<ValvesEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
+            nullptr, z_.data());
+        layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
+        *row += 2 * (end - begin);
       }
-      return;
     }
+  }
+
+  // The stage's segments, each simulated from its own state (multiple shooting), tied to the
+  // next one by continuity residuals.
+  void add_segments(Stage stage, ceres::Problem* problem, std::vector<double*>* blocks, std::vector<BlockRows>* layout,
+                    int* row) {
     const int ss = SegmentResidual::state_size(stage);
     for (std::size_t l = 0; l < contexts_.size(); ++l) {
       auto& segs = stage == Stage::joint ? joint_segments()[l] : segments_[l];
