@@ -1208,14 +1208,9 @@ class Fitter {
     summary->full_report = s.FullReport();
   }
 
-  bool solve(Stage stage, StageSummary* summary, std::string* message) {
-    ceres::Problem problem;
-    std::vector<double*> blocks;
-    std::vector<BlockRows> layout;
-    caches_.clear();
-    cache_jacobians_ = stage == Stage::joint && level_ < 0;
-    build({stage}, &problem, &blocks, &layout);
-    cache_jacobians_ = false;
+  // The solver's options for a stage: its iteration and tolerance limits, threads, and the
+  // settings that keep a diverging trial step from ending the fit.
+  ceres::Solver::Options solver_options(Stage stage) const {
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     // The first two stages only have to bring the joint stage near its optimum; a stage that
@@ -1236,6 +1231,59 @@ class Fitter {
     // With bounds Ceres line-searches every step; bisection needs costs only, where the default
     // cubic interpolation would evaluate a Jacobian at every trial point.
     so.line_search_interpolation_type = ceres::BISECTION;
+    return so;
+  }
+
+  // The full joint problem, first one iteration, then the rest only if the Gauss-Newton step
+  // from there would move the estimate by f standard errors or more (the statistical rule).
+  // Returns the iterations; `reason` says why it stopped when the rule stopped it.
+  int solve_with_statistical_rule(ceres::Solver::Options so, ceres::Problem* problem, ceres::Solver::Summary* out,
+                                  std::string* reason, StageSummary* summary) {
+    const double f = options_.stop_fraction_of_std_error;
+    ceres::Solver::Summary& s = *out;
+    int iterations = 0;
+    // The full problem starts near its minimum (the coarse levels did the travelling). After
+    // one iteration the solver has evaluated the Jacobian at the new point (kept in the
+    // caches): the Gauss-Newton step from there, in standard errors, says whether a second
+    // iteration (another Jacobian, the most expensive thing here) would move the estimate.
+    ceres::Solver::Options first = so;
+    first.max_num_iterations = 1;
+    ceres::Solve(first, problem, &s);
+    iterations = static_cast<int>(s.iterations.size()) - 1;
+    double d2 = HUGE_VAL;
+    if (s.termination_type == ceres::NO_CONVERGENCE && s.IsSolutionUsable() && gauss_newton_decrement(&d2) &&
+        d2 < f * f) {
+      s.termination_type = ceres::USER_SUCCESS;
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "statistical rule: the Gauss-Newton step at the estimate moves it by < %.3g standard errors "
+                    "(%.3g)",
+                    f, std::sqrt(d2));
+      *reason = buf;
+    } else if (s.termination_type == ceres::NO_CONVERGENCE) {
+      ceres::Solver::Summary rest;
+      so.max_num_iterations -= 1;
+      ceres::Solve(so, problem, &rest);
+      iterations += static_cast<int>(rest.iterations.size()) - 1;
+      rest.initial_cost = s.initial_cost;
+      rest.total_time_in_seconds += s.total_time_in_seconds;
+      const std::string first_report = s.FullReport();
+      s = rest;
+      *reason = "";
+      summary->full_report = first_report + "\n";
+    }
+    return iterations;
+  }
+
+  bool solve(Stage stage, StageSummary* summary, std::string* message) {
+    ceres::Problem problem;
+    std::vector<double*> blocks;
+    std::vector<BlockRows> layout;
+    caches_.clear();
+    cache_jacobians_ = stage == Stage::joint && level_ < 0;
+    build({stage}, &problem, &blocks, &layout);
+    cache_jacobians_ = false;
+    ceres::Solver::Options so = solver_options(stage);
     int data_rows = 0;
     for (const auto& b : layout) data_rows += b.samples * b.channels;
     ProgressCallback callback(options_, stage, t0_, data_rows);
@@ -1245,36 +1293,7 @@ class Fitter {
     std::string reason;
     const double f = options_.stop_fraction_of_std_error;
     if (stage == Stage::joint && level_ < 0 && f > 0.0 && so.max_num_iterations > 1) {
-      // The full problem starts near its minimum (the coarse levels did the travelling). After
-      // one iteration the solver has evaluated the Jacobian at the new point (kept in the
-      // caches): the Gauss-Newton step from there, in standard errors, says whether a second
-      // iteration (another Jacobian, the most expensive thing here) would move the estimate.
-      ceres::Solver::Options first = so;
-      first.max_num_iterations = 1;
-      ceres::Solve(first, &problem, &s);
-      iterations = static_cast<int>(s.iterations.size()) - 1;
-      double d2 = HUGE_VAL;
-      if (s.termination_type == ceres::NO_CONVERGENCE && s.IsSolutionUsable() && gauss_newton_decrement(&d2) &&
-          d2 < f * f) {
-        s.termination_type = ceres::USER_SUCCESS;
-        char buf[200];
-        std::snprintf(buf, sizeof buf,
-                      "statistical rule: the Gauss-Newton step at the estimate moves it by < %.3g standard errors "
-                      "(%.3g)",
-                      f, std::sqrt(d2));
-        reason = buf;
-      } else if (s.termination_type == ceres::NO_CONVERGENCE) {
-        ceres::Solver::Summary rest;
-        so.max_num_iterations -= 1;
-        ceres::Solve(so, &problem, &rest);
-        iterations += static_cast<int>(rest.iterations.size()) - 1;
-        rest.initial_cost = s.initial_cost;
-        rest.total_time_in_seconds += s.total_time_in_seconds;
-        const std::string first_report = s.FullReport();
-        s = rest;
-        reason = "";
-        summary->full_report = first_report + "\n";
-      }
+      iterations = solve_with_statistical_rule(so, &problem, &s, &reason, summary);
     } else {
       ceres::Solve(so, &problem, &s);
       iterations = static_cast<int>(s.iterations.size()) - 1;
