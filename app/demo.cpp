@@ -153,85 +153,109 @@ std::string verdict_of(const DemoResult& r) {
 
 }  // namespace
 
-DemoResult run_demo(const DemoOptions& o) {
-  mkdir(o.out_dir.c_str(), 0755);
-  const plant::Params truth = workflow::parse_sim_rig(o.rig, "--rig");
-  const std::vector<std::string> common = {"--db", o.db, "--json", "--quiet"};
-  auto with = [&](std::vector<std::string> args) {
-    args.insert(args.end(), common.begin(), common.end());
-    return args;
-  };
-  std::vector<std::pair<std::string, double>> stages;
-  for (const auto& [design, payload] : o.designs) stages.push_back({"experiment " + design, 1.0});
-  stages.push_back({"experiment " + o.validation_design.first + " (validation)", 1.0});
-  stages.push_back({"identify", 6.0});
-  for (const auto& t : kTuned) stages.push_back({std::string("tune ") + t.label, 8.0});
-  stages.push_back({"deploy", 4.0});
-  stages.push_back({"report", 1.0});
-  StageProgress progress(stages, o.quiet);
-  std::size_t stage = 0;
+namespace {
 
-  DemoResult result;
-  result.rig = o.rig;
-  std::uint64_t seed = o.seed;
-  auto experiment = [&](const std::pair<std::string, double>& design) {
+// One demo run: each stage a method, in the order run() calls them; the progress line, the
+// stage counter and the common arguments shared.
+class DemoRun {
+ public:
+  explicit DemoRun(const DemoOptions& o)
+      : o_(o), truth_(workflow::parse_sim_rig(o.rig, "--rig")), progress_(stage_list(o), o.quiet), seed_(o.seed) {
+    result_.rig = o.rig;
+  }
+
+  DemoResult run() {
+    mkdir(o_.out_dir.c_str(), 0755);
+    for (const auto& design : o_.designs) result_.estimation.push_back(experiment(design));
+    result_.validation = experiment(o_.validation_design);
+    const plant::Params model = identify();
+    for (const auto& row : kTuned) tune_preset(row, model);
+    result_.deployments.push_back({kHandSet, "smfc", {}});
+    const std::vector<std::string> deployment_ids = deploy_all();
+    result_.headline = headline_of(result_);
+    result_.verdict = verdict_of(result_);
+    report(deployment_ids);
+    result_.elapsed_s = progress_.elapsed_s();
+    return result_;
+  }
+
+ private:
+  static std::vector<std::pair<std::string, double>> stage_list(const DemoOptions& o) {
+    std::vector<std::pair<std::string, double>> stages;
+    for (const auto& [design, payload] : o.designs) stages.push_back({"experiment " + design, 1.0});
+    stages.push_back({"experiment " + o.validation_design.first + " (validation)", 1.0});
+    stages.push_back({"identify", 6.0});
+    for (const auto& t : kTuned) stages.push_back({std::string("tune ") + t.label, 8.0});
+    stages.push_back({"deploy", 4.0});
+    stages.push_back({"report", 1.0});
+    return stages;
+  }
+
+  std::vector<std::string> with(std::vector<std::string> args) const {
+    args.insert(args.end(), {"--db", o_.db, "--json", "--quiet"});
+    return args;
+  }
+
+  std::string experiment(const std::pair<std::string, double>& design) {
     char detail[160];
-    std::snprintf(detail, sizeof detail, "%s, %g s, payload %g kg on %s", design.first.c_str(), o.experiment_s,
-                  design.second, o.rig.c_str());
-    progress.begin(stage, detail);
+    std::snprintf(detail, sizeof detail, "%s, %g s, payload %g kg on %s", design.first.c_str(), o_.experiment_s,
+                  design.second, o_.rig.c_str());
+    progress_.begin(stage_, detail);
     const auto doc = run_stage(
-        with({"experiment", "--rig", o.rig, "--design", design.first, "--duration", std::to_string(o.experiment_s),
-              "--payload", std::to_string(design.second), "--seed", std::to_string(seed++)}),
+        with({"experiment", "--rig", o_.rig, "--design", design.first, "--duration", std::to_string(o_.experiment_s),
+              "--payload", std::to_string(design.second), "--seed", std::to_string(seed_++)}),
         "experiment " + design.first);
-    progress.end("run " + id_of(doc));
-    ++stage;
+    progress_.end("run " + id_of(doc));
+    ++stage_;
     return id_of(doc);
-  };
-  for (const auto& design : o.designs) result.estimation.push_back(experiment(design));
-  result.validation = experiment(o.validation_design);
+  }
 
   // The valve's lag and deadband are stated as known (a datasheet's values); the spec's
   // identified-by-default set is free, starting at the built-in values.
-  progress.begin(stage, std::to_string(result.estimation.size()) + " logs, validated on " + result.validation);
-  const std::string identify_config = o.out_dir + "/identify.toml";
-  write_text(identify_config,
-             "# The demo's identification: the valve's lag and deadband known, the rest as the "
-             "defaults.\n[parameters]\nvalve_lag_s = " +
-                 controller::exact_double(truth[plant::ParamId::valve_lag_s]) +
-                 "\nvalve_deadband = " + controller::exact_double(truth[plant::ParamId::valve_deadband]) + "\n");
-  std::vector<std::string> identify_args = {"identify"};
-  identify_args.insert(identify_args.end(), result.estimation.begin(), result.estimation.end());
-  identify_args.insert(identify_args.end(), {"--validate", result.validation, "--config", identify_config, "--out",
-                                             o.out_dir + "/plant.toml"});
-  const auto identified = run_stage(with(identify_args), "identify");
-  result.identification = id_of(identified);
-  result.parameters = check_parameters(identified, truth);
-  const plant::Params model = plant::load_params_toml(o.out_dir + "/plant.toml", plant::simulated_rig_params());
-  progress.end("run " + result.identification + ", parameters in " + o.out_dir + "/plant.toml");
-  ++stage;
+  plant::Params identify() {
+    progress_.begin(stage_, std::to_string(result_.estimation.size()) + " logs, validated on " + result_.validation);
+    const std::string identify_config = o_.out_dir + "/identify.toml";
+    write_text(identify_config,
+               "# The demo's identification: the valve's lag and deadband known, the rest as the "
+               "defaults.\n[parameters]\nvalve_lag_s = " +
+                   controller::exact_double(truth_[plant::ParamId::valve_lag_s]) +
+                   "\nvalve_deadband = " + controller::exact_double(truth_[plant::ParamId::valve_deadband]) + "\n");
+    std::vector<std::string> identify_args = {"identify"};
+    identify_args.insert(identify_args.end(), result_.estimation.begin(), result_.estimation.end());
+    identify_args.insert(identify_args.end(), {"--validate", result_.validation, "--config", identify_config, "--out",
+                                               o_.out_dir + "/plant.toml"});
+    const auto identified = run_stage(with(identify_args), "identify");
+    result_.identification = id_of(identified);
+    result_.parameters = check_parameters(identified, truth_);
+    const plant::Params model = plant::load_params_toml(o_.out_dir + "/plant.toml", plant::simulated_rig_params());
+    progress_.end("run " + result_.identification + ", parameters in " + o_.out_dir + "/plant.toml");
+    ++stage_;
+    return model;
+  }
 
-  for (const auto& row : kTuned) {
+  // One preset tuned on the identified model; the SMFC warm-started from the tunings before it.
+  void tune_preset(const PresetRow& row, const plant::Params& model) {
     const std::string name = tune::to_string(row.preset);
-    progress.begin(stage,
-                   (o.budget > 0 ? "budget " + std::to_string(o.budget) + ", one search" : "tune's default budget") +
-                       " on the identified model, with equivalent control");
+    progress_.begin(stage_,
+                    (o_.budget > 0 ? "budget " + std::to_string(o_.budget) + ", one search" : "tune's default budget") +
+                        " on the identified model, with equivalent control");
     const tune::TunePreset preset = tune::make_preset(row.preset, model, true);
-    const std::string start = o.out_dir + "/start-" + name + ".toml", config = o.out_dir + "/tune-" + name + ".toml";
+    const std::string start = o_.out_dir + "/start-" + name + ".toml", config = o_.out_dir + "/tune-" + name + ".toml";
     write_text(start, controller::controller_config_to_toml(preset.start));
     write_text(config, std::string("# what is tuned for the ") + name +
                            " preset (tune/presets.hpp)\n[parameters]\nsmc_alpha = " +
                            (preset.parameters.smc_alpha ? "true" : "false") +
                            "\nfixed_gains = " + (preset.parameters.fixed_gains ? "true" : "false") + "\n");
-    std::vector<std::string> args = {"tune", "--plant", result.identification, "--start", start, "--config", config};
-    args.insert(args.end(), {"--seed", std::to_string(o.seed), "--out", o.out_dir + "/tuned-" + name});
+    std::vector<std::string> args = {"tune", "--plant", result_.identification, "--start", start, "--config", config};
+    args.insert(args.end(), {"--seed", std::to_string(o_.seed), "--out", o_.out_dir + "/tuned-" + name});
     // A budget of its own is one search; the default is tune's (three restarts share it).
-    if (o.budget > 0) args.insert(args.end(), {"--budget", std::to_string(o.budget), "--restarts", "1"});
-    if (!o.global_algorithm.empty()) args.insert(args.end(), {"--global", o.global_algorithm});
+    if (o_.budget > 0) args.insert(args.end(), {"--budget", std::to_string(o_.budget), "--restarts", "1"});
+    if (!o_.global_algorithm.empty()) args.insert(args.end(), {"--global", o_.global_algorithm});
     // The demo's rig is simulated, so its sensor noise is known: tune with it (docs/tuning.md).
     args.push_back("--noise");
     if (row.preset == tune::Preset::smfc)
-      for (const auto& done : result.tunings)
-        args.insert(args.end(), {"--warm-start", o.out_dir + "/tuned-" + done.preset + ".toml"});
+      for (const auto& done : result_.tunings)
+        args.insert(args.end(), {"--warm-start", o_.out_dir + "/tuned-" + done.preset + ".toml"});
     const auto doc = run_stage(with(args), "tune " + name);
     Tuning t{row.label,
              name,
@@ -242,57 +266,69 @@ DemoResult run_demo(const DemoOptions& o) {
              0.0,
              doc.value("evaluations", 0LL),
              doc.value("termination", "")};
-    read_tuning_metrics(o.db, &t);
-    result.tunings.push_back(t);
-    result.deployments.push_back({row.label, t.run_id, {}});
+    read_tuning_metrics(o_.db, &t);
+    result_.tunings.push_back(t);
+    result_.deployments.push_back({row.label, t.run_id, {}});
     char outcome[200];
     std::snprintf(outcome, sizeof outcome, "run %s, cost %.4g -> %.4g (%s, %lld evaluations)", t.run_id.c_str(),
                   t.start_cost, t.best_cost, t.termination.c_str(), t.evaluations);
-    progress.end(outcome);
-    ++stage;
+    progress_.end(outcome);
+    ++stage_;
   }
-  result.deployments.push_back({kHandSet, "smfc", {}});
 
-  progress.begin(stage, std::to_string(result.deployments.size()) + " controllers x (6 reference + " +
-                            std::to_string(o.held_out.size()) + " held-out cases) on " + o.rig);
-  std::vector<std::string> deployment_ids;
-  for (auto& d : result.deployments) {
-    std::vector<std::string> args = {"deploy", "--controller", d.source,     "--rig", o.rig,
-                                     "--pace", "fast",         "--scenario", "all"};
-    for (const auto& h : o.held_out) args.insert(args.end(), {"--scenario", h});
-    const auto doc = run_stage(with(args), "deploy " + d.label);
-    for (const auto& summary : doc) {
-      const std::string scenario = summary.value("scenario", "");
-      const bool held = std::find(o.held_out.begin(), o.held_out.end(), scenario) != o.held_out.end();
-      auto& list = held ? result.held_out : result.scenarios;
-      if (std::find(list.begin(), list.end(), scenario) == list.end()) list.push_back(scenario);
-      d.by_scenario[scenario] = summary;
-      deployment_ids.push_back(summary.value("run_id", ""));
-      if (summary.value("status", "") != "finished")
-        throw CommandFailed(1, "demo: deployment of " + d.label + " on " + scenario + " ended " +
-                                   summary.value("status", "") + ": " + summary.value("reason", ""));
+  // Every controller on the six reference cases and the held-out ones; the deployment run ids.
+  std::vector<std::string> deploy_all() {
+    progress_.begin(stage_, std::to_string(result_.deployments.size()) + " controllers x (6 reference + " +
+                                std::to_string(o_.held_out.size()) + " held-out cases) on " + o_.rig);
+    std::vector<std::string> deployment_ids;
+    for (auto& d : result_.deployments) {
+      std::vector<std::string> args = {"deploy", "--controller", d.source,     "--rig", o_.rig,
+                                       "--pace", "fast",         "--scenario", "all"};
+      for (const auto& h : o_.held_out) args.insert(args.end(), {"--scenario", h});
+      const auto doc = run_stage(with(args), "deploy " + d.label);
+      for (const auto& summary : doc) {
+        const std::string scenario = summary.value("scenario", "");
+        const bool held = std::find(o_.held_out.begin(), o_.held_out.end(), scenario) != o_.held_out.end();
+        auto& list = held ? result_.held_out : result_.scenarios;
+        if (std::find(list.begin(), list.end(), scenario) == list.end()) list.push_back(scenario);
+        d.by_scenario[scenario] = summary;
+        deployment_ids.push_back(summary.value("run_id", ""));
+        if (summary.value("status", "") != "finished")
+          throw CommandFailed(1, "demo: deployment of " + d.label + " on " + scenario + " ended " +
+                                     summary.value("status", "") + ": " + summary.value("reason", ""));
+      }
     }
+    if (result_.held_out.size() != o_.held_out.size() || result_.scenarios.empty())
+      throw CommandFailed(1, "demo: deploy did not run every reference and held-out case");
+    progress_.end(std::to_string(deployment_ids.size()) + " deployment runs");
+    ++stage_;
+    return deployment_ids;
   }
-  if (result.held_out.size() != o.held_out.size() || result.scenarios.empty())
-    throw CommandFailed(1, "demo: deploy did not run every reference and held-out case");
-  progress.end(std::to_string(deployment_ids.size()) + " deployment runs");
-  ++stage;
-  result.headline = headline_of(result);
-  result.verdict = verdict_of(result);
 
-  progress.begin(stage, "HTML");
-  result.report_path = o.out_dir + "/report.html";
   // The whole chain on one page: the identification, the tunings, then the deployments. 50
   // deployments at the report's default 2,400 points per trace make 12 MB; 1,200 (600
   // min/max buckets, about one per pixel of a chart) keep the page under 8 MB and the peaks.
-  std::vector<std::string> report_args = {"report", result.identification, "--max-points", "1200"};
-  for (const auto& t : result.tunings) report_args.push_back(t.run_id);
-  report_args.insert(report_args.end(), deployment_ids.begin(), deployment_ids.end());
-  report_args.insert(report_args.end(), {"--out", result.report_path});
-  run_stage(with(report_args), "report");
-  progress.end(result.report_path);
-  result.elapsed_s = progress.elapsed_s();
-  return result;
-}
+  void report(const std::vector<std::string>& deployment_ids) {
+    progress_.begin(stage_, "HTML");
+    result_.report_path = o_.out_dir + "/report.html";
+    std::vector<std::string> report_args = {"report", result_.identification, "--max-points", "1200"};
+    for (const auto& t : result_.tunings) report_args.push_back(t.run_id);
+    report_args.insert(report_args.end(), deployment_ids.begin(), deployment_ids.end());
+    report_args.insert(report_args.end(), {"--out", result_.report_path});
+    run_stage(with(report_args), "report");
+    progress_.end(result_.report_path);
+  }
+
+  const DemoOptions& o_;
+  const plant::Params truth_;
+  StageProgress progress_;
+  std::size_t stage_ = 0;
+  std::uint64_t seed_;
+  DemoResult result_;
+};
+
+}  // namespace
+
+DemoResult run_demo(const DemoOptions& o) { return DemoRun(o).run(); }
 
 }  // namespace pneuforce::app
