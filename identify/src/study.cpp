@@ -81,12 +81,12 @@ bool StudyOptions::IsValid(std::string* error) const {
   return true;
 }
 
-StudyResult run_study(const StudyOptions& so) {
-  std::string why;
-  if (!so.IsValid(&why)) throw InputError(why);
-  StudyResult out;
+namespace {
+
+// The identification options of the study: the slide's mechanics-only configuration, or the
+// default three-stage one from a far start; the switches of `so`.
+IdentifyOptions study_configuration(const StudyOptions& so, const plant::Params& truth) {
   const bool mech = so.study == StudyCase::mechanics;
-  const plant::Params truth = mech ? SlideOptions::default_truth() : far_truth();
   IdentifyOptions options = mech ? slide_configuration(truth) : IdentifyOptions{};
   if (!mech) options.parameters[static_cast<int>(ParamId::polytropic_n)].start = 1.04;
   options.num_threads = so.num_threads;
@@ -95,6 +95,83 @@ StudyResult run_study(const StudyOptions& so) {
   options.segment_repair = so.segment_repair;
   options.drop_force_at_rail = so.drop_force_at_rail;
   options.friction_restart = so.friction_restart;
+  return options;
+}
+
+// One row per free parameter: seed, name, truth, estimate, its standard error (reported,
+// model-based, robust), the interval and the correlation time of the residuals. Then one comment
+// row: '#seed', and per residual class 'name:variance:correlation time:count'.
+void append_seed_csv(const std::string& path, std::uint64_t seed, const IdentifyResult& r, const plant::Params& truth) {
+  FILE* csv = std::fopen(path.c_str(), "a");
+  if (!csv) return;
+  for (std::size_t j = 0; j < r.free_ids.size(); ++j) {
+    const ParameterEstimate& e = r.estimates[j];
+    std::fprintf(csv, "%llu,%s,%.12g,%.12g,%.6g,%.6g,%.6g,%.12g,%.12g,%.4g\n", static_cast<unsigned long long>(seed),
+                 e.name.c_str(), truth[e.id], e.estimate, e.std_error, e.std_error_model, e.std_error_robust, e.ci_low,
+                 e.ci_high, r.summary.residual_correlation_samples);
+  }
+  std::fprintf(csv, "#%llu", static_cast<unsigned long long>(seed));
+  for (const auto& rs : r.summary.residuals)
+    std::fprintf(csv, ",%s:%.4g:%.4g:%d", rs.channel.c_str(), rs.variance_factor, rs.correlation_samples, rs.count);
+  std::fprintf(csv, "\n");
+  std::fclose(csv);
+}
+
+// One seed's estimates added to the samples of every free parameter; for the slide, with the
+// linear least squares (IDIM-LS) and instrumental variables (IDIM-IV) cross-checks beside them.
+void add_seed(const IdentifyResult& r, const plant::Params& truth, const std::vector<ParamId>& ids,
+              const detail::IdimEstimate* ls, const detail::IdimEstimate* iv, std::vector<Samples>& samples) {
+  for (std::size_t j = 0; j < ids.size(); ++j) {
+    const ParameterEstimate* e = nullptr;
+    for (const auto& row : r.estimates)
+      if (row.id == ids[j]) e = &row;
+    Samples& s = samples[j];
+    s.est.push_back(e->estimate);
+    s.se.push_back(e->std_error);
+    s.covered += truth[ids[j]] >= e->ci_low && truth[ids[j]] <= e->ci_high ? 1 : 0;
+    if (ls) {
+      s.ls.push_back(ls->est[j]);
+      s.ls_se.push_back(ls->se[j]);
+      s.agree += within_2se(ls->est[j], ls->se[j], e->estimate, e->std_error) ? 1 : 0;
+    }
+    if (iv && iv->ok) {
+      s.iv.push_back(iv->est[j]);
+      s.iv_se.push_back(iv->se[j]);
+      s.iv_agree += within_2se(iv->est[j], iv->se[j], e->estimate, e->std_error) ? 1 : 0;
+    }
+  }
+}
+
+CoverageRow coverage_row(ParamId id, const plant::Params& truth, const Samples& s, bool mech) {
+  CoverageRow row;
+  row.name = plant::param_info(id).name;
+  row.truth = truth[id];
+  row.mean_estimate = mean_of(s.est);
+  row.empirical_std = std_of(s.est);
+  row.mean_std_error = mean_of(s.se);
+  row.ratio = row.empirical_std > 0.0 ? row.mean_std_error / row.empirical_std : 0.0;
+  const double ok = static_cast<double>(s.est.size());
+  row.coverage = ok > 0 ? s.covered / ok : 0.0;
+  row.ls_mean_estimate = mean_of(s.ls);
+  row.ls_mean_std_error = mean_of(s.ls_se);
+  row.ls_empirical_std = std_of(s.ls);
+  row.agreement = ok > 0 && mech ? s.agree / ok : 0.0;
+  row.iv_mean_estimate = mean_of(s.iv);
+  row.iv_mean_std_error = mean_of(s.iv_se);
+  row.iv_empirical_std = std_of(s.iv);
+  row.iv_agreement = s.iv.empty() ? 0.0 : s.iv_agree / static_cast<double>(s.iv.size());
+  return row;
+}
+
+}  // namespace
+
+StudyResult run_study(const StudyOptions& so) {
+  std::string why;
+  if (!so.IsValid(&why)) throw InputError(why);
+  StudyResult out;
+  const bool mech = so.study == StudyCase::mechanics;
+  const plant::Params truth = mech ? SlideOptions::default_truth() : far_truth();
+  const IdentifyOptions options = study_configuration(so, truth);
   std::vector<ParamId> ids;
   for (const auto& row : plant::param_table())
     if (options.parameters[static_cast<int>(row.id)].free) ids.push_back(row.id);
@@ -122,76 +199,20 @@ StudyResult run_study(const StudyOptions& so) {
         out.failure_messages += "seed " + std::to_string(seed) + ": " + r.summary.message + "\n";
       continue;
     }
-    if (!so.per_seed_csv.empty()) {
-      // One row per free parameter: seed, name, truth, estimate, its standard error (reported,
-      // model-based, robust), the interval and the correlation time of the residuals.
-      if (FILE* csv = std::fopen(so.per_seed_csv.c_str(), "a")) {
-        for (std::size_t j = 0; j < r.free_ids.size(); ++j) {
-          const ParameterEstimate& e = r.estimates[j];
-          std::fprintf(csv, "%llu,%s,%.12g,%.12g,%.6g,%.6g,%.6g,%.12g,%.12g,%.4g\n",
-                       static_cast<unsigned long long>(seed), e.name.c_str(), truth[e.id], e.estimate, e.std_error,
-                       e.std_error_model, e.std_error_robust, e.ci_low, e.ci_high,
-                       r.summary.residual_correlation_samples);
-        }
-        // Then one comment row: '#seed', and per residual class 'name:variance:correlation time:count'.
-        std::fprintf(csv, "#%llu", static_cast<unsigned long long>(seed));
-        for (const auto& rs : r.summary.residuals)
-          std::fprintf(csv, ",%s:%.4g:%.4g:%d", rs.channel.c_str(), rs.variance_factor, rs.correlation_samples,
-                       rs.count);
-        std::fprintf(csv, "\n");
-        std::fclose(csv);
-      }
-    }
-    detail::IdimEstimate ls, iv;
+    if (!so.per_seed_csv.empty()) append_seed_csv(so.per_seed_csv, seed, r, truth);
     if (mech) {
       const detail::LogData log = detail::log_data_from_rig_log(logs.front(), "slide", truth, 0.01);
-      ls = detail::idim_ls(log, truth);
-      iv = detail::idim_iv(log, truth, ls);
+      const detail::IdimEstimate ls = detail::idim_ls(log, truth);
+      const detail::IdimEstimate iv = detail::idim_iv(log, truth, ls);
       out.iv_failed += iv.ok ? 0 : 1;
       out.iv_iterations = std::max(out.iv_iterations, iv.iterations);
-    }
-    for (std::size_t j = 0; j < ids.size(); ++j) {
-      const ParameterEstimate* e = nullptr;
-      for (const auto& row : r.estimates)
-        if (row.id == ids[j]) e = &row;
-      Samples& s = samples[j];
-      s.est.push_back(e->estimate);
-      s.se.push_back(e->std_error);
-      s.covered += truth[ids[j]] >= e->ci_low && truth[ids[j]] <= e->ci_high ? 1 : 0;
-      if (mech) {
-        s.ls.push_back(ls.est[j]);
-        s.ls_se.push_back(ls.se[j]);
-        s.agree += within_2se(ls.est[j], ls.se[j], e->estimate, e->std_error) ? 1 : 0;
-      }
-      if (mech && iv.ok) {
-        s.iv.push_back(iv.est[j]);
-        s.iv_se.push_back(iv.se[j]);
-        s.iv_agree += within_2se(iv.est[j], iv.se[j], e->estimate, e->std_error) ? 1 : 0;
-      }
+      add_seed(r, truth, ids, &ls, &iv, samples);
+    } else {
+      add_seed(r, truth, ids, nullptr, nullptr, samples);
     }
   }
   out.mean_time_s = out.runs ? time_s / out.runs : 0.0;
-  for (std::size_t j = 0; j < ids.size(); ++j) {
-    const Samples& s = samples[j];
-    CoverageRow row;
-    row.name = plant::param_info(ids[j]).name;
-    row.truth = truth[ids[j]];
-    row.mean_estimate = mean_of(s.est);
-    row.empirical_std = std_of(s.est);
-    row.mean_std_error = mean_of(s.se);
-    row.ratio = row.empirical_std > 0.0 ? row.mean_std_error / row.empirical_std : 0.0;
-    const double ok = static_cast<double>(s.est.size());
-    row.coverage = ok > 0 ? s.covered / ok : 0.0;
-    row.ls_mean_estimate = mean_of(s.ls);
-    row.ls_mean_std_error = mean_of(s.ls_se);
-    row.ls_empirical_std = std_of(s.ls);
-    row.agreement = ok > 0 && mech ? s.agree / ok : 0.0;
-    row.iv_mean_estimate = mean_of(s.iv);
-    row.iv_mean_std_error = mean_of(s.iv_se);
-    row.iv_empirical_std = std_of(s.iv);
-    row.iv_agreement = s.iv.empty() ? 0.0 : s.iv_agree / static_cast<double>(s.iv.size());
-    out.rows.push_back(row);
-  }
+  for (std::size_t j = 0; j < ids.size(); ++j) out.rows.push_back(coverage_row(ids[j], truth, samples[j], mech));
   return out;
 }
 
