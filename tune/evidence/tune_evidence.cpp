@@ -272,14 +272,13 @@ int compare_aggregates(const plant::Params& truth, const plant::Params& model, l
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The run's options (the defaults are the documented evidence run, docs/tuning.md; each switch
+// is an ablation).
+struct EvidenceOptions {
   std::string plant_file = "tests/data/lab_rig.toml", model_file;
   long long budget = 3000;  // TuneOptions' default
   int threads = 2;
   bool aggregates = false;
-  // The defaults are the documented evidence run (docs/tuning.md); each switch is an ablation.
   bool common_baseline = true;  // every controller's case ratios against the hand-set SMFC + eq
   bool reference_eq = true;     // every term normalised by the hand-set SMFC + eq's same term
   int rounds = 1;               // 2: again from each result, against the per-case best of round 1
@@ -299,123 +298,130 @@ int main(int argc, char** argv) {
   // TuneOptions{}.xtol_rel: cppcheck reads that temporary as uninitialised (legacyUninitvar).
   double xtol_rel = 0.0;
   double polish_min_gain = 0.0;
+};
+
+// false (after one line on stderr) for a lone word, an unknown option or an unknown aggregate.
+bool parse_options(int argc, char** argv, EvidenceOptions& e) {
   // Options come in pairs; a lone word (--help, or an option without its value) is refused.
   if (argc % 2 == 0) {
     std::fprintf(stderr,
                  "usage: tune_evidence [--OPTION VALUE]... (the options are listed at the top of "
                  "tune/evidence/tune_evidence.cpp and in docs/tuning.md)\n");
-    return 2;
+    return false;
   }
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--plant"))
-      plant_file = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--model"))
-      model_file = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--budget"))
-      budget = std::stoll(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--threads"))
-      threads = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--common-baseline"))
-      common_baseline = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--reference-eq"))
-      reference_eq = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--rounds"))
-      rounds = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--validation"))
-      validation = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--tune-noisy"))
-      tune_noisy = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--objective-extra"))
-      objective_extra = sim::scenarios_by_name({argv[i + 1]});
-    else if (!std::strcmp(argv[i], "--train-extra"))
-      train_extra = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--restarts"))
-      restarts = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--noise-draws"))
-      noise_draws = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--judge-draws"))
-      judge_draws = std::stoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--xtol-rel"))
-      xtol_rel = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--polish-min-gain"))
-      polish_min_gain = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--smfc-breakpoints"))
-      smfc_breakpoints = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--soft-max-temperature"))
-      soft_max_temperature = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--soft-max-mean-weight"))
-      soft_max_mean_weight = std::stod(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--tune-seed"))
-      tune_seed = std::stoull(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--per-case"))
-      per_case = std::stoi(argv[i + 1]) != 0;
-    else if (!std::strcmp(argv[i], "--aggregate")) {
-      const auto a = tune::parse_case_aggregate(argv[i + 1]);
+    const char* k = argv[i];
+    const char* v = argv[i + 1];
+    auto is = [k](const char* name) { return !std::strcmp(k, name); };
+    if (is("--plant"))
+      e.plant_file = v;
+    else if (is("--model"))
+      e.model_file = v;
+    else if (is("--budget"))
+      e.budget = std::stoll(v);
+    else if (is("--threads"))
+      e.threads = std::stoi(v);
+    else if (is("--common-baseline"))
+      e.common_baseline = std::stoi(v) != 0;
+    else if (is("--reference-eq"))
+      e.reference_eq = std::stoi(v) != 0;
+    else if (is("--rounds"))
+      e.rounds = std::stoi(v);
+    else if (is("--validation"))
+      e.validation = std::stoi(v) != 0;
+    else if (is("--tune-noisy"))
+      e.tune_noisy = std::stoi(v) != 0;
+    else if (is("--objective-extra"))
+      e.objective_extra = sim::scenarios_by_name({v});
+    else if (is("--train-extra"))
+      e.train_extra = std::stoi(v) != 0;
+    else if (is("--restarts"))
+      e.restarts = std::stoi(v);
+    else if (is("--noise-draws"))
+      e.noise_draws = std::stoi(v);
+    else if (is("--judge-draws"))
+      judge_draws = std::stoi(v);
+    else if (is("--xtol-rel"))
+      e.xtol_rel = std::stod(v);
+    else if (is("--polish-min-gain"))
+      e.polish_min_gain = std::stod(v);
+    else if (is("--smfc-breakpoints"))
+      e.smfc_breakpoints = std::stoi(v) != 0;
+    else if (is("--soft-max-temperature"))
+      e.soft_max_temperature = std::stod(v);
+    else if (is("--soft-max-mean-weight"))
+      e.soft_max_mean_weight = std::stod(v);
+    else if (is("--tune-seed"))
+      e.tune_seed = std::stoull(v);
+    else if (is("--per-case"))
+      e.per_case = std::stoi(v) != 0;
+    else if (is("--aggregate")) {
+      const auto a = tune::parse_case_aggregate(v);
       if (!a) {
-        std::fprintf(stderr, "--aggregate: expected mean, regret, soft_max or geometric, got %s\n", argv[i + 1]);
-        return 2;
+        std::fprintf(stderr, "--aggregate: expected mean, regret, soft_max or geometric, got %s\n", v);
+        return false;
       }
-      aggregate = *a;
-    } else if (!std::strcmp(argv[i], "--compare-aggregates"))
-      aggregates = std::stoi(argv[i + 1]) != 0;
+      e.aggregate = *a;
+    } else if (is("--compare-aggregates"))
+      e.aggregates = std::stoi(v) != 0;
     else {
-      std::fprintf(stderr, "unknown option %s\n", argv[i]);
-      return 2;
+      std::fprintf(stderr, "unknown option %s\n", k);
+      return false;
     }
   }
-  const plant::Params truth = plant::load_params_toml(plant_file, plant::simulated_rig_params());
-  // The model tuned on: the identified plant when given, else the truth (development runs).
-  const plant::Params model =
-      model_file.empty() ? truth : plant::load_params_toml(model_file, plant::simulated_rig_params());
-  if (aggregates) return compare_aggregates(truth, model, budget, threads);
-  const auto in_sample = sim::reference_scenarios();
-  const auto held_out = tune::default_holdout_scenarios();
+  return true;
+}
 
+// The objective every tuning of the run shares.
+void apply_objective(const EvidenceOptions& e, const controller::ControllerConfig& handset_eq, tune::TuneOptions& o) {
+  o.objective.threads = e.threads;
+  o.objective.case_aggregate = e.aggregate;
+  o.objective.soft_max_temperature = e.soft_max_temperature;
+  o.objective.soft_max_mean_weight = e.soft_max_mean_weight;
+  if (e.reference_eq) o.objective.reference = handset_eq;
+  if (e.tune_noisy) {
+    o.objective.rig = tune::RigMode::noisy;
+    o.objective.seed = e.tune_seed;  // not the judging seed
+    o.objective.noise_draws = e.noise_draws;
+  }
+}
+
+const Preset kOrder[] = {Preset::pi, Preset::smc, Preset::model_based_smc, Preset::smfc_fixed_gains, Preset::smfc};
+
+// Every controller tuned on the model at the same budget and objective, each warm-started from
+// the tunings before it. Round 1: every controller from its hand-set start against the common
+// yardstick. Round 2 (--rounds 2): every controller again from its own round-1 result, the
+// yardstick now the per-case best of all round-1 results (one function for all: "as close to the
+// best known on every case as it can get"); each controller's two rounds together stay within
+// the budget.
+std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& e, const plant::Params& model,
+                                                         const controller::ControllerConfig& handset_eq) {
   std::map<Preset, tune::TuneResult> tuned;
-  // Round 1: every controller from its hand-set start against the common yardstick. Round 2
-  // (--rounds 2): every controller again from its own round-1 result, the yardstick now the
-  // per-case best of all round-1 results (one function for all: "as close to the best known on
-  // every case as it can get"); each controller's two rounds together stay within the budget.
   std::map<Preset, long long> used;
   std::map<Preset, double> seconds;
-  // The hand-set SMFC with equivalent control on the model: the yardstick, the reference and a row.
-  const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, true).start;
   std::vector<controller::ControllerConfig> yardstick = {handset_eq};
-  // The objective every tuning of the run shares.
-  auto objective_of = [&](tune::TuneOptions& o) {
-    o.objective.threads = threads;
-    o.objective.case_aggregate = aggregate;
-    o.objective.soft_max_temperature = soft_max_temperature;
-    o.objective.soft_max_mean_weight = soft_max_mean_weight;
-    if (reference_eq) o.objective.reference = handset_eq;
-    if (tune_noisy) {
-      o.objective.rig = tune::RigMode::noisy;
-      o.objective.seed = tune_seed;  // not the judging seed
-      o.objective.noise_draws = noise_draws;
-    }
-  };
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
                  const controller::ControllerConfig* from) {
     const tune::TunePreset pr = tune::make_preset(p, model, true);
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     o.parameters = pr.parameters;
-    if (p == Preset::smfc && !smfc_breakpoints)
+    if (p == Preset::smfc && !e.smfc_breakpoints)
       for (tune::SystemSelection* q :
            {&o.parameters.c1, &o.parameters.alpha1, &o.parameters.alpha2, &o.parameters.lambda})
         q->in_breakpoints = q->out_breakpoints = false;
     o.budget = b;
-    objective_of(o);
+    apply_objective(e, handset_eq, o);
     o.warm_starts = std::move(warm);
-    o.restarts = restarts;
-    o.xtol_rel = xtol_rel;
-    o.polish_min_gain = polish_min_gain;
-    if (common_baseline) o.baselines = yardstick;
-    for (const auto& x : objective_extra) o.objective.scenarios.push_back(x);
-    if (train_extra) {
+    o.restarts = e.restarts;
+    o.xtol_rel = e.xtol_rel;
+    o.polish_min_gain = e.polish_min_gain;
+    if (e.common_baseline) o.baselines = yardstick;
+    for (const auto& x : e.objective_extra) o.objective.scenarios.push_back(x);
+    if (e.train_extra) {
       o.objective.scenarios = sim::reference_scenarios();
       for (const auto& v : tune::default_validation_scenarios()) o.objective.scenarios.push_back(v);
-    } else if (validation) {
+    } else if (e.validation) {
       o.validation = tune::default_validation_scenarios();
     }
     tuned[p] = tune::tune(model, o);
@@ -423,7 +429,6 @@ int main(int argc, char** argv) {
     seconds[p] += tuned[p].summary.time_s;
     std::fprintf(stderr, "%s: %s\n", tune::to_string(p), tuned[p].summary.BriefReport().c_str());
   };
-  const Preset order[] = {Preset::pi, Preset::smc, Preset::model_based_smc, Preset::smfc_fixed_gains, Preset::smfc};
   auto warm_of = [&](Preset p) -> std::vector<controller::ControllerConfig> {
     switch (p) {
       case Preset::smc:
@@ -437,61 +442,70 @@ int main(int argc, char** argv) {
         return {};
     }
   };
-  for (Preset p : order) run(p, warm_of(p), rounds > 1 ? budget / 2 : budget, nullptr);
-  if (rounds > 1) {
-    for (Preset p : order) yardstick.push_back(tuned[p].best);
+  const long long budget = e.budget;
+  for (Preset p : kOrder) run(p, warm_of(p), e.rounds > 1 ? budget / 2 : budget, nullptr);
+  if (e.rounds > 1) {
+    for (Preset p : kOrder) yardstick.push_back(tuned[p].best);
     std::map<Preset, controller::ControllerConfig> first;
-    for (Preset p : order) first[p] = tuned[p].best;
-    for (Preset p : order) {
+    for (Preset p : kOrder) first[p] = tuned[p].best;
+    for (Preset p : kOrder) {
       std::vector<controller::ControllerConfig> warm = warm_of(p);
       if (budget - used[p] > 0) run(p, std::move(warm), budget - used[p], &first[p]);
     }
   }
-  for (Preset p : order) {
+  for (Preset p : kOrder) {
     tuned[p].summary.evaluations = used[p];
     tuned[p].summary.time_s = seconds[p];
   }
+  return tuned;
+}
 
-  if (per_case) {
-    // What one gain set costs: the SMC tuned on each in-sample case alone (from the jointly tuned
-    // SMC, the same objective otherwise), judged on that case on the truth. The gap between the
-    // joint and the per-case optimum bounds what any schedule of the SMC's gains could buy.
-    const controller::ControllerConfig joint = tuned[Preset::smc].best;
-    const std::vector<tune::EpisodeScore> joint_on_truth = on_truth(truth, joint, in_sample, threads);
+// What one gain set costs: the SMC tuned on each in-sample case alone (from the jointly tuned
+// SMC, the same objective otherwise), judged on that case on the truth. The gap between the
+// joint and the per-case optimum bounds what any schedule of the SMC's gains could buy.
+void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const plant::Params& model,
+                    const controller::ControllerConfig& handset_eq, const controller::ControllerConfig& joint) {
+  const auto in_sample = sim::reference_scenarios();
+  const int threads = e.threads;
+  const long long budget = e.budget;
+  const std::vector<tune::EpisodeScore> joint_on_truth = on_truth(truth, joint, in_sample, threads);
+  std::printf(
+      "joint SMC: c1 %.3g, alpha1 %.3g, alpha2 %.3g, lambda %.3g, eps %.3g, ratios %.2f %.2f; eq gain %.3g preview "
+      "%.3g ms friction %.3g deadband %.3g\n\n",
+      joint.smc.c1, joint.smc.alpha1, joint.smc.alpha2, joint.smc.lambda, joint.smc.eps, joint.smc.beta.ratio1,
+      joint.smc.beta.ratio2, joint.smc.equivalent.gain, 1e3 * joint.smc.equivalent.preview_s,
+      joint.smc.equivalent.friction_share, joint.smc.equivalent.deadband_share);
+  std::printf("### What one gain set costs: the SMC tuned on each case alone (budget %lld each)\n\n", budget / 2);
+  std::printf(
+      "| case | joint SMC IAE (N s) | per-case SMC IAE (N s) | change | evaluations | status | c1, alpha1, alpha2, "
+      "lambda, eps, ratio1, ratio2 |\n|---|---|---|---|---|---|---|\n");
+  const tune::TunePreset pr = tune::make_preset(Preset::smc, model, true);
+  for (std::size_t k = 0; k < in_sample.size(); ++k) {
+    tune::TuneOptions o;
+    o.start = joint;
+    o.parameters = pr.parameters;
+    o.budget = budget / 2;
+    apply_objective(e, handset_eq, o);
+    o.objective.scenarios = {in_sample[k]};
+    o.holdout.clear();
+    const tune::TuneResult r = tune::tune(model, o);
+    const double mine = on_truth(truth, r.best, {in_sample[k]}, threads)[0].metrics.iae_ns;
+    const double theirs = joint_on_truth[k].metrics.iae_ns;
+    const controller::SmcConfig& g = r.best.smc;
     std::printf(
-        "joint SMC: c1 %.3g, alpha1 %.3g, alpha2 %.3g, lambda %.3g, eps %.3g, ratios %.2f %.2f; eq gain %.3g preview "
-        "%.3g ms friction %.3g deadband %.3g\n\n",
-        joint.smc.c1, joint.smc.alpha1, joint.smc.alpha2, joint.smc.lambda, joint.smc.eps, joint.smc.beta.ratio1,
-        joint.smc.beta.ratio2, joint.smc.equivalent.gain, 1e3 * joint.smc.equivalent.preview_s,
-        joint.smc.equivalent.friction_share, joint.smc.equivalent.deadband_share);
-    std::printf("### What one gain set costs: the SMC tuned on each case alone (budget %lld each)\n\n", budget / 2);
-    std::printf(
-        "| case | joint SMC IAE (N s) | per-case SMC IAE (N s) | change | evaluations | status | c1, alpha1, alpha2, "
-        "lambda, eps, ratio1, ratio2 |\n|---|---|---|---|---|---|---|\n");
-    const tune::TunePreset pr = tune::make_preset(Preset::smc, model, true);
-    for (std::size_t k = 0; k < in_sample.size(); ++k) {
-      tune::TuneOptions o;
-      o.start = joint;
-      o.parameters = pr.parameters;
-      o.budget = budget / 2;
-      objective_of(o);
-      o.objective.scenarios = {in_sample[k]};
-      o.holdout.clear();
-      const tune::TuneResult r = tune::tune(model, o);
-      const double mine = on_truth(truth, r.best, {in_sample[k]}, threads)[0].metrics.iae_ns;
-      const double theirs = joint_on_truth[k].metrics.iae_ns;
-      const controller::SmcConfig& g = r.best.smc;
-      std::printf(
-          "| %s | %.2f | %.2f | %+.1f %% | %lld | %s | %.3g, %.3g, %.3g, %.3g, %.3g, %.2f, %.2f; eq %.3g, %.3g ms, "
-          "%.3g, %.3g |\n",
-          in_sample[k].name.c_str(), theirs, mine, 100.0 * (mine / theirs - 1.0), r.summary.evaluations,
-          tune::to_string(r.summary.status), g.c1, g.alpha1, g.alpha2, g.lambda, g.eps, g.beta.ratio1, g.beta.ratio2,
-          g.equivalent.gain, 1e3 * g.equivalent.preview_s, g.equivalent.friction_share, g.equivalent.deadband_share);
-      std::fflush(stdout);
-    }
-    std::printf("\n");
+        "| %s | %.2f | %.2f | %+.1f %% | %lld | %s | %.3g, %.3g, %.3g, %.3g, %.3g, %.2f, %.2f; eq %.3g, %.3g ms, "
+        "%.3g, %.3g |\n",
+        in_sample[k].name.c_str(), theirs, mine, 100.0 * (mine / theirs - 1.0), r.summary.evaluations,
+        tune::to_string(r.summary.status), g.c1, g.alpha1, g.alpha2, g.lambda, g.eps, g.beta.ratio1, g.beta.ratio2,
+        g.equivalent.gain, 1e3 * g.equivalent.preview_s, g.equivalent.friction_share, g.equivalent.deadband_share);
+    std::fflush(stdout);
   }
+  std::printf("\n");
+}
 
+// Every controller of the run (the hand-set ones and the tunings) judged on the rig.
+std::vector<Entry> judge_every_controller(const plant::Params& truth, const controller::ControllerConfig& handset_eq,
+                                          const std::map<Preset, tune::TuneResult>& tuned, int threads) {
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}, {}});
@@ -501,47 +515,48 @@ int main(int argc, char** argv) {
                                                   {Preset::model_based_smc, "tuned model-based SMC"},
                                                   {Preset::smfc_fixed_gains, "tuned SMFC, fixed gains + eq (ablation)"},
                                                   {Preset::smfc, "tuned SMFC + eq"}};
-  for (auto [p, name] : names) entries.push_back({name, tuned[p].best, {}, {}, &tuned[p], {}, {}});
-  for (auto& e : entries) {
-    const tune::Evaluation in = judged(truth, e.config, in_sample, threads);
-    e.in_sample = in.episodes;
-    e.in_sample_sums = sums_per_draw(in);
-    const tune::Evaluation ev = judged(truth, e.config, held_out, threads);
-    e.held_out = ev.episodes;
-    e.held_out_sums = sums_per_draw(ev);
+  for (auto [p, name] : names) entries.push_back({name, tuned.at(p).best, {}, {}, &tuned.at(p), {}, {}});
+  for (auto& en : entries) {
+    const tune::Evaluation in = judged(truth, en.config, sim::reference_scenarios(), threads);
+    en.in_sample = in.episodes;
+    en.in_sample_sums = sums_per_draw(in);
+    const tune::Evaluation ev = judged(truth, en.config, tune::default_holdout_scenarios(), threads);
+    en.held_out = ev.episodes;
+    en.held_out_sums = sums_per_draw(ev);
   }
+  return entries;
+}
 
+// The run's header and its table of tunings (terms, evaluations, time, status, costs).
+void print_runs(const EvidenceOptions& e, const std::vector<Entry>& entries) {
   tune::TuneOptions rule_of;  // the stopping rule the tunings resolved
-  rule_of.xtol_rel = xtol_rel;
-  rule_of.polish_min_gain = polish_min_gain;
-  if (tune_noisy) rule_of.objective.rig = tune::RigMode::noisy;
+  rule_of.xtol_rel = e.xtol_rel;
+  rule_of.polish_min_gain = e.polish_min_gain;
+  if (e.tune_noisy) rule_of.objective.rig = tune::RigMode::noisy;
   const tune::StoppingRule rule = tune::stopping_rule(rule_of);
   std::printf(
       "### Evidence: plant %s, model %s, budget %lld, restarts %d, tuning noise seed %llu with %d draw(s), judged "
       "on %d draw(s), local xtol_rel %g, polish continued above a %g relative gain, cases aggregated by %s (soft max "
       "T %g, plus %g x the mean)\n\n",
-      plant_file.c_str(), model_file.empty() ? "(the truth)" : model_file.c_str(), budget, restarts,
-      static_cast<unsigned long long>(tune_seed), noise_draws, judge_draws, rule.xtol_rel, rule.polish_min_gain,
-      tune::to_string(aggregate), soft_max_temperature, soft_max_mean_weight);
+      e.plant_file.c_str(), e.model_file.empty() ? "(the truth)" : e.model_file.c_str(), e.budget, e.restarts,
+      static_cast<unsigned long long>(e.tune_seed), e.noise_draws, judge_draws, rule.xtol_rel, rule.polish_min_gain,
+      tune::to_string(e.aggregate), e.soft_max_temperature, e.soft_max_mean_weight);
   std::printf(
       "| controller | terms | evaluations | time (s) | status | cost in sample | cost held out "
       "|\n|---|---|---|---|---|---|---|\n");
-  for (const auto& e : entries) {
-    if (e.tuning) {
-      const auto& s = e.tuning->summary;
-      std::printf("| %s | %s | %lld | %.1f | %s | %.4f | %.4f |\n", e.name.c_str(), s.tuned_terms.c_str(),
+  for (const auto& en : entries) {
+    if (en.tuning) {
+      const auto& s = en.tuning->summary;
+      std::printf("| %s | %s | %lld | %.1f | %s | %.4f | %.4f |\n", en.name.c_str(), s.tuned_terms.c_str(),
                   s.evaluations, s.time_s, tune::to_string(s.status), s.best_cost, s.holdout_cost);
     } else {
-      std::printf("| %s | %s | - | - | - | - | - |\n", e.name.c_str(), tune::controller_terms(e.config).c_str());
+      std::printf("| %s | %s | - | - | - | - | - |\n", en.name.c_str(), tune::controller_terms(en.config).c_str());
     }
   }
-  table("In sample (the six reference cases)", entries, false);
-  table("Held out (never seen by the objective)", entries, true);
-  judged_sums(entries);
-  memberships(tuned[Preset::smfc].start, tuned[Preset::smfc].best);
-  breakpoint_ablation(truth, entries.back(), in_sample, held_out, threads);
+}
 
-  // The bars (issue 13).
+// The bars of issue 13, from the judged entries (the tuned baselines are entries 2-4).
+void print_bars(const std::vector<Entry>& entries) {
   const Entry& smfc = entries.back();
   const Entry& hand_entry = entries[0];
   double best_baseline = 1e300;
@@ -579,5 +594,29 @@ int main(int argc, char** argv) {
   std::printf("- in sample, tuned SMFC lowest IAE on %d of 6 cases (bar >= 5); tied for lowest on %d\n", wins, ties);
   std::printf("- sine-high RMSE %.2f N (bar <= 6); sine-high-p3 RMSE %.2f N (bar <= 12)\n",
               smfc.in_sample[2].metrics.rmse_n, smfc.in_sample[5].metrics.rmse_n);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  EvidenceOptions e;
+  if (!parse_options(argc, argv, e)) return 2;
+  const plant::Params truth = plant::load_params_toml(e.plant_file, plant::simulated_rig_params());
+  // The model tuned on: the identified plant when given, else the truth (development runs).
+  const plant::Params model =
+      e.model_file.empty() ? truth : plant::load_params_toml(e.model_file, plant::simulated_rig_params());
+  if (e.aggregates) return compare_aggregates(truth, model, e.budget, e.threads);
+  // The hand-set SMFC with equivalent control on the model: the yardstick, the reference and a row.
+  const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, true).start;
+  const std::map<Preset, tune::TuneResult> tuned = tune_every_controller(e, model, handset_eq);
+  if (e.per_case) per_case_study(e, truth, model, handset_eq, tuned.at(Preset::smc).best);
+  const std::vector<Entry> entries = judge_every_controller(truth, handset_eq, tuned, e.threads);
+  print_runs(e, entries);
+  table("In sample (the six reference cases)", entries, false);
+  table("Held out (never seen by the objective)", entries, true);
+  judged_sums(entries);
+  memberships(tuned.at(Preset::smfc).start, tuned.at(Preset::smfc).best);
+  breakpoint_ablation(truth, entries.back(), sim::reference_scenarios(), tune::default_holdout_scenarios(), e.threads);
+  print_bars(entries);
   return 0;
 }
