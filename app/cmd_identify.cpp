@@ -58,7 +58,11 @@ void print_table(const identify::IdentifyResult& r) {
 }
 
 void run(const IdentifyCli& c) {
-  workflow::IdentifyRequest q{c.estimation, c.validation, c.config, c.out, {}};
+  workflow::IdentifyRequest q;
+  q.estimation = c.estimation;
+  q.validation = c.validation;
+  q.config_path = c.config;
+  q.out_path = c.out;
   q.profile_path = c.profile;
   if (!c.config.empty()) q.options = identify::load_identify_config(c.config);
   if (!c.quiet)

@@ -899,40 +899,52 @@ class Fitter {
     // does not quite explain ends here too, and pays two solves of the full level, not twelve.
     const bool strongly = start.correlation_time > kColouredResidualSamples;
     const int rounds = strongly ? 3 : 1;
-    const std::size_t tiers = strongly ? 2 : 1;
-    for (int round = 1; round <= rounds; ++round) {
-      if (!(best_tau > kColoured)) return;
+    const int tiers = strongly ? 2 : 1;
+    // The moves of one tier from the current estimate; the lowest end kept. With stop_when_white
+    // a move that ends white ends the tier (the data explained).
+    auto try_tier = [&](std::size_t t, int round, bool stop_when_white) {
       const std::vector<double> z_est = z_;
       const std::vector<std::vector<Segment>> segments_est = segments_;
       std::vector<double> best_z = z_;
       std::vector<std::vector<Segment>> best_segments = segments_;
       bool moved = false;
-      for (std::size_t t = 0; t < tiers && !moved; ++t) {  // the small moves only when the large ones ended no lower
-        const auto& tier = kFrictionMoves[t];
-        for (const auto& f : tier) {
-          z_ = z_est;
-          segments_ = segments_est;
-          move_friction(z_est, is, iv, f);
-          FitOutput trial;
-          level_ = -1;
-          const bool ok = joint_pass(&trial, true);
-          const JointFit fit = joint_fit();
-          const double cost = ok ? fit.cost : HUGE_VAL;
-          char note[160];
-          std::snprintf(note, sizeof note, ", friction restart %d x%.4g, x%.4g (cost %.6g against %.6g, %s)", round,
-                        f[0], f[1], cost, best, cost < best ? "kept" : "not kept");
-          for (StageSummary& st : trial.stages) {
-            st.method += note;
-            out->stages.push_back(st);
-          }
-          if (cost < best)
-            best = cost, best_tau = fit.correlation_time, best_z = z_, best_segments = segments_, moved = true;
-          if (cost == best && !(fit.correlation_time > kColoured)) break;  // white: the data explained
+      for (const auto& f : kFrictionMoves[t]) {
+        z_ = z_est;
+        segments_ = segments_est;
+        move_friction(z_est, is, iv, f);
+        FitOutput trial;
+        level_ = -1;
+        const bool ok = joint_pass(&trial, true);
+        const JointFit fit = joint_fit();
+        const double cost = ok ? fit.cost : HUGE_VAL;
+        char note[160];
+        std::snprintf(note, sizeof note, ", friction restart %d x%.4g, x%.4g (cost %.6g against %.6g, %s)", round, f[0],
+                      f[1], cost, best, cost < best ? "kept" : "not kept");
+        for (StageSummary& st : trial.stages) {
+          st.method += note;
+          out->stages.push_back(st);
         }
+        if (cost < best)
+          best = cost, best_tau = fit.correlation_time, best_z = z_, best_segments = segments_, moved = true;
+        if (stop_when_white && cost == best && !(fit.correlation_time > kColoured)) break;
       }
       z_ = best_z;
       segments_ = best_segments;
-      if (!moved) return;
+      return moved;
+    };
+    for (int round = 1; round <= rounds; ++round) {
+      if (!(best_tau > kColoured)) return;
+      // The small moves only when the large ones ended no lower.
+      const bool large_kept = try_tier(0, round, true);
+      if (!large_kept && !(tiers > 1 && try_tier(1, round, true))) return;
+      // A large move that ends white can end beside the main minimum instead of in it: seeds 142
+      // and 152 of the study ended 35 and 92 cost units above it (of 33,132 and 28,445), white,
+      // their static friction 17.5 and 6.6 reported errors from the truth. The small moves from
+      // there (about a second of solving each) reach it.
+      if (large_kept && tiers > 1 && !(best_tau > kColoured)) {
+        try_tier(1, round, false);
+        return;
+      }
     }
   }
 

@@ -178,7 +178,8 @@ StudyResult run_study(const StudyOptions& so) {
   std::vector<Samples> samples(ids.size());
   double time_s = 0.0;
   for (int i = 0; i < so.seeds; ++i) {
-    const std::uint64_t seed = so.first_seed + static_cast<std::uint64_t>(i);
+    const std::uint64_t seed = so.seed_list.empty() ? so.first_seed + static_cast<std::uint64_t>(i)
+                                                    : so.seed_list[static_cast<std::size_t>(i)];
     std::vector<db::RigLog> logs;
     if (mech) {
       SlideOptions slide;

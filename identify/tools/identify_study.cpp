@@ -1,7 +1,7 @@
 // The Monte Carlo study of docs/identification.md ("Intervals that mean what they say"):
 //   build/identify/identify_study mechanics [SEEDS] [DURATION_S]
 //   build/identify/identify_study joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair]
-//                                 [keeprail] [restart] [norestart] [verbose] [first=N] [csv=PATH]
+//                                 [keeprail] [restart] [norestart] [verbose] [first=N] [seeds=A,B,...] [csv=PATH]
 // prints the coverage table in Markdown.
 //   build/identify/identify_study mismatch [DURATION_S] [SEED]
 // identifies the default three-stage fit on simulated-rig logs with each mismatch of
@@ -148,7 +148,8 @@ int main(int argc, char** argv) {
   if (argc < 2 || (std::string(argv[1]) != "mechanics" && std::string(argv[1]) != "joint")) {
     std::fprintf(stderr,
                  "usage: identify_study mechanics|joint [SEEDS] [DURATION_S] [STOP_FRACTION] [grid] [norepair] "
-                 "[keeprail] [restart] [norestart] [verbose] [first=N] [csv=PATH] | mismatch [DURATION_S] [SEED]\n");
+                 "[keeprail] [restart] [norestart] [verbose] [first=N] [seeds=A,B,...] [csv=PATH] | mismatch "
+                 "[DURATION_S] [SEED]\n");
     return 1;
   }
   id::StudyOptions o;
@@ -175,10 +176,18 @@ int main(int argc, char** argv) {
       o.first_seed = static_cast<std::uint64_t>(std::atoll(word.c_str() + 6));
     else if (word.rfind("csv=", 0) == 0)
       o.per_seed_csv = word.substr(4);
-    else if (word != "nogrid") {
+    else if (word.rfind("seeds=", 0) == 0) {  // seeds=2,6,9: those seeds only
+      std::string list = word.substr(6);
+      for (std::size_t at = 0; at < list.size();) {
+        const std::size_t comma = std::min(list.find(',', at), list.size());
+        o.seed_list.push_back(static_cast<std::uint64_t>(std::atoll(list.substr(at, comma - at).c_str())));
+        at = comma + 1;
+      }
+      o.seeds = static_cast<int>(o.seed_list.size());
+    } else if (word != "nogrid") {
       std::fprintf(stderr,
                    "identify_study: unknown word '%s' (grid, norepair, keeprail, restart, norestart, verbose, first=N, "
-                   "csv=PATH)\n",
+                   "seeds=A,B,..., csv=PATH)\n",
                    word.c_str());
       return 1;
     }

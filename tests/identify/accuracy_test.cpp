@@ -207,5 +207,21 @@ TEST(IdentifyAccuracy, FrictionRestartFindsTheMainMinimumNextToANearOne) {
   }
 }
 
+// Seed 142: the joint stage ends at cost 60,424 with coloured residuals; the restart's first
+// large move (x1.04, x0.8) ends white at 33,167, beside the main minimum (33,132): static_n
+// 32.636 N, 17.5 reported errors from the truth, which the white residuals let stand. The small
+// moves from that point reach the main one (measured: 32.4972 N, 0.0129953 m/s).
+TEST(IdentifyAccuracy, FrictionRestartRefinesAWhiteLargeMoveIntoTheMainMinimum) {
+  const plant::Params truth = far_truth();
+  const IdentifyResult r = study_fit(142, truth);
+  ASSERT_TRUE(r.summary.ok) << r.summary.FullReport();
+  expect_main_friction_minimum(r, truth);
+  for (const auto& e : r.estimates) {
+    if (e.id == ParamId::static_n || e.id == ParamId::stribeck_mps) {
+      EXPECT_LT(std::abs(e.estimate - truth[e.id]), 3.0 * e.std_error) << e.name << " " << e.estimate;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pneuforce::identify

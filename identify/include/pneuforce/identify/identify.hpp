@@ -91,7 +91,8 @@ struct IdentifyOptions {
   // is at a bound) to x1.04, x0.8 and x0.96, x1.25, and when neither ends lower to x1.0039,
   // x0.978 and back, the rest and the segment states kept; the lowest cost is kept, repeated
   // while a move ends lower and the residuals stay coloured (3 rounds at most; one round of the
-  // large moves when the correlation time is 3 or less). Runs only on coloured residuals.
+  // large moves when the correlation time is 3 or less). A large move that ends white is
+  // followed by the small moves from there. Runs only on coloured residuals.
   bool friction_restart = true;
   int coarse_segment_stride = 4;
   // Before the joint stage's full problem: its segment states alone, the parameters held

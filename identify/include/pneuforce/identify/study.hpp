@@ -22,6 +22,9 @@ struct StudyOptions {
   int seeds = 30;
   double duration_s = 20.0;  // per log
   std::uint64_t first_seed = 1;
+  // When not empty, these seeds instead of first_seed .. first_seed + seeds - 1 (seeds is then
+  // their count): the seeds a change can affect, rerun alone.
+  std::vector<std::uint64_t> seed_list;
   int num_threads = 2;
   double stop_fraction_of_std_error = IdentifyOptions{}.stop_fraction_of_std_error;  // passed to IdentifyOptions
   bool friction_grid = IdentifyOptions{}.friction_grid;            // passed to IdentifyOptions (joint)
