@@ -932,8 +932,10 @@ class Fitter {
       segments_ = best_segments;
       return moved;
     };
+    // Read after every tier: the tiers move best_tau.
+    auto white = [&best_tau] { return !(best_tau > kColoured); };
     for (int round = 1; round <= rounds; ++round) {
-      if (!(best_tau > kColoured)) return;
+      if (white()) return;
       // The small moves only when the large ones ended no lower.
       const bool large_kept = try_tier(0, round, true);
       if (!large_kept && !(tiers > 1 && try_tier(1, round, true))) return;
@@ -941,7 +943,7 @@ class Fitter {
       // and 152 of the study ended 35 and 92 cost units above it (of 33,132 and 28,445), white,
       // their static friction 17.5 and 6.6 reported errors from the truth. The small moves from
       // there (about a second of solving each) reach it.
-      if (large_kept && tiers > 1 && !(best_tau > kColoured)) {
+      if (large_kept && tiers > 1 && white()) {
         try_tier(1, round, false);
         return;
       }
