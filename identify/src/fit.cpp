@@ -1095,39 +1095,42 @@ class Fitter {
       add_segments(stage, problem, blocks, layout, row);
   }
 
-  // The mechanics' force balance as equation error, in blocks of kChunk samples per log.
+  // The mechanics' force balance as equation error, in blocks of 500 samples per log (enough
+  // blocks for the threads). The filtered signals are valid away from the ends, the filtered
+  // friction one kernel width further in.
   void add_mechanics_equation_error(ceres::Problem* problem, std::vector<BlockRows>* layout, int* row) {
-    const Stage stage = Stage::mechanics;
-    constexpr int kChunk = 500;  // samples per residual block: enough blocks for the threads
-    for (const auto& c : contexts_) {
-      // The filtered signals are valid away from the ends, the filtered friction one kernel
-      // width further in.
-      const bool parallel = !has_stage(options_.stages, Stage::joint);
-      const int first = parallel ? 2 * c->log->filter_half_width : 0;
-      const int n = static_cast<int>(c->log->rows()) - first;
-      for (int begin = first; begin < n; begin += kChunk) {
-        const int end = std::min(n, begin + kChunk);
-        auto* functor = new MechanicsEquationResidual{c.get(), begin, end, parallel};
-        problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<MechanicsEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
-            nullptr, z_.data());
-        layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
-        *row += 2 * (end - begin);
-      }
-    }
+    const bool parallel = !has_stage(options_.stages, Stage::joint);
+    add_equation_error<MechanicsEquationResidual>(
+        Stage::mechanics, [parallel](const LogData& log) { return parallel ? 2 * log.filter_half_width : 0; },
+        [parallel](Context* c, int begin, int end) {
+          return new MechanicsEquationResidual{c, begin, end, parallel};
+        },
+        problem, layout, row);
   }
 
-  // The chamber pressures' rates as equation error, in blocks of kChunk samples per log.
+  // The chamber pressures' rates as equation error, in blocks of 500 samples per log.
   void add_valves_equation_error(ceres::Problem* problem, std::vector<BlockRows>* layout, int* row) {
-    const Stage stage = Stage::valves;
+    add_equation_error<ValvesEquationResidual>(
+        Stage::valves, [](const LogData&) { return 0; },
+        [](Context* c, int begin, int end) {
+          return new ValvesEquationResidual{c, begin, end};
+        },
+        problem, layout, row);
+  }
+
+  // Each log's samples [first(log), rows - first(log)) in blocks of 500, one residual block of
+  // 2 channels each, its functor from make(context, begin, end).
+  template <class Residual, class First, class Make>
+  void add_equation_error(Stage stage, First first, Make make, ceres::Problem* problem, std::vector<BlockRows>* layout,
+                          int* row) {
     constexpr int kChunk = 500;
     for (const auto& c : contexts_) {
-      const int n = static_cast<int>(c->log->rows());
-      for (int begin = 0; begin < n; begin += kChunk) {
+      const int from = first(*c->log);
+      const int n = static_cast<int>(c->log->rows()) - from;
+      for (int begin = from; begin < n; begin += kChunk) {
         const int end = std::min(n, begin + kChunk);
-        auto* functor = new ValvesEquationResidual{c.get(), begin, end};
         problem->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<ValvesEquationResidual, ceres::DYNAMIC, kZ>(functor, 2 * (end - begin)),
+            new ceres::AutoDiffCostFunction<Residual, ceres::DYNAMIC, kZ>(make(c.get(), begin, end), 2 * (end - begin)),
             nullptr, z_.data());
         layout->push_back({*row, end - begin, 2, 0, stage, false, static_cast<int>(&c - contexts_.data())});
         *row += 2 * (end - begin);
@@ -1283,7 +1286,6 @@ class Fitter {
       rest.total_time_in_seconds += s.total_time_in_seconds;
       const std::string first_report = s.FullReport();
       s = rest;
-      *reason = "";
       summary->full_report = first_report + "\n";
     }
     return iterations;

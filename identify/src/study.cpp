@@ -142,7 +142,8 @@ void add_seed(const IdentifyResult& r, const plant::Params& truth, const std::ve
   }
 }
 
-CoverageRow coverage_row(ParamId id, const plant::Params& truth, const Samples& s, bool mech) {
+// The LS columns are empty (0) where no cross-check ran (the joint study).
+CoverageRow coverage_row(ParamId id, const plant::Params& truth, const Samples& s) {
   CoverageRow row;
   row.name = plant::param_info(id).name;
   row.truth = truth[id];
@@ -155,7 +156,7 @@ CoverageRow coverage_row(ParamId id, const plant::Params& truth, const Samples& 
   row.ls_mean_estimate = mean_of(s.ls);
   row.ls_mean_std_error = mean_of(s.ls_se);
   row.ls_empirical_std = std_of(s.ls);
-  row.agreement = ok > 0 && mech ? s.agree / ok : 0.0;
+  row.agreement = s.ls.empty() ? 0.0 : s.agree / ok;
   row.iv_mean_estimate = mean_of(s.iv);
   row.iv_mean_std_error = mean_of(s.iv_se);
   row.iv_empirical_std = std_of(s.iv);
@@ -213,7 +214,7 @@ StudyResult run_study(const StudyOptions& so) {
     }
   }
   out.mean_time_s = out.runs ? time_s / out.runs : 0.0;
-  for (std::size_t j = 0; j < ids.size(); ++j) out.rows.push_back(coverage_row(ids[j], truth, samples[j], mech));
+  for (std::size_t j = 0; j < ids.size(); ++j) out.rows.push_back(coverage_row(ids[j], truth, samples[j]));
   return out;
 }
 

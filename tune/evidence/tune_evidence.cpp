@@ -464,8 +464,8 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
 // SMC, the same objective otherwise), judged on that case on the truth. The gap between the
 // joint and the per-case optimum bounds what any schedule of the SMC's gains could buy.
 void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const plant::Params& model,
-                    const controller::ControllerConfig& handset_eq, const controller::ControllerConfig& joint) {
-  const auto in_sample = sim::reference_scenarios();
+                    const controller::ControllerConfig& handset_eq, const controller::ControllerConfig& joint,
+                    const std::vector<sim::Scenario>& in_sample) {
   const int threads = e.threads;
   const long long budget = e.budget;
   const std::vector<tune::EpisodeScore> joint_on_truth = on_truth(truth, joint, in_sample, threads);
@@ -505,7 +505,9 @@ void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const 
 
 // Every controller of the run (the hand-set ones and the tunings) judged on the rig.
 std::vector<Entry> judge_every_controller(const plant::Params& truth, const controller::ControllerConfig& handset_eq,
-                                          const std::map<Preset, tune::TuneResult>& tuned, int threads) {
+                                          const std::map<Preset, tune::TuneResult>& tuned,
+                                          const std::vector<sim::Scenario>& in_sample,
+                                          const std::vector<sim::Scenario>& held_out, int threads) {
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}, {}});
@@ -517,10 +519,10 @@ std::vector<Entry> judge_every_controller(const plant::Params& truth, const cont
                                                   {Preset::smfc, "tuned SMFC + eq"}};
   for (auto [p, name] : names) entries.push_back({name, tuned.at(p).best, {}, {}, &tuned.at(p), {}, {}});
   for (auto& en : entries) {
-    const tune::Evaluation in = judged(truth, en.config, sim::reference_scenarios(), threads);
+    const tune::Evaluation in = judged(truth, en.config, in_sample, threads);
     en.in_sample = in.episodes;
     en.in_sample_sums = sums_per_draw(in);
-    const tune::Evaluation ev = judged(truth, en.config, tune::default_holdout_scenarios(), threads);
+    const tune::Evaluation ev = judged(truth, en.config, held_out, threads);
     en.held_out = ev.episodes;
     en.held_out_sums = sums_per_draw(ev);
   }
@@ -608,15 +610,17 @@ int main(int argc, char** argv) {
   if (e.aggregates) return compare_aggregates(truth, model, e.budget, e.threads);
   // The hand-set SMFC with equivalent control on the model: the yardstick, the reference and a row.
   const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, true).start;
+  const auto in_sample = sim::reference_scenarios();
+  const auto held_out = tune::default_holdout_scenarios();
   const std::map<Preset, tune::TuneResult> tuned = tune_every_controller(e, model, handset_eq);
-  if (e.per_case) per_case_study(e, truth, model, handset_eq, tuned.at(Preset::smc).best);
-  const std::vector<Entry> entries = judge_every_controller(truth, handset_eq, tuned, e.threads);
+  if (e.per_case) per_case_study(e, truth, model, handset_eq, tuned.at(Preset::smc).best, in_sample);
+  const std::vector<Entry> entries = judge_every_controller(truth, handset_eq, tuned, in_sample, held_out, e.threads);
   print_runs(e, entries);
   table("In sample (the six reference cases)", entries, false);
   table("Held out (never seen by the objective)", entries, true);
   judged_sums(entries);
   memberships(tuned.at(Preset::smfc).start, tuned.at(Preset::smfc).best);
-  breakpoint_ablation(truth, entries.back(), sim::reference_scenarios(), tune::default_holdout_scenarios(), e.threads);
+  breakpoint_ablation(truth, entries.back(), in_sample, held_out, e.threads);
   print_bars(entries);
   return 0;
 }
