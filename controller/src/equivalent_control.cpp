@@ -40,6 +40,14 @@ double held(double sample, double& last) {
 
 }  // namespace
 
+const char* to_string(DeadbandInverse d) { return d == DeadbandInverse::total ? "total" : "equivalent"; }
+
+std::optional<DeadbandInverse> parse_deadband_inverse(std::string_view name) {
+  if (name == "equivalent") return DeadbandInverse::equivalent;
+  if (name == "total") return DeadbandInverse::total;
+  return std::nullopt;
+}
+
 bool EquivalentControlConfig::IsValid(std::string* error) const {
   std::string why;
   if (!plant::is_valid(plant, &why)) {
@@ -96,6 +104,13 @@ void EquivalentControl::reset(const Measurement& initial, const Reference& refer
   last_x_ = initial.x;
   terms_ = EquivalentControlTerms{};
   terms_.horizon_s = horizon_s_;
+}
+
+Command EquivalentControl::combine(const Command& eq, double fb1, double fb2) const {
+  if (config_.enabled && config_.deadband_inverse == DeadbandInverse::total)
+    return Command{deadband_inverse(std::clamp(terms_.xi1 + fb1, -1.0, 1.0), deadband_),
+                   deadband_inverse(std::clamp(terms_.xi2 + fb2, -1.0, 1.0), deadband_)};
+  return Command{std::clamp(eq.u1 + fb1, -1.0, 1.0), std::clamp(eq.u2 + fb2, -1.0, 1.0)};
 }
 
 Command EquivalentControl::step(const Measurement& m, const Reference& r) {

@@ -47,6 +47,12 @@ void read_equivalent(TableReader& root, EquivalentControlConfig& e) {
   e.preview_s = t->number("preview_s", e.preview_s);
   e.friction_share = t->number("friction_share", e.friction_share);
   e.deadband_share = t->number("deadband_share", e.deadband_share);
+  if (t->has("deadband_inverse")) {
+    const std::string name = t->string("deadband_inverse", "");
+    const auto mode = parse_deadband_inverse(name);
+    if (!mode) t->fail("deadband_inverse", "expected \"equivalent\" or \"total\", got \"" + name + "\"");
+    e.deadband_inverse = *mode;
+  }
   std::optional<TableReader> plant_table;
   if (t->has("plant")) {
     if (t->raw().get("plant")->is_string()) {
@@ -80,6 +86,8 @@ std::string equivalent_to_toml(const EquivalentControlConfig& e) {
       << "preview_s = " << exact_double(e.preview_s) << "  # s, beyond the valve lag and the force filter's lag\n"
       << "friction_share = " << exact_double(e.friction_share) << "\n"
       << "deadband_share = " << exact_double(e.deadband_share) << "\n"
+      << "deadband_inverse = \"" << to_string(e.deadband_inverse)
+      << "\"  # of the feedforward opening alone (equivalent) or of it plus the feedback (total)\n"
       << "\n[equivalent.plant]  # the plant the equivalent control was built for\n";
   for (const plant::ParamInfo& row : plant::param_table())
     out << row.name << " = " << exact_double(e.plant[row.id]) << "  # " << row.unit << "\n";

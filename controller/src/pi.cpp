@@ -42,7 +42,7 @@ Command PiController::step(const Measurement& measurement, const Reference& refe
   const Command eq = equivalent_.step(measurement, reference);
   internals_.u_eq[0] = eq.u1;
   internals_.u_eq[1] = eq.u2;
-  return Command{std::clamp(eq.u1 + u, -1.0, 1.0), std::clamp(eq.u2 - u, -1.0, 1.0)};
+  return equivalent_.combine(eq, u, -u);
 }
 
 std::unique_ptr<Controller> PiController::clone() const { return std::make_unique<PiController>(*this); }

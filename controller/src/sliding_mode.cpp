@@ -59,7 +59,7 @@ Command SmcController::step(const Measurement& measurement, const Reference& ref
   }
   internals_.u_eq[0] = eq.u1;
   internals_.u_eq[1] = eq.u2;
-  return Command{std::clamp(eq.u1 + kSigma[0] * u, -1.0, 1.0), std::clamp(eq.u2 + kSigma[1] * u, -1.0, 1.0)};
+  return equivalent_.combine(eq, kSigma[0] * u, kSigma[1] * u);
 }
 
 std::unique_ptr<Controller> SmcController::clone() const { return std::make_unique<SmcController>(*this); }
@@ -111,7 +111,7 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
   const Command eq = equivalent_.step(measurement, reference);
   internals_.u_eq[0] = eq.u1;
   internals_.u_eq[1] = eq.u2;
-  double u[2];
+  double fb[2];
   // One relay and, with shared tuners, one law for both valves (only sigma_i differs).
   const double sw = relay(s, config_.eps);
   ValveGains g = tuned_gains(0, idf, df, s);
@@ -124,9 +124,9 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
     internals_.alpha1[i] = g.alpha1;
     internals_.alpha2[i] = g.alpha2;
     internals_.lambda[i] = g.lambda;
-    u[i] = std::clamp(internals_.u_eq[i] + kSigma[i] * (law + u_fc), -1.0, 1.0);
+    fb[i] = kSigma[i] * (law + u_fc);
   }
-  return Command{u[0], u[1]};
+  return equivalent_.combine(eq, fb[0], fb[1]);
 }
 
 std::unique_ptr<Controller> SmfcController::clone() const { return std::make_unique<SmfcController>(*this); }

@@ -54,6 +54,7 @@ TEST(EquivalentConfig, EveryKindRoundTripsWithTheEmbeddedPlantExactly) {
       e.preview_s = 0.01 * (u(rng) - 0.8);
       e.friction_share = u(rng) - 0.5;
       e.deadband_share = u(rng);
+      e.deadband_inverse = trial % 4 < 2 ? DeadbandInverse::total : DeadbandInverse::equivalent;
       const SwitchingMode mode = trial % 3 == 0 ? SwitchingMode::sign : SwitchingMode::boundary_layer;
       if (c.kind == ControllerKind::smc) c.smc.switching = mode;
       if (c.kind == ControllerKind::smfc) c.smfc.switching = mode;
@@ -145,6 +146,8 @@ TEST(EquivalentConfig, BadKeysAndValuesAreRefusedWithPositionAndKey) {
       {"kind = \"pi\"\n[equivalent.plant]\nrod_m = 0.04\n", "bad.toml:3:", "equivalent.plant.rod_m"},
       {"kind = \"pi\"\n[equivalent.plant]\nbore_m = -1.0\n", "bad.toml:3:", "equivalent.plant.bore_m"},
       {"kind = \"smc\"\n[smc]\nswitching = \"smooth\"\n", "bad.toml:3:", "smc.switching"},
+      {"kind = \"pi\"\n[equivalent]\ndeadband_inverse = \"feedback\"\n", "bad.toml:3:", "equivalent.deadband_inverse"},
+      {"kind = \"pi\"\n[equivalent]\ndeadband_inverse = 1\n", "bad.toml:3:", "equivalent.deadband_inverse"},
   };
   for (const Case& c : cases) {
     const std::string why = refusal(c.text);

@@ -169,6 +169,46 @@ TEST(DeadbandInverse, IsUndoneByThePlantsDeadband) {
   EXPECT_EQ(deadband_inverse(-3.0, 0.02), -1.0);
 }
 
+// In a hold the feedforward asks for no flow (xi = 0). With the deadband inverse on the
+// feedforward alone a feedback command smaller than the deadband leaves the valve closed; on the
+// total command it opens the valve by that much, and where the feedforward already opens it the
+// two modes agree.
+TEST(DeadbandInverse, OnTheTotalCommandAFeedbackSmallerThanTheDeadbandOpensTheValve) {
+  const plant::Model<double>& m = rig_model();
+  const double d = plant::simulated_rig_params()[ParamId::valve_deadband];
+  ASSERT_GT(d, 0.01);
+  const plant::State<double> s = plant::initial_state(m, 150.0);
+  const Measurement at_rest{0.0, 150.0, s.p1, s.p2, s.x};
+  Reference hold;
+  hold.f = 150.0;
+  hold.has_derivatives = true;
+  EquivalentControlConfig cfg = enabled_equivalent();
+  EquivalentControl on_feedforward(cfg, 100.0, 1e-3);
+  cfg.deadband_inverse = DeadbandInverse::total;
+  EquivalentControl on_total(cfg, 100.0, 1e-3);
+  for (EquivalentControl* e : {&on_feedforward, &on_total}) e->reset(at_rest, hold);
+  const Command eq_a = on_feedforward.step(at_rest, hold), eq_b = on_total.step(at_rest, hold);
+  ASSERT_EQ(on_total.terms().xi1, 0.0);
+  const double fb = 0.5 * d;
+  const Command a = on_feedforward.combine(eq_a, fb, -fb), b = on_total.combine(eq_b, fb, -fb);
+  EXPECT_EQ(m.deadband(a.u1), 0.0);  // eaten by the deadband
+  EXPECT_EQ(m.deadband(a.u2), 0.0);
+  EXPECT_NEAR(m.deadband(b.u1), fb, 1e-15);  // reaches the spool
+  EXPECT_NEAR(m.deadband(b.u2), -fb, 1e-15);
+  // A rising reference: the feedforward opens the valve beyond the deadband, and the feedback adds
+  // to the opening in both modes alike (to the deadband's slope, 1 - d).
+  const Reference rise = sine_reference(0.1, 2.0);
+  const Command ra = on_feedforward.step(at_rest, rise), rb = on_total.step(at_rest, rise);
+  ASSERT_GT(std::fabs(on_total.terms().xi1), 0.05);
+  const double fb2 = 0.01;
+  EXPECT_NEAR(m.deadband(on_total.combine(rb, fb2, fb2).u1), m.deadband(on_feedforward.combine(ra, fb2, fb2).u1),
+              fb2 * d / (1.0 - d) + 1e-12);
+  // Disabled, the feedback alone is the command in either mode.
+  EquivalentControl off;
+  EXPECT_EQ(off.combine(Command{}, fb, -fb).u1, fb);
+  EXPECT_EQ(off.combine(Command{}, 3.0, -3.0).u2, -1.0);
+}
+
 TEST(Preview, TaylorOfASineMatchesTheSineAhead) {
   // The default horizon at 50 Hz filtering: lag 3 ms + 1/(2 pi 50) = 6.18 ms, plus 5 ms extra.
   const double w = 2.0 * kPi * 2.0;
@@ -319,8 +359,10 @@ TEST(EquivalentControl, StepsAllocateNothingAndAreDeterministic) {
   SmfcConfig smfc;
   smfc.equivalent = enabled_equivalent();
   smfc.share_valve_tuners = false;
-  const std::unique_ptr<Controller> controllers[] = {std::make_unique<PiController>(pi), make_smc(smc),
-                                                     make_smfc(smfc)};
+  SmfcConfig smfc_total = smfc;
+  smfc_total.equivalent.deadband_inverse = DeadbandInverse::total;
+  const std::unique_ptr<Controller> controllers[] = {std::make_unique<PiController>(pi), make_smc(smc), make_smfc(smfc),
+                                                     make_smfc(smfc_total)};
   for (const auto& c : controllers) {
     auto twin = c->clone();
     const plant::Model<double>& m = rig_model();

@@ -4,19 +4,31 @@
 // reference previewed over the valve lag and the force filter's lag, the piston motion the force
 // needs, the pressure force and its rate, the two chamber pressure rates, the mass flows and,
 // through the inverse of the ISO 6358 flow law and of the valve deadband, the two commands.
-// Every controller kind adds it to its feedback law: u_i = u_eq,i + u_feedback,i, then clamped.
+// Every controller kind adds it to its feedback law (combine()): u_i = u_eq,i + u_feedback,i, then
+// clamped, or with the deadband inverse on the total command u_i = dbi(xi_i + u_feedback,i).
 //
 // The equations inverted are exactly those of plant::Model (plant/model.hpp): force balance,
 // chamber pressures, valve flow and deadband. The model is the embedded plant the controller was
 // built for, payload included; a payload (or any parameter) that differs on the rig is a plant
 // mismatch that the feedback handles. step() allocates nothing.
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "pneuforce/controller/controller.hpp"
 #include "pneuforce/plant/model.hpp"
 #include "pneuforce/plant/params.hpp"
 
 namespace pneuforce::controller {
+
+// What the valve deadband's inverse is applied to. `equivalent` (the default): the feedforward
+// spool opening alone, so that a feedback command smaller than the deadband does not reach the
+// valve where the feedforward asks for no flow (a hold, a reversal). `total`: the feedforward
+// opening plus the feedback, so that every feedback correction opens the valve ("Deadband" in
+// docs/controller.md).
+enum class DeadbandInverse { equivalent, total };
+const char* to_string(DeadbandInverse d);
+std::optional<DeadbandInverse> parse_deadband_inverse(std::string_view name);
 
 struct EquivalentControlConfig {
   bool enabled = false;
@@ -25,13 +37,15 @@ struct EquivalentControlConfig {
   double preview_s = 0.0;       // extra preview beyond the valve lag and the force filter's lag, [0, 0.05]
   double friction_share = 1.0;  // share of the identified friction compensated, [0, 1.5]
   double deadband_share = 1.0;  // share of the identified valve deadband inverted, [0, 1.5]
+  DeadbandInverse deadband_inverse = DeadbandInverse::equivalent;
   // Refuses an invalid plant (key "plant.<name>"), a zero conductance ("plant.c_fill1", ...:
   // the flow law has no inverse), shares and preview outside their ranges; checked even when
   // disabled, so that a file that is switched on later is already known to be sound.
   bool IsValid(std::string* error) const;
   friend bool operator==(const EquivalentControlConfig& a, const EquivalentControlConfig& b) {
     return a.enabled == b.enabled && a.plant.values == b.plant.values && a.gain == b.gain &&
-           a.preview_s == b.preview_s && a.friction_share == b.friction_share && a.deadband_share == b.deadband_share;
+           a.preview_s == b.preview_s && a.friction_share == b.friction_share && a.deadband_share == b.deadband_share &&
+           a.deadband_inverse == b.deadband_inverse;
   }
 };
 
@@ -89,6 +103,11 @@ class EquivalentControl {
   void reset(const Measurement& initial, const Reference& reference);
   // The two feedforward commands for this period ({0, 0} when disabled). Allocates nothing.
   Command step(const Measurement& measurement, const Reference& reference);
+
+  // The valve commands from this period's feedforward `eq` (step()'s result) and the feedback
+  // commands fb1, fb2, each clamped to [-1, 1]: eq + fb, or with DeadbandInverse::total the
+  // deadband inverse of the feedforward spool opening plus the feedback. Disabled: fb alone.
+  Command combine(const Command& eq, double fb1, double fb2) const;
 
   bool enabled() const { return config_.enabled; }
   double horizon_s() const { return horizon_s_; }
