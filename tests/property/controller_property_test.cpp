@@ -72,7 +72,11 @@ ControllerConfig random_config(Draw& draw) {
   switch (draw.integer(0, 2)) {
     case 0:
       c.kind = ControllerKind::pi;
-      c.pi = {draw.uniform(0.0, 0.05), draw.uniform(0.0, 1.0), filter_hz, period_s};
+      c.pi = controller::PiConfig{};
+      c.pi.kp = draw.uniform(0.0, 0.05);
+      c.pi.ki = draw.uniform(0.0, 1.0);
+      c.pi.filter_hz = filter_hz;
+      c.pi.period_s = period_s;
       break;
     case 1:
       c.kind = ControllerKind::smc;
