@@ -6,7 +6,8 @@
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 //                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
-//                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME]
+//                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
+//                            [--deadband-inverse equivalent|total] [--equivalent 1|0]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model) on the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
@@ -21,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "pneuforce/controller/config.hpp"
 #include "pneuforce/plant/params.hpp"
 #include "pneuforce/tune/objective.hpp"
 #include "pneuforce/tune/presets.hpp"
@@ -298,6 +300,9 @@ struct EvidenceOptions {
   // TuneOptions{}.xtol_rel: cppcheck reads that temporary as uninitialised (legacyUninitvar).
   double xtol_rel = 0.0;
   double polish_min_gain = 0.0;
+  bool equivalent = true;  // 0: PI, SMC and the SMFCs feedback only (the model-based SMC keeps its model)
+  controller::DeadbandInverse deadband_inverse = controller::DeadbandInverse::equivalent;  // of every tuned start
+  std::string out_dir;  // every tuned controller written to DIR/<preset>.toml (empty: none)
 };
 
 // false (after one line on stderr) for a lone word, an unknown option or an unknown aggregate.
@@ -355,7 +360,18 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.tune_seed = std::stoull(v);
     else if (is("--per-case"))
       e.per_case = std::stoi(v) != 0;
-    else if (is("--aggregate")) {
+    else if (is("--equivalent"))
+      e.equivalent = std::stoi(v) != 0;
+    else if (is("--out-dir"))
+      e.out_dir = v;
+    else if (is("--deadband-inverse")) {
+      const auto d = controller::parse_deadband_inverse(v);
+      if (!d) {
+        std::fprintf(stderr, "--deadband-inverse: expected equivalent or total, got %s\n", v);
+        return false;
+      }
+      e.deadband_inverse = *d;
+    } else if (is("--aggregate")) {
       const auto a = tune::parse_case_aggregate(v);
       if (!a) {
         std::fprintf(stderr, "--aggregate: expected mean, regret, soft_max or geometric, got %s\n", v);
@@ -386,6 +402,13 @@ void apply_objective(const EvidenceOptions& e, const controller::ControllerConfi
   }
 }
 
+controller::EquivalentControlConfig& equivalent_of(controller::ControllerConfig& c) {
+  using controller::ControllerKind;
+  return c.kind == ControllerKind::pi    ? c.pi.equivalent
+         : c.kind == ControllerKind::smc ? c.smc.equivalent
+                                         : c.smfc.equivalent;
+}
+
 const Preset kOrder[] = {Preset::pi, Preset::smc, Preset::model_based_smc, Preset::smfc_fixed_gains, Preset::smfc};
 
 // Every controller tuned on the model at the same budget and objective, each warm-started from
@@ -402,9 +425,10 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
   std::vector<controller::ControllerConfig> yardstick = {handset_eq};
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
                  const controller::ControllerConfig* from) {
-    const tune::TunePreset pr = tune::make_preset(p, model, true);
+    const tune::TunePreset pr = tune::make_preset(p, model, e.equivalent);
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
+    equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
     o.parameters = pr.parameters;
     if (p == Preset::smfc && !e.smfc_breakpoints)
       for (tune::SystemSelection* q :
@@ -430,6 +454,11 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     std::fprintf(stderr, "%s: %s\n", tune::to_string(p), tuned[p].summary.BriefReport().c_str());
   };
   auto warm_of = [&](Preset p) -> std::vector<controller::ControllerConfig> {
+    // Feedback only (--equivalent 0), the model-based SMC warm-starts nothing: it would bring its
+    // equivalent control into a controller that is compared without one.
+    if (!e.equivalent && p == Preset::smfc_fixed_gains) return {tuned[Preset::smc].best};
+    if (!e.equivalent && p == Preset::smfc)
+      return {tuned[Preset::smc].best, tuned[Preset::pi].best, tuned[Preset::smfc_fixed_gains].best};
     switch (p) {
       case Preset::smc:
         return {tuned[Preset::pi].best};
@@ -479,7 +508,7 @@ void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const 
   std::printf(
       "| case | joint SMC IAE (N s) | per-case SMC IAE (N s) | change | evaluations | status | c1, alpha1, alpha2, "
       "lambda, eps, ratio1, ratio2 |\n|---|---|---|---|---|---|---|\n");
-  const tune::TunePreset pr = tune::make_preset(Preset::smc, model, true);
+  const tune::TunePreset pr = tune::make_preset(Preset::smc, model, e.equivalent);
   for (std::size_t k = 0; k < in_sample.size(); ++k) {
     tune::TuneOptions o;
     o.start = joint;
@@ -511,13 +540,23 @@ std::vector<Entry> judge_every_controller(const plant::Params& truth, const cont
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}, {}});
-  entries.push_back({"hand-set SMFC + equivalent control", handset_eq, {}, {}, nullptr, {}, {}});
-  const std::pair<Preset, const char*> names[] = {{Preset::pi, "tuned PI + eq"},
-                                                  {Preset::smc, "tuned SMC + eq"},
-                                                  {Preset::model_based_smc, "tuned model-based SMC"},
-                                                  {Preset::smfc_fixed_gains, "tuned SMFC, fixed gains + eq (ablation)"},
-                                                  {Preset::smfc, "tuned SMFC + eq"}};
-  for (auto [p, name] : names) entries.push_back({name, tuned.at(p).best, {}, {}, &tuned.at(p), {}, {}});
+  controller::ControllerConfig yardstick = handset_eq;
+  const bool eq = equivalent_of(yardstick).enabled;  // --equivalent 0: every row feedback only but the model-based SMC
+  entries.push_back({eq ? "hand-set SMFC + equivalent control" : "hand-set SMFC, feedback only (the yardstick)",
+                     handset_eq,
+                     {},
+                     {},
+                     nullptr,
+                     {},
+                     {}});
+  const std::string with = eq ? " + eq" : ", feedback only";
+  const std::pair<Preset, std::string> names[] = {
+      {Preset::pi, "tuned PI" + with},
+      {Preset::smc, "tuned SMC" + with},
+      {Preset::model_based_smc, "tuned model-based SMC"},
+      {Preset::smfc_fixed_gains, "tuned SMFC, fixed gains" + with + " (ablation)"},
+      {Preset::smfc, "tuned SMFC" + with}};
+  for (const auto& [p, name] : names) entries.push_back({name, tuned.at(p).best, {}, {}, &tuned.at(p), {}, {}});
   for (auto& en : entries) {
     const tune::Evaluation in = judged(truth, en.config, in_sample, threads);
     en.in_sample = in.episodes;
@@ -598,6 +637,27 @@ void print_bars(const std::vector<Entry>& entries) {
               smfc.in_sample[2].metrics.rmse_n, smfc.in_sample[5].metrics.rmse_n);
 }
 
+// Every tuned controller as DIR/<preset>.toml, so that any of them can be simulated, deployed or
+// tuned further (pneuforce simulate --controller FILE). false after a line on stderr.
+bool write_tuned(const std::string& dir, const std::map<Preset, tune::TuneResult>& tuned) {
+  for (const auto& [p, r] : tuned) {
+    const std::string path = dir + "/" + tune::to_string(p) + ".toml";
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    if (!f) {
+      std::fprintf(stderr, "--out-dir: cannot write %s\n", path.c_str());
+      return false;
+    }
+    const std::string text = controller::controller_config_to_toml(r.best);
+    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    if (std::fclose(f) != 0 || !ok) {
+      std::fprintf(stderr, "--out-dir: writing %s failed\n", path.c_str());
+      return false;
+    }
+    std::fprintf(stderr, "wrote %s\n", path.c_str());
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -608,11 +668,13 @@ int main(int argc, char** argv) {
   const plant::Params model =
       e.model_file.empty() ? truth : plant::load_params_toml(e.model_file, plant::simulated_rig_params());
   if (e.aggregates) return compare_aggregates(truth, model, e.budget, e.threads);
-  // The hand-set SMFC with equivalent control on the model: the yardstick, the reference and a row.
-  const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, true).start;
+  // The hand-set SMFC with equivalent control on the model (feedback only with --equivalent 0):
+  // the yardstick, the reference and a row.
+  const controller::ControllerConfig handset_eq = tune::make_preset(Preset::smfc, model, e.equivalent).start;
   const auto in_sample = sim::reference_scenarios();
   const auto held_out = tune::default_holdout_scenarios();
   const std::map<Preset, tune::TuneResult> tuned = tune_every_controller(e, model, handset_eq);
+  if (!e.out_dir.empty() && !write_tuned(e.out_dir, tuned)) return 1;
   if (e.per_case) per_case_study(e, truth, model, handset_eq, tuned.at(Preset::smc).best, in_sample);
   const std::vector<Entry> entries = judge_every_controller(truth, handset_eq, tuned, in_sample, held_out, e.threads);
   print_runs(e, entries);
