@@ -167,10 +167,7 @@ ControllerConfig read_document(const toml::table& doc, const std::string& source
   if (c.kind == ControllerKind::pi) read_pi(root, c.pi);
   if (c.kind == ControllerKind::smc) read_smc(root, c.smc);
   if (c.kind == ControllerKind::smfc) read_smfc(root, c.smfc);
-  EquivalentControlConfig& equivalent = c.kind == ControllerKind::pi    ? c.pi.equivalent
-                                        : c.kind == ControllerKind::smc ? c.smc.equivalent
-                                                                        : c.smfc.equivalent;
-  detail::read_equivalent(root, equivalent);
+  detail::read_equivalent(root, equivalent_of(c));
   root.finish();
   return c;
 }
@@ -187,6 +184,18 @@ const char* kind_name(ControllerKind kind) {
       return "smfc";
   }
   return "?";
+}
+
+EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
+  if (c.kind == ControllerKind::pi) return c.pi.equivalent;
+  if (c.kind == ControllerKind::smc) return c.smc.equivalent;
+  return c.smfc.equivalent;
+}
+
+const EquivalentControlConfig& equivalent_of(const ControllerConfig& c) {
+  if (c.kind == ControllerKind::pi) return c.pi.equivalent;
+  if (c.kind == ControllerKind::smc) return c.smc.equivalent;
+  return c.smfc.equivalent;
 }
 
 bool ControllerConfig::IsValid(std::string* error) const {

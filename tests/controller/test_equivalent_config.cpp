@@ -31,12 +31,6 @@ std::filesystem::path temp_dir(const std::string& name) {
 
 void write(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
 
-EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
-  return c.kind == ControllerKind::pi    ? c.pi.equivalent
-         : c.kind == ControllerKind::smc ? c.smc.equivalent
-                                         : c.smfc.equivalent;
-}
-
 TEST(EquivalentConfig, EveryKindRoundTripsWithTheEmbeddedPlantExactly) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.8, 1.25);

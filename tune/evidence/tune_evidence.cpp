@@ -402,13 +402,6 @@ void apply_objective(const EvidenceOptions& e, const controller::ControllerConfi
   }
 }
 
-controller::EquivalentControlConfig& equivalent_of(controller::ControllerConfig& c) {
-  using controller::ControllerKind;
-  return c.kind == ControllerKind::pi    ? c.pi.equivalent
-         : c.kind == ControllerKind::smc ? c.smc.equivalent
-                                         : c.smfc.equivalent;
-}
-
 const Preset kOrder[] = {Preset::pi, Preset::smc, Preset::model_based_smc, Preset::smfc_fixed_gains, Preset::smfc};
 
 // Every controller tuned on the model at the same budget and objective, each warm-started from
@@ -428,7 +421,7 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     const tune::TunePreset pr = tune::make_preset(p, model, e.equivalent);
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
-    equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
+    controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
     o.parameters = pr.parameters;
     if (p == Preset::smfc && !e.smfc_breakpoints)
       for (tune::SystemSelection* q :
@@ -540,8 +533,8 @@ std::vector<Entry> judge_every_controller(const plant::Params& truth, const cont
   std::vector<Entry> entries;
   const auto hand = controller::builtin_controller_config("smfc");
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}, {}});
-  controller::ControllerConfig yardstick = handset_eq;
-  const bool eq = equivalent_of(yardstick).enabled;  // --equivalent 0: every row feedback only but the model-based SMC
+  const bool eq =
+      controller::equivalent_of(handset_eq).enabled;  // --equivalent 0: every row feedback only but the model-based SMC
   entries.push_back({eq ? "hand-set SMFC + equivalent control" : "hand-set SMFC, feedback only (the yardstick)",
                      handset_eq,
                      {},

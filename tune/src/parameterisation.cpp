@@ -71,18 +71,6 @@ constexpr double kSmcC1[2] = {0.1, 500.0};         // 1/s
 constexpr double kEqShare[2] = {0.0, 1.5};
 constexpr double kEqPreviewS[2] = {0.0, 0.02};
 
-controller::EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
-  switch (c.kind) {
-    case ControllerKind::pi:
-      return c.pi.equivalent;
-    case ControllerKind::smc:
-      return c.smc.equivalent;
-    case ControllerKind::smfc:
-      break;
-  }
-  return c.smfc.equivalent;
-}
-
 FuzzySystemConfig& system_of(ControllerConfig& c, int valve, int system) {
   switch (system) {
     case 0:

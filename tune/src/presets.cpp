@@ -35,15 +35,6 @@ std::optional<Preset> parse_preset(std::string_view name) {
 
 namespace {
 
-EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
-  if (c.kind == ControllerKind::pi) return c.pi.equivalent;
-  if (c.kind == ControllerKind::smc) return c.smc.equivalent;
-  return c.smfc.equivalent;
-}
-const EquivalentControlConfig& equivalent_of(const ControllerConfig& c) {
-  return equivalent_of(const_cast<ControllerConfig&>(c));
-}
-
 void fix(FuzzySystemConfig& f, double gain) { f.gain_min = f.gain_max = gain; }
 
 std::string format(const char* fmt, auto... args) {

@@ -309,9 +309,7 @@ Evaluation best_per_case(Objective& objective, const std::vector<controller::Con
 }
 
 void set_equivalent_plant(controller::ControllerConfig& c, const plant::Params& plant) {
-  controller::EquivalentControlConfig& eq = c.kind == controller::ControllerKind::pi    ? c.pi.equivalent
-                                            : c.kind == controller::ControllerKind::smc ? c.smc.equivalent
-                                                                                        : c.smfc.equivalent;
+  controller::EquivalentControlConfig& eq = controller::equivalent_of(c);
   if (eq.enabled) eq.plant = plant;
 }
 

@@ -28,6 +28,10 @@ struct ControllerConfig {
   friend bool operator==(const ControllerConfig&, const ControllerConfig&) = default;
 };
 
+// The equivalent control of the configured kind (c.pi's, c.smc's or c.smfc's).
+EquivalentControlConfig& equivalent_of(ControllerConfig& c);
+const EquivalentControlConfig& equivalent_of(const ControllerConfig& c);
+
 // The built-in "pi", "smc", "smfc" with their documented defaults (InputError otherwise).
 ControllerConfig builtin_controller_config(const std::string& name);
 ControllerConfig load_controller_config(const std::string& path);
