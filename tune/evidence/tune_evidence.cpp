@@ -9,7 +9,8 @@
 //                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
 //                            [--deadband-inverse equivalent|total] [--equivalent 1|0]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
-// control built on the model) on the model at the same budget and objective, the SMFC
+// control built on the model; with --equivalent 0 all but the model-based SMC feedback only) on
+// the model at the same budget and objective, the SMFC
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
 // on the simulated rig (the truth: --plant, with sensor noise and converters) on the six
 // reference cases and the held-out set, and prints the tables and the bars as Markdown.
