@@ -9,6 +9,6 @@ pneuforce_library(tune
 # The evidence program of docs/tuning.md: tunes every controller and prints the tables.
 if(PNEUFORCE_BUILD_BENCH)
   add_executable(tune_evidence evidence/tune_evidence.cpp)
-  target_link_libraries(tune_evidence PRIVATE pneuforce::tune)
+  target_link_libraries(tune_evidence PRIVATE pneuforce::tune pneuforce::workflow)
   pneuforce_warnings(tune_evidence)
 endif()

@@ -108,8 +108,7 @@ void EquivalentControl::reset(const Measurement& initial, const Reference& refer
 
 Command EquivalentControl::combine(const Command& eq, double fb1, double fb2) const {
   if (config_.enabled && config_.deadband_inverse == DeadbandInverse::total)
-    return Command{deadband_inverse(std::clamp(terms_.xi1 + fb1, -1.0, 1.0), deadband_),
-                   deadband_inverse(std::clamp(terms_.xi2 + fb2, -1.0, 1.0), deadband_)};
+    return Command{deadband_inverse(terms_.xi1 + fb1, deadband_), deadband_inverse(terms_.xi2 + fb2, deadband_)};
   return Command{std::clamp(eq.u1 + fb1, -1.0, 1.0), std::clamp(eq.u2 + fb2, -1.0, 1.0)};
 }
 

@@ -24,10 +24,12 @@
 #include <vector>
 
 #include "pneuforce/controller/config.hpp"
+#include "pneuforce/core/error.hpp"
 #include "pneuforce/plant/params.hpp"
 #include "pneuforce/tune/objective.hpp"
 #include "pneuforce/tune/presets.hpp"
 #include "pneuforce/tune/tune.hpp"
+#include "pneuforce/workflow/tune.hpp"
 
 namespace {
 
@@ -447,23 +449,17 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     seconds[p] += tuned[p].summary.time_s;
     std::fprintf(stderr, "%s: %s\n", tune::to_string(p), tuned[p].summary.BriefReport().c_str());
   };
-  auto warm_of = [&](Preset p) -> std::vector<controller::ControllerConfig> {
-    // Feedback only (--equivalent 0), the model-based SMC warm-starts nothing: it would bring its
-    // equivalent control into a controller that is compared without one.
-    if (!e.equivalent && p == Preset::smfc_fixed_gains) return {tuned[Preset::smc].best};
-    if (!e.equivalent && p == Preset::smfc)
-      return {tuned[Preset::smc].best, tuned[Preset::pi].best, tuned[Preset::smfc_fixed_gains].best};
-    switch (p) {
-      case Preset::smc:
-        return {tuned[Preset::pi].best};
-      case Preset::smfc_fixed_gains:
-        return {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best};
-      case Preset::smfc:
-        return {tuned[Preset::smc].best, tuned[Preset::model_based_smc].best, tuned[Preset::pi].best,
-                tuned[Preset::smfc_fixed_gains].best};
-      default:
-        return {};
-    }
+  // Feedback only (--equivalent 0), the model-based SMC warm-starts nothing: it would bring its
+  // equivalent control into a controller that is compared without one.
+  auto warm_of = [&](Preset p) {
+    std::vector<Preset> from;
+    if (p == Preset::smc) from = {Preset::pi};
+    if (p == Preset::smfc_fixed_gains) from = {Preset::smc, Preset::model_based_smc};
+    if (p == Preset::smfc) from = {Preset::smc, Preset::model_based_smc, Preset::pi, Preset::smfc_fixed_gains};
+    std::vector<controller::ControllerConfig> warm;
+    for (Preset w : from)
+      if (e.equivalent || w != Preset::model_based_smc) warm.push_back(tuned[w].best);
+    return warm;
   };
   const long long budget = e.budget;
   for (Preset p : kOrder) run(p, warm_of(p), e.rounds > 1 ? budget / 2 : budget, nullptr);
@@ -536,13 +532,8 @@ std::vector<Entry> judge_every_controller(const plant::Params& truth, const cont
   entries.push_back({"hand-set SMFC, feedback only", hand, {}, {}, nullptr, {}, {}});
   const bool eq =
       controller::equivalent_of(handset_eq).enabled;  // --equivalent 0: every row feedback only but the model-based SMC
-  entries.push_back({eq ? "hand-set SMFC + equivalent control" : "hand-set SMFC, feedback only (the yardstick)",
-                     handset_eq,
-                     {},
-                     {},
-                     nullptr,
-                     {},
-                     {}});
+  const char* yardstick = eq ? "hand-set SMFC + equivalent control" : "hand-set SMFC, feedback only (the yardstick)";
+  entries.push_back({yardstick, handset_eq, {}, {}, nullptr, {}, {}});
   const std::string with = eq ? " + eq" : ", feedback only";
   const std::pair<Preset, std::string> names[] = {
       {Preset::pi, "tuned PI" + with},
@@ -631,23 +622,17 @@ void print_bars(const std::vector<Entry>& entries) {
               smfc.in_sample[2].metrics.rmse_n, smfc.in_sample[5].metrics.rmse_n);
 }
 
-// Every tuned controller as DIR/<preset>.toml, so that any of them can be simulated, deployed or
-// tuned further (pneuforce simulate --controller FILE). false after a line on stderr.
+// Every tuned controller as pneuforce tune --out writes it (DIR/<preset>.toml and its fuzzy
+// systems' .fll/.fis), so that any of them can be simulated, deployed or tuned further. false
+// after a line on stderr.
 bool write_tuned(const std::string& dir, const std::map<Preset, tune::TuneResult>& tuned) {
-  for (const auto& [p, r] : tuned) {
-    const std::string path = dir + "/" + tune::to_string(p) + ".toml";
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) {
-      std::fprintf(stderr, "--out-dir: cannot write %s\n", path.c_str());
-      return false;
-    }
-    const std::string text = controller::controller_config_to_toml(r.best);
-    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    if (std::fclose(f) != 0 || !ok) {
-      std::fprintf(stderr, "--out-dir: writing %s failed\n", path.c_str());
-      return false;
-    }
-    std::fprintf(stderr, "wrote %s\n", path.c_str());
+  try {
+    for (const auto& [p, r] : tuned)
+      for (const std::string& path : workflow::write_tuned_controller(dir + "/" + tune::to_string(p), r.best))
+        std::fprintf(stderr, "wrote %s\n", path.c_str());
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "--out-dir: %s\n", e.what());
+    return false;
   }
   return true;
 }
