@@ -110,12 +110,30 @@ TEST(Presets, EmbeddedSmcBehavesExactlyAsTheSmc) {
   const Evaluation a = objective.evaluate(smc), b = objective.evaluate(*smfc);
   for (std::size_t i = 0; i < a.episodes.size(); ++i)
     EXPECT_NEAR(a.episodes[i].metrics.iae_ns, b.episodes[i].metrics.iae_ns, 1e-9 * a.episodes[i].metrics.iae_ns);
-  // A PI embeds into the SMC and the SMFC; an SMFC into a PI does not exist.
   const auto pi = controller::builtin_controller_config("pi");
-  EXPECT_TRUE(embed_controller(pi, controller::builtin_controller_config("smc")).has_value());
-  EXPECT_TRUE(embed_controller(pi, controller::builtin_controller_config("smfc")).has_value());
-  EXPECT_FALSE(embed_controller(*smfc, pi).has_value());
+  EXPECT_FALSE(embed_controller(*smfc, pi).has_value());  // an SMFC into a PI does not exist
   EXPECT_EQ(parse_preset("model-based-smc"), Preset::model_based_smc);
+}
+
+// beta = +alpha and lambda = 0 leave no switching: the embedded PI is the PI, with and without
+// the equivalent control, so a warm start from a tuned PI starts exactly where the PI ended.
+TEST(Presets, EmbeddedPiBehavesExactlyAsThePi) {
+  for (bool equivalent : {false, true}) {
+    auto pi = controller::builtin_controller_config("pi");
+    pi.pi.kp = 0.003;
+    pi.pi.ki = 0.07;
+    pi.pi.equivalent.enabled = equivalent;
+    Objective objective(testing::nominal_plant(), testing::short_objective());
+    const Evaluation a = objective.evaluate(pi);
+    for (const char* kind : {"smc", "smfc"}) {
+      const auto embedded = embed_controller(pi, controller::builtin_controller_config(kind));
+      ASSERT_TRUE(embedded.has_value()) << kind;
+      const Evaluation b = objective.evaluate(*embedded);
+      for (std::size_t i = 0; i < a.episodes.size(); ++i)
+        EXPECT_NEAR(a.episodes[i].metrics.iae_ns, b.episodes[i].metrics.iae_ns, 1e-9 * a.episodes[i].metrics.iae_ns)
+            << kind << (equivalent ? " with" : " without") << " equivalent control, case " << i;
+    }
+  }
 }
 
 }  // namespace

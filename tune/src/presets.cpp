@@ -37,6 +37,15 @@ namespace {
 
 void fix(FuzzySystemConfig& f, double gain) { f.gain_min = f.gain_max = gain; }
 
+// beta = +alpha on both terms: phi*x = alpha*x, no switching, so the sliding mode law with
+// lambda = 0 is u = alpha1*IdF + alpha2*dF, the PI exactly.
+controller::BetaConfig linear_beta() {
+  controller::BetaConfig b;
+  b.mode = controller::BetaMode::ratio;
+  b.ratio1 = b.ratio2 = 1.0;
+  return b;
+}
+
 std::string format(const char* fmt, auto... args) {
   char buffer[256];
   std::snprintf(buffer, sizeof buffer, fmt, args...);
@@ -100,6 +109,7 @@ std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, c
       fix(f.valve[0].alpha1, p.ki);
       fix(f.valve[0].alpha2, p.kp);
       fix(f.valve[0].lambda, 0.0);
+      f.valve[0].beta = linear_beta();
       f.filter_hz = p.filter_hz;
       f.period_s = p.period_s;
     }
@@ -111,6 +121,8 @@ std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, c
     out.smc.alpha1 = from.pi.ki;
     out.smc.alpha2 = from.pi.kp;
     out.smc.c1 = from.pi.kp > 0.0 ? from.pi.ki / from.pi.kp : out.smc.c1;
+    out.smc.lambda = 0.0;
+    out.smc.beta = linear_beta();
     out.smc.filter_hz = from.pi.filter_hz;
     out.smc.period_s = from.pi.period_s;
     out.smc.equivalent = from.pi.equivalent;

@@ -37,9 +37,9 @@ TunePreset make_preset(Preset preset, const plant::Params& plant, bool equivalen
 // `from` as a controller of `into`'s kind, for a warm start (the fields `from` does not
 // determine come from `into`):
 //   SMC  -> SMFC  gain_min = gain_max = the SMC's gain in every system: exactly the SMC;
-//   PI   -> SMFC  alpha1 = ki, alpha2 = kp, c1 = ki/kp, lambda = 0, fixed: close to the PI
-//                 (same sign as the PI command; larger when the two terms disagree);
-//   PI   -> SMC   the same gains;
+//   PI   -> SMFC  alpha1 = ki, alpha2 = kp, c1 = ki/kp, lambda = 0, fixed, beta = +alpha
+//                 (ratio 1: no switching): exactly the PI;
+//   PI   -> SMC   the same gains and beta: exactly the PI;
 //   same kind     unchanged.
 // The equivalent control, filter and period come from `from`. nullopt for anything else.
 std::optional<controller::ControllerConfig> embed_controller(const controller::ControllerConfig& from,
