@@ -194,6 +194,12 @@ noise_draws = 6
   EXPECT_NE(error_of("[objective]\ncase_aggregate = \"max\"\n").find("objective.case_aggregate"), std::string::npos);
   EXPECT_NE(error_of("[search]\nstarts = 0\n").find("search.starts"), std::string::npos);
   EXPECT_NE(error_of("[search]\nrestarts = 0\n").find("search.restarts"), std::string::npos);
+  EXPECT_NE(error_of("[search]\npareto_regret_weight = -1\n").find("search.pareto_regret_weight"), std::string::npos);
+  EXPECT_NE(error_of("[search]\npareto_stage = 1\n").find("search.pareto_stage"), std::string::npos);
+  const TuneOptions pareto =
+      parse_tune_options("[search]\npareto_stage = true\npareto_regret_weight = 4\n", "t.toml", TuneOptions{});
+  EXPECT_TRUE(pareto.pareto_stage);
+  EXPECT_EQ(pareto.pareto_regret_weight, 4.0);
   EXPECT_NE(error_of("[search]\nxtol_rel = -1e-3\n").find("search.xtol_rel"), std::string::npos);
   EXPECT_NE(error_of("[search]\nxtol_rel = 1\n").find("search.xtol_rel"), std::string::npos);
   EXPECT_NE(error_of("[search]\npolish_min_gain = -0.1\n").find("search.polish_min_gain"), std::string::npos);

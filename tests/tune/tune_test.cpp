@@ -224,6 +224,95 @@ TEST(Tune, RestartsKeepTheLowestOnOneCommonObjective) {
   EXPECT_FALSE(s.restart_costs[0] == s.restart_costs[1] && s.restart_costs[1] == s.restart_costs[2]);
 }
 
+// The Pareto stage spends what the search left, from its result, against that result: no case
+// may get worse by more than the regret allows (mean(r) + w*mean(max(r - 1, 0)) <= 1 against the
+// search's own cases), the result is reported on the objective asked for, and the record says
+// the stage ran.
+TEST(Tune, ParetoStageLowersTheCasesWithoutGivingTheWorstBack) {
+  auto o = short_pi_tuning(400);
+  o.objective.case_aggregate = CaseAggregate::soft_max;
+  o.xtol_rel = 1e-2;  // the search converges well before its budget and leaves the stage some
+  o.holdout = {testing::short_objective().scenarios.front()};
+  const TuneResult searched = tune(plant::simulated_rig_params(), o);
+  ASSERT_LT(searched.summary.evaluations, 400) << searched.summary.FullReport();
+  o.pareto_stage = true;
+  long long last = 0;
+  bool monotone = true;
+  o.progress = [&](const TuneProgress& p) {
+    monotone = monotone && p.evaluations == last + 1 && p.budget == 400;
+    last = p.evaluations;
+  };
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const TuneSummary& s = r.summary;
+  EXPECT_TRUE(monotone);  // one evaluation count and one budget over both
+  EXPECT_LE(s.evaluations, 400);
+  EXPECT_EQ(s.pareto_evaluations, s.evaluations - searched.summary.evaluations);
+  ASSERT_GT(s.pareto_evaluations, 0);
+  EXPECT_LE(s.pareto_cost, 1.0);  // its start, the search's result, scores 1
+  EXPECT_TRUE(std::any_of(s.stages.begin(), s.stages.end(), [](const StageReport& st) {
+    return st.stage.rfind("pareto ", 0) == 0;
+  })) << s.FullReport();
+  const std::size_t n = s.tuned_episodes.size();
+  ASSERT_EQ(n, searched.summary.tuned_episodes.size());
+  double mean = 0.0, loss = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ratio = s.tuned_episodes[i].cost / searched.summary.tuned_episodes[i].cost;
+    mean += ratio / static_cast<double>(n);
+    loss += std::max(ratio - 1.0, 0.0) / static_cast<double>(n);
+  }
+  EXPECT_LE(mean + o.pareto_regret_weight * loss, 1.0 + 1e-12);
+  EXPECT_NEAR(mean + o.pareto_regret_weight * loss, s.pareto_cost, 1e-9);
+  // Reported on the soft max the search used, from the same start.
+  Objective objective(testing::nominal_plant(), o.objective);
+  objective.set_baselines(objective.evaluate(r.start));
+  EXPECT_NEAR(objective.cost(r.best), s.best_cost, 1e-12);
+  EXPECT_EQ(s.start_cost, searched.summary.start_cost);
+  // Held out the same way: the start as it was, the result against the same yardstick.
+  EXPECT_EQ(s.start_holdout_cost, searched.summary.start_holdout_cost);
+  ObjectiveOptions held = o.objective;
+  held.scenarios = o.holdout;
+  Objective holdout(testing::nominal_plant(), held);
+  holdout.set_baselines(holdout.evaluate(r.start));
+  EXPECT_NEAR(holdout.cost(r.best), s.holdout_cost, 1e-12);
+  EXPECT_NE(s.BriefReport().find("Pareto stage"), std::string::npos);
+  const auto metrics = summary_metrics(s);
+  EXPECT_TRUE(std::any_of(metrics.begin(), metrics.end(), [&](const SummaryMetric& m) {
+    return m.name == "pareto.evaluations" && m.value == static_cast<double>(s.pareto_evaluations);
+  }));
+}
+
+// With the rig's noise and restarts, the start's costs stay those the search reported (scored
+// at the noise of the restart it kept), against a yardstick of other controllers.
+TEST(Tune, ParetoStageKeepsTheStartsCostsWithNoiseAndRestarts) {
+  auto o = short_pi_tuning(300);
+  o.objective.scenarios.resize(2);
+  o.objective.rig = RigMode::noisy;
+  o.holdout = {testing::short_objective().scenarios.back()};
+  o.baselines = {controller::builtin_controller_config("pi")};
+  o.restarts = 2;
+  o.xtol_rel = 1e-2;
+  const TuneResult searched = tune(plant::simulated_rig_params(), o);
+  o.pareto_stage = true;
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  ASSERT_GT(r.summary.pareto_evaluations, 0) << r.summary.FullReport();
+  EXPECT_EQ(r.summary.start_cost, searched.summary.start_cost);
+  EXPECT_EQ(r.summary.start_holdout_cost, searched.summary.start_holdout_cost);
+  EXPECT_EQ(r.summary.restart_chosen, searched.summary.restart_chosen);
+}
+
+// Nothing left of the budget, no stage: the search's result as it was.
+TEST(Tune, ParetoStageIsSkippedWhenTheSearchUsedTheBudget) {
+  auto o = short_pi_tuning(12);
+  const TuneResult searched = tune(plant::simulated_rig_params(), o);
+  ASSERT_EQ(searched.summary.evaluations, 12);
+  o.pareto_stage = true;
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  EXPECT_EQ(r.summary.pareto_evaluations, 0);
+  EXPECT_EQ(r.summary.evaluations, 12);
+  EXPECT_EQ(r.best, searched.best);
+  EXPECT_EQ(r.summary.best_cost, searched.summary.best_cost);
+}
+
 TEST(Tune, HeldOutSetIsScoredAndExposedAsMetrics) {
   auto o = short_pi_tuning(20);
   o.holdout = default_holdout_scenarios();
@@ -420,6 +509,10 @@ TEST(Tune, OptionsValidateThemselves) {
   o.budget = 2;
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_NE(why.find("budget"), std::string::npos);
+  o = TuneOptions{};
+  o.pareto_regret_weight = -1.0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("pareto_regret_weight"), std::string::npos);
   o = TuneOptions{};
   o.xtol_rel = -1e-3;
   EXPECT_FALSE(o.IsValid(&why));

@@ -89,6 +89,8 @@ void read_search(TableReader r, TuneOptions& o) {
   o.restarts = r.whole_number<int>("restarts", o.restarts, 1.0, kTwoTo31, "expected a whole number in [1, 2^31)");
   o.xtol_rel = r.number("xtol_rel", o.xtol_rel);
   o.polish_min_gain = r.number("polish_min_gain", o.polish_min_gain);
+  o.pareto_stage = r.boolean("pareto_stage", o.pareto_stage);
+  o.pareto_regret_weight = r.number("pareto_regret_weight", o.pareto_regret_weight);
   if (auto y = r.optional_string("yardstick")) {
     if (auto parsed = parse_yardstick(*y))
       o.yardstick = *parsed;
@@ -297,6 +299,8 @@ std::string tune_options_to_json(const TuneOptions& o) {
                  {"restarts", o.restarts},
                  {"xtol_rel", rule.xtol_rel},  // as resolved by the rig
                  {"polish_min_gain", rule.polish_min_gain},
+                 {"pareto_stage", o.pareto_stage},
+                 {"pareto_regret_weight", o.pareto_regret_weight},
                  {"yardstick", to_string(o.yardstick)},
                  {"baselines", o.baselines.size()},
                  {"warm_starts", o.warm_starts.size()}};

@@ -34,6 +34,9 @@ std::string TuneSummary::BriefReport() const {
                   holdout_improvement_pct(), generalisation_gap_pct());
   if (candidates > 0) out += "; chosen on validation: " + chosen;
   if (restart_costs.size() > 1) out += format("; restart %d of %zu kept", restart_chosen + 1, restart_costs.size());
+  if (pareto_evaluations > 0)
+    out += format("; Pareto stage %lld evaluations, regret %.6g against the search's result", pareto_evaluations,
+                  pareto_cost);
   if (status == Termination::failed) out += ": " + message;
   return out;
 }
@@ -64,6 +67,10 @@ std::string TuneSummary::FullReport() const {
     for (double c : restart_costs) out += format(" %.6g", c);
     out += "\n";
   }
+  if (pareto_evaluations > 0)
+    out +=
+        format("Pareto stage      %lld evaluations; regret %.6g against the search's result (below 1: cases lowered)\n",
+               pareto_evaluations, pareto_cost);
   if (!tuned_holdout.empty())
     out += format("held-out cost     %.6g -> %.6g (%.1f %% lower; generalisation gap %.1f points)\n",
                   start_holdout_cost, holdout_cost, holdout_improvement_pct(), generalisation_gap_pct());

@@ -415,6 +415,8 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (!(polish_min_gain >= 0.0 && polish_min_gain < 1.0))
     return refuse("polish_min_gain: must lie in [0, 1) (0: by the rig)");
   if (design_first_point < 0) return refuse("design_first_point: must be >= 0");
+  if (!(std::isfinite(pareto_regret_weight) && pareto_regret_weight >= 0.0))
+    return refuse("pareto_regret_weight: must be a finite number >= 0");
   for (std::size_t i = 0; i < warm_starts.size(); ++i)
     if (!warm_starts[i].IsValid(&why)) return refuse("warm_starts[" + std::to_string(i) + "]: " + why);
   for (std::size_t i = 0; i < baselines.size(); ++i)
@@ -627,6 +629,8 @@ Termination run_status(const Search& search, const std::vector<StageReport>& sta
 }
 
 TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty);
+TuneResult with_pareto_stage(const plant::Params& plant, const TuneOptions& options,
+                             const PlantUncertainty* uncertainty, TuneResult searched);
 
 // Restart k scores the design from point 1000 k of the sequence: points no restart before it saw.
 constexpr long long kRestartDesignStride = 1000;
@@ -691,12 +695,9 @@ TuneResult merge_restarts(std::vector<TuneResult> runs, const std::vector<double
   return out;
 }
 
-}  // namespace
-
-TuneResult tune(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty) {
-  std::string why;
-  if (!options.IsValid(&why)) throw InputError("tune: " + why);
-  if (!plant::is_valid(plant, &why)) throw InputError("tune: plant: " + why);
+// The search and its restarts, without the Pareto stage.
+TuneResult search_with_restarts(const plant::Params& plant, const TuneOptions& options,
+                                const PlantUncertainty* uncertainty) {
   if (options.restarts == 1) return tune_once(plant, options, uncertainty);
   std::vector<TuneResult> runs;
   long long used = 0;
@@ -717,6 +718,17 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
   }
   const std::vector<double> costs = common_costs(runs, options, plant);
   return merge_restarts(std::move(runs), costs);
+}
+
+}  // namespace
+
+TuneResult tune(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty) {
+  std::string why;
+  if (!options.IsValid(&why)) throw InputError("tune: " + why);
+  if (!plant::is_valid(plant, &why)) throw InputError("tune: plant: " + why);
+  TuneResult result = search_with_restarts(plant, options, uncertainty);
+  if (options.pareto_stage) result = with_pareto_stage(plant, options, uncertainty, std::move(result));
+  return result;
 }
 
 namespace {
@@ -870,6 +882,74 @@ TuneResult tune_once(const plant::Params& plant, const TuneOptions& options, con
   return result;
 }
 
+// The Pareto stage's result on the objective asked for, with the search's record before it.
+TuneResult merge_pareto(const plant::Params& plant, const TuneOptions& options, TuneResult out, TuneResult pareto) {
+  // At the noise of the restart the search kept, which its start's costs were scored at.
+  ObjectiveOptions objective_options = objective_options_on(plant, options);
+  if (out.summary.restart_costs.size() > 1)
+    objective_options.seed += static_cast<std::uint64_t>(out.summary.restart_chosen);
+  Objective objective(out.variants, objective_options);
+  const std::vector<controller::ControllerConfig> baselines = yardstick_baselines(plant, options, objective_options);
+  objective.set_baselines(baselines.empty() ? out.start_evaluation : best_per_case(objective, baselines));
+  TuneSummary& s = out.summary;
+  const TuneSummary& p = pareto.summary;
+  out.best = pareto.best;
+  out.best_vector = pareto.best_vector;
+  out.best_evaluation = objective.evaluate(out.best);
+  s.best_cost = out.best_evaluation.cost;
+  s.tuned_episodes = nominal_episodes(out.best_evaluation);
+  s.tuned_terms = p.tuned_terms;
+  for (std::size_t k = 0; k < s.parameters.size() && k < p.parameters.size(); ++k)
+    s.parameters[k].tuned = p.parameters[k].tuned;
+  if (!options.holdout.empty()) score_holdout(out, objective_options, options.holdout, baselines);
+  for (StageReport st : p.stages) {
+    st.stage = "pareto " + st.stage;
+    s.stages.push_back(std::move(st));
+  }
+  out.cost_history.insert(out.cost_history.end(), pareto.cost_history.begin(), pareto.cost_history.end());
+  out.best_history.insert(out.best_history.end(), pareto.best_history.begin(), pareto.best_history.end());
+  s.evaluations += p.evaluations;
+  s.time_s += p.time_s;
+  s.pareto_evaluations = p.evaluations;
+  s.pareto_cost = p.best_cost;
+  if (p.status != Termination::converged) {
+    s.status = p.status;
+    s.termination = to_string(s.status);
+    s.ok = s.status != Termination::failed;
+    s.message = p.message;
+  }
+  return out;
+}
+
+TuneResult with_pareto_stage(const plant::Params& plant, const TuneOptions& options,
+                             const PlantUncertainty* uncertainty, TuneResult searched) {
+  const Termination t = searched.summary.status;
+  const long long left = options.budget - searched.summary.evaluations;
+  if (left < 2 || t == Termination::failed || t == Termination::interrupted || t == Termination::time_limit)
+    return searched;
+  TuneOptions o = options;
+  o.pareto_stage = false;
+  o.start = searched.best;
+  o.warm_starts.clear();
+  o.baselines = {searched.best};
+  o.objective.case_aggregate = CaseAggregate::regret;
+  o.objective.regret_weight = options.pareto_regret_weight;
+  o.budget = left;
+  if (o.restarts > left) o.restarts = 1;
+  if (options.time_limit_s > 0.0) o.time_limit_s = std::max(options.time_limit_s - searched.summary.time_s, 1e-9);
+  const long long used = searched.summary.evaluations;
+  if (options.progress)
+    o.progress = [&options, used](const TuneProgress& q) {
+      TuneProgress r = q;
+      r.stage = "pareto " + q.stage;
+      r.evaluations += used;
+      r.budget = options.budget;
+      options.progress(r);
+    };
+  TuneResult pareto = search_with_restarts(plant, o, uncertainty);
+  return merge_pareto(plant, options, std::move(searched), std::move(pareto));
+}
+
 }  // namespace
 
 std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
@@ -886,6 +966,10 @@ std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
       {"", "candidates", static_cast<double>(s.candidates)},
       {"", "time_s", s.time_s},
   };
+  if (s.pareto_evaluations > 0) {
+    out.push_back({"", "pareto.evaluations", static_cast<double>(s.pareto_evaluations)});
+    out.push_back({"", "pareto.cost", s.pareto_cost});
+  }
   if (s.restart_costs.size() > 1) {
     out.push_back({"", "restart.kept", static_cast<double>(s.restart_chosen + 1)});
     for (std::size_t k = 0; k < s.restart_costs.size(); ++k)

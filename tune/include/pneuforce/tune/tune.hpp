@@ -105,6 +105,15 @@ struct TuneOptions {
   // single search's basin depends on the noise realisation (measured there); restarts make the
   // result depend on it less.
   int restarts = 1;
+  // The Pareto stage (docs/tuning.md, "Pareto stage"): what the search and its restarts left of
+  // the budget goes to a second search from their result, whose yardstick is that result (every
+  // case starts at 1) and whose cases are aggregated by regret with weight pareto_regret_weight
+  // (a case made worse costs 1 + w times its loss). The soft max tunes the worst case and leaves
+  // the others wherever that point puts them; this lowers them without giving the worst back.
+  // The result is reported on the objective asked for. Skipped when nothing is left, or the
+  // search failed, was interrupted or ran out of time.
+  bool pareto_stage = false;
+  double pareto_regret_weight = 10.0;
   long long design_first_point = 0;  // index of the design's first low-discrepancy point
   // Scored at the start and at the end, never by the search: generalisation (docs/tuning.md,
   // "Held out"). Empty: none. The same plant variants, normalisation and case aggregate.
@@ -200,6 +209,10 @@ struct TuneSummary {
   // With restarts > 1: which restart was kept and every restart's cost on the common objective.
   int restart_chosen = 0;
   std::vector<double> restart_costs;
+  // With the Pareto stage: its evaluations and its cost (regret against the search's result:
+  // below 1 where it lowered the cases; 0 evaluations: it did not run).
+  long long pareto_evaluations = 0;
+  double pareto_cost = 0.0;
 
   double improvement_pct() const { return start_cost > 0.0 ? 100.0 * (1.0 - best_cost / start_cost) : 0.0; }
   double holdout_improvement_pct() const {
@@ -215,8 +228,10 @@ struct TuneSummary {
 struct TuneResult {
   controller::ControllerConfig start, best;
   std::vector<double> best_vector;
-  std::vector<double> cost_history;    // cost of each evaluation, in order
-  std::vector<double> best_history;    // best cost after each evaluation
+  // Cost of each evaluation, in order, and the best after it, on the objective each was searched
+  // on: the Pareto stage's last, against the search's result (they start again at 1).
+  std::vector<double> cost_history;
+  std::vector<double> best_history;
   std::vector<PlantVariant> variants;  // the plants the objective used (nominal first)
   Evaluation start_evaluation, best_evaluation;
   Evaluation start_holdout, best_holdout;  // empty when options.holdout is
@@ -235,9 +250,9 @@ TuneResult tune(const plant::Params& plant, const TuneOptions& options, const Pl
 // for run-level figures. Names: "cost.start", "cost.tuned", "cost.holdout.start",
 // "cost.holdout.tuned", "improvement_pct", "holdout_improvement_pct", "generalisation_gap_pct",
 // "evaluations", "time_s", "cost.validation", "candidates", with restarts "restart.kept" and
-// "restart.<k>.cost"; per case "in_sample.<metric>" / "holdout.<metric>" for the tuned
-// controller and "start.in_sample.<metric>" / "start.holdout.<metric>" for the start, metric in
-// cost, iae_ns, rmse_n, max_abs_n, tv_per_s, air_g, ok.
+// "restart.<k>.cost", with the Pareto stage "pareto.evaluations" and "pareto.cost"; per case "in_sample.<metric>" /
+// "holdout.<metric>" for the tuned controller and "start.in_sample.<metric>" / "start.holdout.<metric>" for the start,
+// metric in cost, iae_ns, rmse_n, max_abs_n, tv_per_s, air_g, ok.
 struct SummaryMetric {
   std::string scenario;
   std::string name;
