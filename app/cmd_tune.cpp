@@ -88,6 +88,9 @@ void setup(CLI::App& root) {
                   "Independent searches sharing the budget, each with its own noise seed; the best on the "
                   "in-sample + validation cases is kept (default 3)")
       ->check(whole_number_at_least(1));
+  cmd->add_flag("--no-pareto-stage", o->choices.no_pareto_stage,
+                "Skip the Pareto stage: what the search leaves of the budget is not spent lowering the other "
+                "cases against its result");
   cmd->add_option("--robust", o->choices.robust,
                   "Plant variants drawn from the identification covariance (0: nominal only)");
   cmd->add_option("--time-limit", o->choices.time_limit_s, "Stop after this many seconds, keeping the best (0: none)");

@@ -25,6 +25,7 @@ tune::TuneOptions tune_options(const TuneChoices& o) {
   t.yardstick = tune::Yardstick::reference;
   t.validation = tune::default_validation_scenarios();  // candidates chosen on it (docs/tuning.md, "Validation")
   t.restarts = kRestarts;
+  t.pareto_stage = kParetoStage;
   if (!o.start.empty() && o.controller_given && t.start.kind != preset.start.kind)
     throw InputError("--start: " + o.start + " is a " + controller::kind_name(t.start.kind) + " controller, not " +
                      o.controller);
@@ -51,6 +52,7 @@ tune::TuneOptions tune_options(const TuneChoices& o) {
   if (!o.yardstick.empty()) t.yardstick = *tune::parse_yardstick(o.yardstick);
   if (o.budget >= 0) t.budget = o.budget;
   if (o.restarts >= 0) t.restarts = o.restarts;
+  if (o.no_pareto_stage) t.pareto_stage = false;
   if (o.robust >= 0) t.robust.variants = o.robust;
   if (o.time_limit_s >= 0.0) t.time_limit_s = o.time_limit_s;
   if (o.seed_given) t.seed = t.objective.seed = t.robust.seed = o.seed;

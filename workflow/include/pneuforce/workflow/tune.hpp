@@ -27,6 +27,7 @@ struct TuneChoices {
   double time_limit_s = -1.0;
   std::uint64_t seed = 0;
   bool seed_given = false, controller_given = false, noise = false, ideal = false, no_equivalent = false;
+  bool no_pareto_stage = false;
 };
 
 // pneuforce tune's independent searches (docs/tuning.md, "Restarts"): with the rig's noise in the
@@ -34,9 +35,14 @@ struct TuneChoices {
 // budget narrowed the held-out spread over seeds (docs/tuning.md, "Evidence ... restarts").
 inline constexpr int kRestarts = 3;
 
+// pneuforce tune runs the Pareto stage (TuneOptions::pareto_stage; docs/tuning.md, "Pareto
+// stage") unless told not to: on the lab rig it lowered every controller's held-out IAE at the
+// same budget ("Evidence (2026-12-22, sixth sitting)").
+inline constexpr bool kParetoStage = true;
+
 // The options of `pneuforce tune`: the preset's start and coordinates, one yardstick (the hand-set
 // SMFC with equivalent control, docs/tuning.md), the default validation set, kRestarts restarts,
-// then the configuration file, then the flags. Bad choices throw InputError naming the option.
+// the Pareto stage, then the configuration file, then the flags. Bad choices throw InputError naming the option.
 tune::TuneOptions tune_options(const TuneChoices& choices);
 
 struct TuneRequest {
