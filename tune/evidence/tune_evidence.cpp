@@ -7,7 +7,9 @@
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 //                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
 //                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
-//                            [--deadband-inverse equivalent|total] [--equivalent 1|0]
+//                            [--deadband-inverse equivalent|total] [--equivalent 1|0] [--tune-beta 0|1]
+//                            [--pareto-stage 1|0] [--pareto-regret-weight 10]
+//                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model; with --equivalent 0 all but the model-based SMC feedback only) on
 // the model at the same budget and objective, the SMFC
@@ -303,10 +305,27 @@ struct EvidenceOptions {
   // TuneOptions{}.xtol_rel: cppcheck reads that temporary as uninitialised (legacyUninitvar).
   double xtol_rel = 0.0;
   double polish_min_gain = 0.0;
+  bool pareto_stage = true;     // TuneOptions::pareto_stage for every controller, as pneuforce tune
+  long long pareto_budget = 0;  // a Pareto round for every controller from its result (regret against itself); < 0:
+                                // what round 1 left of --budget
+  double pareto_regret_weight = 10.0;                                  // the Pareto round's regret weight
+  tune::CaseAggregate pareto_aggregate = tune::CaseAggregate::regret;  // soft_max: a plain second round (ablation)
+  bool tune_beta = false;  // 1: the SMC's and the SMFCs' beta ratios tuned too (the PI and model-based SMC have none)
   bool equivalent = true;  // 0: PI, SMC and the SMFCs feedback only (the model-based SMC keeps its model)
   controller::DeadbandInverse deadband_inverse = controller::DeadbandInverse::equivalent;  // of every tuned start
   std::string out_dir;  // every tuned controller written to DIR/<preset>.toml (empty: none)
 };
+
+// A case aggregate's name into `out`; false (after one line on stderr) for an unknown one.
+bool aggregate_option(const char* option, const char* value, tune::CaseAggregate& out) {
+  const auto a = tune::parse_case_aggregate(value);
+  if (!a) {
+    std::fprintf(stderr, "%s: expected mean, regret, soft_max or geometric, got %s\n", option, value);
+    return false;
+  }
+  out = *a;
+  return true;
+}
 
 // false (after one line on stderr) for a lone word, an unknown option or an unknown aggregate.
 bool parse_options(int argc, char** argv, EvidenceOptions& e) {
@@ -363,6 +382,16 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.tune_seed = std::stoull(v);
     else if (is("--per-case"))
       e.per_case = std::stoi(v) != 0;
+    else if (is("--pareto-stage"))
+      e.pareto_stage = std::stoi(v) != 0;
+    else if (is("--pareto-budget"))
+      e.pareto_budget = std::stoll(v);
+    else if (is("--pareto-regret-weight"))
+      e.pareto_regret_weight = std::stod(v);
+    else if (is("--pareto-aggregate")) {
+      if (!aggregate_option(k, v, e.pareto_aggregate)) return false;
+    } else if (is("--tune-beta"))
+      e.tune_beta = std::stoi(v) != 0;
     else if (is("--equivalent"))
       e.equivalent = std::stoi(v) != 0;
     else if (is("--out-dir"))
@@ -375,12 +404,7 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       }
       e.deadband_inverse = *d;
     } else if (is("--aggregate")) {
-      const auto a = tune::parse_case_aggregate(v);
-      if (!a) {
-        std::fprintf(stderr, "--aggregate: expected mean, regret, soft_max or geometric, got %s\n", v);
-        return false;
-      }
-      e.aggregate = *a;
+      if (!aggregate_option(k, v, e.aggregate)) return false;
     } else if (is("--compare-aggregates"))
       e.aggregates = std::stoi(v) != 0;
     else {
@@ -420,12 +444,13 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
   std::map<Preset, double> seconds;
   std::vector<controller::ControllerConfig> yardstick = {handset_eq};
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
-                 const controller::ControllerConfig* from) {
+                 const controller::ControllerConfig* from, bool pareto = false) {
     const tune::TunePreset pr = tune::make_preset(p, model, e.equivalent);
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
     o.parameters = pr.parameters;
+    o.parameters.beta = e.tune_beta;
     if (p == Preset::smfc && !e.smfc_breakpoints)
       for (tune::SystemSelection* q :
            {&o.parameters.c1, &o.parameters.alpha1, &o.parameters.alpha2, &o.parameters.lambda})
@@ -434,9 +459,18 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     apply_objective(e, handset_eq, o);
     o.warm_starts = std::move(warm);
     o.restarts = e.restarts;
+    o.pareto_stage = e.pareto_stage && !pareto;
+    o.pareto_regret_weight = e.pareto_regret_weight;
     o.xtol_rel = e.xtol_rel;
     o.polish_min_gain = e.polish_min_gain;
     if (e.common_baseline) o.baselines = yardstick;
+    if (pareto) {
+      // Its own result is every case's yardstick (each ratio starts at 1) and regret pays a case
+      // made worse (1 + w) times: lower the other cases without giving the worst one back.
+      o.baselines = {*from};
+      o.objective.case_aggregate = e.pareto_aggregate;
+      o.objective.regret_weight = e.pareto_regret_weight;
+    }
     for (const auto& x : e.objective_extra) o.objective.scenarios.push_back(x);
     if (e.train_extra) {
       o.objective.scenarios = sim::reference_scenarios();
@@ -454,7 +488,7 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
   auto warm_of = [&](Preset p) {
     std::vector<Preset> from;
     if (p == Preset::smc) from = {Preset::pi};
-    if (p == Preset::smfc_fixed_gains) from = {Preset::smc, Preset::model_based_smc};
+    if (p == Preset::smfc_fixed_gains) from = {Preset::smc, Preset::model_based_smc, Preset::pi};
     if (p == Preset::smfc) from = {Preset::smc, Preset::model_based_smc, Preset::pi, Preset::smfc_fixed_gains};
     std::vector<controller::ControllerConfig> warm;
     for (Preset w : from)
@@ -470,6 +504,14 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     for (Preset p : kOrder) {
       std::vector<controller::ControllerConfig> warm = warm_of(p);
       if (budget - used[p] > 0) run(p, std::move(warm), budget - used[p], &first[p]);
+    }
+  }
+  if (e.pareto_budget != 0) {
+    std::map<Preset, controller::ControllerConfig> first;
+    for (Preset p : kOrder) first[p] = tuned[p].best;
+    for (Preset p : kOrder) {
+      const long long b = e.pareto_budget > 0 ? e.pareto_budget : budget - used[p];
+      if (b > 0) run(p, {}, b, &first[p], true);
     }
   }
   for (Preset p : kOrder) {
@@ -503,6 +545,7 @@ void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const 
     tune::TuneOptions o;
     o.start = joint;
     o.parameters = pr.parameters;
+    o.parameters.beta = e.tune_beta;
     o.budget = budget / 2;
     apply_objective(e, handset_eq, o);
     o.objective.scenarios = {in_sample[k]};
