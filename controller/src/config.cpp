@@ -193,9 +193,7 @@ EquivalentControlConfig& equivalent_of(ControllerConfig& c) {
 }
 
 const EquivalentControlConfig& equivalent_of(const ControllerConfig& c) {
-  if (c.kind == ControllerKind::pi) return c.pi.equivalent;
-  if (c.kind == ControllerKind::smc) return c.smc.equivalent;
-  return c.smfc.equivalent;
+  return equivalent_of(const_cast<ControllerConfig&>(c));  // the same choice; nothing is written
 }
 
 bool ControllerConfig::IsValid(std::string* error) const {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <functional>
 
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/tune/presets.hpp"
@@ -26,6 +27,19 @@ TuneOptions short_pi_tuning(long long budget) {
   o.budget = budget;
   return o;
 }
+
+// A progress stream's count: monotone while every report is one evaluation after the last, of
+// one budget.
+struct ProgressCount {
+  long long last = 0;
+  bool monotone = true;
+  std::function<void(const TuneProgress&)> callback(long long budget) {
+    return [this, budget](const TuneProgress& p) {
+      monotone = monotone && p.evaluations == last + 1 && p.budget == budget;
+      last = p.evaluations;
+    };
+  }
+};
 
 TEST(Tune, ShortTuningImprovesOnItsStart) {
   const TuneResult r = tune(plant::simulated_rig_params(), short_pi_tuning(40));
@@ -185,16 +199,12 @@ TEST(Tune, RestartsKeepTheLowestOnOneCommonObjective) {
   o.objective.scenarios.resize(2);
   o.objective.rig = RigMode::noisy;  // each restart its own noise seed
   o.restarts = 3;
-  long long last = 0;
-  bool monotone = true;
-  o.progress = [&](const TuneProgress& p) {
-    monotone = monotone && p.evaluations == last + 1 && p.budget == 60;
-    last = p.evaluations;
-  };
+  ProgressCount count;
+  o.progress = count.callback(60);
   const TuneResult r = tune(plant::simulated_rig_params(), o);
   const TuneSummary& s = r.summary;
-  EXPECT_TRUE(monotone);  // one evaluation count over the restarts
-  EXPECT_EQ(s.evaluations, last);
+  EXPECT_TRUE(count.monotone);  // one evaluation count over the restarts
+  EXPECT_EQ(s.evaluations, count.last);
   EXPECT_LE(s.evaluations, 60);
   EXPECT_EQ(r.cost_history.size(), static_cast<std::size_t>(s.evaluations));
   ASSERT_EQ(s.restart_costs.size(), 3u);
@@ -236,15 +246,11 @@ TEST(Tune, ParetoStageLowersTheCasesWithoutGivingTheWorstBack) {
   const TuneResult searched = tune(plant::simulated_rig_params(), o);
   ASSERT_LT(searched.summary.evaluations, 400) << searched.summary.FullReport();
   o.pareto_stage = true;
-  long long last = 0;
-  bool monotone = true;
-  o.progress = [&](const TuneProgress& p) {
-    monotone = monotone && p.evaluations == last + 1 && p.budget == 400;
-    last = p.evaluations;
-  };
+  ProgressCount count;
+  o.progress = count.callback(400);
   const TuneResult r = tune(plant::simulated_rig_params(), o);
   const TuneSummary& s = r.summary;
-  EXPECT_TRUE(monotone);  // one evaluation count and one budget over both
+  EXPECT_TRUE(count.monotone);  // one evaluation count and one budget over both
   EXPECT_LE(s.evaluations, 400);
   EXPECT_EQ(s.pareto_evaluations, s.evaluations - searched.summary.evaluations);
   ASSERT_GT(s.pareto_evaluations, 0);

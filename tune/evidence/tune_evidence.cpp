@@ -459,17 +459,15 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     apply_objective(e, handset_eq, o);
     o.warm_starts = std::move(warm);
     o.restarts = e.restarts;
-    o.pareto_stage = e.pareto_stage && !pareto;
+    o.pareto_stage = e.pareto_stage;
     o.pareto_regret_weight = e.pareto_regret_weight;
     o.xtol_rel = e.xtol_rel;
     o.polish_min_gain = e.polish_min_gain;
     if (e.common_baseline) o.baselines = yardstick;
     if (pareto) {
-      // Its own result is every case's yardstick (each ratio starts at 1) and regret pays a case
-      // made worse (1 + w) times: lower the other cases without giving the worst one back.
-      o.baselines = {*from};
+      // The library's Pareto stage run after every controller's round 1, with its aggregate.
+      o = tune::pareto_stage_options(o, *from, b);
       o.objective.case_aggregate = e.pareto_aggregate;
-      o.objective.regret_weight = e.pareto_regret_weight;
     }
     for (const auto& x : e.objective_extra) o.objective.scenarios.push_back(x);
     if (e.train_extra) {

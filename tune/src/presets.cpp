@@ -37,13 +37,21 @@ namespace {
 
 void fix(FuzzySystemConfig& f, double gain) { f.gain_min = f.gain_max = gain; }
 
-// beta = +alpha on both terms: phi*x = alpha*x, no switching, so the sliding mode law with
-// lambda = 0 is u = alpha1*IdF + alpha2*dF, the PI exactly.
-controller::BetaConfig linear_beta() {
-  controller::BetaConfig b;
-  b.mode = controller::BetaMode::ratio;
-  b.ratio1 = b.ratio2 = 1.0;
-  return b;
+// The SMC law that is exactly the PI: alpha1 = ki, alpha2 = kp, lambda = 0 and beta = +alpha on
+// both terms (phi*x = alpha*x, no switching), so u = ki*IdF + kp*dF. c1 = ki/kp (it does not
+// change the law then; `base`'s when kp = 0); the PI's filter, period and equivalent control; the
+// rest (eps, switching, friction) is `base`'s.
+controller::SmcConfig pi_as_smc(const controller::PiConfig& p, controller::SmcConfig base) {
+  base.alpha1 = p.ki;
+  base.alpha2 = p.kp;
+  base.c1 = p.kp > 0.0 ? p.ki / p.kp : base.c1;
+  base.lambda = 0.0;
+  base.beta = controller::BetaConfig{};  // mode ratio
+  base.beta.ratio1 = base.beta.ratio2 = 1.0;
+  base.filter_hz = p.filter_hz;
+  base.period_s = p.period_s;
+  base.equivalent = p.equivalent;
+  return base;
 }
 
 std::string format(const char* fmt, auto... args) {
@@ -90,42 +98,30 @@ std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, c
   ControllerConfig out = into;
   if (into.kind == ControllerKind::smfc && (from.kind == ControllerKind::smc || from.kind == ControllerKind::pi)) {
     controller::SmfcConfig& f = out.smfc;
+    // A PI goes in as the SMC that is exactly it; what a PI does not set is the SMFC's own.
+    controller::SmcConfig own;
+    own.c1 = f.c1.gain_max;
+    own.eps = f.eps;
+    own.switching = f.switching;
+    own.friction = f.friction;
+    const controller::SmcConfig s = from.kind == ControllerKind::smc ? from.smc : pi_as_smc(from.pi, own);
     f.share_valve_tuners = true;
-    if (from.kind == ControllerKind::smc) {
-      const controller::SmcConfig& s = from.smc;
-      fix(f.c1, s.c1);
-      fix(f.valve[0].alpha1, s.alpha1);
-      fix(f.valve[0].alpha2, s.alpha2);
-      fix(f.valve[0].lambda, s.lambda);
-      f.valve[0].beta = s.beta;
-      f.eps = s.eps;
-      f.switching = s.switching;
-      f.filter_hz = s.filter_hz;
-      f.period_s = s.period_s;
-      f.friction = s.friction;
-    } else {
-      const controller::PiConfig& p = from.pi;
-      fix(f.c1, p.kp > 0.0 ? p.ki / p.kp : f.c1.gain_max);
-      fix(f.valve[0].alpha1, p.ki);
-      fix(f.valve[0].alpha2, p.kp);
-      fix(f.valve[0].lambda, 0.0);
-      f.valve[0].beta = linear_beta();
-      f.filter_hz = p.filter_hz;
-      f.period_s = p.period_s;
-    }
+    fix(f.c1, s.c1);
+    fix(f.valve[0].alpha1, s.alpha1);
+    fix(f.valve[0].alpha2, s.alpha2);
+    fix(f.valve[0].lambda, s.lambda);
+    f.valve[0].beta = s.beta;
+    f.eps = s.eps;
+    f.switching = s.switching;
+    f.filter_hz = s.filter_hz;
+    f.period_s = s.period_s;
+    f.friction = s.friction;
     f.valve[1] = f.valve[0];
-    f.equivalent = equivalent_of(from);
+    f.equivalent = s.equivalent;
     return out;
   }
   if (into.kind == ControllerKind::smc && from.kind == ControllerKind::pi) {
-    out.smc.alpha1 = from.pi.ki;
-    out.smc.alpha2 = from.pi.kp;
-    out.smc.c1 = from.pi.kp > 0.0 ? from.pi.ki / from.pi.kp : out.smc.c1;
-    out.smc.lambda = 0.0;
-    out.smc.beta = linear_beta();
-    out.smc.filter_hz = from.pi.filter_hz;
-    out.smc.period_s = from.pi.period_s;
-    out.smc.equivalent = from.pi.equivalent;
+    out.smc = pi_as_smc(from.pi, out.smc);
     return out;
   }
   return std::nullopt;

@@ -770,7 +770,8 @@ void score_holdout(TuneResult& result, const ObjectiveOptions& objective_options
   ObjectiveOptions holdout_options = objective_options;
   holdout_options.scenarios = scenarios;
   Objective holdout(result.variants, holdout_options);
-  result.start_holdout = holdout.evaluate(result.start);
+  // Scored once: after the Pareto stage the start's held-out episodes are the search's.
+  if (result.start_holdout.episodes.empty()) result.start_holdout = holdout.evaluate(result.start);
   holdout.set_baselines(baselines.empty() ? result.start_holdout : best_per_case(holdout, baselines));
   holdout.aggregate(result.start_holdout);
   result.best_holdout = holdout.evaluate(result.best);
@@ -927,15 +928,7 @@ TuneResult with_pareto_stage(const plant::Params& plant, const TuneOptions& opti
   const long long left = options.budget - searched.summary.evaluations;
   if (left < 2 || t == Termination::failed || t == Termination::interrupted || t == Termination::time_limit)
     return searched;
-  TuneOptions o = options;
-  o.pareto_stage = false;
-  o.start = searched.best;
-  o.warm_starts.clear();
-  o.baselines = {searched.best};
-  o.objective.case_aggregate = CaseAggregate::regret;
-  o.objective.regret_weight = options.pareto_regret_weight;
-  o.budget = left;
-  if (o.restarts > left) o.restarts = 1;
+  TuneOptions o = pareto_stage_options(options, searched.best, left);
   if (options.time_limit_s > 0.0) o.time_limit_s = std::max(options.time_limit_s - searched.summary.time_s, 1e-9);
   const long long used = searched.summary.evaluations;
   if (options.progress)
@@ -951,6 +944,20 @@ TuneResult with_pareto_stage(const plant::Params& plant, const TuneOptions& opti
 }
 
 }  // namespace
+
+TuneOptions pareto_stage_options(const TuneOptions& options, const controller::ControllerConfig& best,
+                                 long long budget) {
+  TuneOptions o = options;
+  o.pareto_stage = false;
+  o.start = best;
+  o.warm_starts.clear();
+  o.baselines = {best};
+  o.objective.case_aggregate = CaseAggregate::regret;
+  o.objective.regret_weight = options.pareto_regret_weight;
+  o.budget = budget;
+  if (o.restarts > budget) o.restarts = 1;
+  return o;
+}
 
 std::vector<SummaryMetric> summary_metrics(const TuneSummary& s) {
   std::vector<SummaryMetric> out = {

@@ -246,6 +246,12 @@ struct TuneResult {
 // which).
 TuneResult tune(const plant::Params& plant, const TuneOptions& options, const PlantUncertainty* uncertainty = nullptr);
 
+// The Pareto stage's options (TuneOptions::pareto_stage): `options` with `best` as the start and
+// every case's yardstick, cases by regret with options.pareto_regret_weight, no warm starts,
+// `budget` evaluations, and no Pareto stage of its own.
+TuneOptions pareto_stage_options(const TuneOptions& options, const controller::ControllerConfig& best,
+                                 long long budget);
+
 // The figures of a summary as (scenario, name, value) rows for the run database: scenario ""
 // for run-level figures. Names: "cost.start", "cost.tuned", "cost.holdout.start",
 // "cost.holdout.tuned", "improvement_pct", "holdout_improvement_pct", "generalisation_gap_pct",
