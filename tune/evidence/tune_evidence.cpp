@@ -6,7 +6,7 @@
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 //                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
-//                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
+//                            [--smfc-breakpoints 1|0] [--share-valves 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
 //                            [--deadband-inverse equivalent|total] [--equivalent 1|0] [--tune-beta 0|1]
 //                            [--pareto-stage 1|0] [--pareto-regret-weight 10]
 //                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret]
@@ -298,6 +298,7 @@ struct EvidenceOptions {
   int restarts = 3;                            // independent searches per controller (pneuforce tune's default)
   bool per_case = false;                       // also: the SMC tuned on each case alone (what one gain set costs)
   bool smfc_breakpoints = true;                // 0: the SMFC's breakpoints stay uniform (an ablation of tuning them)
+  bool share_valves = true;  // 0: both SMFCs tune valve 2's systems apart from valve 1's (the paper's per-valve gains)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
   double soft_max_temperature = 0.05;  // ObjectiveOptions' default (a literal, as below)
   double soft_max_mean_weight = 0.0;   // ObjectiveOptions' default
@@ -374,6 +375,8 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.polish_min_gain = std::stod(v);
     else if (is("--smfc-breakpoints"))
       e.smfc_breakpoints = std::stoi(v) != 0;
+    else if (is("--share-valves"))
+      e.share_valves = std::stoi(v) != 0;
     else if (is("--soft-max-temperature"))
       e.soft_max_temperature = std::stod(v);
     else if (is("--soft-max-mean-weight"))
@@ -451,6 +454,7 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
     o.parameters = pr.parameters;
     o.parameters.beta = e.tune_beta;
+    if (p == Preset::smfc || p == Preset::smfc_fixed_gains) o.parameters.share_valves = e.share_valves;
     if (p == Preset::smfc && !e.smfc_breakpoints)
       for (tune::SystemSelection* q :
            {&o.parameters.c1, &o.parameters.alpha1, &o.parameters.alpha2, &o.parameters.lambda})
