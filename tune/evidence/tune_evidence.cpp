@@ -21,12 +21,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 #include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "pneuforce/controller/config.hpp"
+#include "pneuforce/controller/fuzzy_tuner.hpp"
 #include "pneuforce/core/error.hpp"
 #include "pneuforce/plant/params.hpp"
 #include "pneuforce/tune/objective.hpp"
@@ -168,6 +170,32 @@ void memberships(const controller::ControllerConfig& before, const controller::C
         b[i]->out_b1, a[i]->out_b1, b[i]->out_b2, a[i]->out_b2, b[i]->gain_min, a[i]->gain_min, b[i]->gain_max,
         a[i]->gain_max);
   std::printf("\neps %.4g -> %.4g\n", before.smfc.eps, after.smfc.eps);
+}
+
+// The tuned schedules of valve 1: each system's gain at inputs across its scale, with the tuned
+// breakpoints and with the same scale and range but uniform breakpoints (1/3, 2/3), so the
+// difference is what the breakpoints' move does to the gain.
+void schedules(const controller::ControllerConfig& tuned) {
+  const double z[] = {0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0};
+  std::printf(
+      "\n#### The tuned schedules (valve 1): gain at input z x input_scale, tuned breakpoints / uniform "
+      "breakpoints\n\n| system | input_scale |");
+  for (double x : z) std::printf(" z = %.2f |", x);
+  std::printf("\n|---|---|");
+  for (std::size_t i = 0; i < std::size(z); ++i) std::printf("---|");
+  std::printf("\n");
+  const controller::FuzzySystemConfig* t[4] = {&tuned.smfc.c1, &tuned.smfc.valve[0].alpha1, &tuned.smfc.valve[0].alpha2,
+                                               &tuned.smfc.valve[0].lambda};
+  const char* names[4] = {"c1", "alpha1", "alpha2", "lambda"};
+  for (int i = 0; i < 4; ++i) {
+    controller::FuzzySystemConfig u = *t[i];
+    u.in_b1 = u.out_b1 = 1.0 / 3.0;
+    u.in_b2 = u.out_b2 = 2.0 / 3.0;
+    const controller::FuzzyGainTuner a(*t[i]), b(u);
+    std::printf("| %s | %.4g |", names[i], t[i]->input_scale);
+    for (double x : z) std::printf(" %.4g / %.4g |", a.gain(x * t[i]->input_scale), b.gain(x * t[i]->input_scale));
+    std::printf("\n");
+  }
 }
 
 // What the tuned breakpoints do: the tuned SMFC again with some of its membership breakpoints put
@@ -707,6 +735,7 @@ int main(int argc, char** argv) {
   table("Held out (never seen by the objective)", entries, true);
   judged_sums(entries);
   memberships(tuned.at(Preset::smfc).start, tuned.at(Preset::smfc).best);
+  schedules(tuned.at(Preset::smfc).best);
   breakpoint_ablation(truth, entries.back(), in_sample, held_out, e.threads);
   print_bars(entries);
   return 0;
