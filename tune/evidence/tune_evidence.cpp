@@ -10,7 +10,7 @@
 //                            [--share-valves 1|0]
 //                            [--deadband-inverse equivalent|total] [--equivalent 1|0] [--tune-beta 0|1]
 //                            [--pareto-stage 1|0] [--pareto-regret-weight 10]
-//                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret]
+//                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret] [--pareto-against-warm 0|1]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
 // control built on the model; with --equivalent 0 all but the model-based SMC feedback only) on
 // the model at the same budget and objective, the SMFC
@@ -340,6 +340,7 @@ struct EvidenceOptions {
                                 // what round 1 left of --budget
   double pareto_regret_weight = 10.0;                                  // the Pareto round's regret weight
   tune::CaseAggregate pareto_aggregate = tune::CaseAggregate::regret;  // soft_max: a plain second round (ablation)
+  bool pareto_against_warm = false;  // 1: that round's yardstick is the per-case best of the result and its warm starts
   bool tune_beta = false;  // 1: the SMC's and the SMFCs' beta ratios tuned too (the PI and model-based SMC have none)
   bool equivalent = true;  // 0: PI, SMC and the SMFCs feedback only (the model-based SMC keeps its model)
   controller::DeadbandInverse deadband_inverse = controller::DeadbandInverse::equivalent;  // of every tuned start
@@ -422,7 +423,9 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.pareto_regret_weight = std::stod(v);
     else if (is("--pareto-aggregate")) {
       if (!aggregate_option(k, v, e.pareto_aggregate)) return false;
-    } else if (is("--tune-beta"))
+    } else if (is("--pareto-against-warm"))
+      e.pareto_against_warm = std::stoi(v) != 0;
+    else if (is("--tune-beta"))
       e.tune_beta = std::stoi(v) != 0;
     else if (is("--equivalent"))
       e.equivalent = std::stoi(v) != 0;
@@ -499,8 +502,11 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     if (e.common_baseline) o.baselines = yardstick;
     if (pareto) {
       // The library's Pareto stage run after every controller's round 1, with its aggregate.
+      // The warm starts given to this round (--pareto-against-warm 1) join its yardstick instead.
+      const std::vector<controller::ControllerConfig> others = std::move(o.warm_starts);
       o = tune::pareto_stage_options(o, *from, b);
       o.objective.case_aggregate = e.pareto_aggregate;
+      o.baselines.insert(o.baselines.end(), others.begin(), others.end());
     }
     for (const auto& x : e.objective_extra) o.objective.scenarios.push_back(x);
     if (e.train_extra) {
@@ -539,10 +545,13 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
   }
   if (e.pareto_budget != 0) {
     std::map<Preset, controller::ControllerConfig> first;
+    std::map<Preset, std::vector<controller::ControllerConfig>> against;  // round-1 results, before any round 2
     for (Preset p : kOrder) first[p] = tuned[p].best;
+    if (e.pareto_against_warm)
+      for (Preset p : kOrder) against[p] = warm_of(p);
     for (Preset p : kOrder) {
       const long long b = e.pareto_budget > 0 ? e.pareto_budget : budget - used[p];
-      if (b > 0) run(p, {}, b, &first[p], true);
+      if (b > 0) run(p, against[p], b, &first[p], true);
     }
   }
   for (Preset p : kOrder) {
