@@ -17,6 +17,7 @@
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
 // on the simulated rig (the truth: --plant, with sensor noise and converters) on the six
 // reference cases and the held-out set, and prints the tables and the bars as Markdown.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -152,50 +153,27 @@ void table(const char* title, const std::vector<Entry>& entries, bool held_out) 
   }
 }
 
+// The SMFC's four fuzzy systems of valve 1, in the order of kSystemNames.
+const char* const kSystemNames[4] = {"c1", "alpha1", "alpha2", "lambda"};
+std::array<const controller::FuzzySystemConfig*, 4> valve1_systems(const controller::ControllerConfig& c) {
+  return {&c.smfc.c1, &c.smfc.valve[0].alpha1, &c.smfc.valve[0].alpha2, &c.smfc.valve[0].lambda};
+}
+
 void memberships(const controller::ControllerConfig& before, const controller::ControllerConfig& after) {
   std::printf("\n#### SMFC memberships before -> after (valve 1; input scale, breakpoints, gain range)\n\n");
   std::printf(
       "| system | input_scale | in_b1 | in_b2 | out_b1 | out_b2 | gain_min | gain_max "
       "|\n|---|---|---|---|---|---|---|---|\n");
-  const controller::FuzzySystemConfig* b[4] = {&before.smfc.c1, &before.smfc.valve[0].alpha1,
-                                               &before.smfc.valve[0].alpha2, &before.smfc.valve[0].lambda};
-  const controller::FuzzySystemConfig* a[4] = {&after.smfc.c1, &after.smfc.valve[0].alpha1, &after.smfc.valve[0].alpha2,
-                                               &after.smfc.valve[0].lambda};
-  const char* names[4] = {"c1", "alpha1", "alpha2", "lambda"};
+  const auto b = valve1_systems(before);
+  const auto a = valve1_systems(after);
   for (int i = 0; i < 4; ++i)
     std::printf(
         "| %s | %.4g -> %.4g | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.3f -> %.3f | %.4g -> %.4g | %.4g -> %.4g "
         "|\n",
-        names[i], b[i]->input_scale, a[i]->input_scale, b[i]->in_b1, a[i]->in_b1, b[i]->in_b2, a[i]->in_b2,
+        kSystemNames[i], b[i]->input_scale, a[i]->input_scale, b[i]->in_b1, a[i]->in_b1, b[i]->in_b2, a[i]->in_b2,
         b[i]->out_b1, a[i]->out_b1, b[i]->out_b2, a[i]->out_b2, b[i]->gain_min, a[i]->gain_min, b[i]->gain_max,
         a[i]->gain_max);
   std::printf("\neps %.4g -> %.4g\n", before.smfc.eps, after.smfc.eps);
-}
-
-// The tuned schedules of valve 1: each system's gain at inputs across its scale, with the tuned
-// breakpoints and with the same scale and range but uniform breakpoints (1/3, 2/3), so the
-// difference is what the breakpoints' move does to the gain.
-void schedules(const controller::ControllerConfig& tuned) {
-  const double z[] = {0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0};
-  std::printf(
-      "\n#### The tuned schedules (valve 1): gain at input z x input_scale, tuned breakpoints / uniform "
-      "breakpoints\n\n| system | input_scale |");
-  for (double x : z) std::printf(" z = %.2f |", x);
-  std::printf("\n|---|---|");
-  for (std::size_t i = 0; i < std::size(z); ++i) std::printf("---|");
-  std::printf("\n");
-  const controller::FuzzySystemConfig* t[4] = {&tuned.smfc.c1, &tuned.smfc.valve[0].alpha1, &tuned.smfc.valve[0].alpha2,
-                                               &tuned.smfc.valve[0].lambda};
-  const char* names[4] = {"c1", "alpha1", "alpha2", "lambda"};
-  for (int i = 0; i < 4; ++i) {
-    controller::FuzzySystemConfig u = *t[i];
-    u.in_b1 = u.out_b1 = 1.0 / 3.0;
-    u.in_b2 = u.out_b2 = 2.0 / 3.0;
-    const controller::FuzzyGainTuner a(*t[i]), b(u);
-    std::printf("| %s | %.4g |", names[i], t[i]->input_scale);
-    for (double x : z) std::printf(" %.4g / %.4g |", a.gain(x * t[i]->input_scale), b.gain(x * t[i]->input_scale));
-    std::printf("\n");
-  }
 }
 
 // What the tuned breakpoints do: the tuned SMFC again with some of its membership breakpoints put
@@ -222,6 +200,32 @@ controller::ControllerConfig uniform_breakpoints(controller::ControllerConfig c,
     if (outputs) f.out_b1 = 1.0 / 3.0, f.out_b2 = 2.0 / 3.0;
   });
   return c;
+}
+
+// The tuned schedules of valve 1: each system's gain at inputs across its scale, with the tuned
+// breakpoints and with the same scale and range but uniform breakpoints (1/3, 2/3), so the
+// difference is what the breakpoints' move does to the gain.
+void schedules(const controller::ControllerConfig& tuned) {
+  const double z[] = {0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0};
+  std::printf(
+      "\n#### The tuned schedules (valve 1): gain at input z x input_scale, tuned breakpoints / uniform "
+      "breakpoints\n\n| system | input_scale |");
+  for (double x : z) std::printf(" z = %.2f |", x);
+  std::printf("\n|---|---|");
+  for (std::size_t i = 0; i < std::size(z); ++i) std::printf("---|");
+  std::printf("\n");
+  const controller::ControllerConfig uniform = uniform_breakpoints(tuned, 0xfu, true, true);
+  const auto t = valve1_systems(tuned);
+  const auto u = valve1_systems(uniform);
+  for (int i = 0; i < 4; ++i) {
+    const controller::FuzzyGainTuner a(*t[i]), b(*u[i]);
+    std::printf("| %s | %.4g |", kSystemNames[i], t[i]->input_scale);
+    for (double x : z) {
+      const double input = x * t[i]->input_scale;
+      std::printf(" %.4g / %.4g |", a.gain(input), b.gain(input));
+    }
+    std::printf("\n");
+  }
 }
 
 controller::ControllerConfig closed_ranges(controller::ControllerConfig c) {
