@@ -115,6 +115,18 @@ void BM_SmfcStepEquivalent(benchmark::State& state) {
 }
 BENCHMARK(BM_SmfcStepEquivalent)->Arg(0)->Arg(1);
 
+// The same with the active damping on (the net force error washed out, two more flow-law
+// inverses per step).
+void BM_SmfcStepEquivalentDamped(benchmark::State& state) {
+  SmfcConfig config;
+  config.equivalent.enabled = true;
+  config.equivalent.damping_per_s = 10.0;
+  SmfcController c(config);
+  bench_step(state, c);
+  state.SetLabel("4 tuners + equivalent control + active damping");
+}
+BENCHMARK(BM_SmfcStepEquivalentDamped);
+
 void BM_PiStepEquivalent(benchmark::State& state) {
   PiConfig config;
   config.equivalent.enabled = true;

@@ -47,6 +47,8 @@ void read_equivalent(TableReader& root, EquivalentControlConfig& e) {
   e.preview_s = t->number("preview_s", e.preview_s);
   e.friction_share = t->number("friction_share", e.friction_share);
   e.deadband_share = t->number("deadband_share", e.deadband_share);
+  e.damping_per_s = t->number("damping_per_s", e.damping_per_s);
+  e.damping_washout_hz = t->number("damping_washout_hz", e.damping_washout_hz);
   if (t->has("deadband_inverse")) {
     const std::string name = t->string("deadband_inverse", "");
     const auto mode = parse_deadband_inverse(name);
@@ -86,6 +88,8 @@ std::string equivalent_to_toml(const EquivalentControlConfig& e) {
       << "preview_s = " << exact_double(e.preview_s) << "  # s, beyond the valve lag and the force filter's lag\n"
       << "friction_share = " << exact_double(e.friction_share) << "\n"
       << "deadband_share = " << exact_double(e.deadband_share) << "\n"
+      << "damping_per_s = " << exact_double(e.damping_per_s) << "  # 1/s, active damping (0: off)\n"
+      << "damping_washout_hz = " << exact_double(e.damping_washout_hz) << "  # Hz, the damping ignores slower errors\n"
       << "deadband_inverse = \"" << to_string(e.deadband_inverse)
       << "\"  # of the feedforward opening alone (equivalent) or of it plus the feedback (total)\n"
       << "\n[equivalent.plant]  # the plant the equivalent control was built for\n";

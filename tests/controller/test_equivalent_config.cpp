@@ -48,6 +48,8 @@ TEST(EquivalentConfig, EveryKindRoundTripsWithTheEmbeddedPlantExactly) {
       e.preview_s = 0.01 * (u(rng) - 0.8);
       e.friction_share = u(rng) - 0.5;
       e.deadband_share = u(rng);
+      e.damping_per_s = 40.0 * (u(rng) - 0.8);
+      e.damping_washout_hz = 10.0 * u(rng);
       e.deadband_inverse = trial % 4 < 2 ? DeadbandInverse::total : DeadbandInverse::equivalent;
       const SwitchingMode mode = trial % 3 == 0 ? SwitchingMode::sign : SwitchingMode::boundary_layer;
       if (c.kind == ControllerKind::smc) c.smc.switching = mode;
@@ -142,6 +144,8 @@ TEST(EquivalentConfig, BadKeysAndValuesAreRefusedWithPositionAndKey) {
       {"kind = \"smc\"\n[smc]\nswitching = \"smooth\"\n", "bad.toml:3:", "smc.switching"},
       {"kind = \"pi\"\n[equivalent]\ndeadband_inverse = \"feedback\"\n", "bad.toml:3:", "equivalent.deadband_inverse"},
       {"kind = \"pi\"\n[equivalent]\ndeadband_inverse = 1\n", "bad.toml:3:", "equivalent.deadband_inverse"},
+      {"kind = \"smc\"\n[equivalent]\ndamping_per_s = -1.0\n", "bad.toml:3:", "equivalent.damping_per_s"},
+      {"kind = \"smfc\"\n[equivalent]\ndamping_washout_hz = 0.0\n", "bad.toml:3:", "equivalent.damping_washout_hz"},
   };
   for (const Case& c : cases) {
     const std::string why = refusal(c.text);

@@ -3,6 +3,7 @@
 // noise and converters on) the 2 Hz sine it exists for; allocation-free steps.
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -36,7 +37,30 @@ Reference sine_reference(double t, double hz) {
 
 struct LoopResult {
   double rmse_n = 0.0, iae_ns = 0.0;
+  std::vector<double> error_n;  // reference minus true contact force, each period
 };
+
+// Centred moving average over 2 h + 1 samples (shorter at the ends).
+std::vector<double> moving_average(const std::vector<double>& x, int h) {
+  std::vector<double> sum(x.size() + 1, 0.0), out(x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) sum[i + 1] = sum[i] + x[i];
+  const auto n = static_cast<long long>(x.size());
+  for (long long i = 0; i < n; ++i) {
+    const long long lo = std::max(0LL, i - h), hi = std::min(n, i + h + 1);
+    out[static_cast<std::size_t>(i)] =
+        (sum[static_cast<std::size_t>(hi)] - sum[static_cast<std::size_t>(lo)]) / static_cast<double>(hi - lo);
+  }
+  return out;
+}
+
+// RMS of the error between about 5 and 25 Hz (a 21-sample average minus a 101-sample one at
+// 1 kHz), after the first second: where the payload's resonance on the contact spring shows.
+double resonance_band_rms(const std::vector<double>& e) {
+  const std::vector<double> fast = moving_average(e, 10), slow = moving_average(e, 50);
+  double sum = 0.0;
+  for (std::size_t k = 1000; k < e.size(); ++k) sum += (fast[k] - slow[k]) * (fast[k] - slow[k]);
+  return std::sqrt(sum / static_cast<double>(e.size() - 1000));
+}
 
 // The controller on the simulated rig (noise, 12-bit converters, deadband 0.02, lag 3 ms) for
 // `duration_s` of the sine, measured like sim::run_closed_loop: true contact force at the start
@@ -53,6 +77,8 @@ LoopResult run_sine(Controller& c, double hz, double duration_s, double payload_
   plant::RigSample m = rig.read();
   c.reset(Measurement{m.t, m.f, m.p1, m.p2, m.x}, sine_reference(0.0, hz));
   double sum_sq = 0.0, sum_abs = 0.0;
+  std::vector<double> error;
+  error.reserve(static_cast<std::size_t>(periods));
   for (long long k = 0; k < periods; ++k) {
     if (k > 0) m = rig.read();
     const Reference r = sine_reference(m.t, hz);
@@ -60,10 +86,11 @@ LoopResult run_sine(Controller& c, double hz, double duration_s, double payload_
     const double e = r.f - rig.true_contact_force();
     sum_sq += e * e;
     sum_abs += std::fabs(e);
+    error.push_back(e);
     double a1, a2;
     rig.write_and_advance(u.u1, u.u2, &a1, &a2);
   }
-  return {std::sqrt(sum_sq / static_cast<double>(periods)), sum_abs * dt};
+  return {std::sqrt(sum_sq / static_cast<double>(periods)), sum_abs * dt, std::move(error)};
 }
 
 EquivalentControlConfig enabled_equivalent() {
@@ -351,6 +378,29 @@ TEST(EquivalentControl, AloneFollowsTheTwoHertzSineFarBetterThanFeedback) {
   EXPECT_GT(run_sine(no_deadband, 2.0, 5.0).rmse_n, 1.5 * ff_rmse);
 }
 
+// With a payload the piston is a lightly damped mass on the contact spring (11 Hz at 1.5 kg on
+// the simulated rig) that friction keeps ringing; a feedforward cannot damp it. The active
+// damping (net force fed back into the pressure force rate) must cut that ringing and, on a
+// 1 Hz sine, the tracking error with it.
+TEST(EquivalentControl, ActiveDampingDampsThePayloadResonance) {
+  PiConfig plain;
+  plain.equivalent = enabled_equivalent();
+  PiConfig damped = plain;
+  damped.equivalent.damping_per_s = 20.0;
+  PiController without(plain), with(damped);
+  const LoopResult a = run_sine(without, 1.0, 5.0, 1.5), b = run_sine(with, 1.0, 5.0, 1.5);
+  const double ring_a = resonance_band_rms(a.error_n), ring_b = resonance_band_rms(b.error_n);
+  std::printf("1 Hz sine at 1.5 kg: 5-25 Hz error %.2f -> %.2f N RMS, IAE %.1f -> %.1f N s\n", ring_a, ring_b, a.iae_ns,
+              b.iae_ns);
+  EXPECT_LT(ring_b, 0.7 * ring_a);
+  EXPECT_LT(b.iae_ns, a.iae_ns);
+  // Off, it is not there: damping_per_s = 0 gives the same commands whatever the washout.
+  PiConfig off = plain;
+  off.equivalent.damping_washout_hz = 3.0;
+  PiController plain_again(plain), off_again(off);
+  EXPECT_EQ(run_sine(plain_again, 1.0, 1.0, 1.5).error_n, run_sine(off_again, 1.0, 1.0, 1.5).error_n);
+}
+
 TEST(EquivalentControl, StepsAllocateNothingAndAreDeterministic) {
   PiConfig pi;
   pi.equivalent = enabled_equivalent();
@@ -361,6 +411,7 @@ TEST(EquivalentControl, StepsAllocateNothingAndAreDeterministic) {
   smfc.share_valve_tuners = false;
   SmfcConfig smfc_total = smfc;
   smfc_total.equivalent.deadband_inverse = DeadbandInverse::total;
+  smfc_total.equivalent.damping_per_s = 20.0;  // the active damping's path too
   const std::unique_ptr<Controller> controllers[] = {std::make_unique<PiController>(pi), make_smc(smc), make_smfc(smfc),
                                                      make_smfc(smfc_total)};
   for (const auto& c : controllers) {

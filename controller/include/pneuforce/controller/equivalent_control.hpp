@@ -37,6 +37,13 @@ struct EquivalentControlConfig {
   double preview_s = 0.0;       // extra preview beyond the valve lag and the force filter's lag, [0, 0.05]
   double friction_share = 1.0;  // share of the identified friction compensated, [0, 1.5]
   double deadband_share = 1.0;  // share of the identified valve deadband inverted, [0, 1.5]
+  // Active damping of the payload on the contact spring, 1/s, [0, 1000]; 0 is off: the pressure
+  // force rate asked for gains damping_per_s * (net force needed - net force measured), the net
+  // force on the piston being Fp - F (pressures and contact force, no differentiation). That is
+  // acceleration feedback, so the pressure force gets a term -damping_per_s*(M + payload)*v
+  // ("Active damping" in docs/controller.md).
+  double damping_per_s = 0.0;
+  double damping_washout_hz = 8.0;  // the damping ignores the net force error below this, (0, 100] Hz
   DeadbandInverse deadband_inverse = DeadbandInverse::equivalent;
   // Refuses an invalid plant (key "plant.<name>"), a zero conductance ("plant.c_fill1", ...:
   // the flow law has no inverse), shares and preview outside their ranges; checked even when
@@ -45,6 +52,7 @@ struct EquivalentControlConfig {
   friend bool operator==(const EquivalentControlConfig& a, const EquivalentControlConfig& b) {
     return a.enabled == b.enabled && a.plant.values == b.plant.values && a.gain == b.gain &&
            a.preview_s == b.preview_s && a.friction_share == b.friction_share && a.deadband_share == b.deadband_share &&
+           a.damping_per_s == b.damping_per_s && a.damping_washout_hz == b.damping_washout_hz &&
            a.deadband_inverse == b.deadband_inverse;
   }
 };
@@ -58,6 +66,7 @@ bool same_geometry(const plant::Params& built_for, const plant::Params& rig, std
 inline constexpr double kMaxEquivalentGain = 1.5;
 inline constexpr double kMaxPreviewS = 0.05;
 inline constexpr double kMaxShare = 1.5;
+inline constexpr double kMaxDampingPerS = 1000.0;
 
 // The reference and its derivatives Taylor-expanded `horizon_s` ahead (third order in f).
 struct PreviewedReference {
@@ -87,7 +96,9 @@ struct EquivalentControlTerms {
   double velocity_mps = 0.0, acceleration_mps2 = 0.0, jerk_mps3 = 0.0;  // desired piston motion
   double pressure_force_n = 0.0;                                        // A1 (p1 - pa) - A2 (p2 - pa) needed
   double pressure_force_rate_nps = 0.0;                                 // its rate
-  double dp1_paps = 0.0, dp2_paps = 0.0;                                // chamber pressure rates
+  double net_force_error_n = 0.0;         // (Fp - F) needed minus measured, what the active damping acts on
+  double damping_rate_nps = 0.0;          // the pressure force rate the active damping adds
+  double dp1_paps = 0.0, dp2_paps = 0.0;  // chamber pressure rates
   double mdot1_kgps = 0.0, mdot2_kgps = 0.0;
   double xi1 = 0.0, xi2 = 0.0;  // spool openings (after the gain)
   double u1 = 0.0, u2 = 0.0;    // commands (deadband inverted)
@@ -116,12 +127,16 @@ class EquivalentControl {
   const EquivalentControlTerms& terms() const { return terms_; }
 
  private:
+  double damping_rate(double f_measured, double p1, double p2);
+  void add_damping_openings(double v1, double v2, double p1, double p2, double xi1, double xi2);
+
   EquivalentControlConfig config_{};
   plant::Model<double> model_{plant::simulated_rig_params()};
   double horizon_s_ = 0.0, period_s_ = 1.0e-3, deadband_ = 0.0;
   double inv_stiffness_ = 1.0e-4, mass_kg_ = 0.6, half_inv_area1_ = 0.0, half_inv_area2_ = 0.0, flow_scale_ = 0.0;
-  double last_f_ = 0.0;                                  // references without derivatives
-  double last_p1_ = 0.0, last_p2_ = 0.0, last_x_ = 0.0;  // held when a sample is not finite
+  double washout_alpha_ = 0.0, net_error_low_ = 0.0;                     // the damping's washout (low-passed error)
+  double last_f_ = 0.0;                                                  // references without derivatives
+  double last_p1_ = 0.0, last_p2_ = 0.0, last_x_ = 0.0, last_fm_ = 0.0;  // held when a sample is not finite
   EquivalentControlTerms terms_{};
 };
 
