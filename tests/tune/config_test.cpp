@@ -44,6 +44,7 @@ threads = 1
 [parameters]
 share_valves = false
 filter_hz = true
+damping = false
 min_gap = 0.05
 [parameters.lambda]
 gain_min = false
@@ -73,6 +74,7 @@ sigma_scale = 2
   EXPECT_EQ(o.objective.threads, 1);
   EXPECT_FALSE(o.parameters.share_valves);
   EXPECT_TRUE(o.parameters.filter_hz);
+  EXPECT_FALSE(o.parameters.damping);
   EXPECT_FALSE(o.parameters.lambda.gain_min);
   EXPECT_TRUE(o.parameters.lambda.gain_max);
   EXPECT_EQ(o.parameters.bounds.at("eps"), (std::pair{1.0, 100.0}));

@@ -1,4 +1,4 @@
-// Presets, warm-start embeddings and the new coordinates: the equivalent control's four, the
+// Presets, warm-start embeddings and the new coordinates: the equivalent control's six, the
 // fixed-gain ablation (gain_min = gain_max at every box point), the model-based SMC (alpha = 0
 // stays 0), and the groups the staged search moves.
 #include <gtest/gtest.h>
@@ -20,16 +20,25 @@ std::vector<double> random_point(int n, std::mt19937& rng) {
   return t;
 }
 
-TEST(Presets, EquivalentControlAddsItsFourCoordinatesOnThePlantTunedOn) {
+TEST(Presets, EquivalentControlAddsItsSixCoordinatesOnThePlantTunedOn) {
   plant::Params lab = plant::simulated_rig_params();
   lab[plant::ParamId::coulomb_n] *= 1.5;
   for (Preset p : {Preset::pi, Preset::smc, Preset::smfc}) {
     const TunePreset off = make_preset(p, lab, false), on = make_preset(p, lab, true);
     const Parameterisation a(off.start, off.parameters), b(on.start, on.parameters);
-    EXPECT_EQ(b.dimension(), a.dimension() + 4) << to_string(p);
-    const auto& last = b.coordinates().back();
-    EXPECT_EQ(last.name, "equivalent.deadband_share");
-    EXPECT_EQ(last.group, CoordinateGroup::core);
+    EXPECT_EQ(b.dimension(), a.dimension() + 6) << to_string(p);
+    // The four of the feedforward with the core gains, the active damping's two a stage later.
+    const auto& coords = b.coordinates();
+    const std::size_t n = coords.size();
+    EXPECT_EQ(coords[n - 3].name, "equivalent.deadband_share");
+    EXPECT_EQ(coords[n - 3].group, CoordinateGroup::core);
+    EXPECT_EQ(coords[n - 2].name, "equivalent.damping_per_s");
+    EXPECT_EQ(coords[n - 1].name, "equivalent.damping_washout_hz");
+    EXPECT_EQ(coords[n - 1].group, CoordinateGroup::scales);
+    // Switched off, the damping keeps the start's (off) and the box has the four.
+    TunePreset without = on;
+    without.parameters.damping = false;
+    EXPECT_EQ(Parameterisation(without.start, without.parameters).dimension(), a.dimension() + 4);
     std::mt19937 rng(3);
     for (int k = 0; k < 50; ++k) {
       const auto c = b.to_config(random_point(b.dimension(), rng));
@@ -50,7 +59,8 @@ TEST(Presets, ModelBasedSmcIsPureSwitchingPlusEquivalentControl) {
   std::vector<std::string> names;
   for (const auto& c : p.coordinates()) names.push_back(c.name);
   EXPECT_EQ(names, (std::vector<std::string>{"c1", "lambda", "eps", "equivalent.gain", "equivalent.preview_s",
-                                             "equivalent.friction_share", "equivalent.deadband_share"}));
+                                             "equivalent.friction_share", "equivalent.deadband_share",
+                                             "equivalent.damping_per_s", "equivalent.damping_washout_hz"}));
   std::mt19937 rng(5);
   for (int k = 0; k < 20; ++k) {
     const auto c = p.to_config(random_point(p.dimension(), rng));
@@ -64,7 +74,7 @@ TEST(Presets, ModelBasedSmcIsPureSwitchingPlusEquivalentControl) {
 TEST(Presets, FixedGainAblationKeepsGainMinEqualToGainMax) {
   const TunePreset fx = make_preset(Preset::smfc_fixed_gains, plant::simulated_rig_params(), true);
   const Parameterisation p(fx.start, fx.parameters);
-  EXPECT_EQ(p.dimension(), 4 + 1 + 4);  // c1, alpha1, alpha2, lambda; eps; equivalent
+  EXPECT_EQ(p.dimension(), 4 + 1 + 6);  // c1, alpha1, alpha2, lambda; eps; equivalent with damping
   std::mt19937 rng(7);
   for (int k = 0; k < 50; ++k) {
     const auto t = random_point(p.dimension(), rng);
@@ -92,7 +102,7 @@ TEST(Presets, SmfcCoordinatesComeInThreeGroups) {
     }
   }
   EXPECT_EQ(counts[0], 4 + 1 + 4);  // gain_max x 4, eps, equivalent x 4
-  EXPECT_EQ(counts[1], 4 + 4);      // input_scale x 4, gain_min x 4
+  EXPECT_EQ(counts[1], 4 + 4 + 2);  // input_scale x 4, gain_min x 4, the active damping's two
   EXPECT_EQ(counts[2], 16);         // 4 breakpoints x 4 systems
 }
 

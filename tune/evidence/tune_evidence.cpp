@@ -7,7 +7,7 @@
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 //                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
 //                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
-//                            [--share-valves 1|0]
+//                            [--share-valves 1|0] [--damping 1|0]
 //                            [--deadband-inverse equivalent|total] [--equivalent 1|0] [--tune-beta 0|1]
 //                            [--pareto-stage 1|0] [--pareto-regret-weight 10]
 //                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret] [--pareto-against-warm 0|1]
@@ -346,6 +346,7 @@ struct EvidenceOptions {
   tune::CaseAggregate pareto_aggregate = tune::CaseAggregate::regret;  // soft_max: a plain second round (ablation)
   bool pareto_against_warm = false;  // 1: that round's yardstick is the per-case best of the result and its warm starts
   bool tune_beta = false;  // 1: the SMC's and the SMFCs' beta ratios tuned too (the PI and model-based SMC have none)
+  bool damping = true;     // 0: the active damping stays off (the controllers of before it)
   bool equivalent = true;  // 0: PI, SMC and the SMFCs feedback only (the model-based SMC keeps its model)
   controller::DeadbandInverse deadband_inverse = controller::DeadbandInverse::equivalent;  // of every tuned start
   std::string out_dir;  // every tuned controller written to DIR/<preset>.toml (empty: none)
@@ -431,6 +432,8 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.pareto_against_warm = std::stoi(v) != 0;
     else if (is("--tune-beta"))
       e.tune_beta = std::stoi(v) != 0;
+    else if (is("--damping"))
+      e.damping = std::stoi(v) != 0;
     else if (is("--equivalent"))
       e.equivalent = std::stoi(v) != 0;
     else if (is("--out-dir"))
@@ -490,6 +493,7 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
     o.parameters = pr.parameters;
     o.parameters.beta = e.tune_beta;
+    o.parameters.damping = e.damping;
     if (p == Preset::smfc || p == Preset::smfc_fixed_gains) o.parameters.share_valves = e.share_valves;
     if (p == Preset::smfc && !e.smfc_breakpoints)
       for (tune::SystemSelection* q :

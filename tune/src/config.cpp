@@ -199,6 +199,7 @@ void read_parameters(TableReader r, ParameterSelection& p) {
   p.filter_hz = r.boolean("filter_hz", p.filter_hz);
   p.beta = r.boolean("beta", p.beta);
   p.equivalent = r.boolean("equivalent", p.equivalent);
+  p.damping = r.boolean("damping", p.damping);
   p.smc_alpha = r.boolean("smc_alpha", p.smc_alpha);
   p.fixed_gains = r.boolean("fixed_gains", p.fixed_gains);
   p.min_gap = r.number("min_gap", p.min_gap);
@@ -344,19 +345,13 @@ std::string tune_options_to_json(const TuneOptions& o) {
   };
   nlohmann::ordered_json bounds = nlohmann::ordered_json::object();
   for (const auto& [name, lu] : p.bounds) bounds[name] = {lu.first, lu.second};
-  j["parameters"] = {{"share_valves", p.share_valves},
-                     {"eps", p.eps},
-                     {"filter_hz", p.filter_hz},
-                     {"beta", p.beta},
-                     {"equivalent", p.equivalent},
-                     {"smc_alpha", p.smc_alpha},
-                     {"fixed_gains", p.fixed_gains},
-                     {"min_gap", p.min_gap},
-                     {"c1", system(p.c1)},
-                     {"alpha1", system(p.alpha1)},
-                     {"alpha2", system(p.alpha2)},
-                     {"lambda", system(p.lambda)},
-                     {"bounds", bounds}};
+  j["parameters"] = {{"share_valves", p.share_valves}, {"eps", p.eps},
+                     {"filter_hz", p.filter_hz},       {"beta", p.beta},
+                     {"equivalent", p.equivalent},     {"damping", p.damping},
+                     {"smc_alpha", p.smc_alpha},       {"fixed_gains", p.fixed_gains},
+                     {"min_gap", p.min_gap},           {"c1", system(p.c1)},
+                     {"alpha1", system(p.alpha1)},     {"alpha2", system(p.alpha2)},
+                     {"lambda", system(p.lambda)},     {"bounds", bounds}};
   const RobustOptions& r = o.robust;
   j["robust"] = {{"variants", r.variants},
                  {"aggregate", to_string(r.aggregate)},

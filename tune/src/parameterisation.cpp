@@ -70,6 +70,8 @@ constexpr double kSmcC1[2] = {0.1, 500.0};         // 1/s
 // the extra preview up to 20 ms, several valve lags (the controller accepts up to 50 ms).
 constexpr double kEqShare[2] = {0.0, 1.5};
 constexpr double kEqPreviewS[2] = {0.0, 0.02};
+constexpr double kEqDampingPerS[2] = {0.0, 60.0};
+constexpr double kEqWashoutHz[2] = {2.0, 20.0};
 
 FuzzySystemConfig& system_of(ControllerConfig& c, int valve, int system) {
   switch (system) {
@@ -194,11 +196,11 @@ Parameterisation::Parameterisation(const ControllerConfig& start, const Paramete
       break;
     }
   }
-  if (selection.equivalent && equivalent_of(start_).enabled) add_equivalent();
+  if (selection.equivalent && equivalent_of(start_).enabled) add_equivalent(selection.damping);
   apply_bound_overrides(selection);
 }
 
-void Parameterisation::add_equivalent() {
+void Parameterisation::add_equivalent(bool damping) {
   using EC = controller::EquivalentControlConfig;
   auto member = [](double EC::*m) -> Field {
     return [m](ControllerConfig& c) -> double& { return equivalent_of(c).*m; };
@@ -210,6 +212,14 @@ void Parameterisation::add_equivalent() {
              member(&EC::friction_share));
   add_scalar("equivalent.deadband_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
              member(&EC::deadband_share));
+  if (!damping) return;
+  // In the second stage (with the scales): the multi-start searches the gains and the
+  // feedforward as without damping, and the damping is refined from there. Measured: searched
+  // with the core, it left the PI 20 N s worse held out than the PI without it.
+  add_scalar("equivalent.damping_per_s", "1/s", CoordinateScale::linear, kEqDampingPerS[0], kEqDampingPerS[1],
+             member(&EC::damping_per_s), CoordinateGroup::scales);
+  add_scalar("equivalent.damping_washout_hz", "Hz", CoordinateScale::log, kEqWashoutHz[0], kEqWashoutHz[1],
+             member(&EC::damping_washout_hz), CoordinateGroup::scales);
 }
 
 void Parameterisation::add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale, double lower,

@@ -66,6 +66,10 @@ struct ParameterSelection {
   // The equivalent control's gain, preview_s, friction_share and deadband_share, when the start
   // has it enabled (otherwise there is nothing to tune).
   bool equivalent = true;
+  // With `equivalent`: the active damping's damping_per_s and damping_washout_hz too. false keeps
+  // the start's (0 for every preset: no damping, the controllers of before 2026-12-25's seventh
+  // sitting).
+  bool damping = true;
   // SMC: alpha1 and alpha2 tuned. false keeps the start's values (the model-based SMC preset:
   // alpha = 0, equivalent control plus lambda*sat(s/eps) only).
   bool smc_alpha = true;
@@ -113,7 +117,7 @@ class Parameterisation {
 
   void add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale, double lower, double upper,
                   Field field, CoordinateGroup group = CoordinateGroup::core);
-  void add_equivalent();
+  void add_equivalent(bool damping);
   void add_system(const std::string& prefix, const SystemSelection& sel, int valve, int system);
   void add_beta(const std::string& prefix, int valve);
   void apply_bound_overrides(const ParameterSelection& selection);
