@@ -21,14 +21,18 @@ std::vector<tune::PlantVariant> nominal() {
 }
 
 const char* kind_of(const benchmark::State& state) {
-  static const char* kinds[] = {"pi", "smc", "smfc", "smfc+eq"};
+  static const char* kinds[] = {"pi", "smc", "smfc", "smfc+eq", "smfc+eq+damping"};
   return kinds[state.range(0)];
 }
 
-// 0-2: the built-in PI, SMC, SMFC; 3: the SMFC with equivalent control (what tuning now runs).
+// 0-2: the built-in PI, SMC, SMFC; 3: the SMFC with equivalent control (a tuning's start); 4: the
+// same with the active damping on (what a tuning evaluates once its damping is above 0).
 pneuforce::controller::ControllerConfig config_of(const benchmark::State& state) {
-  if (state.range(0) == 3)
-    return tune::make_preset(tune::Preset::smfc, pneuforce::plant::simulated_rig_params(), true).start;
+  if (state.range(0) >= 3) {
+    auto c = tune::make_preset(tune::Preset::smfc, pneuforce::plant::simulated_rig_params(), true).start;
+    if (state.range(0) == 4) c.smfc.equivalent.damping_per_s = 10.0;
+    return c;
+  }
   return builtin_controller_config(kind_of(state));
 }
 
@@ -83,7 +87,7 @@ void BM_SixCaseObjective(benchmark::State& state) {
   state.counters["s_per_2000_evals"] = benchmark::Counter(static_cast<double>(state.iterations()) / 2000.0,
                                                           benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_SixCaseObjective)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SixCaseObjective)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
