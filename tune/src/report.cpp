@@ -1,4 +1,5 @@
 // TuneSummary's reports, in the manner of ceres::Solver::Summary: one line, or the whole story.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -80,13 +81,16 @@ std::string TuneSummary::FullReport() const {
                   st.stage.c_str(), st.algorithm.c_str(), st.dimension, st.evaluations, st.time_s, st.stage_cost,
                   st.best_cost, to_string(st.status), st.result.c_str());
   out += "\nParameters\n";
-  out +=
-      format("  %-28s %-9s %-20s %12s %12s %12s %12s\n", "name", "unit", "scale", "lower", "upper", "start", "tuned");
+  int width = 28;  // the longest name sets the column (equivalent.damping_washout_hz is 29)
+  for (const auto& p : parameters) width = std::max(width, static_cast<int>(p.coordinate.name.size()));
+  out += format("  %-*s %-9s %-20s %12s %12s %12s %12s\n", width, "name", "unit", "scale", "lower", "upper", "start",
+                "tuned");
   for (const auto& p : parameters) {
     const bool bounded = p.coordinate.scale == CoordinateScale::linear || p.coordinate.scale == CoordinateScale::log ||
                          p.coordinate.scale == CoordinateScale::fraction;
-    out += format("  %-28s %-9s %-20s %12s %12s %12.6g %12.6g\n", p.coordinate.name.c_str(), p.coordinate.unit.c_str(),
-                  to_string(p.coordinate.scale), bounded ? format("%.4g", p.coordinate.lower).c_str() : "min_gap",
+    out += format("  %-*s %-9s %-20s %12s %12s %12.6g %12.6g\n", width, p.coordinate.name.c_str(),
+                  p.coordinate.unit.c_str(), to_string(p.coordinate.scale),
+                  bounded ? format("%.4g", p.coordinate.lower).c_str() : "min_gap",
                   bounded ? format("%.4g", p.coordinate.upper).c_str() : "min_gap", p.start, p.tuned);
   }
   episode_table(out, "Start controller, in sample", start_episodes);
