@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pneuforce/controller/force_filter.hpp"
 #include "pneuforce/core/error.hpp"
 
 namespace pneuforce::controller {
@@ -65,7 +66,7 @@ bool EquivalentControlConfig::IsValid(std::string* error) const {
   if (!in_range(friction_share, 0.0, kMaxShare)) return refuse(error, "friction_share: must lie in [0, 1.5]");
   if (!in_range(deadband_share, 0.0, kMaxShare)) return refuse(error, "deadband_share: must lie in [0, 1.5]");
   if (!in_range(damping_per_s, 0.0, kMaxDampingPerS)) return refuse(error, "damping_per_s: must lie in [0, 1000] 1/s");
-  if (!(std::isfinite(damping_washout_hz) && damping_washout_hz > 0.0 && damping_washout_hz <= 100.0))
+  if (!(std::isfinite(damping_washout_hz) && damping_washout_hz > 0.0 && damping_washout_hz <= kMaxDampingWashoutHz))
     return refuse(error, "damping_washout_hz: must lie in (0, 100] Hz");
   if (!(deadband_share * plant[ParamId::valve_deadband] < 1.0))
     return refuse(error, "deadband_share: times plant.valve_deadband must stay below 1");
@@ -98,7 +99,7 @@ EquivalentControl::EquivalentControl(const EquivalentControlConfig& config, doub
   half_inv_area1_ = 0.5 / model_.area1;
   half_inv_area2_ = 0.5 / model_.area2;
   flow_scale_ = config.gain / model_.gas_gain;
-  washout_alpha_ = 1.0 - std::exp(-kTwoPi * config.damping_washout_hz * period_s);
+  washout_alpha_ = first_order_smoothing(config.damping_washout_hz, period_s);
 }
 
 void EquivalentControl::reset(const Measurement& initial, const Reference& reference) {
@@ -146,15 +147,13 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
   t.pressure_force_n = mass * t.acceleration_mps2 + viscous * t.velocity_mps + friction + fr.f;
   t.pressure_force_rate_nps = mass * t.jerk_mps3 + (viscous + friction_slope) * t.acceleration_mps2 + fr.df;
 
-  const double p1 = held(m.p1, last_p1_), p2 = held(m.p2, last_p2_), x = held(m.x, last_x_);
-  t.damping_rate_nps = config_.damping_per_s > 0.0 ? damping_rate(held(m.f, last_fm_), p1, p2) : 0.0;
-
   // dFp = A1 dp1 - A2 dp2, half from each chamber (both valves work alike, as the feedback's
   // u2 = -u1 does).
   t.dp1_paps = t.pressure_force_rate_nps * half_inv_area1_;
   t.dp2_paps = -t.pressure_force_rate_nps * half_inv_area2_;
 
   // Chamber equations solved for the mass flows, at the measured pressures and volumes.
+  const double p1 = held(m.p1, last_p1_), p2 = held(m.p2, last_p2_), x = held(m.x, last_x_);
   const double n = p[ParamId::polytropic_n];
   const double v = t.velocity_mps;
   const double v1 = model_.volume1(x), v2 = model_.volume2(x);
@@ -166,7 +165,7 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
   t.u2 = deadband_inverse(xi2, deadband_);
   t.xi1 = xi1;
   t.xi2 = xi2;
-  if (config_.damping_per_s > 0.0) add_damping_openings(v1, v2, p1, p2, xi1, xi2);
+  if (config_.damping_per_s > 0.0) add_damping(held(m.f, last_fm_), v1, v2, p1, p2, xi1, xi2);
   return Command{t.u1, t.u2};
 }
 
@@ -188,9 +187,11 @@ double EquivalentControl::damping_rate(double f_measured, double p1, double p2) 
 // The damping's opening joins after the deadband inverse, like a feedback command: a correction
 // that flips sign with the sensor noise must not open the valve by the whole deadband each time.
 // xi1, xi2: the feedforward's own openings; chamber volumes v1, v2 and pressures p1, p2.
-void EquivalentControl::add_damping_openings(double v1, double v2, double p1, double p2, double xi1, double xi2) {
+void EquivalentControl::add_damping(double f_measured, double v1, double v2, double p1, double p2, double xi1,
+                                    double xi2) {
   EquivalentControlTerms& t = terms_;
   const plant::Params& p = model_.p;
+  t.damping_rate_nps = damping_rate(f_measured, p1, p2);
   const double md1 = flow_scale_ * v1 * t.damping_rate_nps * half_inv_area1_;
   const double md2 = -flow_scale_ * v2 * t.damping_rate_nps * half_inv_area2_;
   t.xi1 = spool_for_mass_flow(model_, t.mdot1_kgps + md1, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);

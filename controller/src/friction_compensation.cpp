@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "pneuforce/controller/force_filter.hpp"
+
 namespace pneuforce::controller {
 
 double predicted_friction_n(const FrictionCompensationConfig& c, double v) {
@@ -12,8 +14,7 @@ double predicted_friction_n(const FrictionCompensationConfig& c, double v) {
 
 FrictionCompensator::FrictionCompensator(const FrictionCompensationConfig& config, double period_s)
     : config_(config), period_s_(period_s) {
-  constexpr double kTwoPi = 6.283185307179586;
-  smoothing_ = 1.0 - std::exp(-kTwoPi * config.velocity_filter_hz * period_s);
+  smoothing_ = first_order_smoothing(config.velocity_filter_hz, period_s);
 }
 
 double FrictionCompensator::reference_velocity(const Reference& r) {

@@ -485,8 +485,11 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
   std::map<Preset, long long> used;
   std::map<Preset, double> seconds;
   std::vector<controller::ControllerConfig> yardstick = {handset_eq};
+  // pareto: the round after round 1, from `from`; `also_against` joins that round's yardstick
+  // (--pareto-against-warm).
   auto run = [&](Preset p, std::vector<controller::ControllerConfig> warm, long long b,
-                 const controller::ControllerConfig* from, bool pareto = false) {
+                 const controller::ControllerConfig* from, bool pareto = false,
+                 const std::vector<controller::ControllerConfig>& also_against = {}) {
     const tune::TunePreset pr = tune::make_preset(p, model, e.equivalent);
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
@@ -510,11 +513,9 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     if (e.common_baseline) o.baselines = yardstick;
     if (pareto) {
       // The library's Pareto stage run after every controller's round 1, with its aggregate.
-      // The warm starts given to this round (--pareto-against-warm 1) join its yardstick instead.
-      const std::vector<controller::ControllerConfig> others = std::move(o.warm_starts);
       o = tune::pareto_stage_options(o, *from, b);
       o.objective.case_aggregate = e.pareto_aggregate;
-      o.baselines.insert(o.baselines.end(), others.begin(), others.end());
+      o.baselines.insert(o.baselines.end(), also_against.begin(), also_against.end());
     }
     for (const auto& x : e.objective_extra) o.objective.scenarios.push_back(x);
     if (e.train_extra) {
@@ -559,7 +560,7 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
       for (Preset p : kOrder) against[p] = warm_of(p);
     for (Preset p : kOrder) {
       const long long b = e.pareto_budget > 0 ? e.pareto_budget : budget - used[p];
-      if (b > 0) run(p, against[p], b, &first[p], true);
+      if (b > 0) run(p, {}, b, &first[p], true, against[p]);
     }
   }
   for (Preset p : kOrder) {

@@ -148,12 +148,14 @@ std::string controller_terms(const ControllerConfig& c) {
     }
   }
   const EquivalentControlConfig& eq = equivalent_of(c);
-  if (eq.enabled)
+  if (!eq.enabled) {
+    out += ", feedback only";
+  } else {
     out += format(" + equivalent control (gain %.3g, preview %.3g ms, friction %.3g, deadband %.3g)", eq.gain,
                   1e3 * eq.preview_s, eq.friction_share, eq.deadband_share);
-  if (eq.enabled && eq.damping_per_s > 0.0)
-    out += format(" + active damping (%.3g 1/s above %.3g Hz)", eq.damping_per_s, eq.damping_washout_hz);
-  if (!eq.enabled) out += ", feedback only";
+    if (eq.damping_per_s > 0.0)
+      out += format(" + active damping (%.3g 1/s above %.3g Hz)", eq.damping_per_s, eq.damping_washout_hz);
+  }
   const bool friction = (c.kind == ControllerKind::smc && c.smc.friction.enabled) ||
                         (c.kind == ControllerKind::smfc && c.smfc.friction.enabled);
   if (friction) out += " + friction compensation";

@@ -67,6 +67,7 @@ inline constexpr double kMaxEquivalentGain = 1.5;
 inline constexpr double kMaxPreviewS = 0.05;
 inline constexpr double kMaxShare = 1.5;
 inline constexpr double kMaxDampingPerS = 1000.0;
+inline constexpr double kMaxDampingWashoutHz = 100.0;
 
 // The reference and its derivatives Taylor-expanded `horizon_s` ahead (third order in f).
 struct PreviewedReference {
@@ -97,7 +98,7 @@ struct EquivalentControlTerms {
   double pressure_force_n = 0.0;                                        // A1 (p1 - pa) - A2 (p2 - pa) needed
   double pressure_force_rate_nps = 0.0;                                 // its rate
   double net_force_error_n = 0.0;         // (Fp - F) needed minus measured, what the active damping acts on
-  double damping_rate_nps = 0.0;          // the pressure force rate the active damping adds
+  double damping_rate_nps = 0.0;          // the pressure force rate the active damping adds (0 when off)
   double dp1_paps = 0.0, dp2_paps = 0.0;  // chamber pressure rates
   double mdot1_kgps = 0.0, mdot2_kgps = 0.0;
   double xi1 = 0.0, xi2 = 0.0;  // spool openings (after the gain)
@@ -128,7 +129,7 @@ class EquivalentControl {
 
  private:
   double damping_rate(double f_measured, double p1, double p2);
-  void add_damping_openings(double v1, double v2, double p1, double p2, double xi1, double xi2);
+  void add_damping(double f_measured, double v1, double v2, double p1, double p2, double xi1, double xi2);
 
   EquivalentControlConfig config_{};
   plant::Model<double> model_{plant::simulated_rig_params()};

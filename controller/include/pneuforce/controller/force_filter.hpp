@@ -6,6 +6,13 @@
 
 namespace pneuforce::controller {
 
+// The factor of y += a (x - y), the exact discretisation of 1/(tau s + 1) under a held input, for
+// a corner at `corner_hz` sampled every `period_s`.
+inline double first_order_smoothing(double corner_hz, double period_s) {
+  constexpr double kTwoPi = 6.283185307179586;
+  return 1.0 - std::exp(-kTwoPi * corner_hz * period_s);
+}
+
 class ForceSignals {
  public:
   ForceSignals() = default;
@@ -13,9 +20,7 @@ class ForceSignals {
 
   void configure(double filter_hz, double period_s) {
     period_s_ = period_s;
-    // Exact discretisation of 1/(tau s + 1) under a held input.
-    constexpr double kTwoPi = 6.283185307179586;
-    smoothing_ = filter_hz > 0.0 ? 1.0 - std::exp(-kTwoPi * filter_hz * period_s) : 1.0;
+    smoothing_ = filter_hz > 0.0 ? first_order_smoothing(filter_hz, period_s) : 1.0;
   }
 
   void reset(double measured_force, double reference_force) {
