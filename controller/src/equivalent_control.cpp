@@ -115,7 +115,9 @@ void EquivalentControl::reset(const Measurement& initial, const Reference& refer
 
 Command EquivalentControl::combine(const Command& eq, double fb1, double fb2) const {
   if (config_.enabled && config_.deadband_inverse == DeadbandInverse::total)
-    return Command{deadband_inverse(terms_.xi1 + fb1, deadband_), deadband_inverse(terms_.xi2 + fb2, deadband_)};
+    return Command{
+        std::clamp(deadband_inverse(terms_.xi1 - terms_.damping_xi1 + fb1, deadband_) + terms_.damping_xi1, -1.0, 1.0),
+        std::clamp(deadband_inverse(terms_.xi2 - terms_.damping_xi2 + fb2, deadband_) + terms_.damping_xi2, -1.0, 1.0)};
   return Command{std::clamp(eq.u1 + fb1, -1.0, 1.0), std::clamp(eq.u2 + fb2, -1.0, 1.0)};
 }
 
@@ -196,6 +198,8 @@ void EquivalentControl::add_damping(double f_measured, double v1, double v2, dou
   const double md2 = -flow_scale_ * v2 * t.damping_rate_nps * half_inv_area2_;
   t.xi1 = spool_for_mass_flow(model_, t.mdot1_kgps + md1, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);
   t.xi2 = spool_for_mass_flow(model_, t.mdot2_kgps + md2, p2, p[ParamId::c_fill2], p[ParamId::c_exh2]);
+  t.damping_xi1 = t.xi1 - xi1;
+  t.damping_xi2 = t.xi2 - xi2;
   t.u1 = std::clamp(t.u1 + (t.xi1 - xi1), -1.0, 1.0);
   t.u2 = std::clamp(t.u2 + (t.xi2 - xi2), -1.0, 1.0);
 }

@@ -236,6 +236,40 @@ TEST(DeadbandInverse, OnTheTotalCommandAFeedbackSmallerThanTheDeadbandOpensTheVa
   EXPECT_EQ(off.combine(Command{}, 3.0, -3.0).u2, -1.0);
 }
 
+// The active damping's opening flips sign with the sensor noise in a hold. On the total command
+// the feedback goes through the deadband inverse, but the damping must still join after it: a
+// damping opening smaller than the deadband stays in the deadband instead of opening the valve
+// by the whole deadband each period.
+TEST(DeadbandInverse, OnTheTotalCommandTheDampingStillJoinsAfterTheInverse) {
+  const plant::Model<double>& m = rig_model();
+  const double d = plant::simulated_rig_params()[ParamId::valve_deadband];
+  const plant::State<double> s = plant::initial_state(m, 150.0);
+  Reference hold;
+  hold.f = 150.0;
+  hold.has_derivatives = true;
+  EquivalentControlConfig cfg = enabled_equivalent();
+  cfg.deadband_inverse = DeadbandInverse::total;
+  cfg.damping_per_s = 20.0;
+  EquivalentControl e(cfg, 100.0, 1e-3);
+  e.reset(Measurement{0.0, 150.0, s.p1, s.p2, s.x}, hold);
+  // The force sensor reads 2 N above the pressures' balance: a net force error, a damping opening.
+  const Measurement m1{1e-3, 152.0, s.p1, s.p2, s.x};
+  const Command eq = e.step(m1, hold);
+  const EquivalentControlTerms& t = e.terms();
+  ASSERT_NE(t.damping_xi1, 0.0);
+  ASSERT_LT(std::fabs(t.damping_xi1), d);
+  ASSERT_NEAR(t.xi1 - t.damping_xi1, 0.0, 1e-15);  // the feedforward asks for no flow
+  const Command no_fb = e.combine(eq, 0.0, 0.0);
+  EXPECT_NEAR(no_fb.u1, t.damping_xi1, 1e-15);
+  EXPECT_EQ(m.deadband(no_fb.u1), 0.0);  // eaten by the deadband, as in `equivalent`
+  EXPECT_NEAR(no_fb.u2, t.damping_xi2, 1e-15);
+  // The feedback is inverted on its own and the damping added: fb reaches the spool.
+  const double fb = 0.5 * d;
+  const Command with_fb = e.combine(eq, fb, -fb);
+  EXPECT_NEAR(with_fb.u1, deadband_inverse(fb, d) + t.damping_xi1, 1e-15);
+  EXPECT_NEAR(with_fb.u2, deadband_inverse(-fb, d) + t.damping_xi2, 1e-15);
+}
+
 TEST(Preview, TaylorOfASineMatchesTheSineAhead) {
   // The default horizon at 50 Hz filtering: lag 3 ms + 1/(2 pi 50) = 6.18 ms, plus 5 ms extra.
   const double w = 2.0 * kPi * 2.0;

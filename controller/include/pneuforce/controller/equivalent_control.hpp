@@ -5,7 +5,8 @@
 // needs, the pressure force and its rate, the two chamber pressure rates, the mass flows and,
 // through the inverse of the ISO 6358 flow law and of the valve deadband, the two commands.
 // Every controller kind adds it to its feedback law (combine()): u_i = u_eq,i + u_feedback,i, then
-// clamped, or with the deadband inverse on the total command u_i = dbi(xi_i + u_feedback,i).
+// clamped, or with the deadband inverse on the total command u_i = dbi(xi_i + u_feedback,i) (the
+// active damping's opening joins after the inverse in both modes).
 //
 // The equations inverted are exactly those of plant::Model (plant/model.hpp): force balance,
 // chamber pressures, valve flow and deadband. The model is the embedded plant the controller was
@@ -101,8 +102,9 @@ struct EquivalentControlTerms {
   double damping_rate_nps = 0.0;          // the pressure force rate the active damping adds (0 when off)
   double dp1_paps = 0.0, dp2_paps = 0.0;  // chamber pressure rates
   double mdot1_kgps = 0.0, mdot2_kgps = 0.0;
-  double xi1 = 0.0, xi2 = 0.0;  // spool openings (after the gain)
-  double u1 = 0.0, u2 = 0.0;    // commands (deadband inverted)
+  double xi1 = 0.0, xi2 = 0.0;                  // spool openings (after the gain)
+  double damping_xi1 = 0.0, damping_xi2 = 0.0;  // the share of xi1, xi2 the active damping adds
+  double u1 = 0.0, u2 = 0.0;                    // commands (deadband inverted)
 };
 
 class EquivalentControl {
@@ -118,7 +120,8 @@ class EquivalentControl {
 
   // The valve commands from this period's feedforward `eq` (step()'s result) and the feedback
   // commands fb1, fb2, each clamped to [-1, 1]: eq + fb, or with DeadbandInverse::total the
-  // deadband inverse of the feedforward spool opening plus the feedback. Disabled: fb alone.
+  // deadband inverse of the feedforward spool opening plus the feedback, with the active
+  // damping's opening added after the inverse in both modes. Disabled: fb alone.
   Command combine(const Command& eq, double fb1, double fb2) const;
 
   bool enabled() const { return config_.enabled; }
