@@ -165,6 +165,7 @@ fixed_gains = true
 scenarios = ["sine-1hz", "smooth-steps-p1.5"]
 [validation]
 noise_draws = 6
+cases_only = true
 )",
                                            "t.toml", TuneOptions{});
   EXPECT_EQ(o.starts, 5);
@@ -180,6 +181,8 @@ noise_draws = 6
   EXPECT_DOUBLE_EQ(o.objective.regret_weight, 2.0);
   EXPECT_EQ(o.objective.noise_draws, 4);
   EXPECT_EQ(o.validation_noise_draws, 6);
+  EXPECT_TRUE(o.validation_cases_only);
+  EXPECT_FALSE(TuneOptions{}.validation_cases_only);
   EXPECT_FALSE(o.parameters.equivalent);
   EXPECT_TRUE(o.parameters.fixed_gains);
   ASSERT_EQ(o.holdout.size(), 2u);
@@ -208,6 +211,7 @@ noise_draws = 6
   EXPECT_NE(error_of("[search]\npolish_min_gain = nan\n").find("search.polish_min_gain"), std::string::npos);
   EXPECT_NE(error_of("[objective]\nnoise_draws = 0\n").find("objective.noise_draws"), std::string::npos);
   EXPECT_NE(error_of("[validation]\nnoise_draws = 0\n").find("validation.noise_draws"), std::string::npos);
+  EXPECT_NE(error_of("[validation]\ncases_only = 1\n").find("validation.cases_only"), std::string::npos);
   EXPECT_NE(error_of("[holdout]\nnoise_draws = 2\n").find("holdout.noise_draws"), std::string::npos);
   EXPECT_NE(error_of("[holdout]\nscenarios = [\"sine-lo\"]\n").find("holdout.scenarios"), std::string::npos);
 }

@@ -447,6 +447,36 @@ TEST(Tune, ValidationNeverReturnsWorseThanAWarmStart) {
   }
 }
 
+// validation_cases_only: the candidates are scored on the validation cases alone, so the result
+// is the warm start or search end that those cases favour, whatever it costs in sample.
+TEST(Tune, ValidationOnTheValidationCasesAloneChoosesOnThemAlone) {
+  auto o = short_pi_tuning(40);
+  sim::Scenario steps = *sim::find_scenario("smooth-steps-p0.5");
+  steps.duration_s = 2.0;
+  o.validation_cases_only = true;
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));  // no validation set to score on
+  EXPECT_NE(why.find("validation_cases_only"), std::string::npos) << why;
+  o.validation = {steps};
+  controller::ControllerConfig slow = controller::builtin_controller_config("pi");
+  slow.pi.ki *= 0.5;
+  o.warm_starts = {controller::builtin_controller_config("pi"), slow};
+  ASSERT_TRUE(o.IsValid(&why)) << why;
+  const TuneResult r = tune(plant::simulated_rig_params(), o);
+  const TuneSummary& s = r.summary;
+  EXPECT_GE(s.candidates, 3) << s.FullReport();
+  auto alone = o.objective;
+  alone.scenarios = {steps};
+  Objective v(testing::nominal_plant(), alone);
+  v.set_baselines(v.evaluate(r.start));
+  EXPECT_NEAR(v.cost(r.best), s.validation_cost, 1e-12);
+  for (const auto& w : o.warm_starts) EXPECT_LE(s.validation_cost, v.cost(w) + 1e-12) << s.FullReport();
+  for (const auto& st : s.stages)
+    if (st.stage.rfind("start-", 0) == 0) {
+      EXPECT_LE(s.validation_cost, v.cost(Parameterisation(r.start, o.parameters).to_config(st.best_x)) + 1e-12);
+    }
+}
+
 TEST(Tune, RobustTuningUsesTheVariants) {
   auto o = short_pi_tuning(6);
   o.robust.variants = 2;

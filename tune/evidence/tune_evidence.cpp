@@ -2,7 +2,7 @@
 //   build/tune/tune_evidence [--plant tests/data/lab_rig.toml] [--model FILE.toml]
 //                            [--budget 3000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
-//                            [--validation 0|1] [--aggregate mean|regret|soft_max|geometric]
+//                            [--validation 0|1] [--validation-only 0|1] [--aggregate mean|regret|soft_max|geometric]
 //                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 //                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
@@ -319,12 +319,13 @@ struct EvidenceOptions {
   long long budget = 3000;  // TuneOptions' default
   int threads = 2;
   bool aggregates = false;
-  bool common_baseline = true;  // every controller's case ratios against the hand-set SMFC + eq
-  bool reference_eq = true;     // every term normalised by the hand-set SMFC + eq's same term
-  int rounds = 1;               // 2: again from each result, against the per-case best of round 1
-  bool validation = true;       // candidates chosen on the default validation set (pneuforce tune's default)
-  bool tune_noisy = true;       // tune with the rig's noise and converters (seed 7; judged with seed 1)
-  bool train_extra = false;     // the validation cases join the objective instead of choosing
+  bool common_baseline = true;   // every controller's case ratios against the hand-set SMFC + eq
+  bool reference_eq = true;      // every term normalised by the hand-set SMFC + eq's same term
+  int rounds = 1;                // 2: again from each result, against the per-case best of round 1
+  bool validation = true;        // candidates chosen on the default validation set (pneuforce tune's default)
+  bool tune_noisy = true;        // tune with the rig's noise and converters (seed 7; judged with seed 1)
+  bool validation_only = false;  // candidates scored on the validation cases alone
+  bool train_extra = false;      // the validation cases join the objective instead of choosing
   std::vector<sim::Scenario> objective_extra;  // cases the objective has besides the six
   std::uint64_t tune_seed = 7;                 // the noise of the tuning objective (the judging seed is 1)
   int noise_draws = 1;                         // noise realisations per evaluation of the tuning objective
@@ -392,6 +393,8 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.rounds = std::stoi(v);
     else if (is("--validation"))
       e.validation = std::stoi(v) != 0;
+    else if (is("--validation-only"))
+      e.validation_only = std::stoi(v) != 0;
     else if (is("--tune-noisy"))
       e.tune_noisy = std::stoi(v) != 0;
     else if (is("--objective-extra"))
@@ -523,6 +526,7 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
       for (const auto& v : tune::default_validation_scenarios()) o.objective.scenarios.push_back(v);
     } else if (e.validation) {
       o.validation = tune::default_validation_scenarios();
+      o.validation_cases_only = e.validation_only;
     }
     tuned[p] = tune::tune(model, o);
     used[p] += tuned[p].summary.evaluations;

@@ -218,12 +218,15 @@ void read_parameters(TableReader r, ParameterSelection& p) {
 }
 
 // [holdout] / [validation]: `scenarios = [...]` replaces the set ([]: none); [validation] also
-// takes `noise_draws` (TuneOptions::validation_noise_draws).
-void read_scenario_table(TableReader& t, std::vector<sim::Scenario>& out, int* noise_draws = nullptr) {
+// takes `noise_draws` and `cases_only` (TuneOptions::validation_noise_draws,
+// validation_cases_only).
+void read_scenario_table(TableReader& t, std::vector<sim::Scenario>& out, int* noise_draws = nullptr,
+                         bool* cases_only = nullptr) {
   if (noise_draws) {
-    refuse_unknown(t, {"scenarios", "noise_draws"});
+    refuse_unknown(t, {"scenarios", "noise_draws", "cases_only"});
     *noise_draws =
         t.whole_number<int>("noise_draws", *noise_draws, 1.0, 1000.0, "expected a whole number in [1, 1000]");
+    if (cases_only) *cases_only = t.boolean("cases_only", *cases_only);
   } else {
     refuse_unknown(t, {"scenarios"});
   }
@@ -263,7 +266,8 @@ TuneOptions read(const toml::table& root, const std::string& source, const std::
   TableReader r(root, source);
   if (auto t = r.table("search")) read_search(*t, o);
   if (auto t = r.table("holdout")) read_scenario_table(*t, o.holdout);
-  if (auto t = r.table("validation")) read_scenario_table(*t, o.validation, &o.validation_noise_draws);
+  if (auto t = r.table("validation"))
+    read_scenario_table(*t, o.validation, &o.validation_noise_draws, &o.validation_cases_only);
   if (auto t = r.table("objective")) read_objective(*t, o.objective, config_dir);
   if (auto t = r.table("parameters")) read_parameters(*t, o.parameters);
   if (auto t = r.table("robust")) read_robust(*t, o.robust);
@@ -312,6 +316,7 @@ std::string tune_options_to_json(const TuneOptions& o) {
   for (const auto& s : o.validation) validation.push_back(s.name);
   j["validation"] = validation;
   j["validation_noise_draws"] = o.validation_noise_draws;
+  j["validation_cases_only"] = o.validation_cases_only;
   const ObjectiveOptions& b = o.objective;
   nlohmann::ordered_json scen = nlohmann::ordered_json::array();
   for (const auto& s : b.scenarios) scen.push_back(s.name);

@@ -411,6 +411,8 @@ bool TuneOptions::IsValid(std::string* error) const {
   if (restarts < 1) return refuse("restarts: must be >= 1");
   if (budget < restarts) return refuse("budget: must be >= restarts (one evaluation each)");
   if (validation_noise_draws < 1) return refuse("validation_noise_draws: must be >= 1");
+  if (validation_cases_only && validation.empty())
+    return refuse("validation_cases_only: needs validation scenarios to score the candidates on");
   if (!(xtol_rel >= 0.0 && xtol_rel < 1.0)) return refuse("xtol_rel: must lie in [0, 1) (0: by the rig)");
   if (!(polish_min_gain >= 0.0 && polish_min_gain < 1.0))
     return refuse("polish_min_gain: must lie in [0, 1) (0: by the rig)");
@@ -439,6 +441,7 @@ struct Validation {
     objective.set_baselines(baselines.empty() ? objective.evaluate(result.start) : best_per_case(objective, baselines));
   }
   static ObjectiveOptions with_validation(ObjectiveOptions o, const TuneOptions& options) {
+    if (options.validation_cases_only) o.scenarios.clear();
     o.scenarios.insert(o.scenarios.end(), options.validation.begin(), options.validation.end());
     if (o.rig == RigMode::noisy) o.noise_draws = std::max(o.noise_draws, options.validation_noise_draws);
     return o;

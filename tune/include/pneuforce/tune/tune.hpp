@@ -123,6 +123,10 @@ struct TuneOptions {
   // together, and the lowest case aggregate over both is the result (the search never sees
   // them; the held-out set, which judges, is never used to choose). Empty: the best in sample.
   std::vector<sim::Scenario> validation;
+  // true: the candidates (and the restarts) are scored on the validation cases alone, not on
+  // the objective's cases too; a choice that no in-sample fit can sway (docs/tuning.md,
+  // "Validation").
+  bool validation_cases_only = false;
   // With the rig's noise (objective.rig = noisy): the noise realisations every candidate of the
   // validation choice and of the restarts' common objective is scored on (at least the
   // objective's own noise_draws). A choice between two candidates must not hinge on one
