@@ -17,6 +17,7 @@
 // warm-started from the tuned baselines, then runs every controller and the hand-set defaults
 // on the simulated rig (the truth: --plant, with sensor noise and converters) on the six
 // reference cases and the held-out set, and prints the tables and the bars as Markdown.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -125,6 +126,37 @@ void judged_sums(const std::vector<Entry>& entries) {
     else
       std::printf("| %s | %.1f +- %.1f | %+.1f +- %.1f |\n", e.name.c_str(), m, se, dm, dse);
   }
+}
+
+// Whether the tuning's own held-out cost (on the identified model, at the tuning's noise) ranks
+// the tuned controllers as the simulated rig's held-out sums do: what a user who has only the
+// model and the tuning's report can trust. Pairs the rig cannot tell apart (within 0.05 N s) or
+// the model scores alike are left out.
+void prediction(const std::vector<Entry>& entries) {
+  std::vector<std::pair<double, double>> model_rig;  // (model's held-out cost, rig's held-out sum)
+  for (const auto& e : entries)
+    if (e.tuning)
+      model_rig.emplace_back(e.tuning->summary.holdout_cost,
+                             e.held_out_sums.empty() ? sum_iae(e.held_out) : mean_se(e.held_out_sums).first);
+  if (model_rig.size() < 2) return;
+  constexpr double kRigTie = 0.05;
+  int alike = 0, opposite = 0;
+  for (std::size_t i = 0; i < model_rig.size(); ++i)
+    for (std::size_t j = i + 1; j < model_rig.size(); ++j) {
+      const auto [mi, ri] = model_rig[i];
+      const auto [mj, rj] = model_rig[j];
+      if (std::fabs(ri - rj) < kRigTie || mi == mj) continue;
+      ((mi < mj) == (ri < rj) ? alike : opposite) += 1;
+    }
+  const auto by_model = std::min_element(model_rig.begin(), model_rig.end());
+  double rig_best = 1e300;
+  for (const auto& mr : model_rig) rig_best = std::min(rig_best, mr.second);
+  std::printf("\n#### The tuning's held-out cost (model) against the rig's held-out sums\n\n");
+  std::printf(
+      "- pairs of tuned controllers ordered alike: %d, opposite: %d (pairs within %.2f N s on the rig left out)\n",
+      alike, opposite, kRigTie);
+  std::printf("- the model's lowest held-out cost is the rig's lowest held-out sum: %s (%.1f against %.1f N s)\n",
+              by_model->second <= rig_best + kRigTie ? "yes" : "no", by_model->second, rig_best);
 }
 
 void table(const char* title, const std::vector<Entry>& entries, bool held_out) {
@@ -756,6 +788,7 @@ int main(int argc, char** argv) {
   table("In sample (the six reference cases)", entries, false);
   table("Held out (never seen by the objective)", entries, true);
   judged_sums(entries);
+  prediction(entries);
   memberships(tuned.at(Preset::smfc).start, tuned.at(Preset::smfc).best);
   schedules(tuned.at(Preset::smfc).best);
   breakpoint_ablation(truth, entries.back(), in_sample, held_out, e.threads);
