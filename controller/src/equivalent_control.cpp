@@ -114,10 +114,13 @@ void EquivalentControl::reset(const Measurement& initial, const Reference& refer
 }
 
 Command EquivalentControl::combine(const Command& eq, double fb1, double fb2) const {
-  if (config_.enabled && config_.deadband_inverse == DeadbandInverse::total)
-    return Command{
-        std::clamp(deadband_inverse(terms_.xi1 - terms_.damping_xi1 + fb1, deadband_) + terms_.damping_xi1, -1.0, 1.0),
-        std::clamp(deadband_inverse(terms_.xi2 - terms_.damping_xi2 + fb2, deadband_) + terms_.damping_xi2, -1.0, 1.0)};
+  if (config_.enabled && config_.deadband_inverse == DeadbandInverse::total) {
+    // xi - damping is the feedforward's own opening; the damping joins after the inverse.
+    auto total = [this](double xi, double damping, double fb) {
+      return std::clamp(deadband_inverse(xi - damping + fb, deadband_) + damping, -1.0, 1.0);
+    };
+    return Command{total(terms_.xi1, terms_.damping_xi1, fb1), total(terms_.xi2, terms_.damping_xi2, fb2)};
+  }
   return Command{std::clamp(eq.u1 + fb1, -1.0, 1.0), std::clamp(eq.u2 + fb2, -1.0, 1.0)};
 }
 
@@ -167,7 +170,7 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
   t.u2 = deadband_inverse(xi2, deadband_);
   t.xi1 = xi1;
   t.xi2 = xi2;
-  if (config_.damping_per_s > 0.0) add_damping(held(m.f, last_fm_), v1, v2, p1, p2, xi1, xi2);
+  if (config_.damping_per_s > 0.0) add_damping(held(m.f, last_fm_), v1, v2, p1, p2);
   return Command{t.u1, t.u2};
 }
 
@@ -188,20 +191,22 @@ double EquivalentControl::damping_rate(double f_measured, double p1, double p2) 
 
 // The damping's opening joins after the deadband inverse, like a feedback command: a correction
 // that flips sign with the sensor noise must not open the valve by the whole deadband each time.
-// xi1, xi2: the feedforward's own openings; chamber volumes v1, v2 and pressures p1, p2.
-void EquivalentControl::add_damping(double f_measured, double v1, double v2, double p1, double p2, double xi1,
-                                    double xi2) {
+// On entry terms_.xi1, xi2 are the feedforward's own openings; chamber volumes v1, v2 and
+// pressures p1, p2 as the step used them.
+void EquivalentControl::add_damping(double f_measured, double v1, double v2, double p1, double p2) {
   EquivalentControlTerms& t = terms_;
   const plant::Params& p = model_.p;
   t.damping_rate_nps = damping_rate(f_measured, p1, p2);
   const double md1 = flow_scale_ * v1 * t.damping_rate_nps * half_inv_area1_;
   const double md2 = -flow_scale_ * v2 * t.damping_rate_nps * half_inv_area2_;
-  t.xi1 = spool_for_mass_flow(model_, t.mdot1_kgps + md1, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);
-  t.xi2 = spool_for_mass_flow(model_, t.mdot2_kgps + md2, p2, p[ParamId::c_fill2], p[ParamId::c_exh2]);
-  t.damping_xi1 = t.xi1 - xi1;
-  t.damping_xi2 = t.xi2 - xi2;
-  t.u1 = std::clamp(t.u1 + (t.xi1 - xi1), -1.0, 1.0);
-  t.u2 = std::clamp(t.u2 + (t.xi2 - xi2), -1.0, 1.0);
+  const double xi1 = spool_for_mass_flow(model_, t.mdot1_kgps + md1, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);
+  const double xi2 = spool_for_mass_flow(model_, t.mdot2_kgps + md2, p2, p[ParamId::c_fill2], p[ParamId::c_exh2]);
+  t.damping_xi1 = xi1 - t.xi1;
+  t.damping_xi2 = xi2 - t.xi2;
+  t.xi1 = xi1;
+  t.xi2 = xi2;
+  t.u1 = std::clamp(t.u1 + t.damping_xi1, -1.0, 1.0);
+  t.u2 = std::clamp(t.u2 + t.damping_xi2, -1.0, 1.0);
 }
 
 }  // namespace pneuforce::controller

@@ -217,19 +217,8 @@ void read_parameters(TableReader r, ParameterSelection& p) {
   validate(r, p, "min_gap");
 }
 
-// [holdout] / [validation]: `scenarios = [...]` replaces the set ([]: none); [validation] also
-// takes `noise_draws` and `cases_only` (TuneOptions::validation_noise_draws,
-// validation_cases_only).
-void read_scenario_table(TableReader& t, std::vector<sim::Scenario>& out, int* noise_draws = nullptr,
-                         bool* cases_only = nullptr) {
-  if (noise_draws) {
-    refuse_unknown(t, {"scenarios", "noise_draws", "cases_only"});
-    *noise_draws =
-        t.whole_number<int>("noise_draws", *noise_draws, 1.0, 1000.0, "expected a whole number in [1, 1000]");
-    if (cases_only) *cases_only = t.boolean("cases_only", *cases_only);
-  } else {
-    refuse_unknown(t, {"scenarios"});
-  }
+// `scenarios = [...]` of [holdout] or [validation]: replaces the set ([]: none).
+void read_scenarios(TableReader& t, std::vector<sim::Scenario>& out) {
   if (!t.has("scenarios")) return;
   const auto names = string_array(t, "scenarios");
   try {
@@ -237,6 +226,21 @@ void read_scenario_table(TableReader& t, std::vector<sim::Scenario>& out, int* n
   } catch (const InputError& e) {
     t.fail("scenarios", e.what());
   }
+}
+
+void read_holdout(TableReader& t, TuneOptions& o) {
+  refuse_unknown(t, {"scenarios"});
+  read_scenarios(t, o.holdout);
+}
+
+// [validation] also takes `noise_draws` and `cases_only` (TuneOptions::validation_noise_draws,
+// validation_cases_only).
+void read_validation(TableReader& t, TuneOptions& o) {
+  refuse_unknown(t, {"scenarios", "noise_draws", "cases_only"});
+  o.validation_noise_draws =
+      t.whole_number<int>("noise_draws", o.validation_noise_draws, 1.0, 1000.0, "expected a whole number in [1, 1000]");
+  o.validation_cases_only = t.boolean("cases_only", o.validation_cases_only);
+  read_scenarios(t, o.validation);
 }
 
 void read_robust(TableReader r, RobustOptions& o) {
@@ -265,9 +269,8 @@ TuneOptions read(const toml::table& root, const std::string& source, const std::
   TuneOptions o = base;
   TableReader r(root, source);
   if (auto t = r.table("search")) read_search(*t, o);
-  if (auto t = r.table("holdout")) read_scenario_table(*t, o.holdout);
-  if (auto t = r.table("validation"))
-    read_scenario_table(*t, o.validation, &o.validation_noise_draws, &o.validation_cases_only);
+  if (auto t = r.table("holdout")) read_holdout(*t, o);
+  if (auto t = r.table("validation")) read_validation(*t, o);
   if (auto t = r.table("objective")) read_objective(*t, o.objective, config_dir);
   if (auto t = r.table("parameters")) read_parameters(*t, o.parameters);
   if (auto t = r.table("robust")) read_robust(*t, o.robust);

@@ -132,7 +132,7 @@ class EquivalentControl {
 
  private:
   double damping_rate(double f_measured, double p1, double p2);
-  void add_damping(double f_measured, double v1, double v2, double p1, double p2, double xi1, double xi2);
+  void add_damping(double f_measured, double v1, double v2, double p1, double p2);
 
   EquivalentControlConfig config_{};
   plant::Model<double> model_{plant::simulated_rig_params()};
