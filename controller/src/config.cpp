@@ -47,6 +47,11 @@ void read_switching(TableReader& t, SwitchingMode& mode) {
 }
 
 void read_fuzzy(TableReader& r, FuzzySystemConfig& f) {
+  if (auto name = r.optional_string("input")) {
+    const auto input = parse_tuner_input(*name);
+    if (!input) r.fail("input", "expected \"paper\" or \"reference_rate\", got \"" + *name + "\"");
+    f.input = *input;
+  }
   f.input_scale = r.number("input_scale", f.input_scale);
   f.in_b1 = r.number("in_b1", f.in_b1);
   f.in_b2 = r.number("in_b2", f.in_b2);

@@ -34,7 +34,8 @@ const char* switching_name(SwitchingMode mode) {
 void write_fuzzy(Writer& w, const std::string& name, const FuzzySystemConfig& f, const char* input_unit,
                  const char* gain_unit) {
   w.section(name);
-  w.number("input_scale", f.input_scale, input_unit);
+  w.string("input", tuner_input_name(f.input));
+  w.number("input_scale", f.input_scale, f.input == TunerInput::paper ? input_unit : "N/s");
   w.number("in_b1", f.in_b1);
   w.number("in_b2", f.in_b2);
   w.number("out_b1", f.out_b1);

@@ -32,6 +32,7 @@ std::pair<double, double> output_range(const FuzzySystemConfig& c) {
 
 void add(std::vector<NamedFuzzySystem>& out, std::string name, std::string input, std::string output,
          const FuzzySystemConfig& c) {
+  if (c.input == TunerInput::reference_rate) input = "abs_dfr_dt";
   out.push_back({std::move(name), std::move(input), std::move(output), c});
 }
 

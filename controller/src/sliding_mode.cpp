@@ -87,14 +87,21 @@ void SmfcController::reset(const Measurement& initial, const Reference& referenc
   equivalent_.reset(initial, reference);
   internals_ = Internals{};
   internals_.f_filt = initial.f;
+  last_reference_f_ = reference.f;
 }
 
-ValveGains SmfcController::tuned_gains(int valve, double idf, double df, double s) const {
+double SmfcController::reference_rate(const Reference& reference) {
+  const double rate = reference.has_derivatives ? reference.df : (reference.f - last_reference_f_) / config_.period_s;
+  last_reference_f_ = reference.f;
+  return rate;
+}
+
+ValveGains SmfcController::tuned_gains(int valve, double idf, double df, double s, double rate) const {
   const ValveTuners& t = valves_[valve];
   ValveGains g;
-  g.alpha1 = t.alpha1.gain(idf);
-  g.alpha2 = t.alpha2.gain(df);
-  g.lambda = t.lambda.gain(s);
+  g.alpha1 = t.alpha1.scheduled_gain(idf, rate);
+  g.alpha2 = t.alpha2.scheduled_gain(df, rate);
+  g.lambda = t.lambda.scheduled_gain(s, rate);
   apply_beta(t.beta, g);
   return g;
 }
@@ -103,7 +110,8 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
   signals_.update(measurement.f, reference.f);
   fill_signals(signals_, internals_);
   const double idf = internals_.idf, df = internals_.df;
-  const double c1 = c1_.gain(idf);
+  const double rate = reference_rate(reference);
+  const double c1 = c1_.scheduled_gain(idf, rate);
   const double s = c1 * idf + df;
   internals_.c1 = c1;
   internals_.s = s;
@@ -114,11 +122,11 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
   double fb[2];
   // One relay and, with shared tuners, one law for both valves (only sigma_i differs).
   const double sw = relay(s, config_.eps);
-  ValveGains g = tuned_gains(0, idf, df, s);
+  ValveGains g = tuned_gains(0, idf, df, s, rate);
   double law = sliding_law_with_relay(g, idf, df, s, sw, config_.eps, config_.switching);
   for (int i = 0; i < 2; ++i) {
     if (i == 1 && !config_.share_valve_tuners) {
-      g = tuned_gains(1, idf, df, s);
+      g = tuned_gains(1, idf, df, s, rate);
       law = sliding_law_with_relay(g, idf, df, s, sw, config_.eps, config_.switching);
     }
     internals_.alpha1[i] = g.alpha1;

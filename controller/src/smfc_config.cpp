@@ -52,6 +52,16 @@ bool non_negative(double v, const char* key, std::string* error) {
 
 }  // namespace
 
+const char* tuner_input_name(TunerInput input) {
+  return input == TunerInput::reference_rate ? "reference_rate" : "paper";
+}
+
+std::optional<TunerInput> parse_tuner_input(std::string_view name) {
+  if (name == "paper") return TunerInput::paper;
+  if (name == "reference_rate") return TunerInput::reference_rate;
+  return std::nullopt;
+}
+
 bool FuzzySystemConfig::IsValid(std::string* error) const {
   if (!positive(input_scale, "input_scale", error)) return false;
   // The tuner multiplies by 1/input_scale: below ~5.6e-309 (a denormal) that is infinite and

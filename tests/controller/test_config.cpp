@@ -87,6 +87,7 @@ TEST(ControllerConfig, RandomConfigurationsRoundTripExactly) {
     f.out_b2 = 0.4 + 0.5 * u(rng);
     f.gain_min = u(rng) / 7.0;
     f.gain_max = f.gain_min + u(rng) * 1e-3;
+    f.input = u(rng) < 0.5 ? TunerInput::paper : TunerInput::reference_rate;
     return f;
   };
   for (int trial = 0; trial < 50; ++trial) {
@@ -129,6 +130,18 @@ TEST(ControllerConfig, OmittedKeysTakeTheDefaults) {
   EXPECT_EQ(d.smfc.valve[0].alpha2.input_scale, 10.0);
 }
 
+TEST(ControllerConfig, ATunerOnTheReferenceRateIsReadAndWritten) {
+  const auto c =
+      parse_controller_config("kind = \"smfc\"\n[smfc.valve1.lambda]\ninput = \"reference_rate\"\n", "x.toml");
+  EXPECT_EQ(c.smfc.valve[0].lambda.input, TunerInput::reference_rate);
+  EXPECT_EQ(c.smfc.valve[1].lambda.input, TunerInput::reference_rate);
+  EXPECT_EQ(c.smfc.valve[0].alpha1.input, TunerInput::paper);
+  const std::string text = controller_config_to_toml(c);
+  EXPECT_NE(text.find("input = \"reference_rate\""), std::string::npos) << text;
+  // A file without the key (every file of before) reads as the paper's inputs.
+  EXPECT_EQ(parse_controller_config("kind = \"smfc\"\n", "y.toml").smfc.c1.input, TunerInput::paper);
+}
+
 TEST(ControllerConfig, InvalidDocumentsAreRefusedWithKeyAndPosition) {
   struct Case {
     const char* text;
@@ -155,6 +168,8 @@ TEST(ControllerConfig, InvalidDocumentsAreRefusedWithKeyAndPosition) {
       {"kind = \"smfc\"\n[smfc.valve1.beta]\nmode = \"mirror\"\n",
        "key 'smfc.valve1.beta.mode': expected \"ratio\" or \"fixed\""},
       {"kind = \"smfc\"\n[smfc.valve1.beta]\nratio1 = -2\n", "key 'smfc.valve1.beta.ratio1': must lie in [-1, 1]"},
+      {"kind = \"smfc\"\n[smfc.valve1.lambda]\ninput = \"error\"\n",
+       "bad.toml:3:9: key 'smfc.valve1.lambda.input': expected \"paper\" or \"reference_rate\", got \"error\""},
       {"kind = \"smc\"\n[smc.beta]\nmode = \"fixed\"\nvalue1 = 0.1\n",
        "key 'smc.beta.value1': must be a finite number <= 0"},
       {"kind = \"smc\"\n[smc]\nlambda = -0.1\n", "bad.toml:3:10: key 'smc.lambda': must be a finite number >= 0"},

@@ -160,6 +160,13 @@ TEST(Export, SystemsNamesAndFormats) {
   EXPECT_NE(fis.find("Range=[0.0 150.0]"), std::string::npos) << fis;
   EXPECT_NE(fis.find("MF1='Zero':'trimf',[0.05 0.05 "), std::string::npos) << fis;
   EXPECT_NE(fis.find("4, 4 (1) : 1"), std::string::npos);
+  // A tuner on the reference's rate names its input so.
+  ControllerConfig rate = builtin_controller_config("smfc");
+  rate.smfc.valve[0].lambda.input = rate.smfc.valve[1].lambda.input = TunerInput::reference_rate;
+  const auto with_rate = fuzzy_systems(rate);
+  EXPECT_EQ(with_rate[3].input, "abs_dfr_dt");
+  EXPECT_EQ(with_rate[2].input, "abs_df");
+  EXPECT_NE(to_fll(with_rate[3], 500).find("InputVariable: abs_dfr_dt"), std::string::npos);
 }
 
 }  // namespace

@@ -155,6 +155,39 @@ TEST(Smfc, ConstantTunersReduceToTheSmc) {
   }
 }
 
+TEST(Smfc, ATunerOnTheReferenceRateFollowsItAndNotTheError) {
+  // lambda on |dFr/dt| over [0.1, 0.5] at 100 N/s: Y = 1/9 at rest and 8/9 at or beyond the scale
+  // (uniform partitions), whatever the force error; the other tuners keep the paper's inputs.
+  SmfcConfig config;
+  config.valve[0].lambda = {.input_scale = 100.0, .gain_min = 0.1, .gain_max = 0.5};
+  config.valve[0].lambda.input = TunerInput::reference_rate;
+  config.valve[1].lambda = config.valve[0].lambda;
+  SmfcController c(config);
+  const double at_rest = 0.1 + 0.4 / 9.0, moving = 0.1 + 0.4 * 8.0 / 9.0;
+  Reference r;
+  r.f = 150.0;
+  r.has_derivatives = true;
+  c.reset(at(0.0, 50.0), r);
+  for (double f : {50.0, 150.0, 300.0}) {
+    c.step(at(1e-3, f), r);
+    EXPECT_NEAR(c.internals().lambda[0], at_rest, 1e-12) << f;
+  }
+  r.df = -400.0;
+  c.step(at(2e-3, 150.0), r);
+  EXPECT_NEAR(c.internals().lambda[0], moving, 1e-12);
+  EXPECT_EQ(c.internals().lambda[1], c.internals().lambda[0]);
+  // A reference without derivatives (a table): the rate is its difference over the period.
+  Reference table;
+  table.f = 150.0;
+  c.reset(at(0.0, 150.0), table);
+  table.f = 150.05;  // 50 N/s
+  c.step(at(1e-3, 150.0), table);
+  EXPECT_NEAR(c.internals().lambda[0], 0.1 + 0.4 * c.lambda_tuner(0).engine().evaluate(0.5), 1e-9);
+  table.f = 150.05;
+  c.step(at(2e-3, 150.0), table);
+  EXPECT_NEAR(c.internals().lambda[0], at_rest, 1e-12);
+}
+
 TEST(Smc, RelayIsSignWithoutBoundaryLayerAndBetaFixedIsUsed) {
   EXPECT_EQ(relay(3.0, 0.0), 1.0);
   EXPECT_EQ(relay(-1e-9, 0.0), -1.0);

@@ -106,6 +106,27 @@ TEST(Parameterisation, GainsAreLogScaled) {
   EXPECT_DOUBLE_EQ(outside.smfc.valve[0].alpha2.gain_max, hi);
 }
 
+TEST(Parameterisation, ATunerOnTheReferenceRateHasItsScaleInNewtonsPerSecond) {
+  ControllerConfig start = builtin_controller_config("smfc");
+  start.smfc.valve[0].lambda.input = start.smfc.valve[1].lambda.input = controller::TunerInput::reference_rate;
+  start.smfc.valve[0].lambda.input_scale = start.smfc.valve[1].lambda.input_scale = 500.0;
+  ParameterSelection sel;
+  sel.c1 = sel.alpha1 = sel.alpha2 = SystemSelection{false, false, false, false, false};
+  sel.lambda = SystemSelection{true, false, false, false, false};
+  sel.eps = false;
+  const Parameterisation p(start, sel);
+  ASSERT_EQ(p.dimension(), 1);
+  EXPECT_EQ(p.coordinates()[0].name, "valve1.lambda.input_scale");
+  EXPECT_EQ(p.coordinates()[0].unit, "N/s");
+  EXPECT_EQ(p.coordinates()[0].lower, 10.0);
+  EXPECT_EQ(p.coordinates()[0].upper, 1.0e4);
+  // The input itself is not a coordinate: every point keeps the start's.
+  const ControllerConfig c = p.to_config(std::vector<double>{0.25});
+  EXPECT_EQ(c.smfc.valve[0].lambda.input, controller::TunerInput::reference_rate);
+  EXPECT_EQ(c.smfc.c1.input, controller::TunerInput::paper);
+  expect_round_trip(p, std::vector<double>{0.25});
+}
+
 TEST(Parameterisation, SeparateValvesDoubleTheValveCoordinates) {
   ParameterSelection sel;
   sel.share_valves = false;

@@ -9,6 +9,8 @@
 //                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
 //                            [--share-valves 1|0] [--damping 1|0]
 //                            [--deadband-inverse equivalent|total] [--equivalent 1|0] [--tune-beta 0|1]
+//                            [--tuner-input paper|reference_rate] [--tuner-scale-nps 500]
+//                            [--rate-tuners c1,alpha1,alpha2,lambda]
 //                            [--pareto-stage 1|0] [--pareto-regret-weight 10]
 //                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret] [--pareto-against-warm 0|1]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
@@ -26,6 +28,7 @@
 #include <iterator>
 #include <map>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -383,6 +386,10 @@ struct EvidenceOptions {
   bool equivalent = true;  // 0: PI, SMC and the SMFCs feedback only (the model-based SMC keeps its model)
   controller::DeadbandInverse deadband_inverse = controller::DeadbandInverse::equivalent;  // of every tuned start
   std::string out_dir;  // every tuned controller written to DIR/<preset>.toml (empty: none)
+  // reference_rate: the SMFC's four tuners schedule on |dFr/dt|, from this input scale.
+  controller::TunerInput tuner_input = controller::TunerInput::paper;
+  double tuner_scale_nps = 500.0;
+  std::vector<std::string> rate_tuners = {"c1", "alpha1", "alpha2", "lambda"};  // the tuners it applies to
 };
 
 // A case aggregate's name into `out`; false (after one line on stderr) for an unknown one.
@@ -480,6 +487,27 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
         return false;
       }
       e.deadband_inverse = *d;
+    } else if (is("--tuner-input")) {
+      const auto t = controller::parse_tuner_input(v);
+      if (!t) {
+        std::fprintf(stderr, "--tuner-input: expected paper or reference_rate, got %s\n", v);
+        return false;
+      }
+      e.tuner_input = *t;
+    } else if (is("--tuner-scale-nps"))
+      e.tuner_scale_nps = std::stod(v);
+    else if (is("--rate-tuners")) {
+      e.rate_tuners.clear();
+      for (std::string_view rest = v; !rest.empty();) {
+        const auto comma = rest.find(',');
+        const std::string name(rest.substr(0, comma));
+        if (name != "c1" && name != "alpha1" && name != "alpha2" && name != "lambda") {
+          std::fprintf(stderr, "--rate-tuners: expected c1, alpha1, alpha2 or lambda, got %s\n", name.c_str());
+          return false;
+        }
+        e.rate_tuners.push_back(name);
+        rest = comma == std::string_view::npos ? std::string_view{} : rest.substr(comma + 1);
+      }
     } else if (is("--aggregate")) {
       if (!aggregate_option(k, v, e.aggregate)) return false;
     } else if (is("--compare-aggregates"))
@@ -529,6 +557,18 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
+    if (p == Preset::smfc && !from && e.tuner_input != controller::TunerInput::paper)
+      for (const std::string& name : e.rate_tuners) {
+        controller::SmfcConfig& c = o.start.smfc;
+        for (controller::FuzzySystemConfig* f : name == "c1"       ? std::vector{&c.c1}
+                                                : name == "alpha1" ? std::vector{&c.valve[0].alpha1, &c.valve[1].alpha1}
+                                                : name == "alpha2"
+                                                    ? std::vector{&c.valve[0].alpha2, &c.valve[1].alpha2}
+                                                    : std::vector{&c.valve[0].lambda, &c.valve[1].lambda}) {
+          f->input = e.tuner_input;
+          f->input_scale = e.tuner_scale_nps;
+        }
+      }
     o.parameters = pr.parameters;
     o.parameters.beta = e.tune_beta;
     o.parameters.damping = e.damping;

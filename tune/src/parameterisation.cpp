@@ -61,11 +61,13 @@ constexpr SystemBounds kSystems[4] = {
     {"alpha2", "N", "1/N", 1.0, 500.0, 1.0e-5, 0.05},
     {"lambda", "N", "-", 1.0, 1000.0, 1.0e-4, 1.0},
 };
-constexpr double kEpsBounds[2] = {0.1, 500.0};     // N (s has the unit of force)
-constexpr double kFilterBounds[2] = {5.0, 300.0};  // Hz
-constexpr double kPiKp[2] = {1.0e-5, 0.1};         // 1/N
-constexpr double kPiKi[2] = {1.0e-4, 5.0};         // 1/(N s)
-constexpr double kSmcC1[2] = {0.1, 500.0};         // 1/s
+// A tuner on the reference's rate: from a slow drift to several times the 2 Hz sine's peak rate.
+constexpr double kReferenceRateScale[2] = {10.0, 1.0e4};  // N/s
+constexpr double kEpsBounds[2] = {0.1, 500.0};            // N (s has the unit of force)
+constexpr double kFilterBounds[2] = {5.0, 300.0};         // Hz
+constexpr double kPiKp[2] = {1.0e-5, 0.1};                // 1/N
+constexpr double kPiKi[2] = {1.0e-4, 5.0};                // 1/(N s)
+constexpr double kSmcC1[2] = {0.1, 500.0};                // 1/s
 // Equivalent control: gain and shares up to 1.5 (controller's kMaxEquivalentGain, kMaxShare);
 // the extra preview up to 20 ms, several valve lags (the controller accepts up to 50 ms).
 constexpr double kEqShare[2] = {0.0, 1.5};
@@ -242,9 +244,13 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
                                       CoordinateGroup::core});
     return;
   }
-  if (sel.input_scale)
-    add_scalar(prefix + ".input_scale", b.input_unit, CoordinateScale::log, b.scale_lower, b.scale_upper,
+  const FuzzySystemConfig& fixed = system_of(start_, valve, system);
+  if (sel.input_scale) {
+    const bool rate = fixed.input == controller::TunerInput::reference_rate;
+    add_scalar(prefix + ".input_scale", rate ? "N/s" : b.input_unit, CoordinateScale::log,
+               rate ? kReferenceRateScale[0] : b.scale_lower, rate ? kReferenceRateScale[1] : b.scale_upper,
                member(&FuzzySystemConfig::input_scale), CoordinateGroup::scales);
+  }
   auto add_pair = [&](const char* k1, const char* k2, double FuzzySystemConfig::*m1, double FuzzySystemConfig::*m2) {
     items_.push_back(Item{Item::Kind::breakpoints, dimension(), member(m1), member(m2)});
     coordinates_.push_back(
@@ -254,7 +260,6 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
   };
   if (sel.in_breakpoints) add_pair("in_b1", "in_b2", &FuzzySystemConfig::in_b1, &FuzzySystemConfig::in_b2);
   if (sel.out_breakpoints) add_pair("out_b1", "out_b2", &FuzzySystemConfig::out_b1, &FuzzySystemConfig::out_b2);
-  const FuzzySystemConfig& fixed = system_of(start_, valve, system);
   if (sel.gain_max) {
     // A fixed gain_min must stay below every gain_max of the box.
     const double lower = sel.gain_min ? b.gain_lower : std::max(b.gain_lower, fixed.gain_min);

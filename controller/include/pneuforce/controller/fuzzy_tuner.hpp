@@ -23,6 +23,10 @@ class FuzzyGainTuner {
   // Y in [0, 1], the centroid of the normalized system.
   double normalized_output(double input) const { return engine_.evaluate(normalized_input(input)); }
   double gain(double input) const { return gain_min_ + normalized_output(input) * gain_span_; }
+  // The gain on the input the configuration names: the paper's signal or the reference's rate.
+  double scheduled_gain(double paper_input, double reference_rate_nps) const {
+    return gain(on_reference_rate_ ? reference_rate_nps : paper_input);
+  }
 
   const fuzzy::MamdaniSiso& engine() const { return engine_; }
   const FuzzySystemConfig& config() const { return config_; }
@@ -31,6 +35,7 @@ class FuzzyGainTuner {
   FuzzySystemConfig config_;
   fuzzy::MamdaniSiso engine_;
   double inverse_scale_ = 1.0, gain_min_ = 0.0, gain_span_ = 1.0;
+  bool on_reference_rate_ = false;
 };
 
 // The identity rule base of Tables 1-2 (Zero -> Zero, ..., Large -> Large) on the four sets.

@@ -102,9 +102,13 @@ class SmfcController final : public Controller {
     BetaConfig beta;
   };
   int tuner_index(int valve) const { return config_.share_valve_tuners ? 0 : valve; }
-  ValveGains tuned_gains(int valve, double idf, double df, double s) const;
+  ValveGains tuned_gains(int valve, double idf, double df, double s, double rate) const;
+  // |dFr/dt| for the tuners on the reference's rate: the reference's own rate when it has
+  // derivatives, else its difference over the period.
+  double reference_rate(const Reference& reference);
 
   SmfcConfig config_;
+  double last_reference_f_ = 0.0;
   FuzzyGainTuner c1_;
   ValveTuners valves_[2];
   ForceSignals signals_;

@@ -11,22 +11,33 @@
 // beta = -alpha (ratio -1, the paper's simplification and the default) makes
 // phi*x = alpha*|x|*sgn(s); beta = +alpha (ratio +1) makes the term linear (PI-like).
 #include <memory>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "pneuforce/controller/controller.hpp"
 #include "pneuforce/controller/equivalent_control.hpp"
 
 namespace pneuforce::controller {
 
+// What a gain tuner schedules on (docs/controller.md, "Fuzzy gain tuning", "Tuner inputs").
+enum class TunerInput {
+  paper,           // the paper's input: |IdF| for c1 and alpha_i1, |dF| for alpha_i2, |s| for Lambda_i
+  reference_rate,  // |dFr/dt|, N/s: how fast the reference moves, whatever the error
+};
+const char* tuner_input_name(TunerInput input);                      // "paper", "reference_rate"
+std::optional<TunerInput> parse_tuner_input(std::string_view name);  // nullopt for any other name
+
 // One single-input single-output Mamdani gain tuner (docs/controller.md, "Fuzzy gain tuning"):
 // z = min(|input|/input_scale, 1); four triangular sets Zero/Small/Medium/Large on [0, 1] from
 // the breakpoints (b1, b2) for z and for y; identity rules; centroid Y in [0, 1];
 // gain = gain_min + Y*(gain_max - gain_min).
 struct FuzzySystemConfig {
-  double input_scale = 1.0;  // unit of the input (N for dF, N s for IdF, s's unit for s)
+  double input_scale = 1.0;  // unit of the input (N for dF, N s for IdF, s's unit for s, N/s for dFr/dt)
   double in_b1 = 1.0 / 3.0, in_b2 = 2.0 / 3.0;
   double out_b1 = 1.0 / 3.0, out_b2 = 2.0 / 3.0;
   double gain_min = 0.0, gain_max = 1.0;  // unit of the gain
+  TunerInput input = TunerInput::paper;   // last, so that positional initialisers read as before
   // 0 < b1 < b2 < 1, input_scale > 0, 0 <= gain_min <= gain_max, all finite. The message
   // names the key relative to this system ("in_b1: ...").
   bool IsValid(std::string* error) const;
