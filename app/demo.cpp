@@ -71,12 +71,13 @@ std::vector<ParameterCheck> check_parameters(const nlohmann::json& record, const
 
 // The run-wide metrics of a tuning (improvement in and out of sample, on the model).
 void read_tuning_metrics(const std::string& db_path, Tuning* t) {
-  t->improvement_pct = t->holdout_improvement_pct = kNaN;
+  t->improvement_pct = t->holdout_improvement_pct = t->holdout_cost = kNaN;
   auto store = db::Store::open(db_path);
   for (const auto& m : store->metrics(t->run_id)) {
     if (!m.scenario.empty()) continue;
     if (m.key == "improvement_pct") t->improvement_pct = m.value;
     if (m.key == "holdout_improvement_pct") t->holdout_improvement_pct = m.value;
+    if (m.key == "cost.holdout.tuned") t->holdout_cost = m.value;
   }
 }
 
@@ -153,6 +154,27 @@ std::string verdict_of(const DemoResult& r) {
 
 }  // namespace
 
+ModelVsRig model_vs_rig(const std::vector<Tuning>& tunings, const std::vector<Headline>& headline) {
+  ModelVsRig out;
+  const std::size_t n = std::min(tunings.size(), headline.size());
+  double low_model = kNaN, low_rig = kNaN;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = tunings[i].holdout_cost, g = headline[i].out_iae_ns;
+    if (std::isfinite(m) && !(m >= low_model)) low_model = m, out.model_pick = headline[i].label;
+    if (std::isfinite(g) && !(g >= low_rig)) low_rig = g, out.rig_pick = headline[i].label;
+    for (std::size_t k = i + 1; k < n; ++k) {
+      const double dm = m - tunings[k].holdout_cost, dg = g - headline[k].out_iae_ns;
+      if (!std::isfinite(dm) || !std::isfinite(dg) || std::fabs(dg) < kModelVsRigTieNs)
+        ++out.left_out;
+      else if ((dm > 0.0) == (dg > 0.0))
+        ++out.alike;
+      else
+        ++out.opposite;
+    }
+  }
+  return out;
+}
+
 namespace {
 
 // One demo run: each stage a method, in the order run() calls them; the progress line, the
@@ -173,6 +195,7 @@ class DemoRun {
     result_.deployments.push_back({kHandSet, "smfc", {}});
     const std::vector<std::string> deployment_ids = deploy_all();
     result_.headline = headline_of(result_);
+    result_.model_vs_rig = model_vs_rig(result_.tunings, result_.headline);
     result_.verdict = verdict_of(result_);
     report(deployment_ids);
     result_.elapsed_s = progress_.elapsed_s();
@@ -257,15 +280,8 @@ class DemoRun {
       for (const auto& done : result_.tunings)
         args.insert(args.end(), {"--warm-start", o_.out_dir + "/tuned-" + done.preset + ".toml"});
     const auto doc = run_stage(with(args), "tune " + name);
-    Tuning t{row.label,
-             name,
-             id_of(doc),
-             doc.value("start_cost", 0.0),
-             doc.value("best_cost", 0.0),
-             0.0,
-             0.0,
-             doc.value("evaluations", 0LL),
-             doc.value("termination", "")};
+    Tuning t{row.label, name, id_of(doc), doc.value("start_cost", 0.0),  doc.value("best_cost", 0.0),
+             0.0,       0.0,  0.0,        doc.value("evaluations", 0LL), doc.value("termination", "")};
     read_tuning_metrics(o_.db, &t);
     result_.tunings.push_back(t);
     result_.deployments.push_back({row.label, t.run_id, {}});

@@ -78,6 +78,13 @@ void print_headline(const DemoResult& r) {
                 pct(h.tuned_in_pct).c_str(), pct(h.tuned_out_pct).c_str(), pct(h.vs_default_out_pct).c_str());
   }
   std::printf("\nVerdict: %s\n", r.verdict.c_str());
+  const ModelVsRig& t = r.model_vs_rig;
+  std::printf(
+      "Model against rig: the tunings' held-out costs on the identified model ordered %d of %d pairs of tuned "
+      "controllers as the rig did (%d within %.2g N s or without a cost left out); the model puts %s lowest, the rig "
+      "%s.\n",
+      t.alike, t.alike + t.opposite, t.left_out, kModelVsRigTieNs, t.model_pick.empty() ? "none" : t.model_pick.c_str(),
+      t.rig_pick.empty() ? "none" : t.rig_pick.c_str());
 }
 
 }  // namespace
@@ -120,11 +127,17 @@ nlohmann::ordered_json demo_json(const DemoResult& r, const DemoOptions& o) {
                        {"best_cost", t.best_cost},
                        {"improvement_pct", finite_or_null(t.improvement_pct)},
                        {"holdout_improvement_pct", finite_or_null(t.holdout_improvement_pct)},
+                       {"holdout_cost", finite_or_null(t.holdout_cost)},
                        {"evaluations", t.evaluations},
                        {"termination", t.termination}});
   j["tunings"] = tunings;
   j["scenarios"] = r.scenarios;
   j["held_out"] = r.held_out;
+  j["model_vs_rig"] = {{"pairs_alike", r.model_vs_rig.alike},
+                       {"pairs_opposite", r.model_vs_rig.opposite},
+                       {"pairs_left_out", r.model_vs_rig.left_out},
+                       {"model_lowest", r.model_vs_rig.model_pick},
+                       {"rig_lowest", r.model_vs_rig.rig_pick}};
   nlohmann::ordered_json deps = nlohmann::ordered_json::array();
   for (const auto& d : r.deployments) {
     nlohmann::ordered_json per = nlohmann::ordered_json::object();

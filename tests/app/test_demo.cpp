@@ -95,6 +95,23 @@ TEST(Demo, RunsTheWholeChainTwiceAndItsReportRenders) {
   EXPECT_TRUE(first.doc["headline"][4]["tuning_improvement_pct"].is_null());  // the hand-set default is not tuned
   EXPECT_TRUE(first.doc["headline"][0]["tuning_improvement_pct"].is_number());
   EXPECT_EQ(first.doc["held_out"].size(), 4u);
+  // The tunings' own held-out costs (on the model) against the rig: six pairs of four tuned
+  // controllers, each counted once; the rig's lowest is the tuned row with the lowest held-out IAE.
+  const auto& trust = first.doc["model_vs_rig"];
+  EXPECT_EQ(trust["pairs_alike"].get<int>() + trust["pairs_opposite"].get<int>() + trust["pairs_left_out"].get<int>(),
+            6)
+      << trust;
+  std::string rig_lowest;
+  double low = INFINITY;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& h = first.doc["headline"][i];
+    EXPECT_TRUE(first.doc["tunings"][i]["holdout_cost"].is_number()) << first.doc["tunings"][i];
+    if (h["held_out_iae_ns"].get<double>() < low) low = h["held_out_iae_ns"], rig_lowest = h["controller"];
+  }
+  EXPECT_EQ(trust["rig_lowest"], rig_lowest);
+  std::set<std::string> tuned_labels;
+  for (std::size_t i = 0; i < 4; ++i) tuned_labels.insert(first.doc["headline"][i]["controller"].get<std::string>());
+  EXPECT_TRUE(tuned_labels.count(trust["model_lowest"].get<std::string>())) << trust;
   ASSERT_EQ(first.doc["deployments"].size(), 5u);
   std::vector<std::string> deployment_ids;
   for (const auto& d : first.doc["deployments"]) {
@@ -151,6 +168,7 @@ TEST(Demo, RunsTheWholeChainTwiceAndItsReportRenders) {
   const auto headline = text.find("\nHeadline on sim:lab");
   ASSERT_NE(headline, std::string::npos) << text;
   EXPECT_NE(text.find("\nVerdict: ", headline), std::string::npos) << text;
+  EXPECT_NE(text.find("\nModel against rig: the tunings' held-out costs", headline), std::string::npos) << text;
   EXPECT_EQ(store->list_runs(limit_1000).size(), 2 * runs.size());
   for (const auto& id : deployment_ids) EXPECT_TRUE(store->find_run(id).has_value()) << id;
 }
