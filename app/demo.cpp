@@ -118,6 +118,16 @@ std::vector<Headline> headline_of(const DemoResult& r) {
   return out;
 }
 
+// The tunings' own held-out costs (model) against the rig's held-out sums, tuned rows only.
+tune::RankAgreement model_vs_rig_of(const DemoResult& r) {
+  std::vector<double> model, rig;
+  for (std::size_t i = 0; i < r.tunings.size() && i < r.headline.size(); ++i) {
+    model.push_back(r.tunings[i].holdout_cost);
+    rig.push_back(r.headline[i].out_iae_ns);
+  }
+  return tune::rank_agreement(model, rig);
+}
+
 // What won (the lowest held-out summed IAE: out of sample is what a user gets) and where it
 // lost (every case, in sample or held out, where another controller had a lower IAE).
 std::string verdict_of(const DemoResult& r) {
@@ -154,27 +164,6 @@ std::string verdict_of(const DemoResult& r) {
 
 }  // namespace
 
-ModelVsRig model_vs_rig(const std::vector<Tuning>& tunings, const std::vector<Headline>& headline) {
-  ModelVsRig out;
-  const std::size_t n = std::min(tunings.size(), headline.size());
-  double low_model = kNaN, low_rig = kNaN;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double m = tunings[i].holdout_cost, g = headline[i].out_iae_ns;
-    if (std::isfinite(m) && !(m >= low_model)) low_model = m, out.model_pick = headline[i].label;
-    if (std::isfinite(g) && !(g >= low_rig)) low_rig = g, out.rig_pick = headline[i].label;
-    for (std::size_t k = i + 1; k < n; ++k) {
-      const double dm = m - tunings[k].holdout_cost, dg = g - headline[k].out_iae_ns;
-      if (!std::isfinite(dm) || !std::isfinite(dg) || std::fabs(dg) < kModelVsRigTieNs)
-        ++out.left_out;
-      else if ((dm > 0.0) == (dg > 0.0))
-        ++out.alike;
-      else
-        ++out.opposite;
-    }
-  }
-  return out;
-}
-
 namespace {
 
 // One demo run: each stage a method, in the order run() calls them; the progress line, the
@@ -195,7 +184,7 @@ class DemoRun {
     result_.deployments.push_back({kHandSet, "smfc", {}});
     const std::vector<std::string> deployment_ids = deploy_all();
     result_.headline = headline_of(result_);
-    result_.model_vs_rig = model_vs_rig(result_.tunings, result_.headline);
+    result_.model_vs_rig = model_vs_rig_of(result_);
     result_.verdict = verdict_of(result_);
     report(deployment_ids);
     result_.elapsed_s = progress_.elapsed_s();

@@ -15,6 +15,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pneuforce/tune/rank_agreement.hpp"
+
 namespace pneuforce::app {
 
 struct DemoOptions {
@@ -70,15 +72,6 @@ struct Headline {
   double vs_default_out_pct = 0.0;                 // held-out summed IAE against the hand-set default
 };
 
-// Whether the tunings' own held-out costs on the identified model rank the tuned controllers as
-// the rig's held-out summed IAE does: what a user without a simulated truth has to rely on.
-struct ModelVsRig {
-  int alike = 0, opposite = 0;       // pairs ordered alike and opposite
-  int left_out = 0;                  // pairs the rig puts within kModelVsRigTieNs, or a cost missing
-  std::string model_pick, rig_pick;  // the lowest on each
-};
-inline constexpr double kModelVsRigTieNs = 0.05;
-
 struct DemoResult {
   std::vector<std::string> estimation;  // experiment runs
   std::string validation, identification, report_path, rig;
@@ -87,13 +80,12 @@ struct DemoResult {
   std::vector<Deployment> deployments;           // the tuned ones, then the hand-set default
   std::vector<std::string> scenarios, held_out;  // in the order deploy ran them
   std::vector<Headline> headline;
-  ModelVsRig model_vs_rig;
+  // The tunings' held-out costs on the identified model against the rig's held-out sums, over
+  // the tuned rows (the first tunings.size() of headline); the indices are headline rows.
+  tune::RankAgreement model_vs_rig;
   std::string verdict;
   double elapsed_s = 0.0;
 };
-
-// The tuned controllers (the first tunings.size() headline rows, in that order) compared pairwise.
-ModelVsRig model_vs_rig(const std::vector<Tuning>& tunings, const std::vector<Headline>& headline);
 
 // Throws CommandFailed naming the stage that failed; the runs made so far stay in the database.
 DemoResult run_demo(const DemoOptions& options);

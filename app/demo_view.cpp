@@ -53,6 +53,11 @@ std::string pct(double v) {
   return b;
 }
 
+// A headline row's controller; `none` for RankAgreement::npos.
+std::string label_of(const DemoResult& r, std::size_t row, const char* none = "") {
+  return row < r.headline.size() ? r.headline[row].label : none;
+}
+
 void print_headline(const DemoResult& r) {
   std::printf(
       "\nHeadline on %s (summed IAE, N s; mean RMSE, N; * best; tuning bought = cost reduction over its start on the "
@@ -78,13 +83,13 @@ void print_headline(const DemoResult& r) {
                 pct(h.tuned_in_pct).c_str(), pct(h.tuned_out_pct).c_str(), pct(h.vs_default_out_pct).c_str());
   }
   std::printf("\nVerdict: %s\n", r.verdict.c_str());
-  const ModelVsRig& t = r.model_vs_rig;
+  const tune::RankAgreement& t = r.model_vs_rig;
   std::printf(
       "Model against rig: the tunings' held-out costs on the identified model ordered %d of %d pairs of tuned "
       "controllers as the rig did (%d within %.2g N s or without a cost left out); the model puts %s lowest, the rig "
       "%s.\n",
-      t.alike, t.alike + t.opposite, t.left_out, kModelVsRigTieNs, t.model_pick.empty() ? "none" : t.model_pick.c_str(),
-      t.rig_pick.empty() ? "none" : t.rig_pick.c_str());
+      t.alike, t.alike + t.opposite, t.left_out, tune::kRigTieNs, label_of(r, t.model_lowest, "none").c_str(),
+      label_of(r, t.rig_lowest, "none").c_str());
 }
 
 }  // namespace
@@ -136,8 +141,8 @@ nlohmann::ordered_json demo_json(const DemoResult& r, const DemoOptions& o) {
   j["model_vs_rig"] = {{"pairs_alike", r.model_vs_rig.alike},
                        {"pairs_opposite", r.model_vs_rig.opposite},
                        {"pairs_left_out", r.model_vs_rig.left_out},
-                       {"model_lowest", r.model_vs_rig.model_pick},
-                       {"rig_lowest", r.model_vs_rig.rig_pick}};
+                       {"model_lowest", label_of(r, r.model_vs_rig.model_lowest)},
+                       {"rig_lowest", label_of(r, r.model_vs_rig.rig_lowest)}};
   nlohmann::ordered_json deps = nlohmann::ordered_json::array();
   for (const auto& d : r.deployments) {
     nlohmann::ordered_json per = nlohmann::ordered_json::object();

@@ -2,7 +2,7 @@
 # identified model (parallel, deterministic), robust plant variants and the NLopt search.
 pneuforce_library(tune
   SOURCES src/parameterisation.cpp src/worker_pool.cpp src/objective.cpp src/robust.cpp src/tune.cpp src/presets.cpp
-          src/report.cpp src/config.cpp
+          src/report.cpp src/config.cpp src/rank_agreement.cpp
   DEPS pneuforce::controller pneuforce::sim NLopt::nlopt_cxx Threads::Threads
        Eigen3::Eigen nlohmann_json::nlohmann_json)
 

@@ -35,7 +35,7 @@ void write_fuzzy(Writer& w, const std::string& name, const FuzzySystemConfig& f,
                  const char* gain_unit) {
   w.section(name);
   w.string("input", tuner_input_name(f.input));
-  w.number("input_scale", f.input_scale, f.input == TunerInput::paper ? input_unit : "N/s");
+  w.number("input_scale", f.input_scale, f.input == TunerInput::paper ? input_unit : kReferenceRateUnit);
   w.number("in_b1", f.in_b1);
   w.number("in_b2", f.in_b2);
   w.number("out_b1", f.out_b1);

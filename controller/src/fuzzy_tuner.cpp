@@ -20,7 +20,6 @@ FuzzyGainTuner::FuzzyGainTuner(const FuzzySystemConfig& config)
       engine_(make_four_set_system(config)),
       inverse_scale_(1.0 / config.input_scale),
       gain_min_(config.gain_min),
-      gain_span_(config.gain_max - config.gain_min),
-      on_reference_rate_(config.input == TunerInput::reference_rate) {}
+      gain_span_(config.gain_max - config.gain_min) {}
 
 }  // namespace pneuforce::controller

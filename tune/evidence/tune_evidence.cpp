@@ -38,6 +38,7 @@
 #include "pneuforce/plant/params.hpp"
 #include "pneuforce/tune/objective.hpp"
 #include "pneuforce/tune/presets.hpp"
+#include "pneuforce/tune/rank_agreement.hpp"
 #include "pneuforce/tune/tune.hpp"
 #include "pneuforce/workflow/tune.hpp"
 
@@ -132,34 +133,24 @@ void judged_sums(const std::vector<Entry>& entries) {
 }
 
 // Whether the tuning's own held-out cost (on the identified model, at the tuning's noise) ranks
-// the tuned controllers as the simulated rig's held-out sums do: what a user who has only the
-// model and the tuning's report can trust. Pairs the rig cannot tell apart (within 0.05 N s) or
-// the model scores alike are left out.
+// the tuned controllers as the simulated rig's held-out sums do (tune::rank_agreement).
 void prediction(const std::vector<Entry>& entries) {
-  std::vector<std::pair<double, double>> model_rig;  // (model's held-out cost, rig's held-out sum)
+  std::vector<double> model, rig;
   for (const auto& e : entries)
-    if (e.tuning)
-      model_rig.emplace_back(e.tuning->summary.holdout_cost,
-                             e.held_out_sums.empty() ? sum_iae(e.held_out) : mean_se(e.held_out_sums).first);
-  if (model_rig.size() < 2) return;
-  constexpr double kRigTie = 0.05;
-  int alike = 0, opposite = 0;
-  for (std::size_t i = 0; i < model_rig.size(); ++i)
-    for (std::size_t j = i + 1; j < model_rig.size(); ++j) {
-      const auto [mi, ri] = model_rig[i];
-      const auto [mj, rj] = model_rig[j];
-      if (std::fabs(ri - rj) < kRigTie || mi == mj) continue;
-      ((mi < mj) == (ri < rj) ? alike : opposite) += 1;
+    if (e.tuning) {
+      model.push_back(e.tuning->summary.holdout_cost);
+      rig.push_back(e.held_out_sums.empty() ? sum_iae(e.held_out) : mean_se(e.held_out_sums).first);
     }
-  const auto by_model = std::min_element(model_rig.begin(), model_rig.end());
-  double rig_best = 1e300;
-  for (const auto& mr : model_rig) rig_best = std::min(rig_best, mr.second);
+  if (model.size() < 2) return;
+  const tune::RankAgreement a = tune::rank_agreement(model, rig);
+  if (a.model_lowest == tune::RankAgreement::npos || a.rig_lowest == tune::RankAgreement::npos) return;
   std::printf("\n#### The tuning's held-out cost (model) against the rig's held-out sums\n\n");
   std::printf(
       "- pairs of tuned controllers ordered alike: %d, opposite: %d (pairs within %.2f N s on the rig left out)\n",
-      alike, opposite, kRigTie);
+      a.alike, a.opposite, tune::kRigTieNs);
+  const double picked = rig[a.model_lowest], rig_best = rig[a.rig_lowest];
   std::printf("- the model's lowest held-out cost is the rig's lowest held-out sum: %s (%.1f against %.1f N s)\n",
-              by_model->second <= rig_best + kRigTie ? "yes" : "no", by_model->second, rig_best);
+              picked <= rig_best + tune::kRigTieNs ? "yes" : "no", picked, rig_best);
 }
 
 void table(const char* title, const std::vector<Entry>& entries, bool held_out) {
@@ -557,18 +548,21 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
-    if (p == Preset::smfc && !from && e.tuner_input != controller::TunerInput::paper)
-      for (const std::string& name : e.rate_tuners) {
-        controller::SmfcConfig& c = o.start.smfc;
-        for (controller::FuzzySystemConfig* f : name == "c1"       ? std::vector{&c.c1}
-                                                : name == "alpha1" ? std::vector{&c.valve[0].alpha1, &c.valve[1].alpha1}
-                                                : name == "alpha2"
-                                                    ? std::vector{&c.valve[0].alpha2, &c.valve[1].alpha2}
-                                                    : std::vector{&c.valve[0].lambda, &c.valve[1].lambda}) {
-          f->input = e.tuner_input;
-          f->input_scale = e.tuner_scale_nps;
-        }
+    if (p == Preset::smfc && !from && e.tuner_input != controller::TunerInput::paper) {
+      auto wants = [&](const char* name) {
+        return std::find(e.rate_tuners.begin(), e.rate_tuners.end(), name) != e.rate_tuners.end();
+      };
+      auto put = [&](controller::FuzzySystemConfig& f) {
+        f.input = e.tuner_input;
+        f.input_scale = e.tuner_scale_nps;
+      };
+      if (wants("c1")) put(o.start.smfc.c1);
+      for (controller::ValveTunerConfig& v : o.start.smfc.valve) {
+        if (wants("alpha1")) put(v.alpha1);
+        if (wants("alpha2")) put(v.alpha2);
+        if (wants("lambda")) put(v.lambda);
       }
+    }
     o.parameters = pr.parameters;
     o.parameters.beta = e.tune_beta;
     o.parameters.damping = e.damping;

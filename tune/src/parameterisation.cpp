@@ -61,13 +61,15 @@ constexpr SystemBounds kSystems[4] = {
     {"alpha2", "N", "1/N", 1.0, 500.0, 1.0e-5, 0.05},
     {"lambda", "N", "-", 1.0, 1000.0, 1.0e-4, 1.0},
 };
-// A tuner on the reference's rate: from a slow drift to several times the 2 Hz sine's peak rate.
-constexpr double kReferenceRateScale[2] = {10.0, 1.0e4};  // N/s
-constexpr double kEpsBounds[2] = {0.1, 500.0};            // N (s has the unit of force)
-constexpr double kFilterBounds[2] = {5.0, 300.0};         // Hz
-constexpr double kPiKp[2] = {1.0e-5, 0.1};                // 1/N
-constexpr double kPiKi[2] = {1.0e-4, 5.0};                // 1/(N s)
-constexpr double kSmcC1[2] = {0.1, 500.0};                // 1/s
+// A tuner on the reference's rate, whatever its gain: input_scale from a slow drift to several
+// times the 2 Hz sine's peak rate (only the input fields are read).
+constexpr SystemBounds kReferenceRateInput = {
+    "reference_rate", controller::kReferenceRateUnit, "", 10.0, 1.0e4, 0.0, 0.0};
+constexpr double kEpsBounds[2] = {0.1, 500.0};     // N (s has the unit of force)
+constexpr double kFilterBounds[2] = {5.0, 300.0};  // Hz
+constexpr double kPiKp[2] = {1.0e-5, 0.1};         // 1/N
+constexpr double kPiKi[2] = {1.0e-4, 5.0};         // 1/(N s)
+constexpr double kSmcC1[2] = {0.1, 500.0};         // 1/s
 // Equivalent control: gain and shares up to 1.5 (controller's kMaxEquivalentGain, kMaxShare);
 // the extra preview up to 20 ms, several valve lags (the controller accepts up to 50 ms).
 constexpr double kEqShare[2] = {0.0, 1.5};
@@ -246,9 +248,10 @@ void Parameterisation::add_system(const std::string& prefix, const SystemSelecti
   }
   const FuzzySystemConfig& fixed = system_of(start_, valve, system);
   if (sel.input_scale) {
+    // The input's unit and range follow what the tuner schedules on.
     const bool rate = fixed.input == controller::TunerInput::reference_rate;
-    add_scalar(prefix + ".input_scale", rate ? "N/s" : b.input_unit, CoordinateScale::log,
-               rate ? kReferenceRateScale[0] : b.scale_lower, rate ? kReferenceRateScale[1] : b.scale_upper,
+    const SystemBounds& in = rate ? kReferenceRateInput : b;
+    add_scalar(prefix + ".input_scale", in.input_unit, CoordinateScale::log, in.scale_lower, in.scale_upper,
                member(&FuzzySystemConfig::input_scale), CoordinateGroup::scales);
   }
   auto add_pair = [&](const char* k1, const char* k2, double FuzzySystemConfig::*m1, double FuzzySystemConfig::*m2) {

@@ -25,7 +25,7 @@ class FuzzyGainTuner {
   double gain(double input) const { return gain_min_ + normalized_output(input) * gain_span_; }
   // The gain on the input the configuration names: the paper's signal or the reference's rate.
   double scheduled_gain(double paper_input, double reference_rate_nps) const {
-    return gain(on_reference_rate_ ? reference_rate_nps : paper_input);
+    return gain(config_.input == TunerInput::reference_rate ? reference_rate_nps : paper_input);
   }
 
   const fuzzy::MamdaniSiso& engine() const { return engine_; }
@@ -35,7 +35,6 @@ class FuzzyGainTuner {
   FuzzySystemConfig config_;
   fuzzy::MamdaniSiso engine_;
   double inverse_scale_ = 1.0, gain_min_ = 0.0, gain_span_ = 1.0;
-  bool on_reference_rate_ = false;
 };
 
 // The identity rule base of Tables 1-2 (Zero -> Zero, ..., Large -> Large) on the four sets.

@@ -25,6 +25,7 @@ enum class TunerInput {
   paper,           // the paper's input: |IdF| for c1 and alpha_i1, |dF| for alpha_i2, |s| for Lambda_i
   reference_rate,  // |dFr/dt|, N/s: how fast the reference moves, whatever the error
 };
+inline constexpr const char* kReferenceRateUnit = "N/s";             // a reference-rate tuner's input_scale
 const char* tuner_input_name(TunerInput input);                      // "paper", "reference_rate"
 std::optional<TunerInput> parse_tuner_input(std::string_view name);  // nullopt for any other name
 
