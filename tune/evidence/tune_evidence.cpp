@@ -3,7 +3,8 @@
 //                            [--budget 3000] [--threads 2] [--compare-aggregates 1]
 //                            [--common-baseline 0|1] [--reference-eq 0|1] [--tune-noisy 0|1] [--rounds 1|2]
 //                            [--validation 0|1] [--validation-only 0|1] [--aggregate mean|regret|soft_max|geometric]
-//                            [--per-case 1] [--tune-seed 7] [--restarts 1] [--noise-draws 1]
+//                            [--per-case 1] [--per-case-gains-only 1] [--per-reference 1]
+//                            [--tune-seed 7] [--restarts 1] [--noise-draws 1]
 //                            [--judge-draws 1] [--xtol-rel 0] [--polish-min-gain 0]
 //                            [--soft-max-temperature 0.05] [--soft-max-mean-weight 0]
 //                            [--smfc-breakpoints 1|0] [--objective-extra NAME,NAME] [--out-dir DIR]
@@ -357,6 +358,8 @@ struct EvidenceOptions {
   int noise_draws = 1;                         // noise realisations per evaluation of the tuning objective
   int restarts = 3;                            // independent searches per controller (pneuforce tune's default)
   bool per_case = false;                       // also: the SMC tuned on each case alone (what one gain set costs)
+  bool per_case_gains_only = false;            // there: only c1, alpha1, alpha2, lambda (what the SMFC schedules)
+  bool per_reference = false;                  // there: the cases of one reference tuned together (payloads apart)
   bool smfc_breakpoints = true;                // 0: the SMFC's breakpoints stay uniform (an ablation of tuning them)
   bool share_valves = true;  // 0: both SMFCs tune valve 2's systems apart from valve 1's (the paper's per-valve gains)
   tune::CaseAggregate aggregate = tune::ObjectiveOptions{}.case_aggregate;
@@ -453,6 +456,10 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.tune_seed = std::stoull(v);
     else if (is("--per-case"))
       e.per_case = std::stoi(v) != 0;
+    else if (is("--per-case-gains-only"))
+      e.per_case_gains_only = std::stoi(v) != 0;
+    else if (is("--per-reference"))
+      e.per_reference = std::stoi(v) != 0;
     else if (is("--pareto-stage"))
       e.pareto_stage = std::stoi(v) != 0;
     else if (is("--pareto-budget"))
@@ -640,9 +647,33 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
   return tuned;
 }
 
+// The cases tuned together: each alone, or (by_reference) the cases that share a reference and
+// differ in payload ("sine-high" and "sine-high-p3"), what a schedule that sees only the
+// reference could tell apart.
+std::vector<std::vector<std::size_t>> case_groups(const std::vector<sim::Scenario>& cases, bool by_reference) {
+  std::vector<std::vector<std::size_t>> groups;
+  std::vector<std::string> keys;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    std::string key = cases[k].name;
+    if (!by_reference)
+      key += "#" + std::to_string(k);
+    else if (const std::size_t p = key.rfind("-p"); p != std::string::npos)
+      key.resize(p);
+    const auto it = std::find(keys.begin(), keys.end(), key);
+    if (it == keys.end()) {
+      keys.push_back(key);
+      groups.push_back({k});
+    } else {
+      groups[static_cast<std::size_t>(it - keys.begin())].push_back(k);
+    }
+  }
+  return groups;
+}
+
 // What one gain set costs: the SMC tuned on each in-sample case alone (from the jointly tuned
 // SMC, the same objective otherwise), judged on that case on the truth. The gap between the
-// joint and the per-case optimum bounds what any schedule of the SMC's gains could buy.
+// joint and the per-case optimum bounds what a schedule that knew the case, and gave it one gain
+// set, could buy; a schedule within a case is what the SMFC against its fixed-gain ablation shows.
 void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const plant::Params& model,
                     const controller::ControllerConfig& handset_eq, const controller::ControllerConfig& joint,
                     const std::vector<sim::Scenario>& in_sample) {
@@ -651,37 +682,58 @@ void per_case_study(const EvidenceOptions& e, const plant::Params& truth, const 
   const std::vector<tune::EpisodeScore> joint_on_truth = on_truth(truth, joint, in_sample, threads);
   std::printf(
       "joint SMC: c1 %.3g, alpha1 %.3g, alpha2 %.3g, lambda %.3g, eps %.3g, ratios %.2f %.2f; eq gain %.3g preview "
-      "%.3g ms friction %.3g deadband %.3g\n\n",
+      "%.3g ms friction %.3g deadband %.3g; damping %.3g 1/s above %.3g Hz\n\n",
       joint.smc.c1, joint.smc.alpha1, joint.smc.alpha2, joint.smc.lambda, joint.smc.eps, joint.smc.beta.ratio1,
       joint.smc.beta.ratio2, joint.smc.equivalent.gain, 1e3 * joint.smc.equivalent.preview_s,
-      joint.smc.equivalent.friction_share, joint.smc.equivalent.deadband_share);
-  std::printf("### What one gain set costs: the SMC tuned on each case alone (budget %lld each)\n\n", budget / 2);
+      joint.smc.equivalent.friction_share, joint.smc.equivalent.deadband_share, joint.smc.equivalent.damping_per_s,
+      joint.smc.equivalent.damping_washout_hz);
+  std::printf("### What one gain set costs: the SMC tuned on each %s alone (budget %lld each%s)\n\n",
+              e.per_reference ? "reference (its payloads together)" : "case", budget / 2,
+              e.per_case_gains_only ? "; c1, alpha1, alpha2 and lambda only, the rest the joint SMC's" : "");
   std::printf(
       "| case | joint SMC IAE (N s) | per-case SMC IAE (N s) | change | evaluations | status | c1, alpha1, alpha2, "
-      "lambda, eps, ratio1, ratio2 |\n|---|---|---|---|---|---|---|\n");
+      "lambda, eps, ratio1, ratio2; eq gain, preview, friction, deadband; damping |\n|---|---|---|---|---|---|---|\n");
   const tune::TunePreset pr = tune::make_preset(Preset::smc, model, e.equivalent);
-  for (std::size_t k = 0; k < in_sample.size(); ++k) {
+  double joint_sum = 0.0, oracle_sum = 0.0;
+  for (const std::vector<std::size_t>& group : case_groups(in_sample, e.per_reference)) {
+    std::vector<sim::Scenario> cases;
+    std::string names;
+    double theirs = 0.0;
+    for (std::size_t k : group) {
+      cases.push_back(in_sample[k]);
+      names += (names.empty() ? "" : " + ") + in_sample[k].name;
+      theirs += joint_on_truth[k].metrics.iae_ns;
+    }
     tune::TuneOptions o;
     o.start = joint;
     o.parameters = pr.parameters;
     o.parameters.beta = e.tune_beta;
+    o.parameters.damping = e.damping;  // the joint SMC's terms, so the gap is the schedule's alone
+    if (e.per_case_gains_only) o.parameters.eps = o.parameters.equivalent = o.parameters.damping = false;
+    o.restarts = e.restarts;
     o.budget = budget / 2;
     apply_objective(e, handset_eq, o);
-    o.objective.scenarios = {in_sample[k]};
+    o.objective.scenarios = cases;
     o.holdout.clear();
     const tune::TuneResult r = tune::tune(model, o);
-    const double mine = on_truth(truth, r.best, {in_sample[k]}, threads)[0].metrics.iae_ns;
-    const double theirs = joint_on_truth[k].metrics.iae_ns;
+    double mine = 0.0;
+    for (const tune::EpisodeScore& x : on_truth(truth, r.best, cases, threads)) mine += x.metrics.iae_ns;
+    joint_sum += theirs;
+    oracle_sum += std::min(mine, theirs);
     const controller::SmcConfig& g = r.best.smc;
     std::printf(
         "| %s | %.2f | %.2f | %+.1f %% | %lld | %s | %.3g, %.3g, %.3g, %.3g, %.3g, %.2f, %.2f; eq %.3g, %.3g ms, "
-        "%.3g, %.3g |\n",
-        in_sample[k].name.c_str(), theirs, mine, 100.0 * (mine / theirs - 1.0), r.summary.evaluations,
+        "%.3g, %.3g; damping %.3g 1/s above %.3g Hz |\n",
+        names.c_str(), theirs, mine, 100.0 * (mine / theirs - 1.0), r.summary.evaluations,
         tune::to_string(r.summary.status), g.c1, g.alpha1, g.alpha2, g.lambda, g.eps, g.beta.ratio1, g.beta.ratio2,
-        g.equivalent.gain, 1e3 * g.equivalent.preview_s, g.equivalent.friction_share, g.equivalent.deadband_share);
+        g.equivalent.gain, 1e3 * g.equivalent.preview_s, g.equivalent.friction_share, g.equivalent.deadband_share,
+        g.equivalent.damping_per_s, g.equivalent.damping_washout_hz);
     std::fflush(stdout);
   }
-  std::printf("\n");
+  // A group whose own tuning ends worse on the rig counts at the joint value: the best a schedule
+  // that could pick between the two could do.
+  std::printf("\nIn sample, summed IAE on the rig: joint SMC %.2f N s, each %s its own best %.2f N s (%+.1f %%)\n\n",
+              joint_sum, e.per_reference ? "reference" : "case", oracle_sum, 100.0 * (oracle_sum / joint_sum - 1.0));
 }
 
 // Every controller of the run (the hand-set ones and the tunings) judged on the rig.
