@@ -127,6 +127,22 @@ void BM_SmfcStepEquivalentDamped(benchmark::State& state) {
 }
 BENCHMARK(BM_SmfcStepEquivalentDamped);
 
+// The same with its eps and damping on the reference's filtered rate (one filter step, two
+// interpolations and a call that sets the damping).
+void BM_SmfcStepRateScheduled(benchmark::State& state) {
+  SmfcConfig config;
+  config.equivalent.enabled = true;
+  config.rate_schedule = {.enabled = true,
+                          .eps_at_rest = 30.0,
+                          .eps_in_motion = 5.0,
+                          .damping_at_rest_per_s = 2.0,
+                          .damping_in_motion_per_s = 30.0};
+  SmfcController c(config);
+  bench_step(state, c);
+  state.SetLabel("4 tuners + equivalent control + rate-scheduled eps and damping");
+}
+BENCHMARK(BM_SmfcStepRateScheduled);
+
 void BM_PiStepEquivalent(benchmark::State& state) {
   PiConfig config;
   config.equivalent.enabled = true;

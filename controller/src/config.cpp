@@ -103,6 +103,18 @@ void read_friction(TableReader& r, FrictionCompensationConfig& f) {
   validate(r, f);
 }
 
+void read_rate_schedule(TableReader& r, RateScheduleConfig& s) {
+  s.enabled = r.boolean("enabled", s.enabled);
+  s.scale_nps = r.number("scale_nps", s.scale_nps);
+  s.filter_s = r.number("filter_s", s.filter_s);
+  s.eps_at_rest = r.number("eps_at_rest", s.eps_at_rest);
+  s.eps_in_motion = r.number("eps_in_motion", s.eps_in_motion);
+  s.damping_at_rest_per_s = r.number("damping_at_rest_per_s", s.damping_at_rest_per_s);
+  s.damping_in_motion_per_s = r.number("damping_in_motion_per_s", s.damping_in_motion_per_s);
+  r.finish();
+  validate(r, s);
+}
+
 void read_valve(TableReader& r, ValveTunerConfig& v) {
   if (auto t = r.table("alpha1")) read_fuzzy(*t, v.alpha1);
   if (auto t = r.table("alpha2")) read_fuzzy(*t, v.alpha2);
@@ -150,6 +162,7 @@ void read_smfc(TableReader& root, SmfcConfig& c) {
     if (t->has("valve2") && c.share_valve_tuners)
       t->fail("valve2", "given while share_valve_tuners = true (set it to false to give valve 2 its own tuners)");
     if (auto v = t->table("valve2")) read_valve(*v, c.valve[1]);
+    if (auto s = t->table("rate_schedule")) read_rate_schedule(*s, c.rate_schedule);
     t->finish();
     validate(*t, c);
   }

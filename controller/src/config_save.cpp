@@ -68,6 +68,18 @@ void write_friction(Writer& w, const FrictionCompensationConfig& f) {
   w.number("velocity_filter_hz", f.velocity_filter_hz, "Hz");
 }
 
+// Written only when enabled, so that every other controller file reads as before.
+void write_rate_schedule(Writer& w, const RateScheduleConfig& s) {
+  w.section("smfc.rate_schedule");
+  w.boolean("enabled", s.enabled);
+  w.number("scale_nps", s.scale_nps, "N/s (filtered |dFr/dt| at which the values in motion hold)");
+  w.number("filter_s", s.filter_s, "s");
+  w.number("eps_at_rest", s.eps_at_rest, "N");
+  w.number("eps_in_motion", s.eps_in_motion, "N");
+  w.number("damping_at_rest_per_s", s.damping_at_rest_per_s, "1/s");
+  w.number("damping_in_motion_per_s", s.damping_in_motion_per_s, "1/s");
+}
+
 void write_valve(Writer& w, const std::string& prefix, const ValveTunerConfig& v) {
   write_fuzzy(w, prefix + ".alpha1", v.alpha1, "N s (|IdF|)", "1/(N s)");
   write_fuzzy(w, prefix + ".alpha2", v.alpha2, "N (|dF|)", "1/N");
@@ -114,6 +126,7 @@ std::string controller_config_to_toml(const ControllerConfig& c) {
       write_fuzzy(w, "smfc.c1", c.smfc.c1, "N s (|IdF|)", "1/s");
       write_valve(w, "smfc.valve1", c.smfc.valve[0]);
       if (!c.smfc.share_valve_tuners) write_valve(w, "smfc.valve2", c.smfc.valve[1]);
+      if (c.smfc.rate_schedule.enabled) write_rate_schedule(w, c.smfc.rate_schedule);
       write_friction(w, c.smfc.friction);
       w.raw(detail::equivalent_to_toml(c.smfc.equivalent));
       break;

@@ -100,6 +100,7 @@ EquivalentControl::EquivalentControl(const EquivalentControlConfig& config, doub
   half_inv_area2_ = 0.5 / model_.area2;
   flow_scale_ = config.gain / model_.gas_gain;
   washout_alpha_ = first_order_smoothing(config.damping_washout_hz, period_s);
+  damping_per_s_ = config.damping_per_s;
 }
 
 void EquivalentControl::reset(const Measurement& initial, const Reference& reference) {
@@ -170,7 +171,7 @@ Command EquivalentControl::step(const Measurement& m, const Reference& r) {
   t.u2 = deadband_inverse(xi2, deadband_);
   t.xi1 = xi1;
   t.xi2 = xi2;
-  if (config_.damping_per_s > 0.0) add_damping(held(m.f, last_fm_), v1, v2, p1, p2);
+  if (damping_scheduled_ || damping_per_s_ > 0.0) add_damping(held(m.f, last_fm_), v1, v2, p1, p2);
   return Command{t.u1, t.u2};
 }
 
@@ -186,7 +187,7 @@ double EquivalentControl::damping_rate(double f_measured, double p1, double p2) 
   // Washed out below the tracking band: at low frequency the error is the friction and payload
   // the model gets wrong, which the force feedback, not this loop, must settle.
   net_error_low_ += washout_alpha_ * (t.net_force_error_n - net_error_low_);
-  return config_.damping_per_s * (t.net_force_error_n - net_error_low_);
+  return damping_per_s_ * (t.net_force_error_n - net_error_low_);
 }
 
 // The damping's opening joins after the deadband inverse, like a feedback command: a correction
@@ -197,6 +198,12 @@ void EquivalentControl::add_damping(double f_measured, double v1, double v2, dou
   EquivalentControlTerms& t = terms_;
   const plant::Params& p = model_.p;
   t.damping_rate_nps = damping_rate(f_measured, p1, p2);
+  if (damping_per_s_ == 0.0) {
+    // A scheduled gain of 0: the washout has run (it must be current when the gain returns), the
+    // command is the feedforward's alone, as without damping.
+    t.damping_xi1 = t.damping_xi2 = 0.0;
+    return;
+  }
   const double md1 = flow_scale_ * v1 * t.damping_rate_nps * half_inv_area1_;
   const double md2 = -flow_scale_ * v2 * t.damping_rate_nps * half_inv_area2_;
   const double xi1 = spool_for_mass_flow(model_, t.mdot1_kgps + md1, p1, p[ParamId::c_fill1], p[ParamId::c_exh1]);

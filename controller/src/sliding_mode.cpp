@@ -1,5 +1,8 @@
 #include "pneuforce/controller/sliding_mode.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "pneuforce/core/error.hpp"
 
 namespace pneuforce::controller {
@@ -79,6 +82,9 @@ SmfcController::SmfcController(const SmfcConfig& config)
     valves_[1] = valves_[0];
     config_.valve[1] = config_.valve[0];
   }
+  const RateScheduleConfig& r = config.rate_schedule;
+  rate_alpha_ = 1.0 - std::exp(-config.period_s / r.filter_s);
+  inv_schedule_scale_ = 1.0 / r.scale_nps;
 }
 
 void SmfcController::reset(const Measurement& initial, const Reference& reference) {
@@ -88,6 +94,16 @@ void SmfcController::reset(const Measurement& initial, const Reference& referenc
   internals_ = Internals{};
   internals_.f_filt = initial.f;
   last_reference_f_ = reference.f;
+  filtered_rate_nps_ = 0.0;
+}
+
+double SmfcController::scheduled_eps(double rate) {
+  const RateScheduleConfig& r = config_.rate_schedule;
+  if (!r.enabled) return config_.eps;
+  filtered_rate_nps_ += rate_alpha_ * (std::fabs(rate) - filtered_rate_nps_);
+  const double w = std::min(filtered_rate_nps_ * inv_schedule_scale_, 1.0);
+  equivalent_.set_damping_per_s(r.damping_at_rest_per_s + w * (r.damping_in_motion_per_s - r.damping_at_rest_per_s));
+  return r.eps_at_rest + w * (r.eps_in_motion - r.eps_at_rest);
 }
 
 double SmfcController::reference_rate(const Reference& reference) {
@@ -116,18 +132,19 @@ Command SmfcController::step(const Measurement& measurement, const Reference& re
   internals_.c1 = c1;
   internals_.s = s;
   const double u_fc = friction_.step(measurement, reference);
+  const double eps = scheduled_eps(rate);
   const Command eq = equivalent_.step(measurement, reference);
   internals_.u_eq[0] = eq.u1;
   internals_.u_eq[1] = eq.u2;
   double fb[2];
   // One relay and, with shared tuners, one law for both valves (only sigma_i differs).
-  const double sw = relay(s, config_.eps);
+  const double sw = relay(s, eps);
   ValveGains g = tuned_gains(0, idf, df, s, rate);
-  double law = sliding_law_with_relay(g, idf, df, s, sw, config_.eps, config_.switching);
+  double law = sliding_law_with_relay(g, idf, df, s, sw, eps, config_.switching);
   for (int i = 0; i < 2; ++i) {
     if (i == 1 && !config_.share_valve_tuners) {
       g = tuned_gains(1, idf, df, s, rate);
-      law = sliding_law_with_relay(g, idf, df, s, sw, config_.eps, config_.switching);
+      law = sliding_law_with_relay(g, idf, df, s, sw, eps, config_.switching);
     }
     internals_.alpha1[i] = g.alpha1;
     internals_.alpha2[i] = g.alpha2;

@@ -114,6 +114,20 @@ bool SmcConfig::IsValid(std::string* error) const {
   return nested(friction.IsValid(error), "friction", error) && nested(equivalent.IsValid(error), "equivalent", error);
 }
 
+bool RateScheduleConfig::IsValid(std::string* error) const {
+  if (!(finite(scale_nps) && scale_nps >= 1.0e-3 && scale_nps <= 1.0e6))
+    return refuse(error, "scale_nps: must lie in [0.001, 1e6] N/s");
+  if (!(finite(filter_s) && filter_s > 0.0 && filter_s <= 10.0))
+    return refuse(error, "filter_s: must lie in (0, 10] s");
+  if (!non_negative(eps_at_rest, "eps_at_rest", error) || !non_negative(eps_in_motion, "eps_in_motion", error))
+    return false;
+  for (auto [v, key] : {std::pair{damping_at_rest_per_s, "damping_at_rest_per_s"},
+                        std::pair{damping_in_motion_per_s, "damping_in_motion_per_s"}})
+    if (!(finite(v) && v >= 0.0 && v <= kMaxDampingPerS))
+      return refuse(error, std::string(key) + ": must lie in [0, 1000] 1/s");
+  return true;
+}
+
 bool SmfcConfig::IsValid(std::string* error) const {
   if (!nested(c1.IsValid(error), "c1", error)) return false;
   const int valves = share_valve_tuners ? 1 : 2;
@@ -121,7 +135,8 @@ bool SmfcConfig::IsValid(std::string* error) const {
     if (!nested(valve[i].IsValid(error), "valve" + std::to_string(i + 1), error)) return false;
   if (!non_negative(eps, "eps", error)) return false;
   if (!positive(filter_hz, "filter_hz", error) || !valid_period(period_s, error)) return false;
-  return nested(friction.IsValid(error), "friction", error) && nested(equivalent.IsValid(error), "equivalent", error);
+  return nested(friction.IsValid(error), "friction", error) && nested(equivalent.IsValid(error), "equivalent", error) &&
+         nested(rate_schedule.IsValid(error), "rate_schedule", error);
 }
 
 }  // namespace pneuforce::controller

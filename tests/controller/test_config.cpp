@@ -104,6 +104,14 @@ TEST(ControllerConfig, RandomConfigurationsRoundTripExactly) {
     }
     if (c.smfc.share_valve_tuners) c.smfc.valve[1] = c.smfc.valve[0];
     c.smfc.eps = u(rng) * 100.0;
+    if (trial % 3 == 0)
+      c.smfc.rate_schedule = {.enabled = true,
+                              .scale_nps = 10.0 + 1000.0 * u(rng),
+                              .filter_s = 0.05 + 2.0 * u(rng),
+                              .eps_at_rest = 100.0 * u(rng),
+                              .eps_in_motion = 100.0 * u(rng),
+                              .damping_at_rest_per_s = 60.0 * u(rng),
+                              .damping_in_motion_per_s = 60.0 * u(rng)};
     c.smfc.filter_hz = c.smc.filter_hz = c.pi.filter_hz = 10.0 + 100.0 * u(rng);
     c.smfc.period_s = c.smc.period_s = c.pi.period_s = 1e-3 * (0.5 + u(rng));
     c.smfc.friction.enabled = u(rng) < 0.5;
@@ -140,6 +148,41 @@ TEST(ControllerConfig, ATunerOnTheReferenceRateIsReadAndWritten) {
   EXPECT_NE(text.find("input = \"reference_rate\""), std::string::npos) << text;
   // A file without the key (every file of before) reads as the paper's inputs.
   EXPECT_EQ(parse_controller_config("kind = \"smfc\"\n", "y.toml").smfc.c1.input, TunerInput::paper);
+}
+
+TEST(ControllerConfig, ARateScheduleIsReadAndWrittenAndOnlyWhenEnabled) {
+  const auto c = parse_controller_config(
+      "kind = \"smfc\"\n[smfc.rate_schedule]\nenabled = true\nscale_nps = 250\nfilter_s = 0.5\n"
+      "eps_at_rest = 30\neps_in_motion = 4\ndamping_at_rest_per_s = 1\ndamping_in_motion_per_s = 35\n",
+      "x.toml");
+  const RateScheduleConfig& r = c.smfc.rate_schedule;
+  EXPECT_TRUE(r.enabled);
+  EXPECT_EQ(r.scale_nps, 250.0);
+  EXPECT_EQ(r.filter_s, 0.5);
+  EXPECT_EQ(r.eps_at_rest, 30.0);
+  EXPECT_EQ(r.eps_in_motion, 4.0);
+  EXPECT_EQ(r.damping_at_rest_per_s, 1.0);
+  EXPECT_EQ(r.damping_in_motion_per_s, 35.0);
+  EXPECT_EQ(parse_controller_config(controller_config_to_toml(c), "y.toml"), c);
+  // Off (every controller of before): no table written, and a file without it reads as off.
+  const auto plain = parse_controller_config("kind = \"smfc\"\n", "z.toml");
+  EXPECT_FALSE(plain.smfc.rate_schedule.enabled);
+  EXPECT_EQ(controller_config_to_toml(plain).find("rate_schedule"), std::string::npos);
+  for (const auto& [text, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"[smfc.rate_schedule]\nfilter_s = 0\n",
+            "bad.toml:3:12: key 'smfc.rate_schedule.filter_s': must lie in (0, 10] s"},
+           {"[smfc.rate_schedule]\ndamping_in_motion_per_s = 2000\n",
+            "key 'smfc.rate_schedule.damping_in_motion_per_s': must lie in [0, 1000] 1/s"},
+           {"[smfc.rate_schedule]\neps_at_rest = -1\n",
+            "key 'smfc.rate_schedule.eps_at_rest': must be a finite number >= 0"},
+           {"[smfc.rate_schedule]\nscale = 3\n", "bad.toml:3:9: key 'smfc.rate_schedule.scale': unknown key"}}) {
+    try {
+      parse_controller_config("kind = \"smfc\"\n" + text, "bad.toml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(ControllerConfig, InvalidDocumentsAreRefusedWithKeyAndPosition) {

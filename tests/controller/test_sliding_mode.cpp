@@ -1,6 +1,7 @@
 // The SMC and SMFC: the law of eq. 9 against an independent restatement, the tuners, the valve
 // signs, allocation-free and deterministic steps, and the sign convention in closed loop.
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -188,6 +189,83 @@ TEST(Smfc, ATunerOnTheReferenceRateFollowsItAndNotTheError) {
   EXPECT_NEAR(c.internals().lambda[0], at_rest, 1e-12);
 }
 
+// An SMFC with equivalent control and active damping, for the rate schedule's tests.
+SmfcConfig damped_smfc(double eps, double damping_per_s) {
+  SmfcConfig c;
+  c.eps = eps;
+  c.equivalent.enabled = true;
+  c.equivalent.damping_per_s = damping_per_s;
+  return c;
+}
+
+// The periods k >= from in which a and b, fed the same measurements and references, command the
+// same to the bit (-1: all of them did).
+int first_difference(SmfcController& a, SmfcController& b, const std::function<Reference(double)>& reference,
+                     int periods, int from) {
+  Measurement m = at(0.0, 60.0);
+  m.p1 = 3.0e5;
+  m.p2 = 2.0e5;
+  a.reset(m, reference(0.0));
+  b.reset(m, reference(0.0));
+  for (int k = 1; k <= periods; ++k) {
+    const double t = 1e-3 * k;
+    m = at(t, 60.0 + 40.0 * std::sin(3.0 * t) + 5.0 * std::sin(97.0 * t));
+    m.p1 = 3.0e5 + 1.0e4 * std::sin(5.0 * t);
+    m.p2 = 2.0e5 - 1.0e4 * std::sin(7.0 * t);
+    const Reference r = reference(t);
+    const Command ua = a.step(m, r), ub = b.step(m, r);
+    if (k >= from && (ua.u1 != ub.u1 || ua.u2 != ub.u2)) return k;
+  }
+  return -1;
+}
+
+TEST(Smfc, ARateScheduleWithEqualValuesIsTheControllerWithout) {
+  SmfcConfig scheduled = damped_smfc(20.0, 12.0);
+  scheduled.rate_schedule = {.enabled = true,
+                             .eps_at_rest = 20.0,
+                             .eps_in_motion = 20.0,
+                             .damping_at_rest_per_s = 12.0,
+                             .damping_in_motion_per_s = 12.0};
+  SmfcController a(damped_smfc(20.0, 12.0)), b(scheduled);
+  EXPECT_EQ(first_difference(a, b, ref, 3000, 1), -1);
+  // With no damping at all the schedule still runs the damping's path, at a gain of 0.
+  scheduled.rate_schedule.damping_at_rest_per_s = scheduled.rate_schedule.damping_in_motion_per_s = 0.0;
+  SmfcController c(damped_smfc(20.0, 0.0)), d(scheduled);
+  EXPECT_EQ(first_difference(c, d, ref, 3000, 1), -1);
+}
+
+TEST(Smfc, ARateScheduleHoldsItsRestValuesAtRestAndItsMotionValuesInMotion) {
+  SmfcConfig scheduled = damped_smfc(50.0, 0.0);
+  scheduled.rate_schedule = {.enabled = true,
+                             .scale_nps = 100.0,
+                             .filter_s = 0.01,
+                             .eps_at_rest = 30.0,
+                             .eps_in_motion = 4.0,
+                             .damping_at_rest_per_s = 2.0,
+                             .damping_in_motion_per_s = 40.0};
+  const auto hold = [](double) {
+    Reference r;
+    r.f = 100.0;
+    r.has_derivatives = true;
+    return r;
+  };
+  // A ramp at ten times the scale: the filtered rate passes the scale after 0.01 ln(10/9) s.
+  const auto ramp = [](double t) {
+    Reference r;
+    r.f = 100.0 + 1000.0 * t;
+    r.df = 1000.0;
+    r.has_derivatives = true;
+    return r;
+  };
+  SmfcController rest(damped_smfc(30.0, 2.0)), motion(damped_smfc(4.0, 40.0));
+  SmfcController a(scheduled), b(scheduled);
+  EXPECT_EQ(first_difference(rest, a, hold, 1000, 1), -1);
+  EXPECT_EQ(first_difference(motion, b, ramp, 1000, 3), -1);
+  // And in between it is neither: over the hold the motion values command otherwise.
+  SmfcController c(scheduled);
+  EXPECT_EQ(first_difference(motion, c, hold, 1000, 1), 1);
+}
+
 TEST(Smc, RelayIsSignWithoutBoundaryLayerAndBetaFixedIsUsed) {
   EXPECT_EQ(relay(3.0, 0.0), 1.0);
   EXPECT_EQ(relay(-1e-9, 0.0), -1.0);
@@ -215,9 +293,12 @@ TEST(Controllers, StepsAllocateNothingAndAreDeterministic) {
   SmcConfig smc;
   smc.friction.enabled = true;
   smc.friction.velocity_source = VelocitySource::position;
+  SmfcConfig scheduled = damped_smfc(20.0, 0.0);
+  scheduled.rate_schedule = {
+      .enabled = true, .eps_at_rest = 30.0, .eps_in_motion = 5.0, .damping_in_motion_per_s = 30.0};
   for (const auto& c :
        {make_controller(builtin_controller_config("pi")), make_controller(builtin_controller_config("smc")),
-        make_controller(builtin_controller_config("smfc")), make_smfc(separate), make_smc(smc)}) {
+        make_controller(builtin_controller_config("smfc")), make_smfc(separate), make_smc(smc), make_smfc(scheduled)}) {
     auto twin = c->clone();
     std::vector<Command> first;
     first.reserve(3000);

@@ -3,6 +3,7 @@
 // stays 0), and the groups the staged search moves.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "pneuforce/tune/objective.hpp"
@@ -123,6 +124,53 @@ TEST(Presets, EmbeddedSmcBehavesExactlyAsTheSmc) {
   const auto pi = controller::builtin_controller_config("pi");
   EXPECT_FALSE(embed_controller(*smfc, pi).has_value());  // an SMFC into a PI does not exist
   EXPECT_EQ(parse_preset("model-based-smc"), Preset::model_based_smc);
+}
+
+// Into an SMFC with a rate schedule, an SMC (or an SMFC without one) goes in as the constant
+// schedule of its eps and damping: the same controller, and the schedule's coordinates replace
+// eps and damping_per_s.
+TEST(Presets, AnSmcEmbedsInARateScheduledSmfcAsItsConstantSchedule) {
+  TunePreset smc = make_preset(Preset::smc, testing::nominal_plant()[0].params, true);
+  smc.start.smc.eps = 30.0;
+  smc.start.smc.equivalent.damping_per_s = 12.0;
+  TunePreset smfc = make_preset(Preset::smfc, testing::nominal_plant()[0].params, true);
+  smfc.start.smfc.rate_schedule.enabled = true;
+  smfc.start.smfc.rate_schedule.scale_nps = 400.0;
+  const auto embedded = embed_controller(smc.start, smfc.start);
+  ASSERT_TRUE(embedded.has_value());
+  const controller::RateScheduleConfig& r = embedded->smfc.rate_schedule;
+  EXPECT_TRUE(r.enabled);
+  EXPECT_EQ(r.scale_nps, 400.0);
+  EXPECT_EQ(r.eps_at_rest, 30.0);
+  EXPECT_EQ(r.eps_in_motion, 30.0);
+  EXPECT_EQ(r.damping_at_rest_per_s, 12.0);
+  EXPECT_EQ(r.damping_in_motion_per_s, 12.0);
+  Objective objective(testing::nominal_plant(), testing::short_objective());
+  const Evaluation a = objective.evaluate(smc.start), b = objective.evaluate(*embedded);
+  for (std::size_t i = 0; i < a.episodes.size(); ++i)
+    EXPECT_NEAR(a.episodes[i].metrics.iae_ns, b.episodes[i].metrics.iae_ns, 1e-9 * a.episodes[i].metrics.iae_ns);
+  // An SMFC without a schedule goes in the same way.
+  const auto unscheduled =
+      embed_controller(smc.start, make_preset(Preset::smfc, testing::nominal_plant()[0].params, true).start);
+  ASSERT_TRUE(unscheduled.has_value());
+  EXPECT_EQ(embed_controller(*unscheduled, smfc.start)->smfc.rate_schedule, r);
+
+  const Parameterisation p(smfc.start, smfc.parameters);
+  std::vector<std::string> names;
+  for (const Coordinate& c : p.coordinates()) names.push_back(c.name);
+  for (const char* name :
+       {"rate_schedule.eps_at_rest", "rate_schedule.eps_in_motion", "rate_schedule.damping_at_rest_per_s",
+        "rate_schedule.damping_in_motion_per_s", "rate_schedule.scale_nps", "rate_schedule.filter_s"})
+    EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
+  for (const char* name : {"eps", "equivalent.damping_per_s"})
+    EXPECT_EQ(std::find(names.begin(), names.end(), name), names.end()) << name;
+  EXPECT_NE(std::find(names.begin(), names.end(), "equivalent.damping_washout_hz"), names.end());
+  std::mt19937 rng(3);
+  for (int k = 0; k < 20; ++k) {
+    const std::vector<double> t = random_point(p.dimension(), rng);
+    const std::vector<double> back = p.to_vector(p.to_config(t));
+    for (std::size_t i = 0; i < t.size(); ++i) EXPECT_NEAR(back[i], t[i], 1e-9) << p.coordinates()[i].name;
+  }
 }
 
 // beta = +alpha and lambda = 0 leave no switching: the embedded PI is the PI, with and without

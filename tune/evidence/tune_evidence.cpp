@@ -11,7 +11,7 @@
 //                            [--share-valves 1|0] [--damping 1|0]
 //                            [--deadband-inverse equivalent|total] [--equivalent 1|0] [--tune-beta 0|1]
 //                            [--tuner-input paper|reference_rate] [--tuner-scale-nps 500]
-//                            [--rate-tuners c1,alpha1,alpha2,lambda]
+//                            [--rate-tuners c1,alpha1,alpha2,lambda] [--rate-schedule 1]
 //                            [--pareto-stage 1|0] [--pareto-regret-weight 10]
 //                            [--pareto-budget 0|N|-1] [--pareto-aggregate regret] [--pareto-against-warm 0|1]
 // tunes PI, SMC, the model-based SMC, the SMFC and the fixed-gain SMFC (all with equivalent
@@ -383,6 +383,7 @@ struct EvidenceOptions {
   // reference_rate: the SMFC's four tuners schedule on |dFr/dt|, from this input scale.
   controller::TunerInput tuner_input = controller::TunerInput::paper;
   double tuner_scale_nps = 500.0;
+  bool rate_schedule = false;  // the SMFC's eps and damping scheduled on the reference's filtered rate
   std::vector<std::string> rate_tuners = {"c1", "alpha1", "alpha2", "lambda"};  // the tuners it applies to
 };
 
@@ -494,6 +495,8 @@ bool parse_options(int argc, char** argv, EvidenceOptions& e) {
       e.tuner_input = *t;
     } else if (is("--tuner-scale-nps"))
       e.tuner_scale_nps = std::stod(v);
+    else if (is("--rate-schedule"))
+      e.rate_schedule = std::stoi(v) != 0;
     else if (is("--rate-tuners")) {
       e.rate_tuners.clear();
       for (std::string_view rest = v; !rest.empty();) {
@@ -555,6 +558,13 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
+    if (p == Preset::smfc && !from && e.rate_schedule) {
+      // From the constant schedule of the start: its eps and damping at rest and in motion.
+      controller::RateScheduleConfig& r = o.start.smfc.rate_schedule;
+      r.enabled = true;
+      r.eps_at_rest = r.eps_in_motion = o.start.smfc.eps;
+      r.damping_at_rest_per_s = r.damping_in_motion_per_s = o.start.smfc.equivalent.damping_per_s;
+    }
     if (p == Preset::smfc && !from && e.tuner_input != controller::TunerInput::paper) {
       auto wants = [&](const char* name) {
         return std::find(e.rate_tuners.begin(), e.rate_tuners.end(), name) != e.rate_tuners.end();

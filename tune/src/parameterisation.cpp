@@ -75,6 +75,7 @@ constexpr double kSmcC1[2] = {0.1, 500.0};         // 1/s
 constexpr double kEqShare[2] = {0.0, 1.5};
 constexpr double kEqPreviewS[2] = {0.0, 0.02};
 constexpr double kEqDampingPerS[2] = {0.0, 60.0};
+constexpr double kRateFilterS[2] = {0.05, 5.0};  // s: the rate schedule's filter
 constexpr double kEqWashoutHz[2] = {2.0, 20.0};
 
 FuzzySystemConfig& system_of(ControllerConfig& c, int valve, int system) {
@@ -191,7 +192,9 @@ Parameterisation::Parameterisation(const ControllerConfig& start, const Paramete
         add_system(prefix + "lambda", selection.lambda, v, 3);
         if (selection.beta) add_beta(prefix + "beta", v);
       }
-      if (selection.eps)
+      if (start_.smfc.rate_schedule.enabled)
+        add_rate_schedule(selection);
+      else if (selection.eps)
         add_scalar("eps", "N", CoordinateScale::log, kEpsBounds[0], kEpsBounds[1],
                    field([](ControllerConfig& c) -> double& { return c.smfc.eps; }));
       if (selection.filter_hz)
@@ -217,13 +220,42 @@ void Parameterisation::add_equivalent(bool damping) {
   add_scalar("equivalent.deadband_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
              member(&EC::deadband_share));
   if (!damping) return;
+  const bool scheduled = start_.kind == ControllerKind::smfc && start_.smfc.rate_schedule.enabled;
   // In the second stage (with the scales): the multi-start searches the gains and the
   // feedforward as without damping, and the damping is refined from there. Measured: searched
   // with the core, it left the PI 20 N s worse held out than the PI without it.
-  add_scalar("equivalent.damping_per_s", "1/s", CoordinateScale::linear, kEqDampingPerS[0], kEqDampingPerS[1],
-             member(&EC::damping_per_s), CoordinateGroup::scales);
+  if (!scheduled)  // a rate schedule carries its own (add_rate_schedule)
+    add_scalar("equivalent.damping_per_s", "1/s", CoordinateScale::linear, kEqDampingPerS[0], kEqDampingPerS[1],
+               member(&EC::damping_per_s), CoordinateGroup::scales);
   add_scalar("equivalent.damping_washout_hz", "Hz", CoordinateScale::log, kEqWashoutHz[0], kEqWashoutHz[1],
              member(&EC::damping_washout_hz), CoordinateGroup::scales);
+}
+
+// The SMFC's eps and damping at rest and in motion in place of its eps and damping_per_s, with
+// the eps where eps is searched and the damping where it is; the rate's scale and filter with
+// the scales.
+void Parameterisation::add_rate_schedule(const ParameterSelection& selection) {
+  using RS = controller::RateScheduleConfig;
+  auto member = [](double RS::*m) -> Field {
+    return [m](ControllerConfig& c) -> double& { return c.smfc.rate_schedule.*m; };
+  };
+  if (selection.eps) {
+    add_scalar("rate_schedule.eps_at_rest", "N", CoordinateScale::log, kEpsBounds[0], kEpsBounds[1],
+               member(&RS::eps_at_rest));
+    add_scalar("rate_schedule.eps_in_motion", "N", CoordinateScale::log, kEpsBounds[0], kEpsBounds[1],
+               member(&RS::eps_in_motion));
+  }
+  if (selection.equivalent && selection.damping && start_.smfc.equivalent.enabled) {
+    add_scalar("rate_schedule.damping_at_rest_per_s", "1/s", CoordinateScale::linear, kEqDampingPerS[0],
+               kEqDampingPerS[1], member(&RS::damping_at_rest_per_s), CoordinateGroup::scales);
+    add_scalar("rate_schedule.damping_in_motion_per_s", "1/s", CoordinateScale::linear, kEqDampingPerS[0],
+               kEqDampingPerS[1], member(&RS::damping_in_motion_per_s), CoordinateGroup::scales);
+  }
+  add_scalar("rate_schedule.scale_nps", controller::kReferenceRateUnit, CoordinateScale::log,
+             kReferenceRateInput.scale_lower, kReferenceRateInput.scale_upper, member(&RS::scale_nps),
+             CoordinateGroup::scales);
+  add_scalar("rate_schedule.filter_s", "s", CoordinateScale::log, kRateFilterS[0], kRateFilterS[1],
+             member(&RS::filter_s), CoordinateGroup::scales);
 }
 
 void Parameterisation::add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale, double lower,

@@ -124,6 +124,13 @@ class EquivalentControl {
   // damping's opening added after the inverse in both modes. Disabled: fb alone.
   Command combine(const Command& eq, double fb1, double fb2) const;
 
+  // From the next step on, the active damping's gain (1/s, [0, 1000]) in place of the
+  // configuration's damping_per_s: a controller that schedules it sets it every period.
+  void set_damping_per_s(double damping_per_s) {
+    damping_per_s_ = damping_per_s;
+    damping_scheduled_ = true;
+  }
+
   bool enabled() const { return config_.enabled; }
   double horizon_s() const { return horizon_s_; }
   const EquivalentControlConfig& config() const { return config_; }
@@ -138,8 +145,10 @@ class EquivalentControl {
   plant::Model<double> model_{plant::simulated_rig_params()};
   double horizon_s_ = 0.0, period_s_ = 1.0e-3, deadband_ = 0.0;
   double inv_stiffness_ = 1.0e-4, mass_kg_ = 0.6, half_inv_area1_ = 0.0, half_inv_area2_ = 0.0, flow_scale_ = 0.0;
-  double washout_alpha_ = 0.0, net_error_low_ = 0.0;                     // the damping's washout (low-passed error)
-  double last_f_ = 0.0;                                                  // references without derivatives
+  double washout_alpha_ = 0.0, net_error_low_ = 0.0;  // the damping's washout (low-passed error)
+  double damping_per_s_ = 0.0;                        // the damping's gain now (the configuration's unless scheduled)
+  bool damping_scheduled_ = false;  // set_damping_per_s was called: the washout runs whatever the gain
+  double last_f_ = 0.0;             // references without derivatives
   double last_p1_ = 0.0, last_p2_ = 0.0, last_x_ = 0.0, last_fm_ = 0.0;  // held when a sample is not finite
   EquivalentControlTerms terms_{};
 };

@@ -106,9 +106,12 @@ class SmfcController final : public Controller {
   // |dFr/dt| for the tuners on the reference's rate: the reference's own rate when it has
   // derivatives, else its difference over the period.
   double reference_rate(const Reference& reference);
+  // The rate schedule's eps for this period; sets the equivalent control's damping too.
+  double scheduled_eps(double rate);
 
   SmfcConfig config_;
   double last_reference_f_ = 0.0;
+  double rate_alpha_ = 1.0, filtered_rate_nps_ = 0.0, inv_schedule_scale_ = 0.0;  // the rate schedule
   FuzzyGainTuner c1_;
   ValveTuners valves_[2];
   ForceSignals signals_;

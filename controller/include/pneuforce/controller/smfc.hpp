@@ -134,6 +134,22 @@ inline constexpr ValveTunerConfig kHandSetDefaultValve{
     .lambda = {.input_scale = 150.0, .gain_min = 0.05, .gain_max = 0.15},
     .beta = {}};
 
+// The boundary layer and the active damping scheduled on how fast the reference moves
+// (docs/controller.md, "Rate schedule"; off by default). r is |dFr/dt| through a first-order
+// filter of filter_s, so that over a sine's cycle it holds still; w = min(r/scale_nps, 1);
+// eps = eps_at_rest + w*(eps_in_motion - eps_at_rest), and the damping likewise. When enabled
+// they replace SmfcConfig::eps and equivalent.damping_per_s (the damping needs the equivalent
+// control). Equal values at rest and in motion are the unscheduled controller exactly.
+struct RateScheduleConfig {
+  bool enabled = false;
+  double scale_nps = 300.0;                                           // N/s: the filtered rate at which w reaches 1
+  double filter_s = 1.0;                                              // s, (0, 10]
+  double eps_at_rest = 50.0, eps_in_motion = 50.0;                    // unit of s, >= 0
+  double damping_at_rest_per_s = 0.0, damping_in_motion_per_s = 0.0;  // 1/s, [0, 1000]
+  bool IsValid(std::string* error) const;
+  friend bool operator==(const RateScheduleConfig&, const RateScheduleConfig&) = default;
+};
+
 // The sliding mode fuzzy controller; its defaults are the hand-set default SMFC. When
 // share_valve_tuners is true valve 2 uses valve[0]'s
 // tuners (and the loaders copy valve[0] into valve[1] so that the struct reads consistently);
@@ -148,6 +164,7 @@ struct SmfcConfig {
   double period_s = 1.0e-3;
   FrictionCompensationConfig friction;
   EquivalentControlConfig equivalent;  // u = u_eq + u_fuzzy (off by default)
+  RateScheduleConfig rate_schedule;    // eps and the damping on the reference's rate (off by default)
   bool IsValid(std::string* error) const;
   friend bool operator==(const SmfcConfig&, const SmfcConfig&) = default;
 };

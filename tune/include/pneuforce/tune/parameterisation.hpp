@@ -118,6 +118,7 @@ class Parameterisation {
   void add_scalar(const std::string& name, const std::string& unit, CoordinateScale scale, double lower, double upper,
                   Field field, CoordinateGroup group = CoordinateGroup::core);
   void add_equivalent(bool damping);
+  void add_rate_schedule(const ParameterSelection& selection);
   void add_system(const std::string& prefix, const SystemSelection& sel, int valve, int system);
   void add_beta(const std::string& prefix, int valve);
   void apply_bound_overrides(const ParameterSelection& selection);
