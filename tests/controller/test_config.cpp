@@ -269,13 +269,26 @@ TEST(ControllerConfig, DocumentedExampleIsTheHandSetDefault) {
   std::stringstream text;
   text << doc.rdbuf();
   const std::string md = text.str();
-  const auto start = md.find("```toml\n");
+  // The full example is the first TOML block of "Configuration (TOML)"; the sections before it
+  // show fragments.
+  const auto section = md.find("## Configuration (TOML)");
+  ASSERT_NE(section, std::string::npos);
+  const auto start = md.find("```toml\n", section);
   ASSERT_NE(start, std::string::npos);
   const auto body = start + 8;
   const auto end = md.find("```", body);
   const ControllerConfig c = parse_controller_config(md.substr(body, end - body), "docs/controller.md");
   EXPECT_EQ(c.kind, ControllerKind::smfc);
   EXPECT_EQ(c.smfc, default_smfc_config());
+  // The rate schedule's fragment ("Rate schedule") reads as the values it documents.
+  const auto fragment = md.find("```toml\n[smfc.rate_schedule]");
+  ASSERT_NE(fragment, std::string::npos);
+  const auto fragment_end = md.find("```", fragment + 8);
+  const ControllerConfig r = parse_controller_config(
+      "kind = \"smfc\"\n" + md.substr(fragment + 8, fragment_end - fragment - 8), "docs/controller.md");
+  EXPECT_TRUE(r.smfc.rate_schedule.enabled);
+  EXPECT_EQ(r.smfc.rate_schedule.eps_at_rest, 15.0);
+  EXPECT_EQ(r.smfc.rate_schedule.damping_in_motion_per_s, 25.0);
 }
 
 }  // namespace
