@@ -83,7 +83,7 @@ SmfcController::SmfcController(const SmfcConfig& config)
     config_.valve[1] = config_.valve[0];
   }
   const RateScheduleConfig& r = config.rate_schedule;
-  rate_alpha_ = 1.0 - std::exp(-config.period_s / r.filter_s);
+  rate_alpha_ = first_order_smoothing_tau(r.filter_s, config.period_s);
   inv_schedule_scale_ = 1.0 / r.scale_nps;
 }
 

@@ -558,13 +558,9 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
     tune::TuneOptions o;
     o.start = from ? *from : pr.start;
     controller::equivalent_of(o.start).deadband_inverse = e.deadband_inverse;
-    if (p == Preset::smfc && !from && e.rate_schedule) {
-      // From the constant schedule of the start: its eps and damping at rest and in motion.
-      controller::RateScheduleConfig& r = o.start.smfc.rate_schedule;
-      r.enabled = true;
-      r.eps_at_rest = r.eps_in_motion = o.start.smfc.eps;
-      r.damping_at_rest_per_s = r.damping_in_motion_per_s = o.start.smfc.equivalent.damping_per_s;
-    }
+    // From the constant schedule of the start: its eps and damping at rest and in motion.
+    if (p == Preset::smfc && !from && e.rate_schedule)
+      o.start = tune::with_constant_rate_schedule(o.start, controller::RateScheduleConfig{});
     if (p == Preset::smfc && !from && e.tuner_input != controller::TunerInput::paper) {
       auto wants = [&](const char* name) {
         return std::find(e.rate_tuners.begin(), e.rate_tuners.end(), name) != e.rate_tuners.end();
@@ -662,13 +658,14 @@ std::map<Preset, tune::TuneResult> tune_every_controller(const EvidenceOptions& 
 // reference could tell apart.
 std::vector<std::vector<std::size_t>> case_groups(const std::vector<sim::Scenario>& cases, bool by_reference) {
   std::vector<std::vector<std::size_t>> groups;
+  if (!by_reference) {
+    for (std::size_t k = 0; k < cases.size(); ++k) groups.push_back({k});
+    return groups;
+  }
   std::vector<std::string> keys;
   for (std::size_t k = 0; k < cases.size(); ++k) {
     std::string key = cases[k].name;
-    if (!by_reference)
-      key += "#" + std::to_string(k);
-    else if (const std::size_t p = key.rfind("-p"); p != std::string::npos)
-      key.resize(p);
+    if (const std::size_t p = key.rfind("-p"); p != std::string::npos) key.resize(p);
     const auto it = std::find(keys.begin(), keys.end(), key);
     if (it == keys.end()) {
       keys.push_back(key);

@@ -192,7 +192,7 @@ Parameterisation::Parameterisation(const ControllerConfig& start, const Paramete
         add_system(prefix + "lambda", selection.lambda, v, 3);
         if (selection.beta) add_beta(prefix + "beta", v);
       }
-      if (start_.smfc.rate_schedule.enabled)
+      if (controller::rate_scheduled(start_))
         add_rate_schedule(selection);
       else if (selection.eps)
         add_scalar("eps", "N", CoordinateScale::log, kEpsBounds[0], kEpsBounds[1],
@@ -220,11 +220,10 @@ void Parameterisation::add_equivalent(bool damping) {
   add_scalar("equivalent.deadband_share", "-", CoordinateScale::linear, kEqShare[0], kEqShare[1],
              member(&EC::deadband_share));
   if (!damping) return;
-  const bool scheduled = start_.kind == ControllerKind::smfc && start_.smfc.rate_schedule.enabled;
   // In the second stage (with the scales): the multi-start searches the gains and the
   // feedforward as without damping, and the damping is refined from there. Measured: searched
   // with the core, it left the PI 20 N s worse held out than the PI without it.
-  if (!scheduled)  // a rate schedule carries its own (add_rate_schedule)
+  if (!controller::rate_scheduled(start_))  // a rate schedule carries its own (add_rate_schedule)
     add_scalar("equivalent.damping_per_s", "1/s", CoordinateScale::linear, kEqDampingPerS[0], kEqDampingPerS[1],
                member(&EC::damping_per_s), CoordinateGroup::scales);
   add_scalar("equivalent.damping_washout_hz", "Hz", CoordinateScale::log, kEqWashoutHz[0], kEqWashoutHz[1],

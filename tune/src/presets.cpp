@@ -93,24 +93,20 @@ TunePreset make_preset(Preset preset, const plant::Params& plant, bool equivalen
   return out;
 }
 
-namespace {
-
-// An SMFC with a rate schedule that is exactly `from` (an SMFC without one): the same eps and
-// damping at rest and in motion, the schedule's scale and filter `into`'s.
-ControllerConfig with_constant_schedule(ControllerConfig from, const controller::RateScheduleConfig& into) {
-  controller::SmfcConfig& f = from.smfc;
-  f.rate_schedule = into;
+ControllerConfig with_constant_rate_schedule(ControllerConfig smfc, const controller::RateScheduleConfig& schedule) {
+  controller::SmfcConfig& f = smfc.smfc;
+  f.rate_schedule = schedule;
+  f.rate_schedule.enabled = true;
   f.rate_schedule.eps_at_rest = f.rate_schedule.eps_in_motion = f.eps;
   f.rate_schedule.damping_at_rest_per_s = f.rate_schedule.damping_in_motion_per_s = f.equivalent.damping_per_s;
-  return from;
+  return smfc;
 }
 
-}  // namespace
-
 std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, const ControllerConfig& into) {
-  const bool scheduled = into.kind == ControllerKind::smfc && into.smfc.rate_schedule.enabled;
+  const bool scheduled = controller::rate_scheduled(into);
   if (from.kind == into.kind)
-    return scheduled && !from.smfc.rate_schedule.enabled ? with_constant_schedule(from, into.smfc.rate_schedule) : from;
+    return scheduled && !controller::rate_scheduled(from) ? with_constant_rate_schedule(from, into.smfc.rate_schedule)
+                                                          : from;
   ControllerConfig out = into;
   if (into.kind == ControllerKind::smfc && (from.kind == ControllerKind::smc || from.kind == ControllerKind::pi)) {
     controller::SmfcConfig& f = out.smfc;
@@ -134,7 +130,7 @@ std::optional<ControllerConfig> embed_controller(const ControllerConfig& from, c
     f.friction = s.friction;
     f.valve[1] = f.valve[0];
     f.equivalent = s.equivalent;
-    return scheduled ? with_constant_schedule(out, into.smfc.rate_schedule) : out;
+    return scheduled ? with_constant_rate_schedule(out, into.smfc.rate_schedule) : out;
   }
   if (into.kind == ControllerKind::smc && from.kind == ControllerKind::pi) {
     out.smc = pi_as_smc(from.pi, out.smc);
@@ -174,8 +170,7 @@ std::string controller_terms(const ControllerConfig& c) {
   } else {
     out += format(" + equivalent control (gain %.3g, preview %.3g ms, friction %.3g, deadband %.3g)", eq.gain,
                   1e3 * eq.preview_s, eq.friction_share, eq.deadband_share);
-    const bool scheduled = c.kind == ControllerKind::smfc && c.smfc.rate_schedule.enabled;
-    if (eq.damping_per_s > 0.0 && !scheduled)
+    if (eq.damping_per_s > 0.0 && !controller::rate_scheduled(c))
       out += format(" + active damping (%.3g 1/s above %.3g Hz)", eq.damping_per_s, eq.damping_washout_hz);
   }
   const bool friction = (c.kind == ControllerKind::smc && c.smc.friction.enabled) ||

@@ -31,6 +31,10 @@ struct ControllerConfig {
 // The equivalent control of the configured kind (c.pi's, c.smc's or c.smfc's).
 EquivalentControlConfig& equivalent_of(ControllerConfig& c);
 const EquivalentControlConfig& equivalent_of(const ControllerConfig& c);
+// An SMFC whose eps and damping follow its rate schedule (they replace eps and damping_per_s).
+inline bool rate_scheduled(const ControllerConfig& c) {
+  return c.kind == ControllerKind::smfc && c.smfc.rate_schedule.enabled;
+}
 
 // The built-in "pi", "smc", "smfc" with their documented defaults (InputError otherwise).
 ControllerConfig builtin_controller_config(const std::string& name);

@@ -13,6 +13,9 @@ inline double first_order_smoothing(double corner_hz, double period_s) {
   return 1.0 - std::exp(-kTwoPi * corner_hz * period_s);
 }
 
+// The same for a time constant `tau_s` given directly.
+inline double first_order_smoothing_tau(double tau_s, double period_s) { return 1.0 - std::exp(-period_s / tau_s); }
+
 class ForceSignals {
  public:
   ForceSignals() = default;

@@ -42,6 +42,11 @@ TunePreset make_preset(Preset preset, const plant::Params& plant, bool equivalen
 //   PI   -> SMC   the same gains and beta: exactly the PI;
 //   same kind     unchanged.
 // The equivalent control, filter and period come from `from`. nullopt for anything else.
+// `smfc` (an SMFC without a rate schedule) with `schedule`'s scale and filter and a schedule
+// that holds its eps and damping_per_s at rest and in motion: the same controller, to the bit.
+controller::ControllerConfig with_constant_rate_schedule(controller::ControllerConfig smfc,
+                                                         const controller::RateScheduleConfig& schedule);
+
 std::optional<controller::ControllerConfig> embed_controller(const controller::ControllerConfig& from,
                                                              const controller::ControllerConfig& into);
 
